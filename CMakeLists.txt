@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(vgm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(VGM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VGM_BUILD_TESTS "Build the tests" ON)
+option(VGM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+# Warnings are errors for vgm's own code; third-party headers are included as SYSTEM.
+set(VGM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
+    -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion -Werror)
+if(VGM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# vgm_add_warnings(target): the project's warning set.
+function(vgm_add_warnings target)
+  target_compile_options(${target} PRIVATE ${VGM_WARNINGS})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(tools/vgm)
+
+if(VGM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,17 @@
+# vgm_core: the math every part shares (cameras, stereo, kinematics) and its file formats.
+add_library(vgm_core
+  src/camera/camera_model.cc
+  src/camera/model_io.cc
+  src/camera/mrcal_convert.cc
+  src/camera/projection.cc
+  src/camera/projection_jacobians.cc
+  src/stereo/triangulate.cc
+  src/arm/dh_chain.cc
+  src/arm/arm_io.cc
+  src/io/csv.cc
+  src/io/text.cc
+)
+add_library(vgm::core ALIAS vgm_core)
+target_include_directories(vgm_core PUBLIC include PRIVATE src)
+target_link_libraries(vgm_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres nlohmann_json::nlohmann_json)
+vgm_add_warnings(vgm_core)

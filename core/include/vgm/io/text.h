@@ -1,0 +1,28 @@
+// Small strict text helpers shared by the parsers: numbers must be whole, finite tokens.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace vgm {
+
+std::string_view Trim(std::string_view s);
+std::vector<std::string_view> SplitWhitespace(std::string_view s);
+std::vector<std::string_view> Split(std::string_view s, char separator);
+
+// The whole token as a double, or nothing (empty, trailing characters, out of range).
+// Non-finite spellings ("nan", "inf") parse, so callers can say "not finite" precisely.
+std::optional<double> ParseDouble(std::string_view token);
+std::optional<long> ParseInteger(std::string_view token);
+
+// Shortest text that reads back as exactly the same double.
+std::string FormatDouble(double value);
+
+// The whole file, or nothing if it cannot be read.
+std::optional<std::string> ReadFile(const std::string& path);
+// Writes atomically enough for a tool: to path.tmp, then renamed over path.
+bool WriteFile(const std::string& path, const std::string& contents);
+
+}  // namespace vgm

@@ -1,0 +1,111 @@
+// vgm: ground-side analysis from the command line (INTERFACES.md §5).
+// Data on stdin/stdout as CSV, diagnostics on stderr; exit 0 ok, 1 internal error,
+// 2 bad usage or bad input, 3 no solution.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "verbs.h"
+
+namespace {
+
+int Finish(const vgm::Status& status) {
+  if (!status.ok()) std::cerr << "vgm: " << status.message() << "\n";
+  return vgm::ExitCode(status);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::ios::sync_with_stdio(false);
+  CLI::App app{"vgm: vision-guided manipulation, ground-side analysis"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "vgm 0.1.0");
+  vgm::Status status;
+  auto run = [&status](auto fn) { return [&status, fn]() { status = fn(); }; };
+
+  // camera
+  auto* camera = app.add_subcommand("camera", "camera models: project, unproject, convert");
+  camera->require_subcommand(1);
+  vgm::cli::ProjectOptions project;
+  auto* project_cmd =
+      camera->add_subcommand("project", "rover-frame points (x,y,z on stdin) to pixels (u,v)");
+  project_cmd->add_option("MODEL", project.model_path, ".cahv/.cahvor/.cahvore file")
+      ->required();
+  project_cmd->add_flag("--allow-outside", project.allow_outside,
+                        "write pixels that fall outside the image instead of failing");
+  project_cmd->callback(
+      run([&] { return vgm::cli::CameraProject(project, std::cin, std::cout); }));
+
+  vgm::cli::UnprojectOptions unproject;
+  auto* unproject_cmd = camera->add_subcommand(
+      "unproject", "pixels (u,v on stdin) to rays (x,y,z origin, dx,dy,dz unit direction)");
+  unproject_cmd->add_option("MODEL", unproject.model_path, ".cahv/.cahvor/.cahvore file")
+      ->required();
+  unproject_cmd->add_flag("--allow-outside", unproject.allow_outside,
+                          "accept pixels outside the image");
+  unproject_cmd->callback(
+      run([&] { return vgm::cli::CameraUnproject(unproject, std::cin, std::cout); }));
+
+  std::string convert_in, convert_out;
+  auto* convert_cmd = camera->add_subcommand(
+      "convert", "rewrite a model in the canonical form (e.g. from the older T/P spelling)");
+  convert_cmd->add_option("IN", convert_in, "model file to read")->required();
+  convert_cmd->add_option("OUT", convert_out, "model file to write")->required();
+  convert_cmd->callback(run([&] { return vgm::cli::CameraConvert(convert_in, convert_out); }));
+
+  // stereo
+  auto* stereo = app.add_subcommand("stereo", "stereo pairs: triangulate");
+  stereo->require_subcommand(1);
+  vgm::cli::TriangulateOptions triangulate;
+  auto* triangulate_cmd = stereo->add_subcommand(
+      "triangulate", "pixel pairs (ul,vl,ur,vr on stdin) to rover-frame points (x,y,z)");
+  triangulate_cmd->add_option("LEFT", triangulate.left_path, "left camera model")->required();
+  triangulate_cmd->add_option("RIGHT", triangulate.right_path, "right camera model")->required();
+  triangulate_cmd->add_option("--sigma-px", triangulate.sigma_px,
+                              "pixel noise (1 sigma, px): adds covariance columns "
+                              "cxx,cxy,cxz,cyy,cyz,czz (m^2)");
+  triangulate_cmd->add_flag("--allow-outside", triangulate.allow_outside,
+                            "accept pixels outside the image");
+  triangulate_cmd->callback(
+      run([&] { return vgm::cli::StereoTriangulate(triangulate, std::cin, std::cout); }));
+
+  // arm
+  auto* arm = app.add_subcommand("arm", "arm kinematics: fk, ik");
+  arm->require_subcommand(1);
+  std::string fk_arm;
+  auto* fk_cmd = arm->add_subcommand("fk", "joint angles (q1,...,qN on stdin) to tool points");
+  fk_cmd->add_option("ARM", fk_arm, "arm.json")->required();
+  fk_cmd->callback(run([&] { return vgm::cli::ArmFk(fk_arm, std::cin, std::cout); }));
+
+  vgm::cli::IkOptions ik;
+  auto* ik_cmd = arm->add_subcommand(
+      "ik", "tool points (x,y,z on stdin) to joint angles within the limits, closest to a "
+            "reference pose");
+  ik_cmd->add_option("ARM", ik.arm_path, "arm.json")->required();
+  ik_cmd->add_option("--reference", ik.reference,
+                     "reference pose q1,...,qN (rad); default: the middle of each joint range");
+  ik_cmd->callback(run([&] { return vgm::cli::ArmIk(ik, std::cin, std::cout); }));
+
+  // demo
+  std::string testbed = "data/testbed";
+  auto* demo = app.add_subcommand("demo", "the geometry core end to end on a testbed folder");
+  demo->add_option("TESTBED", testbed, "folder with left/right.cahvore, arm.json, grid.json")
+      ->capture_default_str();
+  demo->callback(run([&] { return vgm::cli::Demo(testbed, std::cout); }));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;  // bad usage
+  }
+  std::cout.flush();
+  if (!std::cout) return Finish(vgm::Internal("cannot write to stdout"));
+  return Finish(status);
+}
