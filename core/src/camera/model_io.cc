@@ -83,6 +83,8 @@ class ModelParser {
     }
     // Files print unit vectors to ~10 digits; cmod would use the rounded vector, whose
     // residual non-unit length (1e-11) breaks O's orthogonal split for points near the axis.
+    // Already unit to rounding: keep it bit for bit, so that a written model reads back equal.
+    if (std::abs(norm - 1.0) <= 1e-15) return out;
     return Eigen::Vector3d(out / norm);
   }
 
