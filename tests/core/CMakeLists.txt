@@ -10,3 +10,19 @@ target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_js
 target_compile_definitions(core_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(core_tests PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)
+
+# The mrcal cross-check: a fixture writes mrcal's reference values, then the C++ test compares.
+find_program(VGM_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME mrcal_reference
+  COMMAND ${VGM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mrcal_reference.py
+          $<TARGET_FILE:vgm> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mrcal_reference.json)
+set_tests_properties(mrcal_reference PROPERTIES FIXTURES_SETUP mrcal LABELS core TIMEOUT 120)
+add_executable(mrcal_crosscheck_tests mrcal_crosscheck_test.cc)
+target_link_libraries(mrcal_crosscheck_tests PRIVATE vgm::core GTest::gtest_main
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(mrcal_crosscheck_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(mrcal_crosscheck_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(mrcal_crosscheck_tests
+  PROPERTIES LABELS core FIXTURES_REQUIRED mrcal
+             ENVIRONMENT VGM_MRCAL_REFERENCE=${CMAKE_CURRENT_BINARY_DIR}/mrcal_reference.json
+  DISCOVERY_TIMEOUT 60)
