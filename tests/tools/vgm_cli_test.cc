@@ -1,0 +1,230 @@
+// The `vgm` executable as a user runs it: CSV on stdin, exit codes, messages on stderr.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#ifndef VGM_BINARY
+#error "VGM_BINARY must be defined by the build"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class VgmCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("vgm_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs `vgm ARGS < stdin`, bounded to 60 s.
+  CliRun Vgm(const std::string& args, const std::string& stdin_text = "") {
+    const fs::path in = dir_ / "stdin.csv", out = dir_ / "stdout", err = dir_ / "stderr";
+    std::ofstream(in) << stdin_text;
+    const std::string command = "timeout 60 " + std::string(VGM_BINARY) + " " + args + " < " +
+                                in.string() + " > " + out.string() + " 2> " + err.string();
+    const int status = std::system(command.c_str());
+    CliRun run;
+    run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.out = Slurp(out);
+    run.err = Slurp(err);
+    return run;
+  }
+
+  static std::string Data(const std::string& relative) {
+    return std::string(VGM_SOURCE_DIR) + "/" + relative;
+  }
+  fs::path dir_;
+};
+
+const std::string kLeft = "data/testbed/left.cahvore";
+const std::string kRight = "data/testbed/right.cahvore";
+const std::string kArm = "data/testbed/arm.json";
+
+TEST_F(VgmCli, ProjectsAndTriangulatesBackThroughThePipeline) {
+  const std::string points = "x,y,z\n0.8,-0.1,0.05\n0.95,-0.2,0.1\n";
+  const CliRun left = Vgm("camera project " + Data(kLeft), points);
+  const CliRun right = Vgm("camera project " + Data(kRight), points);
+  ASSERT_EQ(left.exit_code, 0) << left.err;
+  ASSERT_EQ(right.exit_code, 0) << right.err;
+  EXPECT_EQ(left.out.substr(0, 4), "u,v\n");
+  // Join the two pixel files into ul,vl,ur,vr.
+  std::istringstream l(left.out), r(right.out);
+  std::string ll, rl, stereo = "ul,vl,ur,vr\n";
+  std::getline(l, ll);
+  std::getline(r, rl);
+  while (std::getline(l, ll) && std::getline(r, rl)) stereo += ll + "," + rl + "\n";
+  const CliRun tri = Vgm("stereo triangulate " + Data(kLeft) + " " + Data(kRight), stereo);
+  ASSERT_EQ(tri.exit_code, 0) << tri.err;
+  std::istringstream t(tri.out);
+  std::string header, row;
+  std::getline(t, header);
+  EXPECT_EQ(header, "x,y,z");
+  double x, y, z;
+  char comma;
+  std::getline(t, row);
+  std::istringstream(row) >> x >> comma >> y >> comma >> z;
+  EXPECT_NEAR(x, 0.8, 1e-9);
+  EXPECT_NEAR(y, -0.1, 1e-9);
+  EXPECT_NEAR(z, 0.05, 1e-9);
+
+  const CliRun cov = Vgm("stereo triangulate --sigma-px 0.1 " + Data(kLeft) + " " + Data(kRight), stereo);
+  ASSERT_EQ(cov.exit_code, 0) << cov.err;
+  EXPECT_EQ(cov.out.substr(0, cov.out.find('\n')), "x,y,z,cxx,cxy,cxz,cyy,cyz,czz");
+}
+
+TEST_F(VgmCli, UnprojectsToUnitRays) {
+  const CliRun run = Vgm("camera unproject " + Data(kLeft), "u,v\n319.5,239.5\n0,0\n");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::istringstream s(run.out);
+  std::string header, row;
+  std::getline(s, header);
+  EXPECT_EQ(header, "x,y,z,dx,dy,dz");
+  std::getline(s, row);
+  double v[6];
+  char comma;
+  std::istringstream r(row);
+  r >> v[0];
+  for (int i = 1; i < 6; ++i) r >> comma >> v[i];
+  EXPECT_NEAR(v[0], 0.45, 1e-12);
+  EXPECT_NEAR(std::hypot(v[3], v[4], v[5]), 1.0, 1e-15);
+  EXPECT_NEAR(v[3], std::sqrt(0.5), 1e-9);  // the principal point looks along A
+}
+
+TEST_F(VgmCli, RefusesAPointBehindTheCameraNamingTheLineAndWritesNothing) {
+  const CliRun run = Vgm("camera project " + Data(kLeft), "x,y,z\n0.8,-0.1,0.05\n0.0,-0.15,-0.9\n");
+  EXPECT_EQ(run.exit_code, 3);
+  EXPECT_NE(run.err.find("stdin:3"), std::string::npos) << run.err;
+  EXPECT_EQ(run.out, "");
+}
+
+TEST_F(VgmCli, RefusesAPixelOutsideTheImageUnlessAllowed) {
+  const std::string far_point = "x,y,z\n0.9,1.5,0.05\n";
+  const CliRun project = Vgm("camera project " + Data(kLeft), far_point);
+  EXPECT_EQ(project.exit_code, 3);
+  EXPECT_NE(project.err.find("outside the 640x480 image"), std::string::npos) << project.err;
+  EXPECT_EQ(Vgm("camera project --allow-outside " + Data(kLeft), far_point).exit_code, 0);
+
+  const CliRun unproject = Vgm("camera unproject " + Data(kLeft), "u,v\n10,10\n700,10\n");
+  EXPECT_EQ(unproject.exit_code, 2);
+  EXPECT_NE(unproject.err.find("stdin:3: pixel (700, 10) is outside the 640x480 image"),
+            std::string::npos)
+      << unproject.err;
+}
+
+TEST_F(VgmCli, RejectsMalformedCsvWithFileAndLine) {
+  const CliRun header = Vgm("camera project " + Data(kLeft), "a,b,c\n1,2,3\n");
+  EXPECT_EQ(header.exit_code, 2);
+  EXPECT_NE(header.err.find("stdin:1: expected the header 'x,y,z'"), std::string::npos) << header.err;
+  const CliRun value = Vgm("camera project " + Data(kLeft), "x,y,z\n1,2,3\n1,oops,3\n");
+  EXPECT_EQ(value.exit_code, 2);
+  EXPECT_NE(value.err.find("stdin:3: column 'y': 'oops' is not a number"), std::string::npos);
+}
+
+TEST_F(VgmCli, RejectsABadModelFileNamingIt) {
+  const fs::path bad = dir_ / "bad.cahvore";
+  std::ofstream(bad) << "Dimensions = 640 480\nModel = CAHV = perspective, linear\nC = 0 0 0\n"
+                        "A = 2 0 0\nH = 0 1 0\nV = 0 0 1\n";
+  const CliRun run = Vgm("camera project " + bad.string(), "x,y,z\n1,0,0\n");
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find(bad.string() + ":4: key 'A': not a unit vector"), std::string::npos)
+      << run.err;
+  const CliRun missing = Vgm("camera project /nonexistent.cahvore", "x,y,z\n");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("/nonexistent.cahvore"), std::string::npos);
+}
+
+TEST_F(VgmCli, ConvertsTheOlderSpellingToTheCanonicalForm) {
+  const fs::path old = dir_ / "old.cahvore";
+  const fs::path out = dir_ / "new.cahvore";
+  std::ofstream(old) << "Dimensions = 640 480\nT = 2\nC = 0 0 0\nA = 1 0 0\nH = 300 500 0\n"
+                        "V = 200 0 500\nO = 1 0 0\nR = 0 0 0\nE = 0.001 0 0\n";
+  const CliRun run = Vgm("camera convert " + old.string() + " " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string text = Slurp(out);
+  EXPECT_NE(text.find("Model = CAHVORE3,0 = general"), std::string::npos) << text;
+  EXPECT_NE(text.find("E = 0.001 0 0"), std::string::npos) << text;
+}
+
+TEST_F(VgmCli, RunsForwardAndInverseKinematics) {
+  const CliRun ik = Vgm("arm ik " + Data(kArm), "x,y,z\n0.87,-0.1,0.07\n0.75,-0.22,-0.05\n");
+  ASSERT_EQ(ik.exit_code, 0) << ik.err;
+  EXPECT_EQ(ik.out.substr(0, ik.out.find('\n')), "q1,q2,q3,q4,q5");
+  const CliRun fk = Vgm("arm fk " + Data(kArm), ik.out);
+  ASSERT_EQ(fk.exit_code, 0) << fk.err;
+  std::istringstream s(fk.out);
+  std::string header, row;
+  std::getline(s, header);
+  std::getline(s, row);
+  double x, y, z;
+  char comma;
+  std::istringstream(row) >> x >> comma >> y >> comma >> z;
+  EXPECT_NEAR(x, 0.87, 1e-7);
+  EXPECT_NEAR(y, -0.1, 1e-7);
+  EXPECT_NEAR(z, 0.07, 1e-7);
+}
+
+TEST_F(VgmCli, KinematicsRefuseBadJointsAndUnreachableTargets) {
+  const CliRun limits = Vgm("arm fk " + Data(kArm), "q1,q2,q3,q4,q5\n0,0,0,0,0\n9,0,0,0,0\n");
+  EXPECT_EQ(limits.exit_code, 2);
+  EXPECT_NE(limits.err.find("stdin:3: joint 1 (shoulder_azimuth) = 9 rad is outside its limits"),
+            std::string::npos)
+      << limits.err;
+  const CliRun columns = Vgm("arm fk " + Data(kArm), "q1,q2,q3\n0,0,0\n");
+  EXPECT_EQ(columns.exit_code, 2);
+  const CliRun reach = Vgm("arm ik " + Data(kArm), "x,y,z\n0.87,-0.1,0.07\n3,0,0\n");
+  EXPECT_EQ(reach.exit_code, 3);
+  EXPECT_NE(reach.err.find("stdin:3: target (3, 0, 0) is out of reach"), std::string::npos)
+      << reach.err;
+  EXPECT_EQ(reach.out, "");
+  const CliRun reference = Vgm("arm ik --reference 0,0 " + Data(kArm), "x,y,z\n0.87,-0.1,0.07\n");
+  EXPECT_EQ(reference.exit_code, 2);
+  EXPECT_NE(reference.err.find("--reference: expected 5"), std::string::npos);
+}
+
+TEST_F(VgmCli, EveryVerbHasHelpAndBadUsageExitsTwo) {
+  for (const char* verb : {"", "camera", "camera project", "camera unproject", "camera convert",
+                           "stereo", "stereo triangulate", "arm", "arm fk", "arm ik", "demo"}) {
+    SCOPED_TRACE(verb);
+    const CliRun run = Vgm(std::string(verb) + " --help");
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find("Usage"), std::string::npos) << run.out;
+  }
+  EXPECT_EQ(Vgm("").exit_code, 2);
+  EXPECT_EQ(Vgm("teleport").exit_code, 2);
+  EXPECT_EQ(Vgm("camera project").exit_code, 2);
+  EXPECT_EQ(Vgm("stereo triangulate a b --sigma-px x").exit_code, 2);
+}
+
+TEST_F(VgmCli, RunsTheGeometryDemo) {
+  const CliRun run = Vgm("demo " + Data("data/testbed"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("seen by both cameras:   100 / 100"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("reached by the arm:     100 / 100"), std::string::npos) << run.out;
+}
+
+}  // namespace
