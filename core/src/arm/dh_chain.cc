@@ -38,6 +38,8 @@ constexpr int kRestarts = 24;
 constexpr double kReachTolerance = 1e-7;  // m: the accuracy IK promises
 constexpr double kDampingSq = 1e-6;       // m^2: keeps the step bounded near singular poses
 constexpr double kMaxStep = 0.5;          // rad per iteration, so Newton cannot jump branches
+constexpr double kPull = 0.5;            // gain of the null-space motion toward the reference
+constexpr double kNullTolerance = 1e-8;  // rad: the reference pull has settled
 
 }  // namespace
 
@@ -90,6 +92,11 @@ Eigen::Vector3d DhChain::ToolPosition(const Eigen::VectorXd& q) const {
 }
 
 Eigen::Matrix3Xd DhChain::ToolJacobian(const Eigen::VectorXd& q) const {
+  Eigen::Vector3d p;
+  return ToolJacobian(q, &p);
+}
+
+Eigen::Matrix3Xd DhChain::ToolJacobian(const Eigen::VectorXd& q, Eigen::Vector3d* p_Rover) const {
   VGM_CHECK(q.size() == NumJoints());
   const int n = NumJoints();
   // Joint i turns about z of frame i-1; collect those axes and origins, then the tool point.
@@ -102,10 +109,10 @@ Eigen::Matrix3Xd DhChain::ToolJacobian(const Eigen::VectorXd& q) const {
     const DhJoint& j = model_.joints[i];
     x = x * LinkTransform(q[i] + j.theta_offset, j.d, j.a, j.alpha);
   }
-  const Eigen::Vector3d p = x * model_.p_LastTool;
+  *p_Rover = x * model_.p_LastTool;
   Eigen::Matrix3Xd jacobian(3, n);
   for (int i = 0; i < n; ++i) {
-    jacobian.col(i) = axes.col(i).cross(p - origins.col(i));
+    jacobian.col(i) = axes.col(i).cross(*p_Rover - origins.col(i));
   }
   return jacobian;
 }
@@ -130,8 +137,9 @@ std::optional<IkSolution> DhChain::SolveFrom(const Eigen::Vector3d& p_Rover,
   // stops when that motion vanishes: a pose on the solution set locally closest to q_reference.
   double pull = 0.0;
   for (int it = 0; it < options.max_iterations; ++it) {
-    const Eigen::Matrix3Xd full_jacobian = ToolJacobian(q);
-    const Eigen::Vector3d error = p_Rover - ToolPosition(q);
+    Eigen::Vector3d p_now;
+    const Eigen::Matrix3Xd full_jacobian = ToolJacobian(q, &p_now);
+    const Eigen::Vector3d error = p_Rover - p_now;
     const double error_norm = error.norm();
     // A joint at a limit whose step would push it further out is held there this iteration.
     Eigen::VectorXd free = Eigen::VectorXd::Ones(n);
@@ -139,12 +147,14 @@ std::optional<IkSolution> DhChain::SolveFrom(const Eigen::Vector3d& p_Rover,
     for (int pass = 0; pass <= n; ++pass) {
       Eigen::Matrix3Xd jacobian = full_jacobian;
       for (int i = 0; i < n; ++i) jacobian.col(i) *= free[i];
-      const Eigen::Matrix3d jjt =
-          jacobian * jacobian.transpose() + kDampingSq * Eigen::Matrix3d::Identity();
-      const Eigen::LDLT<Eigen::Matrix3d> ldlt(jjt);
+      const Eigen::Matrix3d jjt = jacobian * jacobian.transpose();
+      // The task step is damped (bounded near singular poses); the null-space projector is
+      // not, or the pull toward the reference would leak into the task and never settle.
+      const Eigen::LDLT<Eigen::Matrix3d> damped(jjt + kDampingSq * Eigen::Matrix3d::Identity());
+      const Eigen::LDLT<Eigen::Matrix3d> exact(jjt + 1e-14 * Eigen::Matrix3d::Identity());
       const Eigen::VectorXd toward = (q_reference - q).cwiseProduct(free);
-      dq_null = toward - jacobian.transpose() * ldlt.solve(jacobian * toward);
-      dq = jacobian.transpose() * ldlt.solve(error) + pull * dq_null;
+      dq_null = toward - jacobian.transpose() * exact.solve(jacobian * toward);
+      dq = jacobian.transpose() * damped.solve(error) + pull * dq_null;
       bool changed = false;
       for (int i = 0; i < n; ++i) {
         const DhJoint& j = model_.joints[i];
@@ -160,9 +170,10 @@ std::optional<IkSolution> DhChain::SolveFrom(const Eigen::Vector3d& p_Rover,
       if (!best || distance < (best->q - q_reference).norm()) {
         best = IkSolution{q, error_norm, it};
       }
-      if (pull > 0.0 && dq_null.norm() < 1e-9) break;
-      pull = 0.5;
+      if (pull > 0.0 && dq_null.norm() < kNullTolerance) break;
+      pull = kPull;
     }
+    if (best) best->iterations = it + 1;
     if (free.sum() < 3) break;  // too few joints left to place a point
     const double step = dq.cwiseAbs().maxCoeff();
     if (step > kMaxStep) dq *= kMaxStep / step;

@@ -45,6 +45,23 @@ StatusOr<Eigen::Vector2d> ProjectToPixel(const CameraModel& model,
   return uv;
 }
 
+int ProjectToPixels(const CameraModel& model, const Eigen::Matrix3Xd& p_Rover,
+                    Eigen::Matrix2Xd* uv, std::vector<CameraResult>* results) {
+  double params[kMaxCameraParams];
+  model.ToParams(params);
+  const Eigen::Index n = p_Rover.cols();
+  uv->resize(2, n);
+  results->resize(static_cast<size_t>(n));
+  int failures = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const CameraResult result =
+        ProjectToPixel(model.kind, params, p_Rover.col(i).data(), uv->col(i).data());
+    (*results)[static_cast<size_t>(i)] = result;
+    failures += result != CameraResult::kOk;
+  }
+  return failures;
+}
+
 StatusOr<Ray> PixelToRay(const CameraModel& model, const Eigen::Vector2d& uv) {
   double params[kMaxCameraParams];
   model.ToParams(params);

@@ -66,6 +66,8 @@ class DhChain {
   Eigen::Vector3d ToolPosition(const Eigen::VectorXd& q) const;
   // d ToolPosition / dq (3 x N), exact (geometric Jacobian of revolute joints).
   Eigen::Matrix3Xd ToolJacobian(const Eigen::VectorXd& q) const;
+  // Both at once (one pass over the links).
+  Eigen::Matrix3Xd ToolJacobian(const Eigen::VectorXd& q, Eigen::Vector3d* p_Rover) const;
 
   // Joint angles within the limits that put the tool point at p_Rover, the one closest to
   // q_reference that the iteration reaches: deterministic for given inputs. kNoSolution ("out of

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <type_traits>
+#include <vector>
 
 #include "vgm/camera/camera_model.h"
 #include "vgm/common/status.h"
@@ -265,6 +266,11 @@ struct Ray {
 
 StatusOr<Eigen::Vector2d> ProjectToPixel(const CameraModel& model, const Eigen::Vector3d& p_Rover);
 StatusOr<Ray> PixelToRay(const CameraModel& model, const Eigen::Vector2d& uv);
+
+// Projects many points (columns of p_Rover) at once; uv->col(i) is written where
+// results[i] is kOk. Returns how many points could not be projected.
+int ProjectToPixels(const CameraModel& model, const Eigen::Matrix3Xd& p_Rover,
+                    Eigen::Matrix2Xd* uv, std::vector<CameraResult>* results);
 
 // Projection with its first derivatives (automatic differentiation, exact to rounding):
 // duv_dp with respect to the point, duv_dparams with respect to the model's NumParams()

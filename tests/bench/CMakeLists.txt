@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+add_executable(core_bench core_bench.cc)
+target_link_libraries(core_bench PRIVATE vgm::core benchmark::benchmark)
+target_compile_definitions(core_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(core_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+vgm_add_warnings(core_bench)
