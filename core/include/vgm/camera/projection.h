@@ -2,8 +2,8 @@
 //
 // The equations are Gennery's (IJCV 68(3), 2006) as JPL's cmod code implements them
 // (cmod_cahv.c, cmod_cahvor.c, cmod_cahvore.c). The functions are templated on the scalar so
-// that Ceres can differentiate them; iterations run to full double precision (not cmod's 1e-8
-// stopping rule) and branch only on the scalar part, so derivatives are those of the converged
+// that Ceres can differentiate them; iterations run to full double precision and branch only
+// on the scalar part, so derivatives are those of the converged
 // solution. `m` is the flat parameter array of camera_model.h.
 #pragma once
 
@@ -39,7 +39,9 @@ double ValueOf(const T& x) {
 namespace internal {
 
 inline constexpr int kMaxNewtonIterations = 100;
-inline constexpr double kNewtonTolerance = 1e-14;  // on the update of an angle-like unknown
+// Newton converges quadratically here: once an update is below 1e-9 the error left after it is
+// ~1e-18, below double rounding (cmod stops at 1e-8, leaving ~1e-16).
+inline constexpr double kNewtonTolerance = 1e-9;
 inline constexpr double kSmallAngle = 1e-8;         // cmod's on-axis threshold for theta
 inline constexpr double kPi = 3.14159265358979323846;
 
