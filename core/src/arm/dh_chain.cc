@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "vgm/io/text.h"
 
@@ -38,6 +39,7 @@ constexpr int kRestarts = 24;
 constexpr double kReachTolerance = 1e-7;  // m: the accuracy IK promises
 constexpr double kDampingSq = 1e-6;       // m^2: keeps the step bounded near singular poses
 constexpr double kMaxStep = 0.5;          // rad per iteration, so Newton cannot jump branches
+constexpr int kStallWindow = 20;          // iterations over which phase 1 must gain 10 %
 constexpr double kPull = 0.5;            // gain of the null-space motion toward the reference
 constexpr double kNullTolerance = 1e-8;  // rad: the reference pull has settled
 
@@ -136,6 +138,7 @@ std::optional<IkSolution> DhChain::SolveFrom(const Eigen::Vector3d& p_Rover,
   // it there while moving toward the reference within the null space of the Jacobian, and
   // stops when that motion vanishes: a pose on the solution set locally closest to q_reference.
   double pull = 0.0;
+  double checkpoint_error = std::numeric_limits<double>::infinity();
   for (int it = 0; it < options.max_iterations; ++it) {
     Eigen::Vector3d p_now;
     const Eigen::Matrix3Xd full_jacobian = ToolJacobian(q, &p_now);
@@ -175,6 +178,12 @@ std::optional<IkSolution> DhChain::SolveFrom(const Eigen::Vector3d& p_Rover,
     }
     if (best) best->iterations = it + 1;
     if (free.sum() < 3) break;  // too few joints left to place a point
+    // Phase 1 stalled (a target out of reach, or a start caught at the limits): give up on this
+    // start rather than spend every remaining iteration.
+    if (!best && it % kStallWindow == kStallWindow - 1) {
+      if (error_norm > 0.9 * checkpoint_error) break;
+      checkpoint_error = error_norm;
+    }
     const double step = dq.cwiseAbs().maxCoeff();
     if (step > kMaxStep) dq *= kMaxStep / step;
     q += dq;
