@@ -1,6 +1,7 @@
 # vgm_core: the math every part shares (cameras, stereo, kinematics) and its file formats.
 add_library(vgm_core
   src/camera/camera_model.cc
+  src/camera/linearize.cc
   src/camera/model_io.cc
   src/camera/mrcal_convert.cc
   src/camera/projection.cc

@@ -5,6 +5,7 @@ add_executable(core_tests
   triangulate_test.cc
   csv_test.cc
   dh_chain_test.cc
+  linearize_test.cc
 )
 target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(core_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

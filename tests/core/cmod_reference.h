@@ -58,8 +58,8 @@ inline std::optional<RefPixel> RefProject(const CameraModel& m, const Eigen::Vec
       const Real t2 = theta * theta, t3 = t2 * theta, t4 = t3 * theta;
       const Real upsilon = zeta * ct + lambda * st - (1 - ct) * (e0 + e1 * t2 + e2 * t4) -
                            (theta - st) * (2 * e1 * theta + 4 * e2 * t3);
-      const Real dtheta = (zeta * st - lambda * ct - (theta - st) * (e0 + e1 * t2 + e2 * t4)) /
-                          upsilon;
+      const Real dtheta =
+          (zeta * st - lambda * ct - (theta - st) * (e0 + e1 * t2 + e2 * t4)) / upsilon;
       theta -= dtheta;
       if (std::fabs(dtheta) < 1e-19L) break;
     }

@@ -14,7 +14,8 @@ void ExpectRejected(const std::string& text, const std::string& needle) {
 }
 
 TEST(CsvRead, ReadsRowsWithTheirLineNumbers) {
-  const auto table = ParseCsv("x,y,z\r\n1,2,3\r\n-4.5e-3, +5 ,6\n\n", "points.csv", {"x", "y", "z"});
+  const auto table =
+      ParseCsv("x,y,z\r\n1,2,3\r\n-4.5e-3, +5 ,6\n\n", "points.csv", {"x", "y", "z"});
   ASSERT_TRUE(table.ok()) << table.status().message();
   ASSERT_EQ(table->rows.size(), 2u);
   EXPECT_EQ(table->rows[1][0], -4.5e-3);

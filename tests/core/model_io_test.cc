@@ -108,9 +108,9 @@ TEST(CameraModelRead, AcceptsModelLinesOfEveryKind) {
   const auto m = ParseCameraModel(cahvor, "x.cahvor");
   ASSERT_TRUE(m.ok()) << m.status().message();
   EXPECT_EQ(m->kind, CameraModelKind::kCahvor);
-  const std::string cahv =
-      Edit(Edit(Edit(Edit(kGeneral, "Model", "Model = CAHV = perspective, linear"), "E", ""), "R", ""),
-           "O", "");
+  const std::string cahv = Edit(
+      Edit(Edit(Edit(kGeneral, "Model", "Model = CAHV = perspective, linear"), "E", ""), "R", ""),
+      "O", "");
   const auto c = ParseCameraModel(cahv, "x.cahv");
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(c->kind, CameraModelKind::kCahv);
@@ -128,8 +128,10 @@ TEST(CameraModelRead, RejectsEachMissingRequiredKeyNamingIt) {
 }
 
 TEST(CameraModelRead, RejectsANonNumericValueWithFileLineAndKey) {
-  ExpectRejected(Edit(kGeneral, "H", "H = 225.9 six 225.9"), "cam.cahvore:6: key 'H': 'six' is not a number");
-  ExpectRejected(Edit(kGeneral, "C", "C = 0.45 -0.15"), "cam.cahvore:4: key 'C': expected 3 numbers, got 2");
+  ExpectRejected(Edit(kGeneral, "H", "H = 225.9 six 225.9"),
+                 "cam.cahvore:6: key 'H': 'six' is not a number");
+  ExpectRejected(Edit(kGeneral, "C", "C = 0.45 -0.15"),
+                 "cam.cahvore:4: key 'C': expected 3 numbers, got 2");
   ExpectRejected(Edit(kGeneral, "C", "C = 0.45 -0.15 1 2"), "key 'C': expected 3 numbers, got 4");
   ExpectRejected(Edit(kGeneral, "C", "C = 0.45x -0.15 1"), "'0.45x' is not a number");
 }
@@ -145,7 +147,8 @@ TEST(CameraModelRead, RejectsADuplicateKey) {
 }
 
 TEST(CameraModelRead, RejectsAxesThatAreNotUnitLength) {
-  ExpectRejected(Edit(kGeneral, "A", "A = 0.7072 0 0.7071"), "cam.cahvore:5: key 'A': not a unit vector");
+  ExpectRejected(Edit(kGeneral, "A", "A = 0.7072 0 0.7071"),
+                 "cam.cahvore:5: key 'A': not a unit vector");
   ExpectRejected(Edit(kGeneral, "O", "O = 0.8 0 0.7"), "key 'O': not a unit vector");
   // Within 1e-6 is accepted (files print ~10 digits), and normalised.
   const auto m = ParseCameraModel(Edit(kGeneral, "A", "A = 0.7071070 0 0.7071066"), "cam");
@@ -155,8 +158,10 @@ TEST(CameraModelRead, RejectsAxesThatAreNotUnitLength) {
 
 TEST(CameraModelRead, RejectsMalformedLinesAndModelTypes) {
   ExpectRejected(Edit(kGeneral, "", "just words"), "expected 'KEY = values', got 'just words'");
-  ExpectRejected(Edit(kGeneral, "Model", "Model = CAHVORE4,1 = odd"), "key 'Model': expected CAHVORE1");
-  ExpectRejected(Edit(kGeneral, "Model", "Model = CAHVORE3 = general"), "CAHVORE3 needs a linearity");
+  ExpectRejected(Edit(kGeneral, "Model", "Model = CAHVORE4,1 = odd"),
+                 "key 'Model': expected CAHVORE1");
+  ExpectRejected(Edit(kGeneral, "Model", "Model = CAHVORE3 = general"),
+                 "CAHVORE3 needs a linearity");
   ExpectRejected(Edit(kGeneral, "Model", "Model = CAHVORE3,abc = general"), "linearity 'abc'");
   ExpectRejected(Edit(kGeneral, "Model", "Model = PINHOLE"), "unknown model 'PINHOLE'");
   ExpectRejected(Edit(kGeneral, "Model", "Model = CAHVOR = perspective, distortion"),
@@ -177,9 +182,8 @@ TEST(CameraModelRead, NamesTheFileItCannotRead) {
 }
 
 TEST(CameraModelWrite, RoundTripsEveryKindExactly) {
-  for (const CameraModel& model :
-       {testing::TestbedLeft(), testing::VwFisheye(), testing::TestbedCahvor(),
-        testing::TestbedCahv()}) {
+  for (const CameraModel& model : {testing::TestbedLeft(), testing::VwFisheye(),
+                                   testing::TestbedCahvor(), testing::TestbedCahv()}) {
     const std::string text = FormatCameraModel(model);
     const auto again = ParseCameraModel(text, "written");
     ASSERT_TRUE(again.ok()) << again.status().message() << "\n" << text;

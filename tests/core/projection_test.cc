@@ -37,8 +37,10 @@ std::vector<Case> AllModels() {
 // from 5 cm (inside the pupil's motion for the fisheye) to 30 m.
 std::vector<Eigen::Vector3d> PointsInView(const Case& c, int count, unsigned seed) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-0.5 + c.pixel_margin, c.model.width - 0.5 - c.pixel_margin);
-  std::uniform_real_distribution<double> v(-0.5 + c.pixel_margin, c.model.height - 0.5 - c.pixel_margin);
+  std::uniform_real_distribution<double> u(-0.5 + c.pixel_margin,
+                                           c.model.width - 0.5 - c.pixel_margin);
+  std::uniform_real_distribution<double> v(-0.5 + c.pixel_margin,
+                                           c.model.height - 0.5 - c.pixel_margin);
   std::uniform_real_distribution<double> log_range(std::log(0.05), std::log(30.0));
   std::vector<Eigen::Vector3d> points;
   while (static_cast<int>(points.size()) < count) {
@@ -106,8 +108,10 @@ TEST(CahvoreUnproject, MatchesCmodRayDirectionAndOrigin) {
   for (const Case& c : AllModels()) {
     SCOPED_TRACE(c.name);
     std::mt19937 rng(2);
-    std::uniform_real_distribution<double> u(-0.5 + c.pixel_margin, c.model.width - 0.5 - c.pixel_margin);
-    std::uniform_real_distribution<double> v(-0.5 + c.pixel_margin, c.model.height - 0.5 - c.pixel_margin);
+    std::uniform_real_distribution<double> u(-0.5 + c.pixel_margin,
+                                             c.model.width - 0.5 - c.pixel_margin);
+    std::uniform_real_distribution<double> v(-0.5 + c.pixel_margin,
+                                             c.model.height - 0.5 - c.pixel_margin);
     double worst_angle = 0, worst_origin = 0;
     for (int i = 0; i < 2000; ++i) {
       const Eigen::Vector2d uv(u(rng), v(rng));
@@ -135,8 +139,10 @@ TEST(CahvoreLaws, ProjectOfUnprojectIsIdentity) {
   for (const Case& c : AllModels()) {
     SCOPED_TRACE(c.name);
     std::mt19937 rng(3);
-    std::uniform_real_distribution<double> u(-0.5 + c.pixel_margin, c.model.width - 0.5 - c.pixel_margin);
-    std::uniform_real_distribution<double> v(-0.5 + c.pixel_margin, c.model.height - 0.5 - c.pixel_margin);
+    std::uniform_real_distribution<double> u(-0.5 + c.pixel_margin,
+                                             c.model.width - 0.5 - c.pixel_margin);
+    std::uniform_real_distribution<double> v(-0.5 + c.pixel_margin,
+                                             c.model.height - 0.5 - c.pixel_margin);
     double worst = 0;
     for (int i = 0; i < 1000; ++i) {
       const Eigen::Vector2d uv(u(rng), v(rng));
@@ -193,9 +199,8 @@ TEST(CahvoreProject, RefusesPointsItCannotProjectWithAReason) {
   const CameraModel perspective = testing::TestbedLeft();
   // Straight behind: CAHV and CAHVOR (behind the image plane), a CAHVORE perspective
   // (theta * linearity >= pi/2) and the general testbed camera (theta = pi: no direction).
-  for (const CameraModel& model :
-       {perspective, testing::TestbedCahvor(), testing::TestbedCahv(),
-        testing::VwFisheye(CahvoreType::kPerspective)}) {
+  for (const CameraModel& model : {perspective, testing::TestbedCahvor(), testing::TestbedCahv(),
+                                   testing::VwFisheye(CahvoreType::kPerspective)}) {
     SCOPED_TRACE(KindName(model));
     const auto uv = ProjectToPixel(model, model.c - 1.0 * model.a);
     ASSERT_FALSE(uv.ok());
@@ -212,8 +217,8 @@ TEST(CahvoreProject, PerspectiveLinearityRefusesAngleAtNinetyDegrees) {
   const CameraModel model = testing::VwFisheye(CahvoreType::kPerspective);
   // 90.5 deg from the optical axis: tan(theta) has no value there.
   const double angle = 90.5 * M_PI / 180.0;
-  const Eigen::Vector3d p = model.c + std::cos(angle) * model.o +
-                            std::sin(angle) * model.o.unitOrthogonal();
+  const Eigen::Vector3d p =
+      model.c + std::cos(angle) * model.o + std::sin(angle) * model.o.unitOrthogonal();
   const auto uv = ProjectToPixel(model, p);
   ASSERT_FALSE(uv.ok());
   EXPECT_EQ(uv.status().code(), StatusCode::kNoSolution);
@@ -284,8 +289,11 @@ TEST(CahvoreJacobian, RayDerivativesMatchFiniteDifferences) {
       minus[k] -= 1e-4;
       const Ray rp = PixelToRay(c.model, plus).value();
       const Ray rm = PixelToRay(c.model, minus).value();
-      EXPECT_LE((jac->ddirection_duv.col(k) - (rp.direction_Rover - rm.direction_Rover) / 2e-4).norm(), 1e-9);
-      EXPECT_LE((jac->dorigin_duv.col(k) - (rp.origin_Rover - rm.origin_Rover) / 2e-4).norm(), 1e-9);
+      EXPECT_LE(
+          (jac->ddirection_duv.col(k) - (rp.direction_Rover - rm.direction_Rover) / 2e-4).norm(),
+          1e-9);
+      EXPECT_LE((jac->dorigin_duv.col(k) - (rp.origin_Rover - rm.origin_Rover) / 2e-4).norm(),
+                1e-9);
     }
   }
 }

@@ -15,8 +15,12 @@ inline std::string SourcePath(const std::string& relative) {
   return std::string(VGM_SOURCE_DIR) + "/" + relative;
 }
 
-inline CameraModel TestbedLeft() { return ReadCameraModel(SourcePath("data/testbed/left.cahvore")).value(); }
-inline CameraModel TestbedRight() { return ReadCameraModel(SourcePath("data/testbed/right.cahvore")).value(); }
+inline CameraModel TestbedLeft() {
+  return ReadCameraModel(SourcePath("data/testbed/left.cahvore")).value();
+}
+inline CameraModel TestbedRight() {
+  return ReadCameraModel(SourcePath("data/testbed/right.cahvore")).value();
+}
 
 // The Vision Workbench fisheye: type 3, linearity 0.37, non-zero E, 1024 x 1024.
 inline CameraModel VwFisheye(CahvoreType type = CahvoreType::kGeneral) {

@@ -92,7 +92,8 @@ TEST_F(VgmCli, ProjectsAndTriangulatesBackThroughThePipeline) {
   EXPECT_NEAR(y, -0.1, 1e-9);
   EXPECT_NEAR(z, 0.05, 1e-9);
 
-  const CliRun cov = Vgm("stereo triangulate --sigma-px 0.1 " + Data(kLeft) + " " + Data(kRight), stereo);
+  const CliRun cov =
+      Vgm("stereo triangulate --sigma-px 0.1 " + Data(kLeft) + " " + Data(kRight), stereo);
   ASSERT_EQ(cov.exit_code, 0) << cov.err;
   EXPECT_EQ(cov.out.substr(0, cov.out.find('\n')), "x,y,z,cxx,cxy,cxz,cyy,cyz,czz");
 }
@@ -139,7 +140,8 @@ TEST_F(VgmCli, RefusesAPixelOutsideTheImageUnlessAllowed) {
 TEST_F(VgmCli, RejectsMalformedCsvWithFileAndLine) {
   const CliRun header = Vgm("camera project " + Data(kLeft), "a,b,c\n1,2,3\n");
   EXPECT_EQ(header.exit_code, 2);
-  EXPECT_NE(header.err.find("stdin:1: expected the header 'x,y,z'"), std::string::npos) << header.err;
+  EXPECT_NE(header.err.find("stdin:1: expected the header 'x,y,z'"), std::string::npos)
+      << header.err;
   const CliRun value = Vgm("camera project " + Data(kLeft), "x,y,z\n1,2,3\n1,oops,3\n");
   EXPECT_EQ(value.exit_code, 2);
   EXPECT_NE(value.err.find("stdin:3: column 'y': 'oops' is not a number"), std::string::npos);

@@ -87,9 +87,8 @@ Status Demo(const std::string& dir, std::ostream& out) {
       VGM_ASSIGN_OR_RETURN(const Ray ray, PixelToRay(left, *uv_left));
       VGM_ASSIGN_OR_RETURN(const Eigen::Vector2d again,
                            ProjectToPixel(left, ray.origin_Rover + 0.7 * ray.direction_Rover));
-      const Eigen::Vector3d on_ray = ray.origin_Rover +
-                                     (p - ray.origin_Rover).dot(ray.direction_Rover) *
-                                         ray.direction_Rover;
+      const Eigen::Vector3d on_ray =
+          ray.origin_Rover + (p - ray.origin_Rover).dot(ray.direction_Rover) * ray.direction_Rover;
       ray_max = std::max(ray_max, (on_ray - p).norm());
       pixel_max = std::max(pixel_max, (again - *uv_left).norm());
     }

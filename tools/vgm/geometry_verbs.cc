@@ -53,7 +53,8 @@ Status CameraUnproject(const UnprojectOptions& options, std::istream& in, std::o
   std::string text = FormatCsvHeader({"x", "y", "z", "dx", "dy", "dz"}) + "\n";
   for (size_t i = 0; i < table.rows.size(); ++i) {
     const Eigen::Vector2d uv(table.rows[i].data());
-    if (!options.allow_outside) VGM_RETURN_IF_ERROR(CheckPixel(model, uv, table.Where(i, kStdin), ""));
+    if (!options.allow_outside)
+      VGM_RETURN_IF_ERROR(CheckPixel(model, uv, table.Where(i, kStdin), ""));
     auto ray = PixelToRay(model, uv);
     if (!ray.ok()) return ray.status().WithContext(table.Where(i, kStdin));
     const double row[6] = {ray->origin_Rover.x(),    ray->origin_Rover.y(),
@@ -89,8 +90,15 @@ Status StereoTriangulate(const TriangulateOptions& options, std::istream& in, st
     auto point = Triangulate(left, right, uv_left, uv_right, options.sigma_px.value_or(0.0));
     if (!point.ok()) return point.status().WithContext(where);
     const Eigen::Matrix3d& c = point->covariance;
-    const double row[9] = {point->p_Rover.x(), point->p_Rover.y(), point->p_Rover.z(),
-                           c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)};
+    const double row[9] = {point->p_Rover.x(),
+                           point->p_Rover.y(),
+                           point->p_Rover.z(),
+                           c(0, 0),
+                           c(0, 1),
+                           c(0, 2),
+                           c(1, 1),
+                           c(1, 2),
+                           c(2, 2)};
     text += FormatCsvRow(row, covariance ? 9 : 3);
   }
   out << text;
@@ -100,8 +108,7 @@ Status StereoTriangulate(const TriangulateOptions& options, std::istream& in, st
 Status ArmFk(const std::string& arm_path, std::istream& in, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(ArmModel arm, ReadArmModel(arm_path));
   const DhChain chain(std::move(arm));
-  VGM_ASSIGN_OR_RETURN(const CsvTable table,
-                       ReadCsv(in, kStdin, JointColumns(chain.NumJoints())));
+  VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, kStdin, JointColumns(chain.NumJoints())));
   std::string text = FormatCsvHeader({"x", "y", "z"}) + "\n";
   for (size_t i = 0; i < table.rows.size(); ++i) {
     const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(

@@ -29,12 +29,10 @@ int main(int argc, char** argv) {
   vgm::cli::ProjectOptions project;
   auto* project_cmd =
       camera->add_subcommand("project", "rover-frame points (x,y,z on stdin) to pixels (u,v)");
-  project_cmd->add_option("MODEL", project.model_path, ".cahv/.cahvor/.cahvore file")
-      ->required();
+  project_cmd->add_option("MODEL", project.model_path, ".cahv/.cahvor/.cahvore file")->required();
   project_cmd->add_flag("--allow-outside", project.allow_outside,
                         "write pixels that fall outside the image instead of failing");
-  project_cmd->callback(
-      run([&] { return vgm::cli::CameraProject(project, std::cin, std::cout); }));
+  project_cmd->callback(run([&] { return vgm::cli::CameraProject(project, std::cin, std::cout); }));
 
   vgm::cli::UnprojectOptions unproject;
   auto* unproject_cmd = camera->add_subcommand(
@@ -79,8 +77,9 @@ int main(int argc, char** argv) {
 
   vgm::cli::IkOptions ik;
   auto* ik_cmd = arm->add_subcommand(
-      "ik", "tool points (x,y,z on stdin) to joint angles within the limits, closest to a "
-            "reference pose");
+      "ik",
+      "tool points (x,y,z on stdin) to joint angles within the limits, closest to a "
+      "reference pose");
   ik_cmd->add_option("ARM", ik.arm_path, "arm.json")->required();
   ik_cmd->add_option("--reference", ik.reference,
                      "reference pose q1,...,qN (rad); default: the middle of each joint range");

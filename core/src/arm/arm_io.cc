@@ -84,8 +84,7 @@ StatusOr<ArmModel> ParseArmModel(const std::string& text, const std::string& sou
   if (!root.is_object()) return reader.Error("", "the top level must be an object");
   ArmModel arm;
   VGM_ASSIGN_OR_RETURN(arm.name, reader.String(root, "", "name", false));
-  VGM_ASSIGN_OR_RETURN(const std::string convention,
-                       reader.String(root, "", "convention", false));
+  VGM_ASSIGN_OR_RETURN(const std::string convention, reader.String(root, "", "convention", false));
   if (!convention.empty() && convention != "standard-dh") {
     return reader.Error("convention", "'" + convention + "' is not supported (standard-dh only)");
   }

@@ -40,8 +40,8 @@ constexpr double kReachTolerance = 1e-7;  // m: the accuracy IK promises
 constexpr double kDampingSq = 1e-6;       // m^2: keeps the step bounded near singular poses
 constexpr double kMaxStep = 0.5;          // rad per iteration, so Newton cannot jump branches
 constexpr int kStallWindow = 20;          // iterations over which phase 1 must gain 10 %
-constexpr double kPull = 0.5;            // gain of the null-space motion toward the reference
-constexpr double kNullTolerance = 1e-8;  // rad: the reference pull has settled
+constexpr double kPull = 0.5;             // gain of the null-space motion toward the reference
+constexpr double kNullTolerance = 1e-8;   // rad: the reference pull has settled
 
 }  // namespace
 
@@ -67,8 +67,8 @@ Status ArmModel::CheckLimits(const Eigen::VectorXd& q) const {
       return InvalidInput("joint " + std::to_string(i + 1) + " (" + j.name + ") is not finite");
     }
     if (q[i] < j.min || q[i] > j.max) {
-      return InvalidInput("joint " + std::to_string(i + 1) + " (" + j.name + ") = " +
-                          FormatDouble(q[i]) + " rad is outside its limits [" +
+      return InvalidInput("joint " + std::to_string(i + 1) + " (" + j.name +
+                          ") = " + FormatDouble(q[i]) + " rad is outside its limits [" +
                           FormatDouble(j.min) + ", " + FormatDouble(j.max) + "]");
     }
   }
@@ -211,15 +211,15 @@ StatusOr<IkSolution> DhChain::SolvePosition(const Eigen::Vector3d& p_Rover,
       start[i] = j.min + (j.max - j.min) * RadicalInverse(k, kPrimes[i]);
     }
     auto solution = SolveFrom(p_Rover, start, q_reference, options);
-    if (solution && (!best || (solution->q - q_reference).norm() < (best->q - q_reference).norm())) {
+    if (solution &&
+        (!best || (solution->q - q_reference).norm() < (best->q - q_reference).norm())) {
       best = solution;
     }
   }
   if (best) return *best;
   return NoSolution("target (" + FormatDouble(p_Rover.x()) + ", " + FormatDouble(p_Rover.y()) +
-                    ", " + FormatDouble(p_Rover.z()) + ") is out of reach of arm '" +
-                    model_.name + "' within its joint limits (to " +
-                    FormatDouble(kReachTolerance) + " m)");
+                    ", " + FormatDouble(p_Rover.z()) + ") is out of reach of arm '" + model_.name +
+                    "' within its joint limits (to " + FormatDouble(kReachTolerance) + " m)");
 }
 
 }  // namespace vgm

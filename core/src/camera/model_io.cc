@@ -107,8 +107,8 @@ class ModelParser {
 
  private:
   static bool IsKnown(const std::string& key) {
-    static const char* kKeys[] = {"Dimensions", "Model", "C", "A", "H", "V", "O",
-                                  "R",          "E",     "T", "P"};
+    static const char* kKeys[] = {"Dimensions", "Model", "C", "A", "H", "V",
+                                  "O",          "R",     "E", "T", "P"};
     for (const char* k : kKeys) {
       if (key == k) return true;
     }
@@ -214,7 +214,8 @@ StatusOr<CameraModel> ParseCameraModel(const std::string& text, const std::strin
     if (!w || !h || *w <= 0 || *h <= 0 || *w > 1000000 || *h > 1000000) {
       return InvalidInput(parser.Where(entry.line) +
                           ": key 'Dimensions': expected two positive integers (width height), "
-                          "got '" + entry.value + "'");
+                          "got '" +
+                          entry.value + "'");
     }
     model.width = static_cast<int>(*w);
     model.height = static_cast<int>(*h);

@@ -40,8 +40,7 @@ StatusOr<MrcalCamera> ToMrcal(const CameraModel& model) {
   const Eigen::Vector3d o_cam = out.R_RoverCam.transpose() * model.o;
   const double alpha = std::atan2(o_cam.x(), o_cam.z());
   const double beta = std::asin(std::clamp(o_cam.y(), -1.0, 1.0));
-  out.intrinsics.insert(out.intrinsics.end(),
-                        {alpha, beta, model.r[0], model.r[1], model.r[2]});
+  out.intrinsics.insert(out.intrinsics.end(), {alpha, beta, model.r[0], model.r[1], model.r[2]});
   if (model.kind == CameraModelKind::kCahvor) {
     out.lensmodel = "LENSMODEL_CAHVOR";
   } else {

@@ -32,21 +32,20 @@ std::string FormatPoint(const double* p, int n) {
 
 }  // namespace
 
-StatusOr<Eigen::Vector2d> ProjectToPixel(const CameraModel& model,
-                                         const Eigen::Vector3d& p_Rover) {
+StatusOr<Eigen::Vector2d> ProjectToPixel(const CameraModel& model, const Eigen::Vector3d& p_Rover) {
   double params[kMaxCameraParams];
   model.ToParams(params);
   Eigen::Vector2d uv;
   const CameraResult result = ProjectToPixel(model.kind, params, p_Rover.data(), uv.data());
   if (result != CameraResult::kOk) {
-    return NoSolution("point " + FormatPoint(p_Rover.data(), 3) + " cannot be projected: " +
-                      CameraResultMessage(result));
+    return NoSolution("point " + FormatPoint(p_Rover.data(), 3) +
+                      " cannot be projected: " + CameraResultMessage(result));
   }
   return uv;
 }
 
-int ProjectToPixels(const CameraModel& model, const Eigen::Matrix3Xd& p_Rover,
-                    Eigen::Matrix2Xd* uv, std::vector<CameraResult>* results) {
+int ProjectToPixels(const CameraModel& model, const Eigen::Matrix3Xd& p_Rover, Eigen::Matrix2Xd* uv,
+                    std::vector<CameraResult>* results) {
   double params[kMaxCameraParams];
   model.ToParams(params);
   const Eigen::Index n = p_Rover.cols();
@@ -69,8 +68,8 @@ StatusOr<Ray> PixelToRay(const CameraModel& model, const Eigen::Vector2d& uv) {
   const CameraResult result = PixelToRay(model.kind, params, uv.data(), ray.origin_Rover.data(),
                                          ray.direction_Rover.data());
   if (result != CameraResult::kOk) {
-    return NoSolution("pixel " + FormatPoint(uv.data(), 2) + " has no ray: " +
-                      CameraResultMessage(result));
+    return NoSolution("pixel " + FormatPoint(uv.data(), 2) +
+                      " has no ray: " + CameraResultMessage(result));
   }
   return ray;
 }

@@ -80,7 +80,8 @@ class DhChain {
   Eigen::VectorXd MidRange() const;
 
  private:
-  std::optional<IkSolution> SolveFrom(const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& q_start,
+  std::optional<IkSolution> SolveFrom(const Eigen::Vector3d& p_Rover,
+                                      const Eigen::VectorXd& q_start,
                                       const Eigen::VectorXd& q_reference,
                                       const IkOptions& options) const;
 

@@ -19,9 +19,9 @@ namespace vgm {
 
 enum class CameraResult {
   kOk = 0,
-  kBehindCamera,     // the point (or pixel ray) is behind the camera
-  kOutsideDomain,    // beyond the model's field of view (e.g. theta * linearity >= pi/2)
-  kNoConvergence,    // the Newton iteration did not converge (e.g. a point inside the pupil)
+  kBehindCamera,   // the point (or pixel ray) is behind the camera
+  kOutsideDomain,  // beyond the model's field of view (e.g. theta * linearity >= pi/2)
+  kNoConvergence,  // the Newton iteration did not converge (e.g. a point inside the pupil)
 };
 
 const char* CameraResultMessage(CameraResult result);
@@ -42,7 +42,7 @@ inline constexpr int kMaxNewtonIterations = 100;
 // Newton converges quadratically here: once an update is below 1e-9 the error left after it is
 // ~1e-18, below double rounding (cmod stops at 1e-8, leaving ~1e-16).
 inline constexpr double kNewtonTolerance = 1e-9;
-inline constexpr double kSmallAngle = 1e-8;         // cmod's on-axis threshold for theta
+inline constexpr double kSmallAngle = 1e-8;  // cmod's on-axis threshold for theta
 inline constexpr double kPi = 3.14159265358979323846;
 
 template <typename T>
@@ -214,8 +214,8 @@ CameraResult PixelToRay(CameraModelKind kind, const T* m, const T* uv, T* origin
     const T chi2 = chi * chi;
     const T deriv = (T(1.0) + r[0]) + T(3.0) * r[1] * chi2 + T(5.0) * r[2] * chi2 * chi2;
     if (!(abs(ValueOf(deriv)) > 1e-300)) return CameraResult::kNoConvergence;
-    const T dchi = ((T(1.0) + r[0]) * chi + r[1] * chi2 * chi + r[2] * chi2 * chi2 * chi - chip) /
-                   deriv;
+    const T dchi =
+        ((T(1.0) + r[0]) * chi + r[1] * chi2 * chi + r[2] * chi2 * chi2 * chi - chip) / deriv;
     chi -= dchi;
     if (!std::isfinite(ValueOf(chi))) return CameraResult::kNoConvergence;
     if (abs(ValueOf(dchi)) < kNewtonTolerance * (1.0 + abs(ValueOf(chi)))) {
@@ -271,8 +271,8 @@ StatusOr<Ray> PixelToRay(const CameraModel& model, const Eigen::Vector2d& uv);
 
 // Projects many points (columns of p_Rover) at once; uv->col(i) is written where
 // results[i] is kOk. Returns how many points could not be projected.
-int ProjectToPixels(const CameraModel& model, const Eigen::Matrix3Xd& p_Rover,
-                    Eigen::Matrix2Xd* uv, std::vector<CameraResult>* results);
+int ProjectToPixels(const CameraModel& model, const Eigen::Matrix3Xd& p_Rover, Eigen::Matrix2Xd* uv,
+                    std::vector<CameraResult>* results);
 
 // Projection with its first derivatives (automatic differentiation, exact to rounding):
 // duv_dp with respect to the point, duv_dparams with respect to the model's NumParams()

@@ -76,7 +76,7 @@ inline int ExitCode(const Status& status) {
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT(google-explicit-constructor)
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT(google-explicit-constructor)
     VGM_CHECK(!status_.ok());
   }
@@ -108,9 +108,9 @@ class [[nodiscard]] StatusOr {
 }  // namespace vgm
 
 // Returns early from a function returning Status or StatusOr when `expr` is not ok.
-#define VGM_RETURN_IF_ERROR(expr)          \
-  do {                                     \
-    ::vgm::Status vgm_status_ = (expr);    \
+#define VGM_RETURN_IF_ERROR(expr)              \
+  do {                                         \
+    ::vgm::Status vgm_status_ = (expr);        \
     if (!vgm_status_.ok()) return vgm_status_; \
   } while (false)
 
