@@ -9,6 +9,15 @@ add_library(vgm_core
   src/stereo/triangulate.cc
   src/arm/dh_chain.cc
   src/arm/arm_io.cc
+  src/arm/dh_template.cc
+  src/algorithms/algorithm.cc
+  src/algorithms/dataset.cc
+  src/algorithms/dhtune.cc
+  src/algorithms/evaluate.cc
+  src/algorithms/flight_epec.cc
+  src/algorithms/hips.cc
+  src/sim/grid.cc
+  src/sim/simulated_truth.cc
   src/io/csv.cc
   src/io/text.cc
 )

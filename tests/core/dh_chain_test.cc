@@ -260,3 +260,29 @@ TEST(ArmModelRead, NamesTheFileItCannotRead) {
 
 }  // namespace
 }  // namespace vgm
+
+#include "vgm/arm/dh_template.h"
+
+namespace vgm {
+namespace {
+
+TEST(DhTemplate, MatchesDhChainForFourToSevenJoints) {
+  std::mt19937 rng(9);
+  for (int n = kMinJoints; n <= kMaxJoints; ++n) {
+    const ArmModel arm = RandomArm(n, 400 + n);
+    const DhChain chain(arm);
+    const std::vector<double> params = ArmToParams(arm);
+    ASSERT_EQ(static_cast<int>(params.size()), NumArmParams(n));
+    for (int k = 0; k < 20; ++k) {
+      const Eigen::VectorXd q = RandomPose(arm, rng);
+      Eigen::Vector3d p;
+      DhToolPosition(n, params.data(), q.data(), p.data());
+      EXPECT_LE((p - chain.ToolPosition(q)).norm(), 1e-14);
+    }
+    const ArmModel again = ArmFromParams(arm, params.data());
+    EXPECT_EQ(FormatArmModel(again), FormatArmModel(arm));
+  }
+}
+
+}  // namespace
+}  // namespace vgm

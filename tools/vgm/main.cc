@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "science_verbs.h"
 #include "verbs.h"
 
 namespace {
@@ -84,6 +85,53 @@ int main(int argc, char** argv) {
   ik_cmd->add_option("--reference", ik.reference,
                      "reference pose q1,...,qN (rad); default: the middle of each joint range");
   ik_cmd->callback(run([&] { return vgm::cli::ArmIk(ik, std::cin, std::cout); }));
+
+  // science
+  vgm::cli::SimulateOptions simulate;
+  auto* simulate_cmd = app.add_subcommand(
+      "simulate", "a data set (nominal models, samples, truth) from the simulated testbed");
+  simulate_cmd->add_option("TESTBED", simulate.testbed_dir,
+                           "folder with left/right.cahvore, arm.json, grid.json")
+      ->required();
+  simulate_cmd->add_option("--out", simulate.out_dir, "data set folder to write")->required();
+  simulate_cmd->add_option("--seed", simulate.seed, "seed of the truth and the noise")
+      ->capture_default_str();
+  simulate_cmd->add_option("--errors", simulate.errors,
+                           "error sources: all, none, or a list of camera, mount, joint_offsets, "
+                           "link_lengths, twists, base, droop, backlash, quantization, "
+                           "trajectory, detection")
+      ->capture_default_str();
+  simulate_cmd->callback(run([&] { return vgm::cli::Simulate(simulate, std::cout); }));
+
+  vgm::cli::FitVerbOptions fit;
+  auto* fit_cmd = app.add_subcommand("fit", "fit one correction model to training samples");
+  fit_cmd->add_option("DATASET", fit.dataset_dir, "data set folder")->required();
+  fit_cmd->add_option("--algorithm", fit.algorithm, "flight, hips, epec or dhtune")->required();
+  fit_cmd->add_option("--train", fit.train_path, "sample CSV (default DATASET/train.csv)");
+  fit_cmd->add_option("--out", fit.out_dir, "model folder to write")->required();
+  fit_cmd->callback(run([&] { return vgm::cli::Fit(fit, std::cout); }));
+
+  vgm::cli::ProposeOptions propose;
+  auto* propose_cmd = app.add_subcommand(
+      "propose", "joint commands (q1..qN) for stereo pixel targets (ul,vl,ur,vr on stdin)");
+  propose_cmd->add_option("DATASET", propose.dataset_dir, "data set folder (nominal models)")
+      ->required();
+  propose_cmd->add_option("--model", propose.model_dir, "model folder written by vgm fit")
+      ->required();
+  propose_cmd->callback(
+      run([&] { return vgm::cli::Propose(propose, std::cin, std::cout); }));
+
+  vgm::cli::EvaluateVerbOptions evaluate;
+  auto* evaluate_cmd = app.add_subcommand(
+      "evaluate", "the paper's static comparison (Table 1, Fig. 6) on a data set");
+  evaluate_cmd->add_option("DATASET", evaluate.dataset_dir, "data set folder")->required();
+  evaluate_cmd->add_option("--sizes", evaluate.sizes, "training sizes (default 1,5,10,25,50)");
+  evaluate_cmd->add_option("--algorithms", evaluate.algorithms,
+                           "algorithms (default flight,hips,epec,dhtune)");
+  evaluate_cmd->add_option("--seed", evaluate.seed, "seed of the nested subsets")
+      ->capture_default_str();
+  evaluate_cmd->add_option("--json", evaluate.json_path, "also write the results as JSON");
+  evaluate_cmd->callback(run([&] { return vgm::cli::Evaluate(evaluate, std::cout); }));
 
   // demo
   std::string testbed = "data/testbed";

@@ -1,0 +1,79 @@
+// The VGM algorithms as the paper's Fig. 2 places them: each keeps the pipeline
+//   uv -> T1 (cameras: triangulate) -> p -> T2 (+ correction) -> p_arm -> T3 (arm: IK) -> q
+// and replaces one part of it: HIPS the cameras, EPEC the correction, DHTune the arm. All have
+// the same two verbs, Fit (from samples) and Propose (for a stereo pixel target), so the ground
+// server, `vgm evaluate` and the tests treat them alike.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vgm/algorithms/dataset.h"
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+struct Proposal {
+  Eigen::VectorXd q;                // the joint command
+  Eigen::Vector3d p_target_Rover;   // T1: the triangulated target
+  Eigen::Vector3d p_command_Rover;  // T2: where the arm model is asked to go
+};
+
+// What a fit did, written to fit.json.
+struct FitReport {
+  std::string algorithm;
+  int sample_count = 0;
+  // RMS over the training samples of the algorithm's own mismatch (px for camera and arm fits:
+  // the fiducial's reprojection; mm for EPEC: |P_kin - P_vis|), before and after the fit.
+  double residual_before = 0;
+  double residual_after = 0;
+  std::string residual_unit;
+  std::vector<int> downweighted;  // training rows (0-based) the robust loss discounted
+};
+
+struct FitOptions {
+  double sigma_px = 0.1;  // the detector's stated 1-sigma accuracy
+  // Residuals beyond this many sigma are down-weighted (Cauchy loss) and reported.
+  double robust_sigmas = 5.0;
+};
+
+class VgmAlgorithm {
+ public:
+  virtual ~VgmAlgorithm() = default;
+  virtual std::string Name() const = 0;
+  // Learns from `train` (any size from 0 upward) on top of the nominal models.
+  virtual Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                     const FitOptions& options) = 0;
+  // The joint command for a stereo pixel target.
+  StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right) const;
+  // Writes the model's standard files and fit.json into `dir` (INTERFACES.md §5).
+  virtual Status Save(const std::string& dir) const = 0;
+  const FitReport& report() const { return report_; }
+
+ protected:
+  // The pipeline's parts, set by Fit.
+  NominalSystem models_;  // cameras for T1, arm for T3
+  virtual Eigen::Vector3d Correction(const Eigen::Vector3d& /*p_target_Rover*/) const {
+    return Eigen::Vector3d::Zero();
+  }
+  // Remembers the training poses: IK resolves redundancy toward the pose nearest the target.
+  void SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train);
+  Status SaveReport(const std::string& dir) const;
+  FitReport report_;
+
+ private:
+  std::vector<Eigen::Vector3d> pose_positions_Rover_;  // nominal FK of each training pose
+  std::vector<Eigen::VectorXd> poses_;
+};
+
+// "flight", "hips", "epec", "dhtune".
+StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name);
+const std::vector<std::string>& PaperAlgorithms();
+
+// RMS over samples of the reprojection error of p_i (px, both cameras).
+double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,
+                       const std::vector<Sample>& samples);
+
+}  // namespace vgm

@@ -1,0 +1,48 @@
+// Data sets (INTERFACES.md §4): the nominal models and the samples of the paper's protocol.
+// A sample is one arm pose: the joint angles the arm reported and the fiducial's detected pixels.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vgm/arm/dh_chain.h"
+#include "vgm/camera/camera_model.h"
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+struct Sample {
+  Eigen::VectorXd q;  // reported joint angles (rad)
+  Eigen::Vector2d uv_left;
+  Eigen::Vector2d uv_right;
+};
+
+// The nominal models every algorithm starts from.
+struct NominalSystem {
+  CameraModel left;
+  CameraModel right;
+  ArmModel arm;
+};
+
+struct Dataset {
+  std::string dir;
+  NominalSystem nominal;
+  std::vector<Sample> train;
+  std::vector<Sample> test;
+};
+
+StatusOr<NominalSystem> ReadNominalSystem(const std::string& dir);
+// Reads dir/{left.cahvore, right.cahvore, arm.json, train.csv, test.csv}.
+StatusOr<Dataset> ReadDataset(const std::string& dir);
+
+// Sample CSV: q1..qN,ul,vl,ur,vr. Rows with a joint outside its limits or a pixel outside the
+// image are refused with file and line.
+StatusOr<std::vector<Sample>> ParseSamples(const std::string& text, const std::string& source,
+                                           const NominalSystem& system);
+StatusOr<std::vector<Sample>> ReadSamples(const std::string& path, const NominalSystem& system);
+std::vector<std::string> SampleColumns(int num_joints);
+std::string FormatSamples(const std::vector<Sample>& samples, int num_joints);
+
+}  // namespace vgm

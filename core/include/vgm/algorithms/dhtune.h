@@ -1,0 +1,19 @@
+// DHTune (the paper's Section 2.3): refits the arm's DH model (joint offsets, a, d, alpha and
+// the base position) so that the fiducial, through the nominal cameras, lands on its detected
+// pixels; the refit arm is used in T3.
+#pragma once
+
+#include "vgm/algorithms/algorithm.h"
+
+namespace vgm {
+
+class DhTuneAlgorithm : public VgmAlgorithm {
+ public:
+  std::string Name() const override { return "dhtune"; }
+  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+             const FitOptions& options) override;
+  Status Save(const std::string& dir) const override;
+  const ArmModel& arm() const { return models_.arm; }
+};
+
+}  // namespace vgm

@@ -1,0 +1,47 @@
+// The paper's static comparison (its Section 3.1.2, Table 1 and Fig. 6): each algorithm is fit
+// on nested random subsets of the training samples and proposes a command for every test
+// target; the result is scored by the paper's metric and, where the data set has a simulated
+// truth, by the true one.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vgm/algorithms/algorithm.h"
+#include "vgm/sim/simulated_truth.h"
+
+namespace vgm {
+
+struct Score {
+  int size = 0;             // training samples used
+  int targets = 0;          // test rows scored
+  int failed = 0;           // test rows without a proposal (out of reach or view)
+  double mean_mm = 0;       // workspace residual ||FK_nom(q_vgm) - FK_nom(q_test)||
+  double std_mm = 0;
+  double camera_px = 0;     // mean image distance of those two points through the nominal cameras
+  std::optional<double> true_mean_mm;  // ||p_true(q_vgm) - p_true(test)||, with a truth
+  std::optional<double> true_std_mm;
+  double fit_ms = 0;        // time to fit
+};
+
+struct EvaluateOptions {
+  std::vector<int> sizes = {1, 5, 10, 25, 50};
+  uint64_t seed = 1;
+  std::vector<std::string> algorithms = PaperAlgorithms();
+  FitOptions fit;
+};
+
+struct Evaluation {
+  std::map<std::string, std::vector<Score>> scores;  // algorithm -> one Score per size
+  std::optional<Score> oracle;  // knows the true models: the floor detection noise leaves
+};
+
+// The nested subsets: a seeded permutation of the training rows, cut at each size.
+std::vector<int> NestedOrder(int train_count, uint64_t seed);
+
+StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* truth,
+                                    const EvaluateOptions& options);
+
+}  // namespace vgm

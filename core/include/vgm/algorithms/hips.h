@@ -1,0 +1,19 @@
+// HIPS (the paper's Section 2.1): refits every CAHVORE parameter of each camera from the 5D
+// samples (nominal-FK fiducial position <-> detected pixel) and uses them in T1.
+#pragma once
+
+#include "vgm/algorithms/algorithm.h"
+
+namespace vgm {
+
+class HipsAlgorithm : public VgmAlgorithm {
+ public:
+  std::string Name() const override { return "hips"; }
+  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+             const FitOptions& options) override;
+  Status Save(const std::string& dir) const override;
+  const CameraModel& left() const { return models_.left; }
+  const CameraModel& right() const { return models_.right; }
+};
+
+}  // namespace vgm

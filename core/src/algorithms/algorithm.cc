@@ -1,0 +1,92 @@
+#include "vgm/algorithms/algorithm.h"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "vgm/algorithms/dhtune.h"
+#include "vgm/algorithms/epec.h"
+#include "vgm/algorithms/flight.h"
+#include "vgm/algorithms/hips.h"
+#include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
+#include "vgm/stereo/triangulate.h"
+
+namespace vgm {
+
+void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train) {
+  const DhChain chain(nominal.arm);
+  pose_positions_Rover_.clear();
+  poses_.clear();
+  for (const Sample& s : train) {
+    pose_positions_Rover_.push_back(chain.ToolPosition(s.q));
+    poses_.push_back(s.q);
+  }
+}
+
+StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
+                                         const Eigen::Vector2d& uv_right) const {
+  Proposal out;
+  VGM_ASSIGN_OR_RETURN(const StereoPoint point,
+                       Triangulate(models_.left, models_.right, uv_left, uv_right, 0.0));
+  out.p_target_Rover = point.p_Rover;
+  out.p_command_Rover = point.p_Rover + Correction(point.p_Rover);
+  const DhChain chain(models_.arm);
+  // The reference pose: the training pose nearest the target, where the correction was learned.
+  Eigen::VectorXd reference = chain.MidRange();
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < poses_.size(); ++i) {
+    const double d = (pose_positions_Rover_[i] - out.p_command_Rover).norm();
+    if (d < best) {
+      best = d;
+      reference = poses_[i];
+    }
+  }
+  VGM_ASSIGN_OR_RETURN(const IkSolution solution, chain.SolvePosition(out.p_command_Rover, reference));
+  out.q = solution.q;
+  return out;
+}
+
+Status VgmAlgorithm::SaveReport(const std::string& dir) const {
+  nlohmann::json j;
+  j["algorithm"] = report_.algorithm;
+  j["sample_count"] = report_.sample_count;
+  j["residual_unit"] = report_.residual_unit;
+  j["residual_before"] = report_.residual_before;
+  j["residual_after"] = report_.residual_after;
+  j["downweighted_samples"] = report_.downweighted;
+  if (!WriteFile(dir + "/fit.json", j.dump(2) + "\n")) return Internal(dir + "/fit.json: cannot write");
+  return Status::Ok();
+}
+
+double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,
+                       const std::vector<Sample>& samples) {
+  double sum = 0;
+  int count = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    for (const auto& [camera, uv] : {std::pair{&system.left, samples[i].uv_left},
+                                     std::pair{&system.right, samples[i].uv_right}}) {
+      const auto projected = ProjectToPixel(*camera, points[i]);
+      if (!projected.ok()) continue;
+      sum += (*projected - uv).squaredNorm();
+      ++count;
+    }
+  }
+  return count ? std::sqrt(sum / count) : 0.0;
+}
+
+const std::vector<std::string>& PaperAlgorithms() {
+  static const std::vector<std::string> names = {"flight", "hips", "epec", "dhtune"};
+  return names;
+}
+
+StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name) {
+  if (name == "flight") return std::unique_ptr<VgmAlgorithm>(new FlightAlgorithm());
+  if (name == "epec") return std::unique_ptr<VgmAlgorithm>(new EpecAlgorithm());
+  if (name == "hips") return std::unique_ptr<VgmAlgorithm>(new HipsAlgorithm());
+  if (name == "dhtune") return std::unique_ptr<VgmAlgorithm>(new DhTuneAlgorithm());
+  return InvalidInput("unknown algorithm '" + name + "' (flight, hips, epec, dhtune)");
+}
+
+}  // namespace vgm

@@ -1,0 +1,141 @@
+// DHTune: a Ceres fit of the arm's DH parameters, base and tool point to the training samples,
+// measured where the data are measured: in pixels, through the nominal cameras.
+#include "vgm/algorithms/dhtune.h"
+
+#include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
+#include <ceres/dynamic_autodiff_cost_function.h>
+
+#include <filesystem>
+
+#include "camera/jet_scalar.h"
+#include "vgm/arm/dh_template.h"
+#include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
+
+namespace vgm {
+namespace {
+
+struct DhTuneReprojection {
+  DhTuneReprojection(const NominalSystem& nominal, const Sample& sample, double sigma_px)
+      : num_joints_(nominal.arm.NumJoints()),
+        q_(sample.q.data(), sample.q.data() + sample.q.size()),
+        left_kind_(nominal.left.kind),
+        right_kind_(nominal.right.kind),
+        uv_left_(sample.uv_left),
+        uv_right_(sample.uv_right),
+        sigma_px_(sigma_px) {
+    nominal.left.ToParams(left_);
+    nominal.right.ToParams(right_);
+  }
+
+  template <typename T>
+  bool operator()(T const* const* params, T* residual) const {
+    T p[3];
+    DhToolPosition(num_joints_, params[0], q_.data(), p);
+    const double* cameras[2] = {left_, right_};
+    const CameraModelKind kinds[2] = {left_kind_, right_kind_};
+    const Eigen::Vector2d* pixels[2] = {&uv_left_, &uv_right_};
+    for (int k = 0; k < 2; ++k) {
+      T m[kMaxCameraParams];
+      for (int i = 0; i < kMaxCameraParams; ++i) m[i] = T(cameras[k][i]);
+      T uv[2];
+      if (ProjectToPixel(kinds[k], m, p, uv) != CameraResult::kOk) return false;
+      residual[2 * k] = (uv[0] - pixels[k]->x()) / sigma_px_;
+      residual[2 * k + 1] = (uv[1] - pixels[k]->y()) / sigma_px_;
+    }
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const NominalSystem& nominal, const Sample& sample,
+                                     double sigma_px) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<DhTuneReprojection, 8>(
+        new DhTuneReprojection(nominal, sample, sigma_px));
+    cost->AddParameterBlock(NumArmParams(nominal.arm.NumJoints()));
+    cost->SetNumResiduals(4);
+    return cost;
+  }
+
+  int num_joints_;
+  std::vector<double> q_;
+  CameraModelKind left_kind_, right_kind_;
+  double left_[kMaxCameraParams];
+  double right_[kMaxCameraParams];
+  Eigen::Vector2d uv_left_, uv_right_;
+  double sigma_px_;
+};
+
+// The nominal arm's stated 1-sigma uncertainty: base 5 mm and 0.01 rad, links 5 mm and
+// 0.01 rad, joint offsets 0.02 rad, tool point 2 mm.
+Eigen::VectorXd PriorSigma(int num_joints) {
+  Eigen::VectorXd sigma(NumArmParams(num_joints));
+  sigma.head<3>().setConstant(0.005);
+  sigma.segment<3>(3).setConstant(0.01);
+  for (int i = 0; i < num_joints; ++i) {
+    sigma.segment<4>(kArmBaseParams + kArmParamsPerJoint * i) << 0.005, 0.01, 0.005, 0.02;
+  }
+  sigma.tail<3>().setConstant(0.002);
+  return sigma;
+}
+
+}  // namespace
+
+Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                            const FitOptions& options) {
+  models_ = nominal;
+  SetTrainingPoses(nominal, train);
+  const int n = nominal.arm.NumJoints();
+  std::vector<double> params = ArmToParams(nominal.arm);
+  const Eigen::VectorXd prior = Eigen::Map<const Eigen::VectorXd>(params.data(), params.size());
+
+  ceres::Problem problem;
+  for (const Sample& s : train) {
+    problem.AddResidualBlock(DhTuneReprojection::Create(nominal, s, options.sigma_px),
+                             new ceres::CauchyLoss(options.robust_sigmas), params.data());
+  }
+  const Eigen::MatrixXd information = PriorSigma(n).cwiseInverse().asDiagonal();
+  problem.AddResidualBlock(new ceres::NormalPrior(information, prior), nullptr, params.data());
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = 100;
+  solver.function_tolerance = 1e-12;
+  solver.gradient_tolerance = 1e-14;
+  solver.parameter_tolerance = 1e-12;
+  solver.logging_type = ceres::SILENT;
+  solver.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  models_.arm = ArmFromParams(nominal.arm, params.data());
+
+  const DhChain before(nominal.arm), after(models_.arm);
+  std::vector<Eigen::Vector3d> p_before, p_after;
+  for (const Sample& s : train) {
+    p_before.push_back(before.ToolPosition(s.q));
+    p_after.push_back(after.ToolPosition(s.q));
+  }
+  report_ = FitReport{};
+  report_.algorithm = Name();
+  report_.sample_count = static_cast<int>(train.size());
+  report_.residual_unit = "px";
+  report_.residual_before = RmsReprojection(nominal, p_before, train);
+  report_.residual_after = RmsReprojection(nominal, p_after, train);
+  for (size_t i = 0; i < train.size(); ++i) {
+    const std::vector<Sample> one = {train[i]};
+    if (RmsReprojection(nominal, {p_after[i]}, one) > options.robust_sigmas * options.sigma_px) {
+      report_.downweighted.push_back(static_cast<int>(i));
+    }
+  }
+  return Status::Ok();
+}
+
+Status DhTuneAlgorithm::Save(const std::string& dir) const {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
+  if (!WriteFile(dir + "/arm.json", FormatArmModel(models_.arm))) {
+    return Internal(dir + "/arm.json: cannot write");
+  }
+  return SaveReport(dir);
+}
+
+}  // namespace vgm

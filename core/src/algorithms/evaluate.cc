@@ -1,0 +1,138 @@
+#include "vgm/algorithms/evaluate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "vgm/camera/projection.h"
+#include "vgm/stereo/triangulate.h"
+
+namespace vgm {
+namespace {
+
+struct Accumulator {
+  std::vector<double> paper_mm, true_mm;
+  double camera_px_sum = 0;
+  int failed = 0;
+
+  Score Finish(int size) const {
+    Score s;
+    s.size = size;
+    s.targets = static_cast<int>(paper_mm.size());
+    s.failed = failed;
+    auto mean_std = [](const std::vector<double>& x, double* mean, double* stddev) {
+      *mean = x.empty() ? 0 : std::accumulate(x.begin(), x.end(), 0.0) / static_cast<double>(x.size());
+      double ss = 0;
+      for (double v : x) ss += (v - *mean) * (v - *mean);
+      *stddev = x.size() > 1 ? std::sqrt(ss / static_cast<double>(x.size() - 1)) : 0.0;
+    };
+    mean_std(paper_mm, &s.mean_mm, &s.std_mm);
+    s.camera_px = paper_mm.empty() ? 0 : camera_px_sum / static_cast<double>(paper_mm.size());
+    if (!true_mm.empty()) {
+      double mean, stddev;
+      mean_std(true_mm, &mean, &stddev);
+      s.true_mean_mm = mean;
+      s.true_std_mm = stddev;
+    }
+    return s;
+  }
+};
+
+// Scores one command for one test row.
+void ScoreCommand(const NominalSystem& nominal, const DhChain& nominal_chain,
+                  const SimulatedTruth* truth, const Sample& test, const Eigen::Vector3d* p_true_test,
+                  const Eigen::VectorXd& q_vgm, Accumulator* acc) {
+  const Eigen::Vector3d p_vgm = nominal_chain.ToolPosition(q_vgm);
+  const Eigen::Vector3d p_test = nominal_chain.ToolPosition(test.q);
+  acc->paper_mm.push_back(1000 * (p_vgm - p_test).norm());
+  double camera = 0;
+  for (const CameraModel* c : {&nominal.left, &nominal.right}) {
+    const auto a = ProjectToPixel(*c, p_vgm);
+    const auto b = ProjectToPixel(*c, p_test);
+    camera += a.ok() && b.ok() ? (*a - *b).norm() : 0.0;
+  }
+  acc->camera_px_sum += camera / 2;
+  if (truth != nullptr && p_true_test != nullptr) {
+    acc->true_mm.push_back(1000 * (truth->Settle(q_vgm).p_Rover - *p_true_test).norm());
+  }
+}
+
+}  // namespace
+
+std::vector<int> NestedOrder(int train_count, uint64_t seed) {
+  std::vector<int> order(static_cast<size_t>(train_count));
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  return order;
+}
+
+StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* dataset_truth,
+                                    const EvaluateOptions& options) {
+  const SimulatedTruth* truth = dataset_truth ? &dataset_truth->model : nullptr;
+  const int train_count = static_cast<int>(dataset.train.size());
+  for (int size : options.sizes) {
+    if (size < 0 || size > train_count) {
+      return InvalidInput("--sizes: " + std::to_string(size) + " is outside 0.." +
+                          std::to_string(train_count) + " (the training samples in " +
+                          dataset.dir + "/train.csv)");
+    }
+  }
+  const std::vector<Eigen::Vector3d> p_true_test =
+      dataset_truth ? dataset_truth->p_test_Rover : std::vector<Eigen::Vector3d>();
+  const std::vector<int> order = NestedOrder(train_count, options.seed);
+  const DhChain nominal_chain(dataset.nominal.arm);
+  Evaluation evaluation;
+  for (const std::string& name : options.algorithms) {
+    for (int size : options.sizes) {
+      std::vector<Sample> subset;
+      for (int i = 0; i < size; ++i) subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+      VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
+      const auto start = std::chrono::steady_clock::now();
+      VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
+      const double fit_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      Accumulator acc;
+      for (size_t t = 0; t < dataset.test.size(); ++t) {
+        const Sample& test = dataset.test[t];
+        auto proposal = algorithm->Propose(test.uv_left, test.uv_right);
+        if (!proposal.ok()) {
+          ++acc.failed;
+          continue;
+        }
+        ScoreCommand(dataset.nominal, nominal_chain, truth, test,
+                     truth ? &p_true_test[t] : nullptr, proposal->q, &acc);
+      }
+      Score score = acc.Finish(size);
+      score.fit_ms = fit_ms;
+      evaluation.scores[name].push_back(score);
+    }
+  }
+  if (truth != nullptr) {
+    // The oracle: triangulate with the true cameras, invert the true arm (droop and backlash
+    // included). What is left is detection noise and encoder quantisation.
+    Accumulator acc;
+    const DhChain true_chain(truth->truth().arm);
+    for (size_t t = 0; t < dataset.test.size(); ++t) {
+      const Sample& test = dataset.test[t];
+      auto point = Triangulate(truth->truth().left, truth->truth().right, test.uv_left,
+                               test.uv_right, 0.0);
+      if (!point.ok()) {
+        ++acc.failed;
+        continue;
+      }
+      auto q = truth->SolveTrue(point->p_Rover, test.q);
+      if (!q.ok()) {
+        ++acc.failed;
+        continue;
+      }
+      ScoreCommand(dataset.nominal, nominal_chain, truth, test, &p_true_test[t], *q, &acc);
+    }
+    evaluation.oracle = acc.Finish(train_count);
+  }
+  return evaluation;
+}
+
+}  // namespace vgm

@@ -1,0 +1,113 @@
+// The two algorithms that fit nothing by least squares: flight and EPEC.
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "vgm/algorithms/epec.h"
+#include "vgm/algorithms/flight.h"
+#include "vgm/camera/model_io.h"
+#include "vgm/io/csv.h"
+#include "vgm/io/text.h"
+#include "vgm/stereo/triangulate.h"
+
+namespace vgm {
+namespace {
+
+std::vector<Eigen::Vector3d> NominalFk(const NominalSystem& nominal,
+                                       const std::vector<Sample>& train) {
+  const DhChain chain(nominal.arm);
+  std::vector<Eigen::Vector3d> out;
+  for (const Sample& s : train) out.push_back(chain.ToolPosition(s.q));
+  return out;
+}
+
+Status MakeDir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status FlightAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                            const FitOptions& /*options*/) {
+  models_ = nominal;
+  SetTrainingPoses(nominal, train);
+  report_ = FitReport{};
+  report_.algorithm = Name();
+  report_.sample_count = static_cast<int>(train.size());
+  report_.residual_unit = "px";
+  report_.residual_before = RmsReprojection(nominal, NominalFk(nominal, train), train);
+  report_.residual_after = report_.residual_before;
+  return Status::Ok();
+}
+
+Status FlightAlgorithm::Save(const std::string& dir) const {
+  VGM_RETURN_IF_ERROR(MakeDir(dir));
+  return SaveReport(dir);
+}
+
+Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                          const FitOptions& /*options*/) {
+  models_ = nominal;
+  SetTrainingPoses(nominal, train);
+  table_.clear();
+  const std::vector<Eigen::Vector3d> p_kin = NominalFk(nominal, train);
+  for (size_t i = 0; i < train.size(); ++i) {
+    auto point = Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right, 0.0);
+    if (!point.ok()) return point.status().WithContext("training sample " + std::to_string(i + 1));
+    table_.push_back({point->p_Rover, p_kin[i] - point->p_Rover});
+  }
+  report_ = FitReport{};
+  report_.algorithm = Name();
+  report_.sample_count = static_cast<int>(train.size());
+  report_.residual_unit = "mm";
+  // Before: the raw visual-kinematic mismatch. After: leave-one-out, how well each vector is
+  // predicted by its nearest neighbour (0 with one sample: nothing to compare).
+  double before = 0, after = 0;
+  for (size_t i = 0; i < table_.size(); ++i) {
+    before += table_[i].cv_Rover.squaredNorm();
+    double nearest = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d predicted = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < table_.size(); ++k) {
+      const double d = (table_[k].p_vis_Rover - table_[i].p_vis_Rover).norm();
+      if (k != i && d < nearest) {
+        nearest = d;
+        predicted = table_[k].cv_Rover;
+      }
+    }
+    if (table_.size() > 1) after += (predicted - table_[i].cv_Rover).squaredNorm();
+  }
+  const double n = static_cast<double>(std::max<size_t>(table_.size(), 1));
+  report_.residual_before = 1000 * std::sqrt(before / n);
+  report_.residual_after = 1000 * std::sqrt(after / n);
+  return Status::Ok();
+}
+
+Eigen::Vector3d EpecAlgorithm::Correction(const Eigen::Vector3d& p_target_Rover) const {
+  double nearest = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d cv = Eigen::Vector3d::Zero();
+  for (const CorrectionVector& entry : table_) {
+    const double d = (entry.p_vis_Rover - p_target_Rover).norm();
+    if (d < nearest) {
+      nearest = d;
+      cv = entry.cv_Rover;
+    }
+  }
+  return cv;
+}
+
+Status EpecAlgorithm::Save(const std::string& dir) const {
+  VGM_RETURN_IF_ERROR(MakeDir(dir));
+  std::string text = FormatCsvHeader({"x", "y", "z", "dx", "dy", "dz"}) + "\n";
+  for (const CorrectionVector& entry : table_) {
+    const double row[6] = {entry.p_vis_Rover.x(), entry.p_vis_Rover.y(), entry.p_vis_Rover.z(),
+                           entry.cv_Rover.x(),    entry.cv_Rover.y(),    entry.cv_Rover.z()};
+    text += FormatCsvRow(row, 6);
+  }
+  if (!WriteFile(dir + "/epec.csv", text)) return Internal(dir + "/epec.csv: cannot write");
+  return SaveReport(dir);
+}
+
+}  // namespace vgm

@@ -1,0 +1,154 @@
+// HIPS: a Ceres fit of all CAHVORE parameters of each camera to the training samples.
+#include "vgm/algorithms/hips.h"
+
+#include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
+
+#include <filesystem>
+
+#include "camera/jet_scalar.h"
+#include "vgm/camera/model_io.h"
+#include "vgm/camera/projection.h"
+
+namespace vgm {
+namespace {
+
+constexpr int kBlocks = 7;  // C A H V O R E, three values each
+
+// The fiducial at p_Rover (nominal forward kinematics) must image at its detected pixel.
+struct HipsReprojection {
+  HipsReprojection(CameraModelKind kind, double linearity, const Eigen::Vector3d& p_Rover,
+                   const Eigen::Vector2d& uv, double sigma_px)
+      : kind_(kind), linearity_(linearity), p_Rover_(p_Rover), uv_(uv), sigma_px_(sigma_px) {}
+
+  template <typename T>
+  bool operator()(const T* c, const T* a, const T* h, const T* v, const T* o, const T* r,
+                  const T* e, T* residual) const {
+    T m[kMaxCameraParams];
+    const T* blocks[kBlocks] = {c, a, h, v, o, r, e};
+    for (int b = 0; b < kBlocks; ++b) {
+      for (int k = 0; k < 3; ++k) m[3 * b + k] = blocks[b][k];
+    }
+    m[kParamLinearity] = T(linearity_);
+    const T p[3] = {T(p_Rover_.x()), T(p_Rover_.y()), T(p_Rover_.z())};
+    T uv[2];
+    if (ProjectToPixel(kind_, m, p, uv) != CameraResult::kOk) return false;
+    residual[0] = (uv[0] - uv_.x()) / sigma_px_;
+    residual[1] = (uv[1] - uv_.y()) / sigma_px_;
+    return true;
+  }
+
+  static ceres::CostFunction* Create(CameraModelKind kind, double linearity,
+                                     const Eigen::Vector3d& p_Rover, const Eigen::Vector2d& uv,
+                                     double sigma_px) {
+    return new ceres::AutoDiffCostFunction<HipsReprojection, 2, 3, 3, 3, 3, 3, 3, 3>(
+        new HipsReprojection(kind, linearity, p_Rover, uv, sigma_px));
+  }
+
+  CameraModelKind kind_;
+  double linearity_;
+  Eigen::Vector3d p_Rover_;
+  Eigen::Vector2d uv_;
+  double sigma_px_;
+};
+
+// The nominal model's stated 1-sigma uncertainty, per parameter block: what the prior weighs.
+// C 5 mm; A and O 0.01 (~0.6 deg); H and V 5 px (focal 0.3 %, principal point 3 px); R 0.01;
+// E 1 mm.
+constexpr double kPriorSigma[kBlocks] = {0.005, 0.01, 5.0, 5.0, 0.01, 0.01, 0.001};
+
+// Fits one camera; returns the samples whose residual the robust loss discounted.
+std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
+                           const std::vector<Eigen::Vector2d>& pixels, const FitOptions& options,
+                           CameraModel* camera) {
+  double params[kMaxCameraParams];
+  camera->ToParams(params);
+  double nominal[kMaxCameraParams];
+  std::copy(params, params + kMaxCameraParams, nominal);
+  ceres::Problem problem;
+  double* blocks[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) blocks[b] = params + 3 * b;
+  for (size_t i = 0; i < points.size(); ++i) {
+    problem.AddResidualBlock(
+        HipsReprojection::Create(camera->kind, camera->linearity, points[i], pixels[i],
+                                 options.sigma_px),
+        new ceres::CauchyLoss(options.robust_sigmas), blocks[0], blocks[1], blocks[2], blocks[3],
+        blocks[4], blocks[5], blocks[6]);
+  }
+  const int used_blocks = camera->kind == CameraModelKind::kCahv     ? 4
+                          : camera->kind == CameraModelKind::kCahvor ? 6
+                                                                     : 7;
+  for (int b = 0; b < kBlocks; ++b) {
+    if (b >= used_blocks) {
+      if (!points.empty()) problem.SetParameterBlockConstant(blocks[b]);
+      continue;
+    }
+    const Eigen::Matrix3d information = Eigen::Matrix3d::Identity() / kPriorSigma[b];
+    problem.AddResidualBlock(
+        new ceres::NormalPrior(information, Eigen::Map<const Eigen::Vector3d>(nominal + 3 * b)),
+        nullptr, blocks[b]);
+    if (b == 1 || b == 4) problem.SetManifold(blocks[b], new ceres::SphereManifold<3>());
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = 100;
+  solver.function_tolerance = 1e-12;
+  solver.gradient_tolerance = 1e-14;
+  solver.parameter_tolerance = 1e-12;
+  solver.logging_type = ceres::SILENT;
+  solver.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  camera->SetParams(params);
+
+  std::vector<int> downweighted;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto uv = ProjectToPixel(*camera, points[i]);
+    if (!uv.ok() || (*uv - pixels[i]).norm() > options.robust_sigmas * options.sigma_px) {
+      downweighted.push_back(static_cast<int>(i));
+    }
+  }
+  return downweighted;
+}
+
+}  // namespace
+
+Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                          const FitOptions& options) {
+  models_ = nominal;
+  SetTrainingPoses(nominal, train);
+  const DhChain chain(nominal.arm);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> left_px, right_px;
+  for (const Sample& s : train) {
+    points.push_back(chain.ToolPosition(s.q));
+    left_px.push_back(s.uv_left);
+    right_px.push_back(s.uv_right);
+  }
+  report_ = FitReport{};
+  report_.algorithm = Name();
+  report_.sample_count = static_cast<int>(train.size());
+  report_.residual_unit = "px";
+  report_.residual_before = RmsReprojection(nominal, points, train);
+  const std::vector<int> out_left = FitCamera(points, left_px, options, &models_.left);
+  const std::vector<int> out_right = FitCamera(points, right_px, options, &models_.right);
+  std::vector<int> merged = out_left;
+  for (int i : out_right) {
+    if (std::find(merged.begin(), merged.end(), i) == merged.end()) merged.push_back(i);
+  }
+  std::sort(merged.begin(), merged.end());
+  report_.downweighted = merged;
+  report_.residual_after = RmsReprojection(models_, points, train);
+  return Status::Ok();
+}
+
+Status HipsAlgorithm::Save(const std::string& dir) const {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.left, dir + "/left.cahvore"));
+  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.right, dir + "/right.cahvore"));
+  return SaveReport(dir);
+}
+
+}  // namespace vgm

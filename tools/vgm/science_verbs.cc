@@ -1,0 +1,219 @@
+// `vgm simulate`, `vgm fit`, `vgm propose`, `vgm evaluate` (INTERFACES.md §4-5).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <random>
+
+#include "science_verbs.h"
+#include "vgm/algorithms/evaluate.h"
+#include "vgm/camera/model_io.h"
+#include "vgm/io/csv.h"
+#include "vgm/io/text.h"
+#include "vgm/sim/grid.h"
+
+namespace vgm::cli {
+namespace {
+
+constexpr double kViewMarginPx = 20.0;  // the testbed README's margin for the grid
+
+std::string Fmt(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+Status WriteText(const std::string& path, const std::string& text) {
+  if (!WriteFile(path, text)) return Internal(path + ": cannot write");
+  return Status::Ok();
+}
+
+std::string FormatPoints(const std::vector<Eigen::Vector3d>& points) {
+  std::string out = "x,y,z\n";
+  for (const auto& p : points) out += FormatCsvRow(p.data(), 3);
+  return out;
+}
+
+}  // namespace
+
+Status Simulate(const SimulateOptions& options, std::ostream& out) {
+  VGM_ASSIGN_OR_RETURN(const NominalSystem nominal, ReadNominalSystem(options.testbed_dir));
+  VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
+                       ReadGrid(options.testbed_dir + "/grid.json"));
+  VGM_ASSIGN_OR_RETURN(const ErrorSources sources, ErrorSources::Parse(options.errors));
+  if (grid.size() < 3) return InvalidInput(options.testbed_dir + "/grid.json: fewer than 3 targets");
+  const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed);
+
+  // The pre-planned sweep: each grid target through nominal IK, executed on the truth.
+  const DhChain nominal_chain(nominal.arm);
+  std::mt19937_64 rng(options.seed ^ 0x9e3779b97f4a7c15ULL);
+  std::vector<Sample> samples;
+  std::vector<Eigen::Vector3d> p_true;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    const std::string where = options.testbed_dir + "/grid.json: target " + std::to_string(i + 1);
+    auto q = nominal_chain.SolvePosition(grid[i], truth.stow());
+    if (!q.ok()) return q.status().WithContext(where);
+    const Execution execution = truth.Execute(q->q, rng);
+    auto sample = truth.Observe(execution, rng, kViewMarginPx);
+    if (!sample.ok()) return sample.status().WithContext(where);
+    if (!nominal.arm.CheckLimits(sample->q).ok()) {
+      return NoSolution(where + ": the executed pose leaves the joint limits");
+    }
+    samples.push_back(*sample);
+    p_true.push_back(execution.p_Rover);
+  }
+  // The paper's split: the target farthest from the grid's centre is excluded, the rest are
+  // shuffled into 50 training and 49 test samples (half each for another grid size).
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : grid) centre += p;
+  centre /= static_cast<double>(grid.size());
+  size_t excluded = 0;
+  for (size_t i = 1; i < grid.size(); ++i) {
+    if ((grid[i] - centre).norm() > (grid[excluded] - centre).norm() + 1e-12) excluded = i;
+  }
+  std::vector<size_t> order;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    if (i != excluded) order.push_back(i);
+  }
+  std::shuffle(order.begin(), order.end(), rng);
+  const size_t train_count = (order.size() + 1) / 2;
+  std::vector<Sample> train, test;
+  std::vector<Eigen::Vector3d> train_truth, test_truth;
+  for (size_t k = 0; k < order.size(); ++k) {
+    (k < train_count ? train : test).push_back(samples[order[k]]);
+    (k < train_count ? train_truth : test_truth).push_back(p_true[order[k]]);
+  }
+
+  const std::string& dir = options.out_dir;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Internal(dir + ": cannot create the data set folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.left, dir + "/left.cahvore"));
+  VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.right, dir + "/right.cahvore"));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/arm.json", FormatArmModel(nominal.arm)));
+  const int n = nominal.arm.NumJoints();
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/train.csv", FormatSamples(train, n)));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/test.csv", FormatSamples(test, n)));
+  VGM_RETURN_IF_ERROR(truth.Write(dir + "/truth"));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/train_truth.csv", FormatPoints(train_truth)));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/test_truth.csv", FormatPoints(test_truth)));
+  nlohmann::json split;
+  split["seed"] = options.seed;
+  split["errors"] = sources.ToString();
+  split["excluded_grid_index"] = excluded;
+  split["grid_index_train"] = std::vector<size_t>(order.begin(), order.begin() + static_cast<long>(train_count));
+  split["grid_index_test"] = std::vector<size_t>(order.begin() + static_cast<long>(train_count), order.end());
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/split.json", split.dump(2) + "\n"));
+  out << "vgm simulate: " << train.size() << " training and " << test.size()
+      << " test samples (grid target " << excluded + 1 << " excluded), errors: "
+      << sources.ToString() << ", seed " << options.seed << " -> " << dir << "\n";
+  return Status::Ok();
+}
+
+Status Fit(const FitVerbOptions& options, std::ostream& out) {
+  VGM_ASSIGN_OR_RETURN(const Dataset dataset, ReadDataset(options.dataset_dir));
+  std::vector<Sample> train = dataset.train;
+  if (!options.train_path.empty()) {
+    VGM_ASSIGN_OR_RETURN(train, ReadSamples(options.train_path, dataset.nominal));
+  }
+  VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(options.algorithm));
+  VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, train, FitOptions{}));
+  VGM_RETURN_IF_ERROR(algorithm->Save(options.out_dir));
+  // The training samples travel with the model: propose resolves redundancy toward them.
+  VGM_RETURN_IF_ERROR(
+      WriteText(options.out_dir + "/train.csv", FormatSamples(train, dataset.nominal.arm.NumJoints())));
+  const FitReport& r = algorithm->report();
+  out << "vgm fit: " << r.algorithm << " on " << r.sample_count << " samples, residual "
+      << Fmt("%.3f", r.residual_before) << " -> " << Fmt("%.3f", r.residual_after) << " "
+      << r.residual_unit << ", " << r.downweighted.size() << " down-weighted -> " << options.out_dir
+      << "\n";
+  return Status::Ok();
+}
+
+Status Propose(const ProposeOptions& options, std::istream& in, std::ostream& out) {
+  VGM_ASSIGN_OR_RETURN(const NominalSystem nominal, ReadNominalSystem(options.dataset_dir));
+  const std::string fit_path = options.model_dir + "/fit.json";
+  const auto fit_text = ReadFile(fit_path);
+  if (!fit_text) return InvalidInput(fit_path + ": cannot read (run vgm fit first)");
+  std::string name;
+  try {
+    name = nlohmann::json::parse(*fit_text).at("algorithm").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    return InvalidInput(fit_path + ": field 'algorithm': " + e.what());
+  }
+  VGM_ASSIGN_OR_RETURN(const std::vector<Sample> train,
+                       ReadSamples(options.model_dir + "/train.csv", nominal));
+  // Refitting from the saved samples reproduces the saved model exactly (the fits are
+  // deterministic); it keeps one code path for the pipeline.
+  VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
+  VGM_RETURN_IF_ERROR(algorithm->Fit(nominal, train, FitOptions{}));
+  VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, "stdin", {"ul", "vl", "ur", "vr"}));
+  std::string text = FormatCsvHeader(JointColumns(nominal.arm.NumJoints())) + "\n";
+  for (size_t i = 0; i < table.rows.size(); ++i) {
+    const auto& row = table.rows[i];
+    auto proposal = algorithm->Propose({row[0], row[1]}, {row[2], row[3]});
+    if (!proposal.ok()) return proposal.status().WithContext(table.Where(i, "stdin"));
+    text += FormatCsvRow(proposal->q.data(), static_cast<size_t>(proposal->q.size()));
+  }
+  out << text;
+  return Status::Ok();
+}
+
+Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
+  VGM_ASSIGN_OR_RETURN(const Dataset dataset, ReadDataset(options.dataset_dir));
+  VGM_ASSIGN_OR_RETURN(const std::optional<DatasetTruth> truth,
+                       ReadDatasetTruth(options.dataset_dir, dataset.test.size()));
+  EvaluateOptions evaluate;
+  evaluate.seed = options.seed;
+  if (!options.sizes.empty()) {
+    evaluate.sizes.clear();
+    for (auto token : Split(options.sizes, ',')) {
+      const auto size = ParseInteger(token);
+      if (!size) return InvalidInput("--sizes: '" + std::string(token) + "' is not an integer");
+      evaluate.sizes.push_back(static_cast<int>(*size));
+    }
+  }
+  if (!options.algorithms.empty()) {
+    evaluate.algorithms.clear();
+    for (auto token : Split(options.algorithms, ',')) evaluate.algorithms.emplace_back(Trim(token));
+  }
+  VGM_ASSIGN_OR_RETURN(const Evaluation evaluation,
+                       EvaluateStatic(dataset, truth ? &*truth : nullptr, evaluate));
+
+  out << "vgm evaluate: " << dataset.dir << " (" << dataset.train.size() << " train, "
+      << dataset.test.size() << " test" << (truth ? ", simulated truth" : "") << ")\n\n";
+  out << "algorithm  size   workspace mm (mean +- std)   camera px   true mm (mean +- std)   fit ms  failed\n";
+  nlohmann::json json;
+  for (const std::string& name : evaluate.algorithms) {
+    for (const Score& s : evaluation.scores.at(name)) {
+      char line[256];
+      std::snprintf(line, sizeof(line), "%-9s %5d   %10.3f +- %-10.3f   %9.3f   %s   %7.2f  %d\n",
+                    name.c_str(), s.size, s.mean_mm, s.std_mm, s.camera_px,
+                    s.true_mean_mm ? (Fmt("%8.3f", *s.true_mean_mm) + " +- " + Fmt("%-8.3f", *s.true_std_mm)).c_str()
+                                   : "          n/a          ",
+                    s.fit_ms, s.failed);
+      out << line;
+      nlohmann::json entry = {{"mean_mm", s.mean_mm}, {"std_mm", s.std_mm},
+                              {"camera_px", s.camera_px}, {"targets", s.targets},
+                              {"failed", s.failed}, {"fit_ms", s.fit_ms}};
+      if (s.true_mean_mm) {
+        entry["true_mean_mm"] = *s.true_mean_mm;
+        entry["true_std_mm"] = *s.true_std_mm;
+      }
+      json["algorithms"][name][std::to_string(s.size)] = entry;
+    }
+  }
+  if (evaluation.oracle) {
+    const Score& s = *evaluation.oracle;
+    out << "\noracle (true models; the floor that detection noise leaves): workspace "
+        << Fmt("%.3f", s.mean_mm) << " +- " << Fmt("%.3f", s.std_mm) << " mm, true "
+        << Fmt("%.3f", *s.true_mean_mm) << " +- " << Fmt("%.3f", *s.true_std_mm) << " mm\n";
+    json["oracle"] = {{"mean_mm", s.mean_mm}, {"std_mm", s.std_mm}, {"camera_px", s.camera_px},
+                      {"true_mean_mm", *s.true_mean_mm}, {"true_std_mm", *s.true_std_mm}};
+  }
+  if (!options.json_path.empty()) VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
+  return Status::Ok();
+}
+
+}  // namespace vgm::cli

@@ -1,0 +1,43 @@
+// The science verbs of `vgm`: simulate, fit, propose, evaluate.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+#include "vgm/common/status.h"
+
+namespace vgm::cli {
+
+struct SimulateOptions {
+  std::string testbed_dir;
+  std::string out_dir;
+  uint64_t seed = 1;
+  std::string errors = "all";
+};
+Status Simulate(const SimulateOptions& options, std::ostream& out);
+
+struct FitVerbOptions {
+  std::string dataset_dir;
+  std::string algorithm;
+  std::string train_path;  // default: DATASET/train.csv
+  std::string out_dir;
+};
+Status Fit(const FitVerbOptions& options, std::ostream& out);
+
+struct ProposeOptions {
+  std::string dataset_dir;
+  std::string model_dir;
+};
+Status Propose(const ProposeOptions& options, std::istream& in, std::ostream& out);
+
+struct EvaluateVerbOptions {
+  std::string dataset_dir;
+  std::string sizes;       // "1,5,10,25,50"
+  std::string algorithms;  // default: the paper's four
+  uint64_t seed = 1;
+  std::string json_path;
+};
+Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out);
+
+}  // namespace vgm::cli
