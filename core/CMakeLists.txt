@@ -13,6 +13,7 @@ add_library(vgm_core
   src/algorithms/algorithm.cc
   src/algorithms/dataset.cc
   src/algorithms/dhtune.cc
+  src/algorithms/epec_interp.cc
   src/algorithms/evaluate.cc
   src/algorithms/flight_epec.cc
   src/algorithms/hips.cc

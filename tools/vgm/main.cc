@@ -118,6 +118,9 @@ int main(int argc, char** argv) {
       ->required();
   propose_cmd->add_option("--model", propose.model_dir, "model folder written by vgm fit")
       ->required();
+  propose_cmd->add_option("--online", propose.online_path,
+                          "sample CSV of the poses already executed for these targets, newest "
+                          "last (the online form)");
   propose_cmd->callback(
       run([&] { return vgm::cli::Propose(propose, std::cin, std::cout); }));
 
@@ -131,6 +134,9 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("--seed", evaluate.seed, "seed of the nested subsets")
       ->capture_default_str();
   evaluate_cmd->add_option("--json", evaluate.json_path, "also write the results as JSON");
+  evaluate_cmd->add_flag("--online", evaluate.online,
+                         "the online study (Figs. 7 and 8): residual per online step, executed "
+                         "on the data set's simulated truth");
   evaluate_cmd->callback(run([&] { return vgm::cli::Evaluate(evaluate, std::cout); }));
 
   // demo

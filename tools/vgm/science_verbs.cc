@@ -148,17 +148,60 @@ Status Propose(const ProposeOptions& options, std::istream& in, std::ostream& ou
   // deterministic); it keeps one code path for the pipeline.
   VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
   VGM_RETURN_IF_ERROR(algorithm->Fit(nominal, train, FitOptions{}));
+  std::vector<Sample> online;
+  if (!options.online_path.empty()) {
+    VGM_ASSIGN_OR_RETURN(online, ReadSamples(options.online_path, nominal));
+  }
   VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, "stdin", {"ul", "vl", "ur", "vr"}));
   std::string text = FormatCsvHeader(JointColumns(nominal.arm.NumJoints())) + "\n";
   for (size_t i = 0; i < table.rows.size(); ++i) {
     const auto& row = table.rows[i];
-    auto proposal = algorithm->Propose({row[0], row[1]}, {row[2], row[3]});
+    auto proposal = algorithm->ProposeOnline({row[0], row[1]}, {row[2], row[3]}, online);
     if (!proposal.ok()) return proposal.status().WithContext(table.Where(i, "stdin"));
     text += FormatCsvRow(proposal->q.data(), static_cast<size_t>(proposal->q.size()));
   }
   out << text;
   return Status::Ok();
 }
+
+namespace {
+
+Status EvaluateOnlineStudy(const Dataset& dataset, const std::optional<DatasetTruth>& truth,
+                           const EvaluateOptions& evaluate, const EvaluateVerbOptions& options,
+                           std::ostream& out) {
+  if (!truth) {
+    return InvalidInput(dataset.dir + ": --online executes each step on the simulated truth; "
+                        "this data set has no truth/ folder");
+  }
+  OnlineOptions online;
+  online.sizes = evaluate.sizes;
+  online.seed = evaluate.seed;
+  if (!options.algorithms.empty()) online.algorithms = evaluate.algorithms;
+  VGM_ASSIGN_OR_RETURN(const OnlineEvaluation result, EvaluateOnline(dataset, *truth, online));
+  out << "vgm evaluate --online: " << dataset.dir << ", " << online.targets
+      << " targets, true residual (mm) per step; step 1 is the static proposal\n\n";
+  out << "algorithm    size";
+  for (int it = 1; it <= online.iterations; ++it) out << "    step " << it;
+  out << "\n";
+  nlohmann::json json;
+  for (const std::string& name : online.algorithms) {
+    for (const OnlineTrace& trace : result.traces.at(name)) {
+      char head[64];
+      std::snprintf(head, sizeof(head), "%-11s %5d", name.c_str(), trace.size);
+      out << head;
+      const std::vector<double> means = trace.MeanPerIteration();
+      for (double m : means) out << Fmt("%10.3f", m);
+      out << "\n";
+      json["online"][name][std::to_string(trace.size)] = {{"mean_true_mm", means},
+                                                          {"true_mm", trace.true_mm},
+                                                          {"target_rows", trace.target_rows}};
+    }
+  }
+  if (!options.json_path.empty()) VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
+  return Status::Ok();
+}
+
+}  // namespace
 
 Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const Dataset dataset, ReadDataset(options.dataset_dir));
@@ -178,6 +221,7 @@ Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
     evaluate.algorithms.clear();
     for (auto token : Split(options.algorithms, ',')) evaluate.algorithms.emplace_back(Trim(token));
   }
+  if (options.online) return EvaluateOnlineStudy(dataset, truth, evaluate, options, out);
   VGM_ASSIGN_OR_RETURN(const Evaluation evaluation,
                        EvaluateStatic(dataset, truth ? &*truth : nullptr, evaluate));
 

@@ -28,6 +28,7 @@ Status Fit(const FitVerbOptions& options, std::ostream& out);
 struct ProposeOptions {
   std::string dataset_dir;
   std::string model_dir;
+  std::string online_path;  // samples already executed for these targets, newest last
 };
 Status Propose(const ProposeOptions& options, std::istream& in, std::ostream& out);
 
@@ -37,6 +38,7 @@ struct EvaluateVerbOptions {
   std::string algorithms;  // default: the paper's four
   uint64_t seed = 1;
   std::string json_path;
+  bool online = false;  // the online study (Figs. 7 and 8) instead of the static one
 };
 Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out);
 

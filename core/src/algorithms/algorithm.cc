@@ -7,6 +7,7 @@
 
 #include "vgm/algorithms/dhtune.h"
 #include "vgm/algorithms/epec.h"
+#include "vgm/algorithms/epec_interp.h"
 #include "vgm/algorithms/flight.h"
 #include "vgm/algorithms/hips.h"
 #include "vgm/camera/projection.h"
@@ -15,7 +16,11 @@
 
 namespace vgm {
 
-void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train) {
+void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
+                                    const FitOptions& options) {
+  nominal_ = nominal;
+  train_ = train;
+  options_ = options;
   const DhChain chain(nominal.arm);
   pose_positions_Rover_.clear();
   poses_.clear();
@@ -43,9 +48,56 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
       reference = poses_[i];
     }
   }
-  VGM_ASSIGN_OR_RETURN(const IkSolution solution, chain.SolvePosition(out.p_command_Rover, reference));
-  out.q = solution.q;
+  VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
   return out;
+}
+
+StatusOr<Eigen::VectorXd> VgmAlgorithm::SolveArm(const Eigen::Vector3d& p_Rover,
+                                                 const Eigen::VectorXd& reference) const {
+  VGM_ASSIGN_OR_RETURN(const IkSolution solution,
+                       DhChain(models_.arm).SolvePosition(p_Rover, reference));
+  return solution.q;
+}
+
+StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
+                                               const Eigen::Vector2d& uv_right,
+                                               const std::vector<Sample>& online) const {
+  if (online.empty()) return Propose(uv_left, uv_right);
+  // Weights: training samples by a Gaussian of their distance from the target (length: half the
+  // training set's RMS spread), and the online samples together as much as all of those.
+  VGM_ASSIGN_OR_RETURN(const StereoPoint target,
+                       Triangulate(nominal_.left, nominal_.right, uv_left, uv_right, 0.0));
+  const DhChain chain(nominal_.arm);
+  std::vector<Eigen::Vector3d> points;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Sample& s : train_) {
+    points.push_back(chain.ToolPosition(s.q));
+    centre += points.back();
+  }
+  double spread = 0;
+  if (!points.empty()) {
+    centre /= static_cast<double>(points.size());
+    for (const auto& p : points) spread += (p - centre).squaredNorm();
+    spread = std::sqrt(spread / static_cast<double>(points.size()));
+  }
+  const double length = std::max(0.5 * spread, 1e-3);
+  std::vector<Sample> samples = train_;
+  FitOptions options = options_;
+  options.weights.clear();
+  double total = 0;
+  for (const auto& p : points) {
+    const double d = (p - target.p_Rover).norm();
+    options.weights.push_back(std::exp(-0.5 * d * d / (length * length)));
+    total += options.weights.back();
+  }
+  const double online_weight = std::max(total, 1.0) / static_cast<double>(online.size());
+  for (const Sample& s : online) {
+    samples.push_back(s);
+    options.weights.push_back(online_weight);
+  }
+  VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> local, MakeAlgorithm(Name()));
+  VGM_RETURN_IF_ERROR(local->Fit(nominal_, samples, options));
+  return local->Propose(uv_left, uv_right);
 }
 
 Status VgmAlgorithm::SaveReport(const std::string& dir) const {
@@ -86,7 +138,9 @@ StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name) {
   if (name == "epec") return std::unique_ptr<VgmAlgorithm>(new EpecAlgorithm());
   if (name == "hips") return std::unique_ptr<VgmAlgorithm>(new HipsAlgorithm());
   if (name == "dhtune") return std::unique_ptr<VgmAlgorithm>(new DhTuneAlgorithm());
-  return InvalidInput("unknown algorithm '" + name + "' (flight, hips, epec, dhtune)");
+  if (name == "epec-interp") return std::unique_ptr<VgmAlgorithm>(new EpecInterpAlgorithm());
+  return InvalidInput("unknown algorithm '" + name +
+                      "' (flight, hips, epec, dhtune, epec-interp)");
 }
 
 }  // namespace vgm

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 
+#include "algorithms/ceres_fit.h"
 #include "camera/jet_scalar.h"
 #include "vgm/arm/dh_template.h"
 #include "vgm/camera/projection.h"
@@ -83,28 +84,20 @@ Eigen::VectorXd PriorSigma(int num_joints) {
 Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
                             const FitOptions& options) {
   models_ = nominal;
-  SetTrainingPoses(nominal, train);
+  SetTrainingPoses(nominal, train, options);
   const int n = nominal.arm.NumJoints();
   std::vector<double> params = ArmToParams(nominal.arm);
   const Eigen::VectorXd prior = Eigen::Map<const Eigen::VectorXd>(params.data(), params.size());
 
   ceres::Problem problem;
-  for (const Sample& s : train) {
-    problem.AddResidualBlock(DhTuneReprojection::Create(nominal, s, options.sigma_px),
-                             new ceres::CauchyLoss(options.robust_sigmas), params.data());
+  for (size_t i = 0; i < train.size(); ++i) {
+    problem.AddResidualBlock(DhTuneReprojection::Create(nominal, train[i], options.sigma_px),
+                             internal::SampleLoss(options, i), params.data());
   }
   const Eigen::MatrixXd information = PriorSigma(n).cwiseInverse().asDiagonal();
   problem.AddResidualBlock(new ceres::NormalPrior(information, prior), nullptr, params.data());
-  ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_QR;
-  solver.max_num_iterations = 100;
-  solver.function_tolerance = 1e-12;
-  solver.gradient_tolerance = 1e-14;
-  solver.parameter_tolerance = 1e-12;
-  solver.logging_type = ceres::SILENT;
-  solver.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  ceres::Solve(internal::SolverOptions(), &problem, &summary);
   models_.arm = ArmFromParams(nominal.arm, params.data());
 
   const DhChain before(nominal.arm), after(models_.arm);

@@ -135,4 +135,70 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
   return evaluation;
 }
 
+std::vector<double> OnlineTrace::MeanPerIteration() const {
+  std::vector<double> out;
+  for (const auto& row : true_mm) {
+    out.push_back(row.empty() ? 0.0
+                              : std::accumulate(row.begin(), row.end(), 0.0) /
+                                    static_cast<double>(row.size()));
+  }
+  return out;
+}
+
+StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetTruth& truth,
+                                          const OnlineOptions& options) {
+  const int train_count = static_cast<int>(dataset.train.size());
+  const int test_count = static_cast<int>(dataset.test.size());
+  if (options.targets < 1 || options.targets > test_count) {
+    return InvalidInput("online: " + std::to_string(options.targets) + " targets from " +
+                        std::to_string(test_count) + " test samples");
+  }
+  if (options.iterations < 1) return InvalidInput("online: iterations must be at least 1");
+  for (int size : options.sizes) {
+    if (size < 0 || size > train_count) {
+      return InvalidInput("--sizes: " + std::to_string(size) + " is outside 0.." +
+                          std::to_string(train_count));
+    }
+  }
+  std::vector<int> rows;
+  for (int k = 0; k < options.targets; ++k) {
+    rows.push_back(options.targets == 1 ? 0 : k * (test_count - 1) / (options.targets - 1));
+  }
+  const std::vector<int> order = NestedOrder(train_count, options.seed);
+  OnlineEvaluation out;
+  for (const std::string& name : options.algorithms) {
+    for (int size : options.sizes) {
+      std::vector<Sample> subset;
+      for (int i = 0; i < size; ++i) subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+      VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
+      VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
+      OnlineTrace trace;
+      trace.size = size;
+      trace.target_rows = rows;
+      trace.true_mm.assign(static_cast<size_t>(options.iterations), {});
+      for (int row : rows) {
+        const Sample& target = dataset.test[static_cast<size_t>(row)];
+        const Eigen::Vector3d& p_goal = truth.p_test_Rover[static_cast<size_t>(row)];
+        // The same execution and detection noise for every algorithm at a given step.
+        std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(row));
+        std::vector<Sample> online;
+        for (int it = 0; it < options.iterations; ++it) {
+          auto proposal = algorithm->ProposeOnline(target.uv_left, target.uv_right, online);
+          if (!proposal.ok()) {
+            return proposal.status().WithContext(name + " online step " + std::to_string(it + 1) +
+                                                 " for test row " + std::to_string(row + 1));
+          }
+          const Execution execution = truth.model.Execute(proposal->q, rng);
+          trace.true_mm[static_cast<size_t>(it)].push_back(1000 * (execution.p_Rover - p_goal).norm());
+          auto seen = truth.model.Observe(execution, rng, 0.0);
+          if (!seen.ok()) return seen.status().WithContext("online observation");
+          online.push_back(*seen);
+        }
+      }
+      out.traces[name].push_back(trace);
+    }
+  }
+  return out;
+}
+
 }  // namespace vgm

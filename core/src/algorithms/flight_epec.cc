@@ -31,9 +31,9 @@ Status MakeDir(const std::string& dir) {
 }  // namespace
 
 Status FlightAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-                            const FitOptions& /*options*/) {
+                            const FitOptions& options) {
   models_ = nominal;
-  SetTrainingPoses(nominal, train);
+  SetTrainingPoses(nominal, train, options);
   report_ = FitReport{};
   report_.algorithm = Name();
   report_.sample_count = static_cast<int>(train.size());
@@ -49,9 +49,9 @@ Status FlightAlgorithm::Save(const std::string& dir) const {
 }
 
 Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-                          const FitOptions& /*options*/) {
+                          const FitOptions& options) {
   models_ = nominal;
-  SetTrainingPoses(nominal, train);
+  SetTrainingPoses(nominal, train, options);
   table_.clear();
   const std::vector<Eigen::Vector3d> p_kin = NominalFk(nominal, train);
   for (size_t i = 0; i < train.size(); ++i) {
@@ -85,7 +85,20 @@ Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
   return Status::Ok();
 }
 
+StatusOr<Proposal> EpecAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
+                                                const Eigen::Vector2d& uv_right,
+                                                const std::vector<Sample>& online) const {
+  if (online.empty()) return Propose(uv_left, uv_right);
+  const Sample& newest = online.back();
+  VGM_ASSIGN_OR_RETURN(const StereoPoint seen, Triangulate(nominal_.left, nominal_.right,
+                                                           newest.uv_left, newest.uv_right, 0.0));
+  EpecAlgorithm local = *this;
+  local.online_cv_ = DhChain(nominal_.arm).ToolPosition(newest.q) - seen.p_Rover;
+  return local.Propose(uv_left, uv_right);
+}
+
 Eigen::Vector3d EpecAlgorithm::Correction(const Eigen::Vector3d& p_target_Rover) const {
+  if (online_cv_) return *online_cv_;
   double nearest = std::numeric_limits<double>::infinity();
   Eigen::Vector3d cv = Eigen::Vector3d::Zero();
   for (const CorrectionVector& entry : table_) {

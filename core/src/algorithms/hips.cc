@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "algorithms/ceres_fit.h"
 #include "camera/jet_scalar.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
@@ -72,7 +73,7 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
     problem.AddResidualBlock(
         HipsReprojection::Create(camera->kind, camera->linearity, points[i], pixels[i],
                                  options.sigma_px),
-        new ceres::CauchyLoss(options.robust_sigmas), blocks[0], blocks[1], blocks[2], blocks[3],
+        internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2], blocks[3],
         blocks[4], blocks[5], blocks[6]);
   }
   const int used_blocks = camera->kind == CameraModelKind::kCahv     ? 4
@@ -89,16 +90,8 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
         nullptr, blocks[b]);
     if (b == 1 || b == 4) problem.SetManifold(blocks[b], new ceres::SphereManifold<3>());
   }
-  ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_QR;
-  solver.max_num_iterations = 100;
-  solver.function_tolerance = 1e-12;
-  solver.gradient_tolerance = 1e-14;
-  solver.parameter_tolerance = 1e-12;
-  solver.logging_type = ceres::SILENT;
-  solver.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  ceres::Solve(internal::SolverOptions(), &problem, &summary);
   camera->SetParams(params);
 
   std::vector<int> downweighted;
@@ -116,7 +109,7 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
 Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
                           const FitOptions& options) {
   models_ = nominal;
-  SetTrainingPoses(nominal, train);
+  SetTrainingPoses(nominal, train, options);
   const DhChain chain(nominal.arm);
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> left_px, right_px;

@@ -37,6 +37,8 @@ struct FitOptions {
   double sigma_px = 0.1;  // the detector's stated 1-sigma accuracy
   // Residuals beyond this many sigma are down-weighted (Cauchy loss) and reported.
   double robust_sigmas = 5.0;
+  // Per-sample weights of the least-squares fits (empty: all 1); the online forms use them.
+  std::vector<double> weights;
 };
 
 class VgmAlgorithm {
@@ -48,6 +50,12 @@ class VgmAlgorithm {
                      const FitOptions& options) = 0;
   // The joint command for a stereo pixel target.
   StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right) const;
+  // The online form: `online` holds the poses already executed for this target, newest last.
+  // By default (HIPS, DHTune) the model is refit with the samples re-weighted toward the
+  // target (the paper's Section 2.1.2); EPEC overrides it. With no online samples it is Propose.
+  virtual StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left,
+                                           const Eigen::Vector2d& uv_right,
+                                           const std::vector<Sample>& online) const;
   // Writes the model's standard files and fit.json into `dir` (INTERFACES.md §5).
   virtual Status Save(const std::string& dir) const = 0;
   const FitReport& report() const { return report_; }
@@ -58,8 +66,16 @@ class VgmAlgorithm {
   virtual Eigen::Vector3d Correction(const Eigen::Vector3d& /*p_target_Rover*/) const {
     return Eigen::Vector3d::Zero();
   }
-  // Remembers the training poses: IK resolves redundancy toward the pose nearest the target.
-  void SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train);
+  // Remembers the fit's inputs; IK resolves redundancy toward the training pose nearest the
+  // target, and the online forms refit from them.
+  void SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
+                        const FitOptions& options);
+  // T3: joint angles that put the fiducial at p_Rover, near `reference`.
+  virtual StatusOr<Eigen::VectorXd> SolveArm(const Eigen::Vector3d& p_Rover,
+                                             const Eigen::VectorXd& reference) const;
+  NominalSystem nominal_;
+  std::vector<Sample> train_;
+  FitOptions options_;
   Status SaveReport(const std::string& dir) const;
   FitReport report_;
 

@@ -2,6 +2,7 @@
 // the visual position P_vis; a target's command is P_vis_tgt + CV of the nearest entry (T2).
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "vgm/algorithms/algorithm.h"
@@ -19,12 +20,17 @@ class EpecAlgorithm : public VgmAlgorithm {
   Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
              const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
+  // Online EPEC (the paper's Section 2.2.2): the newest correction vector, measured at the
+  // target, replaces the table lookup.
+  StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
+                                   const std::vector<Sample>& online) const override;
   const std::vector<CorrectionVector>& table() const { return table_; }
 
  protected:
   Eigen::Vector3d Correction(const Eigen::Vector3d& p_target_Rover) const override;
 
  private:
+  std::optional<Eigen::Vector3d> online_cv_;  // set only inside ProposeOnline's copy
   std::vector<CorrectionVector> table_;
 };
 

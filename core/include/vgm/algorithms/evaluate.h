@@ -41,6 +41,33 @@ struct Evaluation {
 // The nested subsets: a seeded permutation of the training rows, cut at each size.
 std::vector<int> NestedOrder(int train_count, uint64_t seed);
 
+// The online study (the paper's Figs. 7 and 8): for a few test targets, the static proposal is
+// executed on the simulated truth and observed; each observation joins the online samples for the
+// next proposal. Needs a truth.
+struct OnlineOptions {
+  std::vector<int> sizes = {1, 5, 10, 25, 50};
+  std::vector<std::string> algorithms = {"hips", "epec", "dhtune"};
+  int iterations = 4;  // step 1 is the static proposal
+  int targets = 4;     // test rows spread evenly through the (shuffled) test set
+  uint64_t seed = 1;
+  FitOptions fit;
+};
+
+struct OnlineTrace {
+  int size = 0;
+  std::vector<int> target_rows;
+  // [iteration][target]: ||p_true(executed) - p_true(target)|| (mm)
+  std::vector<std::vector<double>> true_mm;
+  std::vector<double> MeanPerIteration() const;
+};
+
+struct OnlineEvaluation {
+  std::map<std::string, std::vector<OnlineTrace>> traces;  // algorithm -> one per size
+};
+
+StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetTruth& truth,
+                                          const OnlineOptions& options);
+
 StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* truth,
                                     const EvaluateOptions& options);
 
