@@ -17,6 +17,7 @@ add_library(vgm_core
   src/algorithms/evaluate.cc
   src/algorithms/flight_epec.cc
   src/algorithms/hips.cc
+  src/algorithms/joint.cc
   src/sim/grid.cc
   src/sim/simulated_truth.cc
   src/io/csv.cc

@@ -286,3 +286,35 @@ TEST(DhTemplate, MatchesDhChainForFourToSevenJoints) {
 
 }  // namespace
 }  // namespace vgm
+
+namespace vgm {
+namespace {
+
+TEST(DhTemplate, ForwardMatchesDhChainWithAxes) {
+  std::mt19937 rng(10);
+  for (int n = kMinJoints; n <= kMaxJoints; ++n) {
+    const ArmModel arm = RandomArm(n, 500 + n);
+    const DhChain chain(arm);
+    const std::vector<double> params = ArmToParams(arm);
+    const Eigen::VectorXd q = RandomPose(arm, rng);
+    double axes[3 * kMaxJoints], origins[3 * kMaxJoints];
+    Eigen::Vector3d p;
+    DhForward(n, params.data(), q.data(), axes, origins, p.data());
+    EXPECT_LE((p - chain.ToolPosition(q)).norm(), 1e-14);
+    // The axes and origins give the geometric Jacobian.
+    const Eigen::Matrix3Xd jacobian = chain.ToolJacobian(q);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d z(axes + 3 * i), o(origins + 3 * i);
+      EXPECT_LE((z.cross(p - o) - jacobian.col(i)).norm(), 1e-14);
+    }
+    // Zero compliance is the rigid arm.
+    const std::vector<double> none(static_cast<size_t>(n), 0.0);
+    const double g[3] = {0, 0, 1};
+    Eigen::Vector3d rigid;
+    DhToolPositionCompliant(n, params.data(), none.data(), q.data(), g, rigid.data());
+    EXPECT_LE((rigid - p).norm(), 1e-15);
+  }
+}
+
+}  // namespace
+}  // namespace vgm

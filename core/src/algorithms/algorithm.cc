@@ -10,6 +10,7 @@
 #include "vgm/algorithms/epec_interp.h"
 #include "vgm/algorithms/flight.h"
 #include "vgm/algorithms/hips.h"
+#include "vgm/algorithms/joint.h"
 #include "vgm/camera/projection.h"
 #include "vgm/io/text.h"
 #include "vgm/stereo/triangulate.h"
@@ -139,8 +140,9 @@ StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name) {
   if (name == "hips") return std::unique_ptr<VgmAlgorithm>(new HipsAlgorithm());
   if (name == "dhtune") return std::unique_ptr<VgmAlgorithm>(new DhTuneAlgorithm());
   if (name == "epec-interp") return std::unique_ptr<VgmAlgorithm>(new EpecInterpAlgorithm());
+  if (name == "joint") return std::unique_ptr<VgmAlgorithm>(new JointAlgorithm());
   return InvalidInput("unknown algorithm '" + name +
-                      "' (flight, hips, epec, dhtune, epec-interp)");
+                      "' (flight, hips, epec, dhtune, epec-interp, joint)");
 }
 
 }  // namespace vgm

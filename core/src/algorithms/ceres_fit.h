@@ -4,6 +4,7 @@
 #include <ceres/ceres.h>
 
 #include "vgm/algorithms/algorithm.h"
+#include "vgm/arm/dh_template.h"
 
 namespace vgm::internal {
 
@@ -13,6 +14,24 @@ inline ceres::LossFunction* SampleLoss(const FitOptions& options, size_t sample)
   const double weight = sample < options.weights.size() ? options.weights[sample] : 1.0;
   return new ceres::ScaledLoss(new ceres::CauchyLoss(options.robust_sigmas), weight,
                                ceres::TAKE_OWNERSHIP);
+}
+
+// A nominal camera's stated 1-sigma uncertainty per parameter block (C A H V O R E):
+// C 5 mm; A and O 0.01 (~0.6 deg); H and V 5 px (focal 0.3 %, principal point 3 px); R 0.01;
+// E 1 mm. What the priors weigh: with few samples a fit stays near the nominal model.
+inline constexpr double kCameraPriorSigma[7] = {0.005, 0.01, 5.0, 5.0, 0.01, 0.01, 0.001};
+
+// A nominal arm's stated 1-sigma uncertainty in the layout of dh_template.h: base 5 mm and
+// 0.01 rad, links 5 mm and 0.01 rad, joint offsets 0.02 rad, tool point 2 mm.
+inline Eigen::VectorXd ArmPriorSigma(int num_joints) {
+  Eigen::VectorXd sigma(NumArmParams(num_joints));
+  sigma.head<3>().setConstant(0.005);
+  sigma.segment<3>(3).setConstant(0.01);
+  for (int i = 0; i < num_joints; ++i) {
+    sigma.segment<4>(kArmBaseParams + kArmParamsPerJoint * i) << 0.005, 0.01, 0.005, 0.02;
+  }
+  sigma.tail<3>().setConstant(0.002);
+  return sigma;
 }
 
 inline ceres::Solver::Options SolverOptions() {

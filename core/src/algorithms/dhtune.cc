@@ -66,19 +66,6 @@ struct DhTuneReprojection {
   double sigma_px_;
 };
 
-// The nominal arm's stated 1-sigma uncertainty: base 5 mm and 0.01 rad, links 5 mm and
-// 0.01 rad, joint offsets 0.02 rad, tool point 2 mm.
-Eigen::VectorXd PriorSigma(int num_joints) {
-  Eigen::VectorXd sigma(NumArmParams(num_joints));
-  sigma.head<3>().setConstant(0.005);
-  sigma.segment<3>(3).setConstant(0.01);
-  for (int i = 0; i < num_joints; ++i) {
-    sigma.segment<4>(kArmBaseParams + kArmParamsPerJoint * i) << 0.005, 0.01, 0.005, 0.02;
-  }
-  sigma.tail<3>().setConstant(0.002);
-  return sigma;
-}
-
 }  // namespace
 
 Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -94,7 +81,7 @@ Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Samp
     problem.AddResidualBlock(DhTuneReprojection::Create(nominal, train[i], options.sigma_px),
                              internal::SampleLoss(options, i), params.data());
   }
-  const Eigen::MatrixXd information = PriorSigma(n).cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd information = internal::ArmPriorSigma(n).cwiseInverse().asDiagonal();
   problem.AddResidualBlock(new ceres::NormalPrior(information, prior), nullptr, params.data());
   ceres::Solver::Summary summary;
   ceres::Solve(internal::SolverOptions(), &problem, &summary);

@@ -53,11 +53,6 @@ struct HipsReprojection {
   double sigma_px_;
 };
 
-// The nominal model's stated 1-sigma uncertainty, per parameter block: what the prior weighs.
-// C 5 mm; A and O 0.01 (~0.6 deg); H and V 5 px (focal 0.3 %, principal point 3 px); R 0.01;
-// E 1 mm.
-constexpr double kPriorSigma[kBlocks] = {0.005, 0.01, 5.0, 5.0, 0.01, 0.01, 0.001};
-
 // Fits one camera; returns the samples whose residual the robust loss discounted.
 std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
                            const std::vector<Eigen::Vector2d>& pixels, const FitOptions& options,
@@ -84,7 +79,7 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
       if (!points.empty()) problem.SetParameterBlockConstant(blocks[b]);
       continue;
     }
-    const Eigen::Matrix3d information = Eigen::Matrix3d::Identity() / kPriorSigma[b];
+    const Eigen::Matrix3d information = Eigen::Matrix3d::Identity() / internal::kCameraPriorSigma[b];
     problem.AddResidualBlock(
         new ceres::NormalPrior(information, Eigen::Map<const Eigen::Vector3d>(nominal + 3 * b)),
         nullptr, blocks[b]);

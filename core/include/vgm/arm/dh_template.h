@@ -69,4 +69,65 @@ void DhToolPosition(int num_joints, const T* params, const double* q, T* p_Rover
   for (int k = 0; k < 3; ++k) p_Rover[k] = out[k] + params[k];
 }
 
+// Forward kinematics with the joint angles as scalars too, also returning each joint's axis and
+// origin in the rover frame (joint i turns about z of frame i-1): what a compliance model needs.
+template <typename T>
+void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* origins_Rover,
+               T* p_Rover) {
+  using std::cos;
+  using std::sin;
+  const T cr = cos(params[3]), sr = sin(params[3]), cp = cos(params[4]), sp = sin(params[4]),
+          cy = cos(params[5]), sy = sin(params[5]);
+  T r[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+            -sp,     cp * sr,                cp * cr};
+  T t[3] = {params[0], params[1], params[2]};
+  for (int i = 0; i < num_joints; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      axes_Rover[3 * i + k] = r[3 * k + 2];
+      origins_Rover[3 * i + k] = t[k];
+    }
+    const T* link = params + kArmBaseParams + kArmParamsPerJoint * i;
+    const T theta = link[3] + q[i];
+    const T ct = cos(theta), st = sin(theta), ca = cos(link[1]), sa = sin(link[1]);
+    // Link transform Rz(theta) Tz(d) Tx(a) Rx(alpha): rotation and translation.
+    const T rl[9] = {ct, -st * ca, st * sa, st, ct * ca, -ct * sa, T(0.0), sa, ca};
+    const T tl[3] = {link[0] * ct, link[0] * st, link[2]};
+    T moved[3];
+    internal::Rotate(r, tl, moved);
+    for (int k = 0; k < 3; ++k) t[k] += moved[k];
+    T product[9];
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) {
+        product[3 * a + b] = r[3 * a] * rl[b] + r[3 * a + 1] * rl[3 + b] + r[3 * a + 2] * rl[6 + b];
+      }
+    }
+    for (int k = 0; k < 9; ++k) r[k] = product[k];
+  }
+  const T* tool = params + kArmBaseParams + kArmParamsPerJoint * num_joints;
+  T moved[3];
+  internal::Rotate(r, tool, moved);
+  for (int k = 0; k < 3; ++k) p_Rover[k] = t[k] + moved[k];
+}
+
+// The tool point of a compliant arm: each joint yields by compliance_i (rad per metre of lever)
+// times the gravity torque of a unit mass at the tool, (z_i x (p - o_i)) . g, to first order.
+template <typename T>
+void DhToolPositionCompliant(int num_joints, const T* params, const T* compliance,
+                             const double* q, const double* gravity_Rover, T* p_Rover) {
+  T axes[3 * kMaxJoints], origins[3 * kMaxJoints], p[3];
+  T q_t[kMaxJoints] = {};
+  for (int i = 0; i < num_joints; ++i) q_t[i] = T(q[i]);
+  DhForward(num_joints, params, q_t, axes, origins, p);
+  for (int i = 0; i < num_joints; ++i) {
+    const T* z = axes + 3 * i;
+    const T lever[3] = {p[0] - origins[3 * i], p[1] - origins[3 * i + 1], p[2] - origins[3 * i + 2]};
+    const T v[3] = {z[1] * lever[2] - z[2] * lever[1], z[2] * lever[0] - z[0] * lever[2],
+                    z[0] * lever[1] - z[1] * lever[0]};
+    const T torque = v[0] * gravity_Rover[0] + v[1] * gravity_Rover[1] + v[2] * gravity_Rover[2];
+    q_t[i] += compliance[i] * torque;
+  }
+  DhForward(num_joints, params, q_t, axes, origins, p_Rover);
+}
+
 }  // namespace vgm

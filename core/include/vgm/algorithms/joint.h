@@ -1,0 +1,30 @@
+// joint (vgm's own): one bundle adjustment of both cameras and the arm together, with a
+// compliance term per joint for what no DH table holds: gravity droop, a deflection proportional
+// to the gravity torque at the pose (as the MER arm software compensated it). The gauge is fixed
+// by holding the arm base at its nominal pose (the base and a rigid motion of both cameras are
+// indistinguishable in the pixels); the priors pin what the data leave free (scale, E, ...).
+#pragma once
+
+#include "vgm/algorithms/algorithm.h"
+
+namespace vgm {
+
+class JointAlgorithm : public VgmAlgorithm {
+ public:
+  std::string Name() const override { return "joint"; }
+  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+             const FitOptions& options) override;
+  Status Save(const std::string& dir) const override;
+  const std::vector<double>& compliance() const { return compliance_; }
+  // The fitted arm's fiducial position, droop included.
+  Eigen::Vector3d ToolPosition(const Eigen::VectorXd& q) const;
+
+ protected:
+  StatusOr<Eigen::VectorXd> SolveArm(const Eigen::Vector3d& p_Rover,
+                                     const Eigen::VectorXd& reference) const override;
+
+ private:
+  std::vector<double> compliance_;  // rad per metre of gravity lever, per joint
+};
+
+}  // namespace vgm

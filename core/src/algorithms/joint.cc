@@ -1,0 +1,189 @@
+#include "vgm/algorithms/joint.h"
+
+#include <ceres/ceres.h>
+#include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/normal_prior.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "algorithms/ceres_fit.h"
+#include "camera/jet_scalar.h"
+#include "vgm/arm/dh_template.h"
+#include "vgm/camera/model_io.h"
+#include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
+
+namespace vgm {
+namespace {
+
+constexpr int kCameraBlock = 21;  // C A H V O R E
+const double kGravity_Rover[3] = {0.0, 0.0, 1.0};  // z is down in the rover frame
+constexpr double kCompliancePriorSigma = 0.01;    // rad/m: ~7 mrad at full reach, far above droop
+
+struct JointReprojection {
+  JointReprojection(const NominalSystem& nominal, const Sample& sample, double sigma_px)
+      : num_joints_(nominal.arm.NumJoints()),
+        q_(sample.q.data(), sample.q.data() + sample.q.size()),
+        kinds_{nominal.left.kind, nominal.right.kind},
+        linearity_{nominal.left.linearity, nominal.right.linearity},
+        uv_{sample.uv_left, sample.uv_right},
+        sigma_px_(sigma_px) {}
+
+  template <typename T>
+  bool operator()(T const* const* params, T* residual) const {
+    T p[3];
+    DhToolPositionCompliant(num_joints_, params[2], params[3], q_.data(), kGravity_Rover, p);
+    for (int k = 0; k < 2; ++k) {
+      T m[kMaxCameraParams];
+      for (int i = 0; i < kCameraBlock; ++i) m[i] = params[k][i];
+      m[kParamLinearity] = T(linearity_[k]);
+      T uv[2];
+      if (ProjectToPixel(kinds_[k], m, p, uv) != CameraResult::kOk) return false;
+      residual[2 * k] = (uv[0] - uv_[k].x()) / sigma_px_;
+      residual[2 * k + 1] = (uv[1] - uv_[k].y()) / sigma_px_;
+    }
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const NominalSystem& nominal, const Sample& sample,
+                                     double sigma_px) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<JointReprojection, 10>(
+        new JointReprojection(nominal, sample, sigma_px));
+    cost->AddParameterBlock(kCameraBlock);
+    cost->AddParameterBlock(kCameraBlock);
+    cost->AddParameterBlock(NumArmParams(nominal.arm.NumJoints()));
+    cost->AddParameterBlock(nominal.arm.NumJoints());
+    cost->SetNumResiduals(4);
+    return cost;
+  }
+
+  int num_joints_;
+  std::vector<double> q_;
+  CameraModelKind kinds_[2];
+  double linearity_[2];
+  Eigen::Vector2d uv_[2];
+  double sigma_px_;
+};
+
+ceres::Manifold* CameraManifold() {
+  // C | A (unit) | H V | O (unit) | R E
+  return new ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>,
+                                    ceres::EuclideanManifold<6>, ceres::SphereManifold<3>,
+                                    ceres::EuclideanManifold<6>>();
+}
+
+Eigen::VectorXd CameraPriorSigmaVector() {
+  Eigen::VectorXd sigma(kCameraBlock);
+  for (int b = 0; b < 7; ++b) sigma.segment<3>(3 * b).setConstant(internal::kCameraPriorSigma[b]);
+  return sigma;
+}
+
+}  // namespace
+
+Status JointAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                           const FitOptions& options) {
+  models_ = nominal;
+  SetTrainingPoses(nominal, train, options);
+  const int n = nominal.arm.NumJoints();
+  double left[kMaxCameraParams], right[kMaxCameraParams];
+  nominal.left.ToParams(left);
+  nominal.right.ToParams(right);
+  std::vector<double> arm = ArmToParams(nominal.arm);
+  compliance_.assign(static_cast<size_t>(n), 0.0);
+
+  ceres::Problem problem;
+  for (size_t i = 0; i < train.size(); ++i) {
+    problem.AddResidualBlock(JointReprojection::Create(nominal, train[i], options.sigma_px),
+                             internal::SampleLoss(options, i), left, right, arm.data(),
+                             compliance_.data());
+  }
+  const Eigen::VectorXd camera_information = CameraPriorSigmaVector().cwiseInverse();
+  for (double* camera : {left, right}) {
+    const Eigen::VectorXd prior = Eigen::Map<const Eigen::VectorXd>(camera, kCameraBlock);
+    problem.AddResidualBlock(
+        new ceres::NormalPrior(Eigen::MatrixXd(camera_information.asDiagonal()), prior), nullptr,
+        camera);
+    problem.SetManifold(camera, CameraManifold());
+  }
+  const Eigen::VectorXd arm_prior = Eigen::Map<const Eigen::VectorXd>(arm.data(), arm.size());
+  problem.AddResidualBlock(
+      new ceres::NormalPrior(Eigen::MatrixXd(internal::ArmPriorSigma(n).cwiseInverse().asDiagonal()),
+                             arm_prior),
+      nullptr, arm.data());
+  // The gauge: the arm base stays where the nominal model puts it.
+  problem.SetManifold(arm.data(), new ceres::SubsetManifold(static_cast<int>(arm.size()),
+                                                            {0, 1, 2, 3, 4, 5}));
+  problem.AddResidualBlock(
+      new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kCompliancePriorSigma,
+                             Eigen::VectorXd::Zero(n)),
+      nullptr, compliance_.data());
+  ceres::Solver::Summary summary;
+  ceres::Solve(internal::SolverOptions(), &problem, &summary);
+  models_.left.SetParams(left);
+  models_.right.SetParams(right);
+  models_.arm = ArmFromParams(nominal.arm, arm.data());
+
+  std::vector<Eigen::Vector3d> p_before, p_after;
+  const DhChain before(nominal.arm);
+  for (const Sample& s : train) {
+    p_before.push_back(before.ToolPosition(s.q));
+    p_after.push_back(ToolPosition(s.q));
+  }
+  report_ = FitReport{};
+  report_.algorithm = Name();
+  report_.sample_count = static_cast<int>(train.size());
+  report_.residual_unit = "px";
+  report_.residual_before = RmsReprojection(nominal, p_before, train);
+  report_.residual_after = RmsReprojection(models_, p_after, train);
+  for (size_t i = 0; i < train.size(); ++i) {
+    if (RmsReprojection(models_, {p_after[i]}, {train[i]}) > options.robust_sigmas * options.sigma_px) {
+      report_.downweighted.push_back(static_cast<int>(i));
+    }
+  }
+  return Status::Ok();
+}
+
+Eigen::Vector3d JointAlgorithm::ToolPosition(const Eigen::VectorXd& q) const {
+  const std::vector<double> arm = ArmToParams(models_.arm);
+  Eigen::Vector3d p;
+  DhToolPositionCompliant(models_.arm.NumJoints(), arm.data(), compliance_.data(), q.data(),
+                          kGravity_Rover, p.data());
+  return p;
+}
+
+StatusOr<Eigen::VectorXd> JointAlgorithm::SolveArm(const Eigen::Vector3d& p_Rover,
+                                                   const Eigen::VectorXd& reference) const {
+  // Rigid IK, then aim where the compliant arm fell short, until it lands (droop is small).
+  const DhChain chain(models_.arm);
+  Eigen::Vector3d aim = p_Rover;
+  Eigen::VectorXd q;
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    VGM_ASSIGN_OR_RETURN(const IkSolution solution, chain.SolvePosition(aim, reference));
+    q = solution.q;
+    const Eigen::Vector3d miss = p_Rover - ToolPosition(q);
+    if (miss.norm() < 1e-9) return q;
+    aim += miss;
+  }
+  return NoSolution("joint: the compliant arm's IK did not settle within 1e-9 m");
+}
+
+Status JointAlgorithm::Save(const std::string& dir) const {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.left, dir + "/left.cahvore"));
+  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.right, dir + "/right.cahvore"));
+  if (!WriteFile(dir + "/arm.json", FormatArmModel(models_.arm))) {
+    return Internal(dir + "/arm.json: cannot write");
+  }
+  nlohmann::json j;
+  j["compliance_rad_per_m"] = compliance_;
+  j["gravity_Rover"] = {kGravity_Rover[0], kGravity_Rover[1], kGravity_Rover[2]};
+  if (!WriteFile(dir + "/compliance.json", j.dump(2) + "\n")) {
+    return Internal(dir + "/compliance.json: cannot write");
+  }
+  return SaveReport(dir);
+}
+
+}  // namespace vgm
