@@ -11,6 +11,7 @@ add_library(vgm_core
   src/arm/arm_io.cc
   src/arm/dh_template.cc
   src/algorithms/algorithm.cc
+  src/algorithms/auto_select.cc
   src/algorithms/dataset.cc
   src/algorithms/dhtune.cc
   src/algorithms/epec_interp.cc

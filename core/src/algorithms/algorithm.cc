@@ -1,10 +1,12 @@
 #include "vgm/algorithms/algorithm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "vgm/algorithms/auto_select.h"
 #include "vgm/algorithms/dhtune.h"
 #include "vgm/algorithms/epec.h"
 #include "vgm/algorithms/epec_interp.h"
@@ -16,6 +18,9 @@
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm {
+namespace {
+constexpr size_t kReferencePoses = 4;  // 4 points span an affine neighbourhood in 3D
+}  // namespace
 
 void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
                                     const FitOptions& options) {
@@ -31,6 +36,28 @@ void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vec
   }
 }
 
+Eigen::VectorXd ReferencePose(const std::vector<Eigen::Vector3d>& positions_Rover,
+                              const std::vector<Eigen::VectorXd>& poses,
+                              const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& fallback) {
+  if (poses.empty()) return fallback;
+  std::vector<std::pair<double, size_t>> by_distance;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    by_distance.emplace_back((positions_Rover[i] - p_Rover).norm(), i);
+  }
+  const size_t k = std::min<size_t>(kReferencePoses, by_distance.size());
+  std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<long>(k),
+                    by_distance.end());
+  // Inverse-distance blend: within the limits, since each pose is and the limits are intervals.
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(fallback.size());
+  double total = 0;
+  for (size_t j = 0; j < k; ++j) {
+    const double w = 1.0 / std::max(by_distance[j].first, 1e-6);
+    sum += w * poses[by_distance[j].second];
+    total += w;
+  }
+  return sum / total;
+}
+
 StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
                                          const Eigen::Vector2d& uv_right) const {
   Proposal out;
@@ -39,16 +66,8 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
   out.p_target_Rover = point.p_Rover;
   out.p_command_Rover = point.p_Rover + Correction(point.p_Rover);
   const DhChain chain(models_.arm);
-  // The reference pose: the training pose nearest the target, where the correction was learned.
-  Eigen::VectorXd reference = chain.MidRange();
-  double best = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < poses_.size(); ++i) {
-    const double d = (pose_positions_Rover_[i] - out.p_command_Rover).norm();
-    if (d < best) {
-      best = d;
-      reference = poses_[i];
-    }
-  }
+  const Eigen::VectorXd reference =
+      ReferencePose(pose_positions_Rover_, poses_, out.p_command_Rover, chain.MidRange());
   VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
   return out;
 }
@@ -109,6 +128,10 @@ Status VgmAlgorithm::SaveReport(const std::string& dir) const {
   j["residual_before"] = report_.residual_before;
   j["residual_after"] = report_.residual_after;
   j["downweighted_samples"] = report_.downweighted;
+  if (!report_.selected_by.empty()) {
+    j["selected_by"] = report_.selected_by;
+    j["cross_validated_mm"] = report_.cross_validated_mm;
+  }
   if (!WriteFile(dir + "/fit.json", j.dump(2) + "\n")) return Internal(dir + "/fit.json: cannot write");
   return Status::Ok();
 }
@@ -134,6 +157,12 @@ const std::vector<std::string>& PaperAlgorithms() {
   return names;
 }
 
+const std::vector<std::string>& CandidateAlgorithms() {
+  static const std::vector<std::string> names = {"flight", "hips",        "epec",
+                                                 "dhtune", "epec-interp", "joint"};
+  return names;
+}
+
 StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name) {
   if (name == "flight") return std::unique_ptr<VgmAlgorithm>(new FlightAlgorithm());
   if (name == "epec") return std::unique_ptr<VgmAlgorithm>(new EpecAlgorithm());
@@ -141,8 +170,9 @@ StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name) {
   if (name == "dhtune") return std::unique_ptr<VgmAlgorithm>(new DhTuneAlgorithm());
   if (name == "epec-interp") return std::unique_ptr<VgmAlgorithm>(new EpecInterpAlgorithm());
   if (name == "joint") return std::unique_ptr<VgmAlgorithm>(new JointAlgorithm());
+  if (name == "auto") return std::unique_ptr<VgmAlgorithm>(new AutoAlgorithm());
   return InvalidInput("unknown algorithm '" + name +
-                      "' (flight, hips, epec, dhtune, epec-interp, joint)");
+                      "' (flight, hips, epec, dhtune, epec-interp, joint, auto)");
 }
 
 }  // namespace vgm

@@ -114,7 +114,12 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
     // The oracle: triangulate with the true cameras, invert the true arm (droop and backlash
     // included). What is left is detection noise and encoder quantisation.
     Accumulator acc;
-    const DhChain true_chain(truth->truth().arm);
+    std::vector<Eigen::Vector3d> train_positions;
+    std::vector<Eigen::VectorXd> train_poses;
+    for (const Sample& s : dataset.train) {
+      train_positions.push_back(nominal_chain.ToolPosition(s.q));
+      train_poses.push_back(s.q);
+    }
     for (size_t t = 0; t < dataset.test.size(); ++t) {
       const Sample& test = dataset.test[t];
       auto point = Triangulate(truth->truth().left, truth->truth().right, test.uv_left,
@@ -123,7 +128,10 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
         ++acc.failed;
         continue;
       }
-      auto q = truth->SolveTrue(point->p_Rover, test.q);
+      // The same redundancy rule as the algorithms: the nearest training poses.
+      const Eigen::VectorXd reference =
+          ReferencePose(train_positions, train_poses, point->p_Rover, nominal_chain.MidRange());
+      auto q = truth->SolveTrue(point->p_Rover, reference);
       if (!q.ok()) {
         ++acc.failed;
         continue;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,6 +32,10 @@ struct FitReport {
   double residual_after = 0;
   std::string residual_unit;
   std::vector<int> downweighted;  // training rows (0-based) the robust loss discounted
+  // auto only: each candidate's leave-one-out residual (mm, the paper's metric on the held-out
+  // training sample), so planners know which prediction to trust.
+  std::map<std::string, double> cross_validated_mm;
+  std::string selected_by;  // "auto" when chosen by cross-validation
 };
 
 struct FitOptions {
@@ -49,7 +54,8 @@ class VgmAlgorithm {
   virtual Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
                      const FitOptions& options) = 0;
   // The joint command for a stereo pixel target.
-  StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right) const;
+  virtual StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left,
+                                     const Eigen::Vector2d& uv_right) const;
   // The online form: `online` holds the poses already executed for this target, newest last.
   // By default (HIPS, DHTune) the model is refit with the samples re-weighted toward the
   // target (the paper's Section 2.1.2); EPEC overrides it. With no online samples it is Propose.
@@ -84,9 +90,18 @@ class VgmAlgorithm {
   std::vector<Eigen::VectorXd> poses_;
 };
 
-// "flight", "hips", "epec", "dhtune".
+// "flight", "hips", "epec", "dhtune", "epec-interp", "joint", "auto".
 StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name);
 const std::vector<std::string>& PaperAlgorithms();
+// Every algorithm auto chooses from: the paper's four and vgm's epec-interp and joint.
+const std::vector<std::string>& CandidateAlgorithms();
+
+// The IK reference for a target at p_Rover: an inverse-distance blend of the (up to) four
+// training poses whose nominal FK positions are nearest, where the correction was learned; one
+// pose alone would make the redundant configuration jump from target to target.
+Eigen::VectorXd ReferencePose(const std::vector<Eigen::Vector3d>& positions_Rover,
+                              const std::vector<Eigen::VectorXd>& poses,
+                              const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& fallback);
 
 // RMS over samples of the reprojection error of p_i (px, both cameras).
 double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,

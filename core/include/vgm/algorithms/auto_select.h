@@ -1,0 +1,31 @@
+// auto (vgm's own): picks the algorithm for a data set by leave-one-out cross-validation on the
+// training samples. Each candidate is fit without sample i and proposes for sample i's pixels;
+// its score is the paper's workspace residual ||FK_nom(q) - FK_nom(q_i)|| averaged over i. The
+// chosen candidate, fit on every sample, then does the work.
+#pragma once
+
+#include <memory>
+
+#include "vgm/algorithms/algorithm.h"
+
+namespace vgm {
+
+class AutoAlgorithm : public VgmAlgorithm {
+ public:
+  std::string Name() const override { return "auto"; }
+  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+             const FitOptions& options) override;
+  Status Save(const std::string& dir) const override;
+  StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left,
+                             const Eigen::Vector2d& uv_right) const override {
+    return chosen_->Propose(uv_left, uv_right);
+  }
+  StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
+                                   const std::vector<Sample>& online) const override;
+  const std::string& chosen() const { return report_.algorithm; }
+
+ private:
+  std::unique_ptr<VgmAlgorithm> chosen_;
+};
+
+}  // namespace vgm
