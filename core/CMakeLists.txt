@@ -19,6 +19,7 @@ add_library(vgm_core
   src/algorithms/flight_epec.cc
   src/algorithms/hips.cc
   src/algorithms/joint.cc
+  src/sim/collect.cc
   src/sim/grid.cc
   src/sim/simulated_truth.cc
   src/io/csv.cc

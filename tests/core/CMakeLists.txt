@@ -6,6 +6,8 @@ add_executable(core_tests
   csv_test.cc
   dh_chain_test.cc
   linearize_test.cc
+  simulated_truth_test.cc
+  algorithms_test.cc
 )
 target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(core_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,4 @@
 // `vgm simulate`, `vgm fit`, `vgm propose`, `vgm evaluate` (INTERFACES.md §4-5).
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -11,6 +10,7 @@
 #include "vgm/camera/model_io.h"
 #include "vgm/io/csv.h"
 #include "vgm/io/text.h"
+#include "vgm/sim/collect.h"
 #include "vgm/sim/grid.h"
 
 namespace vgm::cli {
@@ -42,48 +42,10 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
                        ReadGrid(options.testbed_dir + "/grid.json"));
   VGM_ASSIGN_OR_RETURN(const ErrorSources sources, ErrorSources::Parse(options.errors));
-  if (grid.size() < 3) return InvalidInput(options.testbed_dir + "/grid.json: fewer than 3 targets");
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed);
-
-  // The pre-planned sweep: each grid target through nominal IK, executed on the truth.
-  const DhChain nominal_chain(nominal.arm);
-  std::mt19937_64 rng(options.seed ^ 0x9e3779b97f4a7c15ULL);
-  std::vector<Sample> samples;
-  std::vector<Eigen::Vector3d> p_true;
-  for (size_t i = 0; i < grid.size(); ++i) {
-    const std::string where = options.testbed_dir + "/grid.json: target " + std::to_string(i + 1);
-    auto q = nominal_chain.SolvePosition(grid[i], truth.stow());
-    if (!q.ok()) return q.status().WithContext(where);
-    const Execution execution = truth.Execute(q->q, rng);
-    auto sample = truth.Observe(execution, rng, kViewMarginPx);
-    if (!sample.ok()) return sample.status().WithContext(where);
-    if (!nominal.arm.CheckLimits(sample->q).ok()) {
-      return NoSolution(where + ": the executed pose leaves the joint limits");
-    }
-    samples.push_back(*sample);
-    p_true.push_back(execution.p_Rover);
-  }
-  // The paper's split: the target farthest from the grid's centre is excluded, the rest are
-  // shuffled into 50 training and 49 test samples (half each for another grid size).
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const auto& p : grid) centre += p;
-  centre /= static_cast<double>(grid.size());
-  size_t excluded = 0;
-  for (size_t i = 1; i < grid.size(); ++i) {
-    if ((grid[i] - centre).norm() > (grid[excluded] - centre).norm() + 1e-12) excluded = i;
-  }
-  std::vector<size_t> order;
-  for (size_t i = 0; i < grid.size(); ++i) {
-    if (i != excluded) order.push_back(i);
-  }
-  std::shuffle(order.begin(), order.end(), rng);
-  const size_t train_count = (order.size() + 1) / 2;
-  std::vector<Sample> train, test;
-  std::vector<Eigen::Vector3d> train_truth, test_truth;
-  for (size_t k = 0; k < order.size(); ++k) {
-    (k < train_count ? train : test).push_back(samples[order[k]]);
-    (k < train_count ? train_truth : test_truth).push_back(p_true[order[k]]);
-  }
+  auto collected = CollectGrid(truth, grid, options.seed, kViewMarginPx);
+  if (!collected.ok()) return collected.status().WithContext(options.testbed_dir + "/grid.json");
+  const Collection& c = *collected;
 
   const std::string& dir = options.out_dir;
   std::error_code ec;
@@ -93,20 +55,20 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.right, dir + "/right.cahvore"));
   VGM_RETURN_IF_ERROR(WriteText(dir + "/arm.json", FormatArmModel(nominal.arm)));
   const int n = nominal.arm.NumJoints();
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/train.csv", FormatSamples(train, n)));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/test.csv", FormatSamples(test, n)));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/train.csv", FormatSamples(c.train, n)));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/test.csv", FormatSamples(c.test, n)));
   VGM_RETURN_IF_ERROR(truth.Write(dir + "/truth"));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/train_truth.csv", FormatPoints(train_truth)));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/test_truth.csv", FormatPoints(test_truth)));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/train_truth.csv", FormatPoints(c.train_p_true_Rover)));
+  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/test_truth.csv", FormatPoints(c.test_p_true_Rover)));
   nlohmann::json split;
   split["seed"] = options.seed;
   split["errors"] = sources.ToString();
-  split["excluded_grid_index"] = excluded;
-  split["grid_index_train"] = std::vector<size_t>(order.begin(), order.begin() + static_cast<long>(train_count));
-  split["grid_index_test"] = std::vector<size_t>(order.begin() + static_cast<long>(train_count), order.end());
+  split["excluded_grid_index"] = c.excluded;
+  split["grid_index_train"] = c.train_grid_index;
+  split["grid_index_test"] = c.test_grid_index;
   VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/split.json", split.dump(2) + "\n"));
-  out << "vgm simulate: " << train.size() << " training and " << test.size()
-      << " test samples (grid target " << excluded + 1 << " excluded), errors: "
+  out << "vgm simulate: " << c.train.size() << " training and " << c.test.size()
+      << " test samples (grid target " << c.excluded + 1 << " excluded), errors: "
       << sources.ToString() << ", seed " << options.seed << " -> " << dir << "\n";
   return Status::Ok();
 }

@@ -1,0 +1,26 @@
+// The paper's data collection (its Section 3.1.1) on a simulated truth: the arm is commanded to
+// each grid target through the nominal IK, the truth executes and the hazcams observe; the
+// target farthest from the grid's centre is excluded and the rest split at random into training
+// and test halves (50 / 49 for the 100-point grid).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vgm/sim/simulated_truth.h"
+
+namespace vgm {
+
+struct Collection {
+  std::vector<Sample> train, test;
+  std::vector<Eigen::Vector3d> train_p_true_Rover, test_p_true_Rover;
+  size_t excluded = 0;  // grid index
+  std::vector<size_t> train_grid_index, test_grid_index;
+};
+
+// Fails (naming the grid target) if a target is out of reach or not seen by both cameras with
+// `margin_px` to spare: nothing is silently dropped.
+StatusOr<Collection> CollectGrid(const SimulatedTruth& truth, const std::vector<Eigen::Vector3d>& grid,
+                                 uint64_t seed, double margin_px = 20.0);
+
+}  // namespace vgm

@@ -1,0 +1,51 @@
+#include "vgm/sim/collect.h"
+
+#include <algorithm>
+#include <random>
+
+namespace vgm {
+
+StatusOr<Collection> CollectGrid(const SimulatedTruth& truth, const std::vector<Eigen::Vector3d>& grid,
+                                 uint64_t seed, double margin_px) {
+  if (grid.size() < 3) return InvalidInput("the grid has fewer than 3 targets");
+  const NominalSystem& nominal = truth.nominal();
+  const DhChain nominal_chain(nominal.arm);
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::vector<Sample> samples;
+  std::vector<Eigen::Vector3d> p_true;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    const std::string where = "grid target " + std::to_string(i + 1);
+    auto q = nominal_chain.SolvePosition(grid[i], truth.stow());
+    if (!q.ok()) return q.status().WithContext(where);
+    const Execution execution = truth.Execute(q->q, rng);
+    auto sample = truth.Observe(execution, rng, margin_px);
+    if (!sample.ok()) return sample.status().WithContext(where);
+    if (!nominal.arm.CheckLimits(sample->q).ok()) {
+      return NoSolution(where + ": the executed pose leaves the joint limits");
+    }
+    samples.push_back(*sample);
+    p_true.push_back(execution.p_Rover);
+  }
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : grid) centre += p;
+  centre /= static_cast<double>(grid.size());
+  Collection out;
+  for (size_t i = 1; i < grid.size(); ++i) {
+    if ((grid[i] - centre).norm() > (grid[out.excluded] - centre).norm() + 1e-12) out.excluded = i;
+  }
+  std::vector<size_t> order;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    if (i != out.excluded) order.push_back(i);
+  }
+  std::shuffle(order.begin(), order.end(), rng);
+  const size_t train_count = (order.size() + 1) / 2;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const bool is_train = k < train_count;
+    (is_train ? out.train : out.test).push_back(samples[order[k]]);
+    (is_train ? out.train_p_true_Rover : out.test_p_true_Rover).push_back(p_true[order[k]]);
+    (is_train ? out.train_grid_index : out.test_grid_index).push_back(order[k]);
+  }
+  return out;
+}
+
+}  // namespace vgm

@@ -1,0 +1,168 @@
+#include "vgm/algorithms/algorithm.h"
+
+#include <gtest/gtest.h>
+
+#include "science_fixtures.h"
+#include "vgm/algorithms/auto_select.h"
+#include "vgm/algorithms/dhtune.h"
+#include "vgm/algorithms/epec.h"
+#include "vgm/algorithms/evaluate.h"
+#include "vgm/algorithms/hips.h"
+#include "vgm/algorithms/joint.h"
+
+namespace vgm {
+namespace {
+
+double Mean(const Evaluation& e, const std::string& alg, bool true_metric = false) {
+  const Score& s = e.scores.at(alg).back();
+  return true_metric ? *s.true_mean_mm : s.mean_mm;
+}
+
+Evaluation EvaluateOn(const testing::SimulatedData& data, std::vector<std::string> algorithms,
+               std::vector<int> sizes = {50}) {
+  EvaluateOptions options;
+  options.algorithms = std::move(algorithms);
+  options.sizes = std::move(sizes);
+  return EvaluateStatic(data.dataset, &data.dataset_truth, options).value();
+}
+
+TEST(Hips, RecoversCamerasFromNoiselessSamples) {
+  // Only the cameras are wrong and detection is exact: HIPS must find the true cameras.
+  const auto data = testing::Simulate("camera,mount", 11);
+  HipsAlgorithm hips;
+  ASSERT_TRUE(hips.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  // The prior toward the nominal model leaves a bias of a few thousandths of a pixel.
+  EXPECT_LT(hips.report().residual_after, 0.01);  // px
+  const Evaluation e = EvaluateOn(data, {"flight", "hips"});
+  EXPECT_GT(Mean(e, "flight"), 3.0);
+  EXPECT_LT(Mean(e, "hips"), 0.02);
+}
+
+TEST(DhTune, RecoversJointOffsetsFromNoiselessSamples) {
+  const auto data = testing::Simulate("joint_offsets", 12);
+  DhTuneAlgorithm dhtune;
+  ASSERT_TRUE(dhtune.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  EXPECT_LT(dhtune.report().residual_after, 0.01);  // px, the prior's bias
+  const Evaluation e = EvaluateOn(data, {"flight", "dhtune"});
+  EXPECT_GT(Mean(e, "flight"), 1.0);
+  EXPECT_LT(Mean(e, "dhtune", true), 0.02);
+}
+
+TEST(Joint, ModelsDroopThatNoDhTableHolds) {
+  const auto data = testing::Simulate("droop,link_lengths", 13);
+  JointAlgorithm joint;
+  ASSERT_TRUE(joint.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  EXPECT_LT(joint.report().residual_after, 0.01);
+  const Evaluation e = EvaluateOn(data, {"dhtune", "joint"});
+  EXPECT_LT(Mean(e, "joint", true), 0.05);
+  EXPECT_LE(Mean(e, "joint", true), Mean(e, "dhtune", true));
+}
+
+TEST(Epec, ReproducesItsTrainingPointsExactly) {
+  const auto data = testing::Simulate("all", 14);
+  EpecAlgorithm epec;
+  ASSERT_TRUE(epec.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  ASSERT_EQ(epec.table().size(), 50u);
+  const DhChain chain(data.dataset.nominal.arm);
+  for (const Sample& s : data.dataset.train) {
+    const Proposal p = epec.Propose(s.uv_left, s.uv_right).value();
+    // P_vis + CV(P_vis) = P_kin: the command is the training pose's own position.
+    EXPECT_LE((chain.ToolPosition(p.q) - chain.ToolPosition(s.q)).norm(), 1e-7);
+  }
+}
+
+TEST(Algorithms, PaperOrderWithThePapersErrorMix) {
+  const auto data = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 15);
+  const Evaluation e = EvaluateOn(data, {"flight", "hips", "epec", "dhtune"});
+  const double floor = e.oracle->mean_mm;
+  EXPECT_GT(Mean(e, "flight"), 5 * Mean(e, "dhtune"));
+  EXPECT_GT(Mean(e, "flight"), 5 * Mean(e, "epec"));
+  EXPECT_LT(Mean(e, "hips"), Mean(e, "epec"));
+  EXPECT_LT(Mean(e, "hips"), Mean(e, "dhtune"));
+  // One seed; docs/results.md reports the mean over five against the 1.25x target.
+  EXPECT_LT(Mean(e, "hips"), 2.0 * floor);
+}
+
+TEST(Algorithms, EveryOneWorksFromOneSampleAndStaysNearFlightOrBetter) {
+  const auto data = testing::Simulate("all", 16);
+  const Evaluation e = EvaluateOn(data, CandidateAlgorithms(), {0, 1, 5});
+  const double flight = e.scores.at("flight")[0].mean_mm;
+  for (const std::string& alg : CandidateAlgorithms()) {
+    for (const Score& s : e.scores.at(alg)) {
+      SCOPED_TRACE(alg + " n=" + std::to_string(s.size));
+      EXPECT_EQ(s.failed, 0);
+      EXPECT_LT(s.mean_mm, 1.1 * flight);
+    }
+    // With no samples there is nothing to learn from: every algorithm is the flight standard.
+    EXPECT_NEAR(e.scores.at(alg)[0].mean_mm, flight, 1e-6) << alg;
+  }
+}
+
+TEST(Algorithms, SurviveAGrosslyWrongDetectionAndReportIt) {
+  auto data = testing::Simulate("camera,mount,joint_offsets,detection", 17);
+  auto corrupted = data;
+  corrupted.dataset.train[7].uv_left += Eigen::Vector2d(40.0, -25.0);
+  for (const char* name : {"hips", "dhtune", "joint"}) {
+    SCOPED_TRACE(name);
+    auto algorithm = MakeAlgorithm(name).value();
+    ASSERT_TRUE(algorithm->Fit(corrupted.dataset.nominal, corrupted.dataset.train, {}).ok());
+    const auto& down = algorithm->report().downweighted;
+    EXPECT_NE(std::find(down.begin(), down.end(), 7), down.end());
+    EXPECT_LE(down.size(), 3u);
+    const double clean = Mean(EvaluateOn(data, {name}), name);
+    const double dirty = Mean(EvaluateOn(corrupted, {name}), name);
+    EXPECT_LT(dirty, 1.3 * clean + 0.05);
+  }
+}
+
+TEST(Algorithms, OnlineFormsConvergeTowardTheFloor) {
+  const auto data = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 18);
+  OnlineOptions options;
+  options.sizes = {1};  // a static start far from the floor
+  options.algorithms = {"hips", "epec"};
+  const OnlineEvaluation online = EvaluateOnline(data.dataset, data.dataset_truth, options).value();
+  const double floor = EvaluateOn(data, {"flight"}).oracle->true_mean_mm.value();
+  for (const char* name : {"hips", "epec"}) {
+    const std::vector<double> steps = online.traces.at(name)[0].MeanPerIteration();
+    ASSERT_EQ(steps.size(), 4u);
+    EXPECT_LT(steps[2], steps[0]) << name;
+    EXPECT_LT(steps[2], 2.0 * floor + 0.1) << name;
+  }
+}
+
+TEST(Auto, ChoosesByCrossValidationAndReportsEveryCandidate) {
+  const auto data = testing::Simulate("link_lengths,detection", 19);
+  AutoAlgorithm chooser;
+  ASSERT_TRUE(chooser.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  EXPECT_EQ(chooser.report().selected_by, "auto");
+  const auto& cv = chooser.report().cross_validated_mm;
+  ASSERT_EQ(cv.size(), CandidateAlgorithms().size());
+  for (const auto& [name, score] : cv) EXPECT_LE(cv.at(chooser.chosen()), score) << name;
+  // Non-rigid arm errors: a camera refit (HIPS) cannot hold them, and cross-validation sees it.
+  EXPECT_LT(cv.at(chooser.chosen()), cv.at("hips"));
+  // On the test set too the choice beats the camera refit. (How often it is the test set's
+  // very best is measured, not asserted: docs/results.md, ablation table.)
+  const Evaluation e = EvaluateOn(data, CandidateAlgorithms());
+  EXPECT_LT(Mean(e, chooser.chosen()), Mean(e, "hips"));
+  EXPECT_LT(Mean(e, chooser.chosen()), 0.2 * Mean(e, "flight"));
+}
+
+TEST(Samples, RejectBadRowsWithFileAndLine) {
+  const NominalSystem nominal = testing::TestbedSystem();
+  const std::string header = "q1,q2,q3,q4,q5,ul,vl,ur,vr\n";
+  auto expect = [&](const std::string& text, const std::string& needle) {
+    const auto samples = ParseSamples(text, "train.csv", nominal);
+    ASSERT_FALSE(samples.ok());
+    EXPECT_NE(samples.status().message().find(needle), std::string::npos)
+        << samples.status().message();
+  };
+  expect(header + "0,1,-2,0,1,300,200,250,200\n9,1,-2,0,1,300,200,250,200\n",
+         "train.csv:3: joint 1 (shoulder_azimuth) = 9 rad is outside its limits");
+  expect(header + "0,1,-2,0,1,300,200,700,200\n", "train.csv:2: right pixel (700, 200) is outside");
+  expect(header + "0,1,-2,0,1,300,200,250\n", "train.csv:2: expected 9 columns, got 8");
+  expect("q1,q2,q3,ul,vl,ur,vr\n", "train.csv:1: expected the header");
+  expect(header + "0,1,-2,0,1,300,nan,250,200\n", "column 'vl': 'nan' is not finite");
+}
+
+}  // namespace
+}  // namespace vgm

@@ -1,0 +1,193 @@
+#!/usr/bin/python3
+"""Produces docs/results.md: the paper's comparison reproduced on the simulated testbed, the
+ablation by error source, auto's choices and the online study. Every number in the page comes
+from the `vgm` runs this script makes.
+
+usage: make_results.py VGM_BINARY TESTBED_DIR WORK_DIR OUT_MD [--seeds 1,2,3,4,5]
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import time
+
+ALGORITHMS = ["flight", "hips", "epec", "dhtune", "epec-interp", "joint"]
+PAPER = ["flight", "hips", "epec", "dhtune"]
+SIZES = [1, 5, 10, 25, 50]
+SOURCES = ["camera", "mount", "joint_offsets", "link_lengths", "twists", "base", "droop",
+           "backlash", "quantization", "trajectory"]
+PAPER_MIX = "camera,mount,joint_offsets,quantization,detection"
+PAPER_TABLE1 = {"flight": (15.26, 2.55), "hips": (0.41, 0.31), "epec": (2.27, 1.11),
+                "dhtune": (3.39, 3.20)}
+
+
+def run(args, **kw):
+    return subprocess.run(args, check=True, capture_output=True, text=True, **kw).stdout
+
+
+def dataset(vgm, testbed, work, errors, seed):
+    out = os.path.join(work, f"{errors.replace(',', '+')}_s{seed}")
+    if not os.path.exists(os.path.join(out, "truth", "test_truth.csv")):
+        run([vgm, "simulate", testbed, "--out", out, "--seed", str(seed), "--errors", errors])
+    return out
+
+
+def evaluate(vgm, ds, algorithms, sizes, extra=()):
+    path = os.path.join(ds, "evaluate_" + "_".join(algorithms) + "_" + "_".join(map(str, sizes)) +
+                        ("_online" if extra else "") + ".json")
+    run([vgm, "evaluate", ds, "--algorithms", ",".join(algorithms), "--sizes",
+         ",".join(map(str, sizes)), "--json", path, *extra])
+    with open(path) as f:
+        return json.load(f)
+
+
+def mean(xs):
+    return statistics.fmean(xs) if xs else float("nan")
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("vgm")
+    p.add_argument("testbed")
+    p.add_argument("work")
+    p.add_argument("out")
+    p.add_argument("--seeds", default="1,2,3,4,5")
+    a = p.parse_args()
+    seeds = [int(s) for s in a.seeds.split(",")]
+    os.makedirs(a.work, exist_ok=True)
+    started = time.time()
+    lines = []
+    w = lines.append
+
+    # ---- all error sources: Table 1 and Fig. 6 -------------------------------------------------
+    results = [evaluate(a.vgm, dataset(a.vgm, a.testbed, a.work, "all", s), ALGORITHMS, SIZES)
+               for s in seeds]
+    floor_paper = mean([r["oracle"]["mean_mm"] for r in results])
+    floor_true = mean([r["oracle"]["true_mean_mm"] for r in results])
+
+    def cell(alg, size, key):
+        return mean([r["algorithms"][alg][str(size)][key] for r in results])
+
+    timing_start = time.time()
+    ds1 = dataset(a.vgm, a.testbed, a.work, "all", seeds[0])
+    run([a.vgm, "evaluate", ds1])
+    evaluate_seconds = time.time() - timing_start
+
+    w("# Results: the paper's comparison on the simulated testbed\n")
+    w("Produced by `bash deploy/results.sh` (which runs `tools/results/make_results.py`); every "
+      "number below comes from `vgm simulate` and `vgm evaluate` runs it makes. Seeds: "
+      f"{', '.join(map(str, seeds))}; each table entry is the mean over the seeds.\n")
+    w("Metrics (INTERFACES.md §5): **paper** = the workspace residual "
+      "||FK_nominal(q_vgm) - FK_nominal(q_test)|| (the paper's Section 3.1.2 proxy); **true** = "
+      "||p_true(q_vgm) - p_true(test)||, where the simulated truth executes the command (droop and "
+      "backlash included, no trajectory error) and knows where the test target really was. "
+      "**floor** = the same metrics for an oracle that knows the true models "
+      "(q = IK_true(triangulate_true(uv)), redundancy resolved by the same rule as the "
+      "algorithms): what detection noise and encoder quantisation alone leave.\n")
+    w("## Table 1: 50 training points, all error sources\n")
+    w(f"Floor: paper {floor_paper:.3f} mm, true {floor_true:.3f} mm.\n")
+    w("| algorithm | paper mean ± std (mm) | camera (px) | true mean ± std (mm) | paper / floor | true / floor | the paper's Table 1 |")
+    w("|---|---|---|---|---|---|---|")
+    for alg in ALGORITHMS:
+        pm, ps = cell(alg, 50, "mean_mm"), cell(alg, 50, "std_mm")
+        tm, ts = cell(alg, 50, "true_mean_mm"), cell(alg, 50, "true_std_mm")
+        paper = PAPER_TABLE1.get(alg)
+        w(f"| {alg} | {pm:.3f} ± {ps:.3f} | {cell(alg, 50, 'camera_px'):.3f} | {tm:.3f} ± {ts:.3f} | "
+          f"{pm / floor_paper:.2f} | {tm / floor_true:.2f} | "
+          + (f"{paper[0]:.2f} ± {paper[1]:.2f}" if paper else "(vgm's own)") + " |")
+    w("")
+    w("## Fig. 6: residual (paper metric, mm) against training size, all error sources\n")
+    w("| algorithm | " + " | ".join(f"n={n}" for n in SIZES) + " |")
+    w("|---|" + "---|" * len(SIZES))
+    for alg in ALGORITHMS:
+        w(f"| {alg} | " + " | ".join(f"{cell(alg, n, 'mean_mm'):.3f}" for n in SIZES) + " |")
+    w("\nThe same, true metric (mm):\n")
+    w("| algorithm | " + " | ".join(f"n={n}" for n in SIZES) + " |")
+    w("|---|" + "---|" * len(SIZES))
+    for alg in ALGORITHMS:
+        w(f"| {alg} | " + " | ".join(f"{cell(alg, n, 'true_mean_mm'):.3f}" for n in SIZES) + " |")
+    w("")
+
+    # ---- the paper's error mix -----------------------------------------------------------------
+    mix = [evaluate(a.vgm, dataset(a.vgm, a.testbed, a.work, PAPER_MIX, s), ALGORITHMS, [50])
+           for s in seeds]
+    mix_floor_p = mean([r["oracle"]["mean_mm"] for r in mix])
+    mix_floor_t = mean([r["oracle"]["true_mean_mm"] for r in mix])
+    w(f"## The paper's error mix ({PAPER_MIX}), 50 training points\n")
+    w(f"Floor: paper {mix_floor_p:.3f} mm, true {mix_floor_t:.3f} mm.\n")
+    w("| algorithm | paper (mm) | true (mm) | paper / floor | the paper's Table 1 |")
+    w("|---|---|---|---|---|")
+    for alg in ALGORITHMS:
+        pm = mean([r["algorithms"][alg]["50"]["mean_mm"] for r in mix])
+        tm = mean([r["algorithms"][alg]["50"]["true_mean_mm"] for r in mix])
+        paper = PAPER_TABLE1.get(alg)
+        w(f"| {alg} | {pm:.3f} | {tm:.3f} | {pm / mix_floor_p:.2f} | "
+          + (f"{paper[0]:.2f}" if paper else "") + " |")
+    w("")
+
+    # ---- ablation: each source alone (with detection noise), then all ---------------------------
+    w("## Ablation: each error source alone (with detection noise), 50 training points\n")
+    w("Mean over the seeds of the paper metric / the true metric (mm); **bold** is the best of "
+      "each row on the test set; `auto` is the algorithm vgm's leave-one-out cross-validation "
+      "chose on the training set of each seed, with the number of seeds where it matched the "
+      "test set's best (paper metric).\n")
+    w("| error source | floor | " + " | ".join(ALGORITHMS) + " | auto's choices | auto = best |")
+    w("|---|---|" + "---|" * len(ALGORITHMS) + "---|---|")
+    for source in SOURCES + ["all"]:
+        errors = source if source == "all" else source + ",detection"
+        rs, choices, matches = [], [], 0
+        for s in seeds:
+            ds = dataset(a.vgm, a.testbed, a.work, errors, s)
+            r = evaluate(a.vgm, ds, ALGORITHMS, [50])
+            rs.append(r)
+            fit_dir = os.path.join(ds, "auto_model")
+            run([a.vgm, "fit", ds, "--algorithm", "auto", "--out", fit_dir])
+            with open(os.path.join(fit_dir, "fit.json")) as f:
+                chosen = json.load(f)["algorithm"]
+            choices.append(chosen)
+            best = min(ALGORITHMS, key=lambda alg: r["algorithms"][alg]["50"]["mean_mm"])
+            # A tie within 2 % counts as a match: the difference is below the noise.
+            best_mm = r["algorithms"][best]["50"]["mean_mm"]
+            matches += r["algorithms"][chosen]["50"]["mean_mm"] <= 1.02 * best_mm
+        fl = mean([r["oracle"]["mean_mm"] for r in rs])
+        means = {alg: (mean([r["algorithms"][alg]["50"]["mean_mm"] for r in rs]),
+                       mean([r["algorithms"][alg]["50"]["true_mean_mm"] for r in rs]))
+                 for alg in ALGORITHMS}
+        best_alg = min(ALGORITHMS, key=lambda alg: means[alg][0])
+        cells = []
+        for alg in ALGORITHMS:
+            text = f"{means[alg][0]:.2f} / {means[alg][1]:.2f}"
+            cells.append(f"**{text}**" if alg == best_alg else text)
+        counts = {c: choices.count(c) for c in sorted(set(choices))}
+        w(f"| {source} | {fl:.2f} | " + " | ".join(cells) + " | " +
+          ", ".join(f"{k} ×{v}" for k, v in counts.items()) + f" | {matches}/{len(seeds)} |")
+    w("")
+
+    # ---- online ---------------------------------------------------------------------------------
+    online_algs = ["hips", "epec", "dhtune", "epec-interp", "joint"]
+    onl = [evaluate(a.vgm, dataset(a.vgm, a.testbed, a.work, "all", s), online_algs, SIZES,
+                    extra=("--online",)) for s in seeds]
+    w("## Figs. 7 and 8: online, all error sources\n")
+    w("Four test targets per seed (rows spread through the shuffled test set); step 1 is the "
+      "static proposal, each later step adds the previous step's executed and observed pose "
+      "(execution includes trajectory-generator errors). True residual (mm), mean over targets "
+      "and seeds. The paper's Fig. 7 (50 training points): EPEC 4.59 → 0.23 mm, HIPS 0.77 → "
+      "0.06 mm in one to two extra iterations.\n")
+    w("| algorithm | training size | step 1 | step 2 | step 3 | step 4 |")
+    w("|---|---|---|---|---|---|")
+    for alg in online_algs:
+        for n in SIZES:
+            steps = [mean([r["online"][alg][str(n)]["mean_true_mm"][k] for r in onl]) for k in range(4)]
+            w(f"| {alg} | {n} | " + " | ".join(f"{x:.3f}" for x in steps) + " |")
+    w("")
+    w(f"Floor (true, static oracle, all sources): {floor_true:.3f} mm.\n")
+    w(f"_Generated in {time.time() - started:.0f} s; one `vgm evaluate` (6 algorithms x 5 sizes, "
+      f"one data set) took {evaluate_seconds:.2f} s._\n")
+    with open(a.out, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print(f"make_results: wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
