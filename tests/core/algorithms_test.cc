@@ -102,7 +102,7 @@ TEST(Algorithms, SurviveAGrosslyWrongDetectionAndReportIt) {
   auto data = testing::Simulate("camera,mount,joint_offsets,detection", 17);
   auto corrupted = data;
   corrupted.dataset.train[7].uv_left += Eigen::Vector2d(40.0, -25.0);
-  for (const char* name : {"hips", "dhtune", "joint"}) {
+  for (const char* name : {"hips", "dhtune", "joint", "epec", "epec-interp"}) {
     SCOPED_TRACE(name);
     auto algorithm = MakeAlgorithm(name).value();
     ASSERT_TRUE(algorithm->Fit(corrupted.dataset.nominal, corrupted.dataset.train, {}).ok());

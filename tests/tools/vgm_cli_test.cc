@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <map>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -227,6 +230,114 @@ TEST_F(VgmCli, RunsTheGeometryDemo) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("seen by both cameras:   100 / 100"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("reached by the arm:     100 / 100"), std::string::npos) << run.out;
+}
+
+}  // namespace
+
+namespace {
+
+class VgmScienceCli : public VgmCli {
+ protected:
+  void SetUp() override {
+    VgmCli::SetUp();
+    dataset_ = (dir_ / "dataset").string();
+    const CliRun run = Vgm("simulate " + Data("data/testbed") + " --out " + dataset_ + " --seed 4");
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+  std::string dataset_;
+};
+
+TEST_F(VgmScienceCli, SimulateWritesADataSetAndItsTruth) {
+  for (const char* file : {"left.cahvore", "right.cahvore", "arm.json", "train.csv", "test.csv",
+                           "truth/left.cahvore", "truth/right.cahvore", "truth/arm.json",
+                           "truth/truth.json", "truth/test_truth.csv", "truth/train_truth.csv",
+                           "truth/split.json"}) {
+    EXPECT_TRUE(fs::exists(fs::path(dataset_) / file)) << file;
+  }
+  const std::string train = Slurp(fs::path(dataset_) / "train.csv");
+  EXPECT_EQ(train.substr(0, train.find('\n')), "q1,q2,q3,q4,q5,ul,vl,ur,vr");
+  EXPECT_EQ(std::count(train.begin(), train.end(), '\n'), 51);
+  // The same seed gives the same data set.
+  const std::string again = (dir_ / "again").string();
+  ASSERT_EQ(Vgm("simulate " + Data("data/testbed") + " --out " + again + " --seed 4").exit_code, 0);
+  EXPECT_EQ(Slurp(fs::path(again) / "test.csv"), Slurp(fs::path(dataset_) / "test.csv"));
+  EXPECT_EQ(Vgm("simulate " + Data("data/testbed") + " --out x --errors warp").exit_code, 2);
+}
+
+TEST_F(VgmScienceCli, FitWritesTheStandardFilesForEachAlgorithm) {
+  const std::map<std::string, std::vector<std::string>> files = {
+      {"flight", {"fit.json"}},
+      {"hips", {"left.cahvore", "right.cahvore", "fit.json"}},
+      {"epec", {"epec.csv", "fit.json"}},
+      {"dhtune", {"arm.json", "fit.json"}},
+      {"epec-interp", {"epec.csv", "fit.json"}},
+      {"joint", {"left.cahvore", "right.cahvore", "arm.json", "compliance.json", "fit.json"}}};
+  for (const auto& [algorithm, expected] : files) {
+    SCOPED_TRACE(algorithm);
+    const std::string out = (dir_ / ("model_" + algorithm)).string();
+    const CliRun run = Vgm("fit " + dataset_ + " --algorithm " + algorithm + " --out " + out);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    for (const std::string& f : expected) EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
+    const std::string report = Slurp(fs::path(out) / "fit.json");
+    EXPECT_NE(report.find("\"algorithm\": \"" + algorithm + "\""), std::string::npos) << report;
+    EXPECT_NE(report.find("\"sample_count\": 50"), std::string::npos);
+  }
+  const std::string epec = Slurp(dir_ / "model_epec" / "epec.csv");
+  EXPECT_EQ(epec.substr(0, epec.find('\n')), "x,y,z,dx,dy,dz");
+  EXPECT_EQ(Vgm("fit " + dataset_ + " --algorithm magic --out m").exit_code, 2);
+}
+
+TEST_F(VgmScienceCli, ProposesJointCommandsStaticAndOnline) {
+  const std::string model = (dir_ / "hips").string();
+  ASSERT_EQ(Vgm("fit " + dataset_ + " --algorithm hips --out " + model).exit_code, 0);
+  const std::string targets = "ul,vl,ur,vr\n320.1,260.4,250.2,260.8\n400.5,300.2,330.1,300.5\n";
+  const CliRun run = Vgm("propose " + dataset_ + " --model " + model, targets);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 3);
+  EXPECT_EQ(run.out.substr(0, run.out.find('\n')), "q1,q2,q3,q4,q5");
+  // Online: the poses already executed for the targets (here: two training rows).
+  const std::string train = Slurp(fs::path(dataset_) / "train.csv");
+  std::istringstream lines(train);
+  std::string header, a, b;
+  std::getline(lines, header);
+  std::getline(lines, a);
+  std::getline(lines, b);
+  const fs::path online = dir_ / "online.csv";
+  std::ofstream(online) << header << "\n" << a << "\n" << b << "\n";
+  const CliRun on = Vgm("propose " + dataset_ + " --model " + model + " --online " + online.string(), targets);
+  ASSERT_EQ(on.exit_code, 0) << on.err;
+  EXPECT_NE(on.out, run.out);
+  // A target outside the image is bad input; a model folder that was never fit is refused.
+  EXPECT_EQ(Vgm("propose " + dataset_ + " --model " + model, "ul,vl,ur,vr\n1,2,3\n").exit_code, 2);
+  EXPECT_EQ(Vgm("propose " + dataset_ + " --model " + (dir_ / "nothing").string(), targets).exit_code, 2);
+}
+
+TEST_F(VgmScienceCli, EvaluatePrintsBothMetricsAndWritesJson) {
+  const fs::path json = dir_ / "eval.json";
+  const CliRun run = Vgm("evaluate " + dataset_ + " --json " + json.string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("oracle"), std::string::npos) << run.out;
+  const std::string text = Slurp(json);
+  for (const char* key : {"\"algorithms\"", "\"flight\"", "\"hips\"", "\"epec\"", "\"dhtune\"",
+                          "\"50\"", "\"mean_mm\"", "\"std_mm\"", "\"camera_px\"", "\"true_mean_mm\""}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+  const CliRun online = Vgm("evaluate " + dataset_ + " --online --sizes 10 --algorithms hips,epec");
+  ASSERT_EQ(online.exit_code, 0) << online.err;
+  EXPECT_NE(online.out.find("step 4"), std::string::npos) << online.out;
+  const CliRun bad = Vgm("evaluate " + dataset_ + " --sizes 1,60");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("60 is outside 0..50"), std::string::npos) << bad.err;
+}
+
+TEST_F(VgmScienceCli, RejectsABadDataSetNamingFileAndLine) {
+  const fs::path test = fs::path(dataset_) / "test.csv";
+  std::string text = Slurp(test);
+  text += "0,0,0,0,0,1,2,3\n";
+  std::ofstream(test) << text;
+  const CliRun run = Vgm("evaluate " + dataset_);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("test.csv:51: expected 9 columns, got 8"), std::string::npos) << run.err;
 }
 
 }  // namespace

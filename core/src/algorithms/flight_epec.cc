@@ -1,4 +1,5 @@
 // The two algorithms that fit nothing by least squares: flight and EPEC.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -54,12 +55,42 @@ Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
   SetTrainingPoses(nominal, train, options);
   table_.clear();
   const std::vector<Eigen::Vector3d> p_kin = NominalFk(nominal, train);
+  std::vector<CorrectionVector> all;
+  std::vector<double> sigma_m;  // each vector's expected noise from detection (1 sigma)
   for (size_t i = 0; i < train.size(); ++i) {
-    auto point = Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right, 0.0);
+    auto point = Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right,
+                             options.sigma_px);
     if (!point.ok()) return point.status().WithContext("training sample " + std::to_string(i + 1));
-    table_.push_back({point->p_Rover, p_kin[i] - point->p_Rover});
+    all.push_back({point->p_Rover, p_kin[i] - point->p_Rover});
+    sigma_m.push_back(std::sqrt(point->covariance.trace()));
   }
+  // A grossly wrong detection shows as a vector far from its neighbours' median (the field is
+  // smooth): beyond robust_sigmas times its detection noise, it is left out and reported.
   report_ = FitReport{};
+  constexpr size_t kNeighbours = 4;
+  for (size_t i = 0; i < all.size(); ++i) {
+    bool outlier = false;
+    if (all.size() > kNeighbours) {
+      std::vector<std::pair<double, size_t>> near;
+      for (size_t k = 0; k < all.size(); ++k) {
+        if (k != i) near.emplace_back((all[k].p_vis_Rover - all[i].p_vis_Rover).norm(), k);
+      }
+      std::partial_sort(near.begin(), near.begin() + kNeighbours, near.end());
+      Eigen::Vector3d median;
+      for (int axis = 0; axis < 3; ++axis) {
+        std::vector<double> values;
+        for (size_t j = 0; j < kNeighbours; ++j) values.push_back(all[near[j].second].cv_Rover[axis]);
+        std::sort(values.begin(), values.end());
+        median[axis] = 0.5 * (values[1] + values[2]);
+      }
+      outlier = (all[i].cv_Rover - median).norm() > options.robust_sigmas * sigma_m[i];
+    }
+    if (outlier) {
+      report_.downweighted.push_back(static_cast<int>(i));
+    } else {
+      table_.push_back(all[i]);
+    }
+  }
   report_.algorithm = Name();
   report_.sample_count = static_cast<int>(train.size());
   report_.residual_unit = "mm";
