@@ -72,6 +72,18 @@ def main():
                 "uv": uv.tolist(),
                 "uv_rewritten": uv_rewritten.tolist(),
             })
+        # HIPS writes camera models that mrcal must read unchanged (INTERFACES.md §5).
+        dataset = os.path.join(tmp, "dataset")
+        model = os.path.join(tmp, "hips")
+        subprocess.run([vgm, "simulate", os.path.join(source_dir, "data/testbed"), "--out",
+                        dataset, "--seed", "3"], check=True, capture_output=True)
+        subprocess.run([vgm, "fit", dataset, "--algorithm", "hips", "--out", model], check=True,
+                       capture_output=True)
+        for side in ("left", "right"):
+            fitted = mrcal.cameramodel(os.path.join(model, side + ".cahvore"))
+            lensmodel, _ = fitted.intrinsics()
+            assert lensmodel.startswith("LENSMODEL_CAHVORE_linearity="), lensmodel
+            out.setdefault("hips_models_read", []).append(lensmodel)
     with open(out_path, "w") as f:
         json.dump(out, f)
     print(f"mrcal_reference: {len(out['models'])} models -> {out_path}")

@@ -130,8 +130,8 @@ def main():
     w("## Ablation: each error source alone (with detection noise), 50 training points\n")
     w("Mean over the seeds of the paper metric / the true metric (mm); **bold** is the best of "
       "each row on the test set; `auto` is the algorithm vgm's leave-one-out cross-validation "
-      "chose on the training set of each seed, with the number of seeds where it matched the "
-      "test set's best (paper metric).\n")
+      "chose on the training set of each seed, with the number of seeds where its test residual "
+      "was within one standard error of the test set's best (paper metric).\n")
     w("| error source | floor | " + " | ".join(ALGORITHMS) + " | auto's choices | auto = best |")
     w("|---|---|" + "---|" * len(ALGORITHMS) + "---|---|")
     for source in SOURCES + ["all"]:
@@ -147,9 +147,11 @@ def main():
                 chosen = json.load(f)["algorithm"]
             choices.append(chosen)
             best = min(ALGORITHMS, key=lambda alg: r["algorithms"][alg]["50"]["mean_mm"])
-            # A tie within 2 % counts as a match: the difference is below the noise.
-            best_mm = r["algorithms"][best]["50"]["mean_mm"]
-            matches += r["algorithms"][chosen]["50"]["mean_mm"] <= 1.02 * best_mm
+            # A match: the choice's test residual is within one standard error of the mean of
+            # the best's (49 targets), i.e. the two cannot be told apart on this test set.
+            b = r["algorithms"][best]["50"]
+            se = b["std_mm"] / (b["targets"] ** 0.5)
+            matches += r["algorithms"][chosen]["50"]["mean_mm"] <= b["mean_mm"] + se
         fl = mean([r["oracle"]["mean_mm"] for r in rs])
         means = {alg: (mean([r["algorithms"][alg]["50"]["mean_mm"] for r in rs]),
                        mean([r["algorithms"][alg]["50"]["true_mean_mm"] for r in rs]))
