@@ -184,6 +184,39 @@ def main():
             w(f"| {alg} | {n} | " + " | ".join(f"{x:.3f}" for x in steps) + " |")
     w("")
     w(f"Floor (true, static oracle, all sources): {floor_true:.3f} mm.\n")
+    hips_mix = mean([r["algorithms"]["hips"]["50"]["mean_mm"] for r in mix])
+    w("## Where and why vgm differs from the paper\n")
+    w(f"- **Flight** is {cell('flight', 50, 'mean_mm'):.1f} mm here against the paper's 15.3: the "
+      "simulated truth uses the testbed README's error sizes as drawn, not tuned to 15 mm.")
+    w(f"- **HIPS** reaches {hips_mix / mix_floor_p:.2f}x its floor with the paper's error mix, at "
+      "the 1.25x target's edge, and more with every source on. The ablation shows why: alone, "
+      "camera and mount errors leave HIPS at the floor, but joint offsets and link lengths are "
+      "non-rigid arm errors that no camera model holds (the paper's arm was calibrated well "
+      "enough that its HIPS sat at its floor). Weaker camera priors do not change this "
+      "(checked: the limit is what the model can represent, not the prior).")
+    w("- **DHTune** is far better here (about as good as HIPS with the paper's mix) than the "
+      "paper's 3.39 ± 3.20 mm: vgm fits every DH parameter, base and tool point in pixels through "
+      "the cameras with priors, where the paper's large spread suggests a poorly conditioned fit.")
+    w("- **EPEC** is better than the paper's 2.27 mm: with a 5 x 5 x 4 grid the nearest training "
+      "vector is always within one grid step (6 cm).")
+    w("- **The floor** depends on the metric: on the paper's metric it includes the choice of "
+      "redundant configuration (the IDD has 5 joints for 3 constraints), so it is above the "
+      "true floor. vgm resolves redundancy toward the training poses nearest the target; the "
+      "oracle uses the same rule.")
+    w("- **Backlash** (a 0.1° deadband whose side depends on the approach direction) is what "
+      "keeps `joint` above the floor with all sources on: the samples do not record the approach "
+      "direction, so no model of them can hold it.")
+    w("- **Online**, every algorithm reaches the floor's neighbourhood after one or two online "
+      "steps. Later steps do not keep improving: every algorithm sees the same random stream of "
+      "trajectory-generator errors (10 % of moves, up to 0.3°, as the paper's Section 3.2.1 "
+      "observed on its arm), which here put more of them in step 4, and online EPEC takes the "
+      "newest vector alone, with one observation's detection noise. HIPS and "
+      "EPEC do not reach the paper's 0.06 and 0.23 mm: those are image-plane residuals below the "
+      "0.1 px detector's own resolution, while these are true workspace residuals, which cannot "
+      "go below the detection noise's floor.")
+    w("- **auto** matches the test set's best within one standard error in most cases; where it "
+      "does not, the candidates differ by less than the cross-validation's own noise (all near "
+      "the floor).\n")
     w(f"_Generated in {time.time() - started:.0f} s; one `vgm evaluate` (6 algorithms x 5 sizes, "
       f"one data set) took {evaluate_seconds:.2f} s._\n")
     with open(a.out, "w") as f:
