@@ -48,7 +48,8 @@ BENCHMARK_CAPTURE(BM_Propose, flight, std::string("flight"))->Unit(benchmark::kM
 BENCHMARK_CAPTURE(BM_Propose, hips, std::string("hips"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Propose, epec, std::string("epec"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Propose, dhtune, std::string("dhtune"))->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Propose, epec_interp, std::string("epec-interp"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Propose, epec_interp, std::string("epec-interp"))
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Propose, joint, std::string("joint"))->Unit(benchmark::kMicrosecond);
 
 // `vgm evaluate`'s work: the paper's four algorithms at sizes 1, 5, 10, 25, 50.

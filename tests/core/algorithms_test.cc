@@ -1,8 +1,7 @@
-#include "vgm/algorithms/algorithm.h"
-
 #include <gtest/gtest.h>
 
 #include "science_fixtures.h"
+#include "vgm/algorithms/algorithm.h"
 #include "vgm/algorithms/auto_select.h"
 #include "vgm/algorithms/dhtune.h"
 #include "vgm/algorithms/epec.h"
@@ -19,7 +18,7 @@ double Mean(const Evaluation& e, const std::string& alg, bool true_metric = fals
 }
 
 Evaluation EvaluateOn(const testing::SimulatedData& data, std::vector<std::string> algorithms,
-               std::vector<int> sizes = {50}) {
+                      std::vector<int> sizes = {50}) {
   EvaluateOptions options;
   options.algorithms = std::move(algorithms);
   options.sizes = std::move(sizes);
@@ -162,6 +161,70 @@ TEST(Samples, RejectBadRowsWithFileAndLine) {
   expect(header + "0,1,-2,0,1,300,200,250\n", "train.csv:2: expected 9 columns, got 8");
   expect("q1,q2,q3,ul,vl,ur,vr\n", "train.csv:1: expected the header");
   expect(header + "0,1,-2,0,1,300,nan,250,200\n", "column 'vl': 'nan' is not finite");
+}
+
+}  // namespace
+}  // namespace vgm
+
+namespace vgm {
+namespace {
+
+TEST(PredictedResidual, IsFiniteAndShrinksWithTrainingData) {
+  const auto data = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 21);
+  for (const std::string& name : CandidateAlgorithms()) {
+    SCOPED_TRACE(name);
+    double rms[2];
+    int k = 0;
+    for (int n : {5, 50}) {
+      std::vector<Sample> subset(data.dataset.train.begin(), data.dataset.train.begin() + n);
+      auto algorithm = MakeAlgorithm(name).value();
+      ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, subset, {}).ok());
+      double sum = 0;
+      for (const Sample& t : data.dataset.test) {
+        const Proposal p = algorithm->Propose(t.uv_left, t.uv_right).value();
+        ASSERT_TRUE(std::isfinite(p.predicted_residual_mm));
+        ASSERT_GT(p.predicted_residual_mm, 0.0);
+        sum += p.predicted_residual_mm * p.predicted_residual_mm;
+      }
+      rms[k++] = std::sqrt(sum / static_cast<double>(data.dataset.test.size()));
+    }
+    // A least-squares model is more certain with ten times the data; the others are unchanged.
+    if (name == "hips" || name == "dhtune" || name == "joint") EXPECT_LT(rms[1], rms[0]);
+  }
+}
+
+TEST(PredictedResidual, FlightScalesWithTheStatedDetectionNoise) {
+  const auto data = testing::Simulate("all", 22);
+  const Sample& t = data.dataset.test[0];
+  FitOptions a, b;
+  b.sigma_px = 0.5;
+  auto flight_a = MakeAlgorithm("flight").value();
+  auto flight_b = MakeAlgorithm("flight").value();
+  ASSERT_TRUE(flight_a->Fit(data.dataset.nominal, {}, a).ok());
+  ASSERT_TRUE(flight_b->Fit(data.dataset.nominal, {}, b).ok());
+  const double pa = flight_a->Propose(t.uv_left, t.uv_right).value().predicted_residual_mm;
+  const double pb = flight_b->Propose(t.uv_left, t.uv_right).value().predicted_residual_mm;
+  EXPECT_NEAR(pb / pa, 5.0, 1e-9);
+  EXPECT_GT(pa, 0.3);  // a 10 cm baseline at ~0.8 m: range noise near a millimetre
+  EXPECT_LT(pa, 3.0);
+}
+
+TEST(PredictedResidual, JointIsCalibratedWhereItsModelHoldsTheErrors) {
+  const auto data = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 23);
+  auto joint = MakeAlgorithm("joint").value();
+  ASSERT_TRUE(joint->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  double predicted = 0, achieved = 0;
+  for (size_t i = 0; i < data.dataset.test.size(); ++i) {
+    const Sample& t = data.dataset.test[i];
+    const Proposal p = joint->Propose(t.uv_left, t.uv_right).value();
+    predicted += p.predicted_residual_mm * p.predicted_residual_mm;
+    const double miss =
+        1000 * (data.truth.Settle(p.q).p_Rover - data.dataset_truth.p_test_Rover[i]).norm();
+    achieved += miss * miss;
+  }
+  const double ratio = std::sqrt(predicted / achieved);
+  EXPECT_GT(ratio, 0.5);
+  EXPECT_LT(ratio, 2.0);
 }
 
 }  // namespace

@@ -2,12 +2,12 @@
 
 #include <gtest/gtest.h>
 
-#include "science_fixtures.h"
-#include "vgm/camera/projection.h"
-#include "vgm/camera/model_io.h"
-#include "vgm/io/text.h"
-
 #include <filesystem>
+
+#include "science_fixtures.h"
+#include "vgm/camera/model_io.h"
+#include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
 
 namespace vgm {
 namespace {
@@ -26,7 +26,8 @@ TEST(ErrorSources, ParsesAllNoneAndLists) {
 
 TEST(SimulatedTruth, WithoutErrorsIsTheNominalSystem) {
   const NominalSystem nominal = testing::TestbedSystem();
-  const SimulatedTruth truth = SimulatedTruth::Draw(nominal, ErrorSources::Parse("none").value(), 3);
+  const SimulatedTruth truth =
+      SimulatedTruth::Draw(nominal, ErrorSources::Parse("none").value(), 3);
   const DhChain chain(nominal.arm);
   std::mt19937_64 rng(1);
   Eigen::VectorXd q(5);
@@ -51,9 +52,11 @@ TEST(SimulatedTruth, IsDeterministicForASeedAndDiffersAcrossSeeds) {
 TEST(SimulatedTruth, SwitchingASourceLeavesTheOthersUnchanged) {
   const NominalSystem nominal = testing::TestbedSystem();
   const auto all = SimulatedTruth::Draw(nominal, ErrorSources::Parse("all").value(), 9);
-  const auto mount_only = SimulatedTruth::Draw(nominal, ErrorSources::Parse("joint_offsets").value(), 9);
+  const auto mount_only =
+      SimulatedTruth::Draw(nominal, ErrorSources::Parse("joint_offsets").value(), 9);
   for (int i = 0; i < 5; ++i) {
-    EXPECT_EQ(all.truth().arm.joints[i].theta_offset, mount_only.truth().arm.joints[i].theta_offset);
+    EXPECT_EQ(all.truth().arm.joints[i].theta_offset,
+              mount_only.truth().arm.joints[i].theta_offset);
   }
   EXPECT_EQ(mount_only.truth().left.c, nominal.left.c);
 }
@@ -63,8 +66,8 @@ TEST(SimulatedTruth, HasErrorsOfTheStatedSizes) {
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     const auto truth = SimulatedTruth::Draw(nominal, ErrorSources::Parse("all").value(), seed);
     for (int i = 0; i < 5; ++i) {
-      const double offset = std::abs(truth.truth().arm.joints[i].theta_offset -
-                                     nominal.arm.joints[i].theta_offset);
+      const double offset =
+          std::abs(truth.truth().arm.joints[i].theta_offset - nominal.arm.joints[i].theta_offset);
       EXPECT_GE(offset, 0.3 * M_PI / 180 - 1e-12);
       EXPECT_LE(offset, 0.6 * M_PI / 180 + 1e-12);
     }

@@ -3,15 +3,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <algorithm>
 #include <fstream>
 #include <map>
-#include <vector>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #ifndef VGM_BINARY
 #error "VGM_BINARY must be defined by the build"
@@ -248,10 +248,10 @@ class VgmScienceCli : public VgmCli {
 };
 
 TEST_F(VgmScienceCli, SimulateWritesADataSetAndItsTruth) {
-  for (const char* file : {"left.cahvore", "right.cahvore", "arm.json", "train.csv", "test.csv",
-                           "truth/left.cahvore", "truth/right.cahvore", "truth/arm.json",
-                           "truth/truth.json", "truth/test_truth.csv", "truth/train_truth.csv",
-                           "truth/split.json"}) {
+  for (const char* file :
+       {"left.cahvore", "right.cahvore", "arm.json", "train.csv", "test.csv", "truth/left.cahvore",
+        "truth/right.cahvore", "truth/arm.json", "truth/truth.json", "truth/test_truth.csv",
+        "truth/train_truth.csv", "truth/split.json"}) {
     EXPECT_TRUE(fs::exists(fs::path(dataset_) / file)) << file;
   }
   const std::string train = Slurp(fs::path(dataset_) / "train.csv");
@@ -304,12 +304,14 @@ TEST_F(VgmScienceCli, ProposesJointCommandsStaticAndOnline) {
   std::getline(lines, b);
   const fs::path online = dir_ / "online.csv";
   std::ofstream(online) << header << "\n" << a << "\n" << b << "\n";
-  const CliRun on = Vgm("propose " + dataset_ + " --model " + model + " --online " + online.string(), targets);
+  const CliRun on =
+      Vgm("propose " + dataset_ + " --model " + model + " --online " + online.string(), targets);
   ASSERT_EQ(on.exit_code, 0) << on.err;
   EXPECT_NE(on.out, run.out);
   // A target outside the image is bad input; a model folder that was never fit is refused.
   EXPECT_EQ(Vgm("propose " + dataset_ + " --model " + model, "ul,vl,ur,vr\n1,2,3\n").exit_code, 2);
-  EXPECT_EQ(Vgm("propose " + dataset_ + " --model " + (dir_ / "nothing").string(), targets).exit_code, 2);
+  EXPECT_EQ(
+      Vgm("propose " + dataset_ + " --model " + (dir_ / "nothing").string(), targets).exit_code, 2);
 }
 
 TEST_F(VgmScienceCli, EvaluatePrintsBothMetricsAndWritesJson) {
@@ -318,8 +320,9 @@ TEST_F(VgmScienceCli, EvaluatePrintsBothMetricsAndWritesJson) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("oracle"), std::string::npos) << run.out;
   const std::string text = Slurp(json);
-  for (const char* key : {"\"algorithms\"", "\"flight\"", "\"hips\"", "\"epec\"", "\"dhtune\"",
-                          "\"50\"", "\"mean_mm\"", "\"std_mm\"", "\"camera_px\"", "\"true_mean_mm\""}) {
+  for (const char* key :
+       {"\"algorithms\"", "\"flight\"", "\"hips\"", "\"epec\"", "\"dhtune\"", "\"50\"",
+        "\"mean_mm\"", "\"std_mm\"", "\"camera_px\"", "\"true_mean_mm\""}) {
     EXPECT_NE(text.find(key), std::string::npos) << key;
   }
   const CliRun online = Vgm("evaluate " + dataset_ + " --online --sizes 10 --algorithms hips,epec");

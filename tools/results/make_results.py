@@ -87,16 +87,23 @@ def main():
       "algorithms): what detection noise and encoder quantisation alone leave.\n")
     w("## Table 1: 50 training points, all error sources\n")
     w(f"Floor: paper {floor_paper:.3f} mm, true {floor_true:.3f} mm.\n")
-    w("| algorithm | paper mean ± std (mm) | camera (px) | true mean ± std (mm) | paper / floor | true / floor | the paper's Table 1 |")
-    w("|---|---|---|---|---|---|---|")
+    w("| algorithm | paper mean ± std (mm) | camera (px) | true mean ± std (mm) | paper / floor | true / floor | predicted (RMS, mm) | true (RMS, mm) | the paper's Table 1 |")
+    w("|---|---|---|---|---|---|---|---|---|")
     for alg in ALGORITHMS:
         pm, ps = cell(alg, 50, "mean_mm"), cell(alg, 50, "std_mm")
         tm, ts = cell(alg, 50, "true_mean_mm"), cell(alg, 50, "true_std_mm")
         paper = PAPER_TABLE1.get(alg)
+        true_rms = (tm * tm + ts * ts * 48 / 49) ** 0.5
         w(f"| {alg} | {pm:.3f} ± {ps:.3f} | {cell(alg, 50, 'camera_px'):.3f} | {tm:.3f} ± {ts:.3f} | "
-          f"{pm / floor_paper:.2f} | {tm / floor_true:.2f} | "
+          f"{pm / floor_paper:.2f} | {tm / floor_true:.2f} | {cell(alg, 50, 'predicted_rms_mm'):.3f} | "
+          f"{true_rms:.3f} | "
           + (f"{paper[0]:.2f} ± {paper[1]:.2f}" if paper else "(vgm's own)") + " |")
     w("")
+    w("**predicted**: the RMS over the test targets of each proposal's predicted residual "
+      "(1 sigma: the designation's detection noise plus the fit's parameter covariance, both at "
+      "the fit's a posteriori noise level); **true (RMS)** is the achieved true residual's RMS, "
+      "for calibration. The prediction holds no model inadequacy beyond what the residuals "
+      "show; flight and EPEC fit no least squares and use the stated 0.1 px.\n")
     w("## Fig. 6: residual (paper metric, mm) against training size, all error sources\n")
     w("| algorithm | " + " | ".join(f"n={n}" for n in SIZES) + " |")
     w("|---|" + "---|" * len(SIZES))

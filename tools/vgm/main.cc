@@ -90,16 +90,18 @@ int main(int argc, char** argv) {
   vgm::cli::SimulateOptions simulate;
   auto* simulate_cmd = app.add_subcommand(
       "simulate", "a data set (nominal models, samples, truth) from the simulated testbed");
-  simulate_cmd->add_option("TESTBED", simulate.testbed_dir,
-                           "folder with left/right.cahvore, arm.json, grid.json")
+  simulate_cmd
+      ->add_option("TESTBED", simulate.testbed_dir,
+                   "folder with left/right.cahvore, arm.json, grid.json")
       ->required();
   simulate_cmd->add_option("--out", simulate.out_dir, "data set folder to write")->required();
   simulate_cmd->add_option("--seed", simulate.seed, "seed of the truth and the noise")
       ->capture_default_str();
-  simulate_cmd->add_option("--errors", simulate.errors,
-                           "error sources: all, none, or a list of camera, mount, joint_offsets, "
-                           "link_lengths, twists, base, droop, backlash, quantization, "
-                           "trajectory, detection")
+  simulate_cmd
+      ->add_option("--errors", simulate.errors,
+                   "error sources: all, none, or a list of camera, mount, joint_offsets, "
+                   "link_lengths, twists, base, droop, backlash, quantization, "
+                   "trajectory, detection")
       ->capture_default_str();
   simulate_cmd->callback(run([&] { return vgm::cli::Simulate(simulate, std::cout); }));
 
@@ -121,8 +123,10 @@ int main(int argc, char** argv) {
   propose_cmd->add_option("--online", propose.online_path,
                           "sample CSV of the poses already executed for these targets, newest "
                           "last (the online form)");
-  propose_cmd->callback(
-      run([&] { return vgm::cli::Propose(propose, std::cin, std::cout); }));
+  propose_cmd->add_flag(
+      "--with-prediction", propose.with_prediction,
+      "add the column predicted_residual_mm (1 sigma, from the fit's covariance)");
+  propose_cmd->callback(run([&] { return vgm::cli::Propose(propose, std::cin, std::cout); }));
 
   vgm::cli::EvaluateVerbOptions evaluate;
   auto* evaluate_cmd = app.add_subcommand(

@@ -1,11 +1,12 @@
 // `vgm simulate`, `vgm fit`, `vgm propose`, `vgm evaluate` (INTERFACES.md §4-5).
+#include "science_verbs.h"
+
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <random>
 
-#include "science_verbs.h"
 #include "vgm/algorithms/evaluate.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/io/csv.h"
@@ -58,7 +59,8 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   VGM_RETURN_IF_ERROR(WriteText(dir + "/train.csv", FormatSamples(c.train, n)));
   VGM_RETURN_IF_ERROR(WriteText(dir + "/test.csv", FormatSamples(c.test, n)));
   VGM_RETURN_IF_ERROR(truth.Write(dir + "/truth"));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/train_truth.csv", FormatPoints(c.train_p_true_Rover)));
+  VGM_RETURN_IF_ERROR(
+      WriteText(dir + "/truth/train_truth.csv", FormatPoints(c.train_p_true_Rover)));
   VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/test_truth.csv", FormatPoints(c.test_p_true_Rover)));
   nlohmann::json split;
   split["seed"] = options.seed;
@@ -68,8 +70,9 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   split["grid_index_test"] = c.test_grid_index;
   VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/split.json", split.dump(2) + "\n"));
   out << "vgm simulate: " << c.train.size() << " training and " << c.test.size()
-      << " test samples (grid target " << c.excluded + 1 << " excluded), errors: "
-      << sources.ToString() << ", seed " << options.seed << " -> " << dir << "\n";
+      << " test samples (grid target " << c.excluded + 1
+      << " excluded), errors: " << sources.ToString() << ", seed " << options.seed << " -> " << dir
+      << "\n";
   return Status::Ok();
 }
 
@@ -83,8 +86,8 @@ Status Fit(const FitVerbOptions& options, std::ostream& out) {
   VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, train, FitOptions{}));
   VGM_RETURN_IF_ERROR(algorithm->Save(options.out_dir));
   // The training samples travel with the model: propose resolves redundancy toward them.
-  VGM_RETURN_IF_ERROR(
-      WriteText(options.out_dir + "/train.csv", FormatSamples(train, dataset.nominal.arm.NumJoints())));
+  VGM_RETURN_IF_ERROR(WriteText(options.out_dir + "/train.csv",
+                                FormatSamples(train, dataset.nominal.arm.NumJoints())));
   const FitReport& r = algorithm->report();
   out << "vgm fit: " << r.algorithm << " on " << r.sample_count << " samples, residual "
       << Fmt("%.3f", r.residual_before) << " -> " << Fmt("%.3f", r.residual_after) << " "
@@ -115,12 +118,16 @@ Status Propose(const ProposeOptions& options, std::istream& in, std::ostream& ou
     VGM_ASSIGN_OR_RETURN(online, ReadSamples(options.online_path, nominal));
   }
   VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, "stdin", {"ul", "vl", "ur", "vr"}));
-  std::string text = FormatCsvHeader(JointColumns(nominal.arm.NumJoints())) + "\n";
+  std::vector<std::string> columns = JointColumns(nominal.arm.NumJoints());
+  if (options.with_prediction) columns.push_back("predicted_residual_mm");
+  std::string text = FormatCsvHeader(columns) + "\n";
   for (size_t i = 0; i < table.rows.size(); ++i) {
     const auto& row = table.rows[i];
     auto proposal = algorithm->ProposeOnline({row[0], row[1]}, {row[2], row[3]}, online);
     if (!proposal.ok()) return proposal.status().WithContext(table.Where(i, "stdin"));
-    text += FormatCsvRow(proposal->q.data(), static_cast<size_t>(proposal->q.size()));
+    std::vector<double> values(proposal->q.data(), proposal->q.data() + proposal->q.size());
+    if (options.with_prediction) values.push_back(proposal->predicted_residual_mm);
+    text += FormatCsvRow(values.data(), values.size());
   }
   out << text;
   return Status::Ok();
@@ -132,7 +139,8 @@ Status EvaluateOnlineStudy(const Dataset& dataset, const std::optional<DatasetTr
                            const EvaluateOptions& evaluate, const EvaluateVerbOptions& options,
                            std::ostream& out) {
   if (!truth) {
-    return InvalidInput(dataset.dir + ": --online executes each step on the simulated truth; "
+    return InvalidInput(dataset.dir +
+                        ": --online executes each step on the simulated truth; "
                         "this data set has no truth/ folder");
   }
   OnlineOptions online;
@@ -154,12 +162,12 @@ Status EvaluateOnlineStudy(const Dataset& dataset, const std::optional<DatasetTr
       const std::vector<double> means = trace.MeanPerIteration();
       for (double m : means) out << Fmt("%10.3f", m);
       out << "\n";
-      json["online"][name][std::to_string(trace.size)] = {{"mean_true_mm", means},
-                                                          {"true_mm", trace.true_mm},
-                                                          {"target_rows", trace.target_rows}};
+      json["online"][name][std::to_string(trace.size)] = {
+          {"mean_true_mm", means}, {"true_mm", trace.true_mm}, {"target_rows", trace.target_rows}};
     }
   }
-  if (!options.json_path.empty()) VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
+  if (!options.json_path.empty())
+    VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
   return Status::Ok();
 }
 
@@ -189,20 +197,27 @@ Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
 
   out << "vgm evaluate: " << dataset.dir << " (" << dataset.train.size() << " train, "
       << dataset.test.size() << " test" << (truth ? ", simulated truth" : "") << ")\n\n";
-  out << "algorithm  size   workspace mm (mean +- std)   camera px   true mm (mean +- std)   fit ms  failed\n";
+  out << "algorithm  size   workspace mm (mean +- std)   camera px   true mm (mean +- std)   fit "
+         "ms  failed  predicted mm\n";
   nlohmann::json json;
   for (const std::string& name : evaluate.algorithms) {
     for (const Score& s : evaluation.scores.at(name)) {
       char line[256];
-      std::snprintf(line, sizeof(line), "%-9s %5d   %10.3f +- %-10.3f   %9.3f   %s   %7.2f  %d\n",
-                    name.c_str(), s.size, s.mean_mm, s.std_mm, s.camera_px,
-                    s.true_mean_mm ? (Fmt("%8.3f", *s.true_mean_mm) + " +- " + Fmt("%-8.3f", *s.true_std_mm)).c_str()
-                                   : "          n/a          ",
-                    s.fit_ms, s.failed);
+      std::snprintf(
+          line, sizeof(line), "%-9s %5d   %10.3f +- %-10.3f   %9.3f   %s   %7.2f  %6d  %12.3f\n",
+          name.c_str(), s.size, s.mean_mm, s.std_mm, s.camera_px,
+          s.true_mean_mm
+              ? (Fmt("%8.3f", *s.true_mean_mm) + " +- " + Fmt("%-8.3f", *s.true_std_mm)).c_str()
+              : "          n/a          ",
+          s.fit_ms, s.failed, s.predicted_rms_mm);
       out << line;
-      nlohmann::json entry = {{"mean_mm", s.mean_mm}, {"std_mm", s.std_mm},
-                              {"camera_px", s.camera_px}, {"targets", s.targets},
-                              {"failed", s.failed}, {"fit_ms", s.fit_ms}};
+      nlohmann::json entry = {{"mean_mm", s.mean_mm},
+                              {"std_mm", s.std_mm},
+                              {"camera_px", s.camera_px},
+                              {"targets", s.targets},
+                              {"failed", s.failed},
+                              {"fit_ms", s.fit_ms},
+                              {"predicted_rms_mm", s.predicted_rms_mm}};
       if (s.true_mean_mm) {
         entry["true_mean_mm"] = *s.true_mean_mm;
         entry["true_std_mm"] = *s.true_std_mm;
@@ -215,10 +230,14 @@ Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
     out << "\noracle (true models; the floor that detection noise leaves): workspace "
         << Fmt("%.3f", s.mean_mm) << " +- " << Fmt("%.3f", s.std_mm) << " mm, true "
         << Fmt("%.3f", *s.true_mean_mm) << " +- " << Fmt("%.3f", *s.true_std_mm) << " mm\n";
-    json["oracle"] = {{"mean_mm", s.mean_mm}, {"std_mm", s.std_mm}, {"camera_px", s.camera_px},
-                      {"true_mean_mm", *s.true_mean_mm}, {"true_std_mm", *s.true_std_mm}};
+    json["oracle"] = {{"mean_mm", s.mean_mm},
+                      {"std_mm", s.std_mm},
+                      {"camera_px", s.camera_px},
+                      {"true_mean_mm", *s.true_mean_mm},
+                      {"true_std_mm", *s.true_std_mm}};
   }
-  if (!options.json_path.empty()) VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
+  if (!options.json_path.empty())
+    VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
   return Status::Ok();
 }
 

@@ -28,7 +28,8 @@ Status Fit(const FitVerbOptions& options, std::ostream& out);
 struct ProposeOptions {
   std::string dataset_dir;
   std::string model_dir;
-  std::string online_path;  // samples already executed for these targets, newest last
+  std::string online_path;       // samples already executed for these targets, newest last
+  bool with_prediction = false;  // adds the column predicted_residual_mm
 };
 Status Propose(const ProposeOptions& options, std::istream& in, std::ostream& out);
 

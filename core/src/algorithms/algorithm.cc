@@ -27,6 +27,7 @@ void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vec
   nominal_ = nominal;
   train_ = train;
   options_ = options;
+  detection_sigma_px_ = options.sigma_px;
   const DhChain chain(nominal.arm);
   pose_positions_Rover_.clear();
   poses_.clear();
@@ -61,14 +62,18 @@ Eigen::VectorXd ReferencePose(const std::vector<Eigen::Vector3d>& positions_Rove
 StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
                                          const Eigen::Vector2d& uv_right) const {
   Proposal out;
-  VGM_ASSIGN_OR_RETURN(const StereoPoint point,
-                       Triangulate(models_.left, models_.right, uv_left, uv_right, 0.0));
+  out.uv_left = uv_left;
+  out.uv_right = uv_right;
+  VGM_ASSIGN_OR_RETURN(const StereoPoint point, Triangulate(models_.left, models_.right, uv_left,
+                                                            uv_right, detection_sigma_px_));
   out.p_target_Rover = point.p_Rover;
   out.p_command_Rover = point.p_Rover + Correction(point.p_Rover);
   const DhChain chain(models_.arm);
   const Eigen::VectorXd reference =
       ReferencePose(pose_positions_Rover_, poses_, out.p_command_Rover, chain.MidRange());
   VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
+  const Eigen::Matrix3d covariance = point.covariance + ModelCovariance(out);
+  out.predicted_residual_mm = 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
   return out;
 }
 
@@ -132,7 +137,8 @@ Status VgmAlgorithm::SaveReport(const std::string& dir) const {
     j["selected_by"] = report_.selected_by;
     j["cross_validated_mm"] = report_.cross_validated_mm;
   }
-  if (!WriteFile(dir + "/fit.json", j.dump(2) + "\n")) return Internal(dir + "/fit.json: cannot write");
+  if (!WriteFile(dir + "/fit.json", j.dump(2) + "\n"))
+    return Internal(dir + "/fit.json: cannot write");
   return Status::Ok();
 }
 

@@ -28,8 +28,10 @@ Status AutoAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
         VGM_RETURN_IF_ERROR(candidate->Fit(nominal, rest, rest_options));
         auto proposal = candidate->Propose(train[i].uv_left, train[i].uv_right);
         // A held-out sample the candidate cannot reach counts against it, at 1 m.
-        sum += proposal.ok() ? 1000 * (chain.ToolPosition(proposal->q) - chain.ToolPosition(train[i].q)).norm()
-                             : 1000.0;
+        sum +=
+            proposal.ok()
+                ? 1000 * (chain.ToolPosition(proposal->q) - chain.ToolPosition(train[i].q)).norm()
+                : 1000.0;
         ++count;
       }
       scores[name] = sum / count;

@@ -47,3 +47,39 @@ inline ceres::Solver::Options SolverOptions() {
 }
 
 }  // namespace vgm::internal
+
+namespace vgm::internal {
+
+// The reduced chi-square of a fit whose residuals are whitened by the stated sigma: the a
+// posteriori variance factor. 1 (the stated sigma) when too few degrees of freedom remain to
+// estimate it.
+inline double ReducedChiSquare(const ceres::Solver::Summary& summary) {
+  const int dof = summary.num_residuals - summary.num_effective_parameters;
+  return dof >= 5 ? 2.0 * summary.final_cost / dof : 1.0;
+}
+
+// The covariance of `blocks` (concatenated, ambient coordinates) at the solution, scaled by the
+// a posteriori variance factor: the residuals, not the stated sigma, set the noise level (model
+// inadequacy widens it, a detector better than stated narrows it). Empty when Ceres cannot
+// compute it.
+inline Eigen::MatrixXd ParameterCovariance(ceres::Problem* problem,
+                                           const std::vector<const double*>& blocks,
+                                           const ceres::Solver::Summary& summary) {
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.null_space_rank = -1;  // pseudo-inverse: the priors usually make it full rank anyway
+  options.num_threads = 1;
+  ceres::Covariance covariance(options);
+  std::vector<std::pair<const double*, const double*>> pairs;
+  int size = 0;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    size += problem->ParameterBlockSize(blocks[i]);
+    for (size_t j = i; j < blocks.size(); ++j) pairs.emplace_back(blocks[i], blocks[j]);
+  }
+  if (!covariance.Compute(pairs, problem)) return {};
+  Eigen::MatrixXd out(size, size);
+  if (!covariance.GetCovarianceMatrix(blocks, out.data())) return {};
+  return out * ReducedChiSquare(summary);
+}
+
+}  // namespace vgm::internal

@@ -43,8 +43,8 @@ StatusOr<std::vector<Sample>> ParseSamples(const std::string& text, const std::s
     s.uv_right = {row[n + 2], row[n + 3]};
     const std::string where = table.Where(i, source);
     VGM_RETURN_IF_ERROR(system.arm.CheckLimits(s.q).WithContext(where));
-    for (const auto& [uv, camera, side] :
-         {std::tuple{s.uv_left, &system.left, "left"}, std::tuple{s.uv_right, &system.right, "right"}}) {
+    for (const auto& [uv, camera, side] : {std::tuple{s.uv_left, &system.left, "left"},
+                                           std::tuple{s.uv_right, &system.right, "right"}}) {
       if (!camera->ContainsPixel(uv)) {
         return InvalidInput(where + ": " + side + " pixel (" + FormatDouble(uv.x()) + ", " +
                             FormatDouble(uv.y()) + ") is outside the " +

@@ -3,8 +3,8 @@
 #include "vgm/algorithms/dhtune.h"
 
 #include <ceres/ceres.h>
-#include <ceres/normal_prior.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/normal_prior.h>
 
 #include <filesystem>
 
@@ -86,6 +86,8 @@ Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Samp
   ceres::Solver::Summary summary;
   ceres::Solve(internal::SolverOptions(), &problem, &summary);
   models_.arm = ArmFromParams(nominal.arm, params.data());
+  covariance_ = internal::ParameterCovariance(&problem, {params.data()}, summary);
+  detection_sigma_px_ = options.sigma_px * std::sqrt(internal::ReducedChiSquare(summary));
 
   const DhChain before(nominal.arm), after(models_.arm);
   std::vector<Eigen::Vector3d> p_before, p_after;
@@ -106,6 +108,25 @@ Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Samp
     }
   }
   return Status::Ok();
+}
+
+Eigen::Matrix3d DhTuneAlgorithm::ModelCovariance(const Proposal& proposal) const {
+  const std::vector<double> params = ArmToParams(models_.arm);
+  const int n = models_.arm.NumJoints();
+  if (covariance_.rows() != static_cast<int>(params.size())) return Eigen::Matrix3d::Zero();
+  // Where the commanded joints put the fiducial, as the arm's parameters vary.
+  Eigen::MatrixXd jacobian(3, params.size());
+  for (size_t k = 0; k < params.size(); ++k) {
+    const double step = 1e-6 * std::max(1.0, std::abs(params[k]));
+    std::vector<double> plus = params, minus = params;
+    plus[k] += step;
+    minus[k] -= step;
+    Eigen::Vector3d a, b;
+    DhToolPosition(n, plus.data(), proposal.q.data(), a.data());
+    DhToolPosition(n, minus.data(), proposal.q.data(), b.data());
+    jacobian.col(static_cast<Eigen::Index>(k)) = (a - b) / (2 * step);
+  }
+  return jacobian * covariance_ * jacobian.transpose();
 }
 
 Status DhTuneAlgorithm::Save(const std::string& dir) const {

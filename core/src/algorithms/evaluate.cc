@@ -15,6 +15,7 @@ namespace {
 struct Accumulator {
   std::vector<double> paper_mm, true_mm;
   double camera_px_sum = 0;
+  double predicted_sq_sum = 0;
   int failed = 0;
 
   Score Finish(int size) const {
@@ -23,13 +24,16 @@ struct Accumulator {
     s.targets = static_cast<int>(paper_mm.size());
     s.failed = failed;
     auto mean_std = [](const std::vector<double>& x, double* mean, double* stddev) {
-      *mean = x.empty() ? 0 : std::accumulate(x.begin(), x.end(), 0.0) / static_cast<double>(x.size());
+      *mean =
+          x.empty() ? 0 : std::accumulate(x.begin(), x.end(), 0.0) / static_cast<double>(x.size());
       double ss = 0;
       for (double v : x) ss += (v - *mean) * (v - *mean);
       *stddev = x.size() > 1 ? std::sqrt(ss / static_cast<double>(x.size() - 1)) : 0.0;
     };
     mean_std(paper_mm, &s.mean_mm, &s.std_mm);
     s.camera_px = paper_mm.empty() ? 0 : camera_px_sum / static_cast<double>(paper_mm.size());
+    s.predicted_rms_mm =
+        paper_mm.empty() ? 0 : std::sqrt(predicted_sq_sum / static_cast<double>(paper_mm.size()));
     if (!true_mm.empty()) {
       double mean, stddev;
       mean_std(true_mm, &mean, &stddev);
@@ -42,8 +46,9 @@ struct Accumulator {
 
 // Scores one command for one test row.
 void ScoreCommand(const NominalSystem& nominal, const DhChain& nominal_chain,
-                  const SimulatedTruth* truth, const Sample& test, const Eigen::Vector3d* p_true_test,
-                  const Eigen::VectorXd& q_vgm, Accumulator* acc) {
+                  const SimulatedTruth* truth, const Sample& test,
+                  const Eigen::Vector3d* p_true_test, const Eigen::VectorXd& q_vgm,
+                  Accumulator* acc) {
   const Eigen::Vector3d p_vgm = nominal_chain.ToolPosition(q_vgm);
   const Eigen::Vector3d p_test = nominal_chain.ToolPosition(test.q);
   acc->paper_mm.push_back(1000 * (p_vgm - p_test).norm());
@@ -76,8 +81,8 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
   for (int size : options.sizes) {
     if (size < 0 || size > train_count) {
       return InvalidInput("--sizes: " + std::to_string(size) + " is outside 0.." +
-                          std::to_string(train_count) + " (the training samples in " +
-                          dataset.dir + "/train.csv)");
+                          std::to_string(train_count) + " (the training samples in " + dataset.dir +
+                          "/train.csv)");
     }
   }
   const std::vector<Eigen::Vector3d> p_true_test =
@@ -88,12 +93,14 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
   for (const std::string& name : options.algorithms) {
     for (int size : options.sizes) {
       std::vector<Sample> subset;
-      for (int i = 0; i < size; ++i) subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+      for (int i = 0; i < size; ++i)
+        subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       const auto start = std::chrono::steady_clock::now();
       VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
       const double fit_ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
       Accumulator acc;
       for (size_t t = 0; t < dataset.test.size(); ++t) {
         const Sample& test = dataset.test[t];
@@ -102,8 +109,9 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
           ++acc.failed;
           continue;
         }
-        ScoreCommand(dataset.nominal, nominal_chain, truth, test,
-                     truth ? &p_true_test[t] : nullptr, proposal->q, &acc);
+        ScoreCommand(dataset.nominal, nominal_chain, truth, test, truth ? &p_true_test[t] : nullptr,
+                     proposal->q, &acc);
+        acc.predicted_sq_sum += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
       }
       Score score = acc.Finish(size);
       score.fit_ms = fit_ms;
@@ -122,8 +130,8 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
     }
     for (size_t t = 0; t < dataset.test.size(); ++t) {
       const Sample& test = dataset.test[t];
-      auto point = Triangulate(truth->truth().left, truth->truth().right, test.uv_left,
-                               test.uv_right, 0.0);
+      auto point =
+          Triangulate(truth->truth().left, truth->truth().right, test.uv_left, test.uv_right, 0.0);
       if (!point.ok()) {
         ++acc.failed;
         continue;
@@ -177,7 +185,8 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
   for (const std::string& name : options.algorithms) {
     for (int size : options.sizes) {
       std::vector<Sample> subset;
-      for (int i = 0; i < size; ++i) subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+      for (int i = 0; i < size; ++i)
+        subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
       OnlineTrace trace;
@@ -197,7 +206,8 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
                                                  " for test row " + std::to_string(row + 1));
           }
           const Execution execution = truth.model.Execute(proposal->q, rng);
-          trace.true_mm[static_cast<size_t>(it)].push_back(1000 * (execution.p_Rover - p_goal).norm());
+          trace.true_mm[static_cast<size_t>(it)].push_back(1000 *
+                                                           (execution.p_Rover - p_goal).norm());
           auto seen = truth.model.Observe(execution, rng, 0.0);
           if (!seen.ok()) return seen.status().WithContext("online observation");
           online.push_back(*seen);

@@ -61,7 +61,7 @@ Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
     auto point = Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right,
                              options.sigma_px);
     if (!point.ok()) return point.status().WithContext("training sample " + std::to_string(i + 1));
-    all.push_back({point->p_Rover, p_kin[i] - point->p_Rover});
+    all.push_back({point->p_Rover, p_kin[i] - point->p_Rover, point->covariance});
     sigma_m.push_back(std::sqrt(point->covariance.trace()));
   }
   // A grossly wrong detection shows as a vector far from its neighbours' median (the field is
@@ -79,7 +79,8 @@ Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
       Eigen::Vector3d median;
       for (int axis = 0; axis < 3; ++axis) {
         std::vector<double> values;
-        for (size_t j = 0; j < kNeighbours; ++j) values.push_back(all[near[j].second].cv_Rover[axis]);
+        for (size_t j = 0; j < kNeighbours; ++j)
+          values.push_back(all[near[j].second].cv_Rover[axis]);
         std::sort(values.begin(), values.end());
         median[axis] = 0.5 * (values[1] + values[2]);
       }
@@ -123,23 +124,37 @@ StatusOr<Proposal> EpecAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   const Sample& newest = online.back();
   VGM_ASSIGN_OR_RETURN(const StereoPoint seen, Triangulate(nominal_.left, nominal_.right,
                                                            newest.uv_left, newest.uv_right, 0.0));
+  VGM_ASSIGN_OR_RETURN(const StereoPoint noise,
+                       Triangulate(nominal_.left, nominal_.right, newest.uv_left, newest.uv_right,
+                                   options_.sigma_px));
   EpecAlgorithm local = *this;
-  local.online_cv_ = DhChain(nominal_.arm).ToolPosition(newest.q) - seen.p_Rover;
+  local.online_cv_ = CorrectionVector{
+      seen.p_Rover, DhChain(nominal_.arm).ToolPosition(newest.q) - seen.p_Rover, noise.covariance};
   return local.Propose(uv_left, uv_right);
 }
 
-Eigen::Vector3d EpecAlgorithm::Correction(const Eigen::Vector3d& p_target_Rover) const {
-  if (online_cv_) return *online_cv_;
+const CorrectionVector* EpecAlgorithm::Nearest(const Eigen::Vector3d& p_Rover) const {
+  if (online_cv_) return &*online_cv_;
+  const CorrectionVector* best = nullptr;
   double nearest = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d cv = Eigen::Vector3d::Zero();
   for (const CorrectionVector& entry : table_) {
-    const double d = (entry.p_vis_Rover - p_target_Rover).norm();
+    const double d = (entry.p_vis_Rover - p_Rover).norm();
     if (d < nearest) {
       nearest = d;
-      cv = entry.cv_Rover;
+      best = &entry;
     }
   }
-  return cv;
+  return best;
+}
+
+Eigen::Vector3d EpecAlgorithm::Correction(const Eigen::Vector3d& p_target_Rover) const {
+  const CorrectionVector* entry = Nearest(p_target_Rover);
+  return entry ? entry->cv_Rover : Eigen::Vector3d::Zero();
+}
+
+Eigen::Matrix3d EpecAlgorithm::ModelCovariance(const Proposal& proposal) const {
+  const CorrectionVector* entry = Nearest(proposal.p_target_Rover);
+  return entry ? entry->covariance : Eigen::Matrix3d::Zero();
 }
 
 Status EpecAlgorithm::Save(const std::string& dir) const {

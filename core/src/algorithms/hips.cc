@@ -10,6 +10,7 @@
 #include "camera/jet_scalar.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
+#include "vgm/stereo/triangulate.h"
 
 namespace vgm {
 namespace {
@@ -53,10 +54,11 @@ struct HipsReprojection {
   double sigma_px_;
 };
 
-// Fits one camera; returns the samples whose residual the robust loss discounted.
+// Fits one camera; returns the samples whose residual the robust loss discounted, and the
+// covariance of its parameters.
 std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
                            const std::vector<Eigen::Vector2d>& pixels, const FitOptions& options,
-                           CameraModel* camera) {
+                           CameraModel* camera, Eigen::MatrixXd* covariance, double* chi2) {
   double params[kMaxCameraParams];
   camera->ToParams(params);
   double nominal[kMaxCameraParams];
@@ -65,11 +67,10 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
   double* blocks[kBlocks];
   for (int b = 0; b < kBlocks; ++b) blocks[b] = params + 3 * b;
   for (size_t i = 0; i < points.size(); ++i) {
-    problem.AddResidualBlock(
-        HipsReprojection::Create(camera->kind, camera->linearity, points[i], pixels[i],
-                                 options.sigma_px),
-        internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2], blocks[3],
-        blocks[4], blocks[5], blocks[6]);
+    problem.AddResidualBlock(HipsReprojection::Create(camera->kind, camera->linearity, points[i],
+                                                      pixels[i], options.sigma_px),
+                             internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2],
+                             blocks[3], blocks[4], blocks[5], blocks[6]);
   }
   const int used_blocks = camera->kind == CameraModelKind::kCahv     ? 4
                           : camera->kind == CameraModelKind::kCahvor ? 6
@@ -79,7 +80,8 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
       if (!points.empty()) problem.SetParameterBlockConstant(blocks[b]);
       continue;
     }
-    const Eigen::Matrix3d information = Eigen::Matrix3d::Identity() / internal::kCameraPriorSigma[b];
+    const Eigen::Matrix3d information =
+        Eigen::Matrix3d::Identity() / internal::kCameraPriorSigma[b];
     problem.AddResidualBlock(
         new ceres::NormalPrior(information, Eigen::Map<const Eigen::Vector3d>(nominal + 3 * b)),
         nullptr, blocks[b]);
@@ -88,6 +90,13 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
   ceres::Solver::Summary summary;
   ceres::Solve(internal::SolverOptions(), &problem, &summary);
   camera->SetParams(params);
+  *chi2 = internal::ReducedChiSquare(summary);
+  // The covariance of the used blocks; a general CAHVORE's linearity is not fit (zero).
+  const std::vector<const double*> used(blocks, blocks + used_blocks);
+  Eigen::MatrixXd fitted = internal::ParameterCovariance(&problem, used, summary);
+  covariance->setZero(camera->NumParams(), camera->NumParams());
+  if (fitted.rows() == 3 * used_blocks)
+    covariance->topLeftCorner(3 * used_blocks, 3 * used_blocks) = fitted;
 
   std::vector<int> downweighted;
   for (size_t i = 0; i < points.size(); ++i) {
@@ -118,8 +127,12 @@ Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
   report_.sample_count = static_cast<int>(train.size());
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, points, train);
-  const std::vector<int> out_left = FitCamera(points, left_px, options, &models_.left);
-  const std::vector<int> out_right = FitCamera(points, right_px, options, &models_.right);
+  double chi2_left = 1, chi2_right = 1;
+  const std::vector<int> out_left =
+      FitCamera(points, left_px, options, &models_.left, &covariance_left_, &chi2_left);
+  const std::vector<int> out_right =
+      FitCamera(points, right_px, options, &models_.right, &covariance_right_, &chi2_right);
+  detection_sigma_px_ = options.sigma_px * std::sqrt(0.5 * (chi2_left + chi2_right));
   std::vector<int> merged = out_left;
   for (int i : out_right) {
     if (std::find(merged.begin(), merged.end(), i) == merged.end()) merged.push_back(i);
@@ -128,6 +141,47 @@ Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
   report_.downweighted = merged;
   report_.residual_after = RmsReprojection(models_, points, train);
   return Status::Ok();
+}
+
+Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const CameraModel& right,
+                                             const Eigen::MatrixXd& covariance_left,
+                                             const Eigen::MatrixXd& covariance_right,
+                                             const Eigen::Vector2d& uv_left,
+                                             const Eigen::Vector2d& uv_right) {
+  const int nl = left.NumParams(), nr = right.NumParams();
+  if (covariance_left.rows() != nl || covariance_right.rows() != nr) return Eigen::Matrix3d::Zero();
+  Eigen::MatrixXd jacobian(3, nl + nr);
+  for (int side = 0; side < 2; ++side) {
+    const CameraModel& camera = side == 0 ? left : right;
+    const int n = side == 0 ? nl : nr;
+    double params[kMaxCameraParams];
+    camera.ToParams(params);
+    for (int k = 0; k < n; ++k) {
+      const double step = 1e-6 * std::max(1.0, std::abs(params[k]));
+      Eigen::Vector3d p[2];
+      for (int sign = 0; sign < 2; ++sign) {
+        double moved[kMaxCameraParams];
+        std::copy(params, params + kMaxCameraParams, moved);
+        moved[k] += sign == 0 ? step : -step;
+        CameraModel perturbed = camera;
+        perturbed.SetParams(moved);
+        auto point = side == 0 ? Triangulate(perturbed, right, uv_left, uv_right, 0.0)
+                               : Triangulate(left, perturbed, uv_left, uv_right, 0.0);
+        if (!point.ok()) return Eigen::Matrix3d::Zero();
+        p[sign] = point->p_Rover;
+      }
+      jacobian.col(side == 0 ? k : nl + k) = (p[0] - p[1]) / (2 * step);
+    }
+  }
+  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(nl + nr, nl + nr);
+  covariance.topLeftCorner(nl, nl) = covariance_left;
+  covariance.bottomRightCorner(nr, nr) = covariance_right;
+  return jacobian * covariance * jacobian.transpose();
+}
+
+Eigen::Matrix3d HipsAlgorithm::ModelCovariance(const Proposal& proposal) const {
+  return TriangulationModelCovariance(models_.left, models_.right, covariance_left_,
+                                      covariance_right_, proposal.uv_left, proposal.uv_right);
 }
 
 Status HipsAlgorithm::Save(const std::string& dir) const {

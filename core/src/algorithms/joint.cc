@@ -13,13 +13,14 @@
 #include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
 #include "vgm/io/text.h"
+#include "vgm/stereo/triangulate.h"
 
 namespace vgm {
 namespace {
 
-constexpr int kCameraBlock = 21;  // C A H V O R E
+constexpr int kCameraBlock = 21;                   // C A H V O R E
 const double kGravity_Rover[3] = {0.0, 0.0, 1.0};  // z is down in the rover frame
-constexpr double kCompliancePriorSigma = 0.01;    // rad/m: ~7 mrad at full reach, far above droop
+constexpr double kCompliancePriorSigma = 0.01;     // rad/m: ~7 mrad at full reach, far above droop
 
 struct JointReprojection {
   JointReprojection(const NominalSystem& nominal, const Sample& sample, double sigma_px)
@@ -108,19 +109,22 @@ Status JointAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sampl
   }
   const Eigen::VectorXd arm_prior = Eigen::Map<const Eigen::VectorXd>(arm.data(), arm.size());
   problem.AddResidualBlock(
-      new ceres::NormalPrior(Eigen::MatrixXd(internal::ArmPriorSigma(n).cwiseInverse().asDiagonal()),
-                             arm_prior),
+      new ceres::NormalPrior(
+          Eigen::MatrixXd(internal::ArmPriorSigma(n).cwiseInverse().asDiagonal()), arm_prior),
       nullptr, arm.data());
   // The gauge: the arm base stays where the nominal model puts it.
-  problem.SetManifold(arm.data(), new ceres::SubsetManifold(static_cast<int>(arm.size()),
-                                                            {0, 1, 2, 3, 4, 5}));
+  problem.SetManifold(arm.data(),
+                      new ceres::SubsetManifold(static_cast<int>(arm.size()), {0, 1, 2, 3, 4, 5}));
   problem.AddResidualBlock(
       new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kCompliancePriorSigma,
                              Eigen::VectorXd::Zero(n)),
       nullptr, compliance_.data());
   ceres::Solver::Summary summary;
   ceres::Solve(internal::SolverOptions(), &problem, &summary);
+  covariance_ = internal::ParameterCovariance(
+      &problem, {left, right, arm.data(), compliance_.data()}, summary);
   models_.left.SetParams(left);
+  detection_sigma_px_ = options.sigma_px * std::sqrt(internal::ReducedChiSquare(summary));
   models_.right.SetParams(right);
   models_.arm = ArmFromParams(nominal.arm, arm.data());
 
@@ -137,7 +141,8 @@ Status JointAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sampl
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(models_, p_after, train);
   for (size_t i = 0; i < train.size(); ++i) {
-    if (RmsReprojection(models_, {p_after[i]}, {train[i]}) > options.robust_sigmas * options.sigma_px) {
+    if (RmsReprojection(models_, {p_after[i]}, {train[i]}) >
+        options.robust_sigmas * options.sigma_px) {
       report_.downweighted.push_back(static_cast<int>(i));
     }
   }
@@ -166,6 +171,53 @@ StatusOr<Eigen::VectorXd> JointAlgorithm::SolveArm(const Eigen::Vector3d& p_Rove
     aim += miss;
   }
   return NoSolution("joint: the compliant arm's IK did not settle within 1e-9 m");
+}
+
+Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const {
+  // The miss is FK(q; arm) - triangulate(uv; cameras): differentiate both by each parameter.
+  const int n = models_.arm.NumJoints();
+  const std::vector<double> arm = ArmToParams(models_.arm);
+  const int total = 2 * kCameraBlock + static_cast<int>(arm.size()) + n;
+  if (covariance_.rows() != total) return Eigen::Matrix3d::Zero();
+  Eigen::MatrixXd jacobian(3, total);
+  int column = 0;
+  for (int side = 0; side < 2; ++side) {
+    const CameraModel& camera = side == 0 ? models_.left : models_.right;
+    double params[kMaxCameraParams];
+    camera.ToParams(params);
+    for (int k = 0; k < kCameraBlock; ++k, ++column) {
+      const double step = 1e-6 * std::max(1.0, std::abs(params[k]));
+      Eigen::Vector3d p[2];
+      for (int sign = 0; sign < 2; ++sign) {
+        double moved[kMaxCameraParams];
+        std::copy(params, params + kMaxCameraParams, moved);
+        moved[k] += sign == 0 ? step : -step;
+        CameraModel perturbed = camera;
+        perturbed.SetParams(moved);
+        auto point =
+            side == 0
+                ? Triangulate(perturbed, models_.right, proposal.uv_left, proposal.uv_right, 0.0)
+                : Triangulate(models_.left, perturbed, proposal.uv_left, proposal.uv_right, 0.0);
+        if (!point.ok()) return Eigen::Matrix3d::Zero();
+        p[sign] = point->p_Rover;
+      }
+      jacobian.col(column) = -(p[0] - p[1]) / (2 * step);
+    }
+  }
+  std::vector<double> all = arm;
+  all.insert(all.end(), compliance_.begin(), compliance_.end());
+  for (size_t k = 0; k < all.size(); ++k, ++column) {
+    const double step = 1e-6 * std::max(1.0, std::abs(all[k]));
+    Eigen::Vector3d p[2];
+    for (int sign = 0; sign < 2; ++sign) {
+      std::vector<double> moved = all;
+      moved[k] += sign == 0 ? step : -step;
+      DhToolPositionCompliant(n, moved.data(), moved.data() + arm.size(), proposal.q.data(),
+                              kGravity_Rover, p[sign].data());
+    }
+    jacobian.col(column) = (p[0] - p[1]) / (2 * step);
+  }
+  return jacobian * covariance_ * jacobian.transpose();
 }
 
 Status JointAlgorithm::Save(const std::string& dir) const {

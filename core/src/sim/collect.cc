@@ -5,8 +5,9 @@
 
 namespace vgm {
 
-StatusOr<Collection> CollectGrid(const SimulatedTruth& truth, const std::vector<Eigen::Vector3d>& grid,
-                                 uint64_t seed, double margin_px) {
+StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
+                                 const std::vector<Eigen::Vector3d>& grid, uint64_t seed,
+                                 double margin_px) {
   if (grid.size() < 3) return InvalidInput("the grid has fewer than 3 targets");
   const NominalSystem& nominal = truth.nominal();
   const DhChain nominal_chain(nominal.arm);

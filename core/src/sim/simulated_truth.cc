@@ -28,8 +28,8 @@ Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
 }
 
 // Moves a camera rigidly: rotation R about the point `pivot`, then a shift.
-void MoveCamera(const Eigen::Matrix3d& r, const Eigen::Vector3d& pivot, const Eigen::Vector3d& shift,
-                CameraModel* camera) {
+void MoveCamera(const Eigen::Matrix3d& r, const Eigen::Vector3d& pivot,
+                const Eigen::Vector3d& shift, CameraModel* camera) {
   camera->c = pivot + r * (camera->c - pivot) + shift;
   camera->a = r * camera->a;
   camera->h = r * camera->h;
@@ -50,15 +50,15 @@ void ChangeIntrinsics(double focal_scale, const Eigen::Vector2d& dpp, CameraMode
 
 const std::vector<std::string>& ErrorSources::Names() {
   static const std::vector<std::string> names = {
-      "camera",   "mount",    "joint_offsets", "link_lengths", "twists",   "base",
-      "droop",    "backlash", "quantization",  "trajectory",   "detection"};
+      "camera", "mount",    "joint_offsets", "link_lengths", "twists",   "base",
+      "droop",  "backlash", "quantization",  "trajectory",   "detection"};
   return names;
 }
 
 namespace {
 bool* Field(ErrorSources* s, const std::string& name) {
-  bool* fields[] = {&s->camera, &s->mount,    &s->joint_offsets, &s->link_lengths,
-                    &s->twists, &s->base,     &s->droop,         &s->backlash,
+  bool* fields[] = {&s->camera,       &s->mount,      &s->joint_offsets, &s->link_lengths,
+                    &s->twists,       &s->base,       &s->droop,         &s->backlash,
                     &s->quantization, &s->trajectory, &s->detection};
   const auto& names = ErrorSources::Names();
   for (size_t i = 0; i < names.size(); ++i) {
@@ -79,8 +79,8 @@ StatusOr<ErrorSources> ErrorSources::Parse(const std::string& list) {
     if (field == nullptr) {
       std::string known;
       for (const auto& n : Names()) known += (known.empty() ? "" : ", ") + n;
-      return InvalidInput("--errors: unknown error source '" + name + "' (all, none, or " +
-                          known + ")");
+      return InvalidInput("--errors: unknown error source '" + name + "' (all, none, or " + known +
+                          ")");
     }
     *field = true;
   }
@@ -113,8 +113,8 @@ SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSou
   // change the others' values for the same seed.
   const double mount_angle = std::uniform_real_distribution<double>(0.2, 0.5)(rng) * kDeg;
   const Eigen::Vector3d mount_axis = RandomUnit(rng);
-  const Eigen::Vector3d mount_shift = std::uniform_real_distribution<double>(0.002, 0.005)(rng) *
-                                      RandomUnit(rng);
+  const Eigen::Vector3d mount_shift =
+      std::uniform_real_distribution<double>(0.002, 0.005)(rng) * RandomUnit(rng);
   const double focal_common = 1.0 + Signed(rng, 0.002, 0.004);
   const Eigen::Vector2d pp_common(Signed(rng, 1.0, 3.0), Signed(rng, 1.0, 3.0));
   if (sources.mount) {
@@ -126,11 +126,12 @@ SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSou
   for (CameraModel* camera : {&truth.left, &truth.right}) {
     // Mostly common to the pair, with a small left/right difference.
     const double focal = focal_common * (1.0 + Signed(rng, 0.0, 0.0003));
-    const Eigen::Vector2d pp = pp_common + Eigen::Vector2d(Signed(rng, 0.0, 0.2), Signed(rng, 0.0, 0.2));
+    const Eigen::Vector2d pp =
+        pp_common + Eigen::Vector2d(Signed(rng, 0.0, 0.2), Signed(rng, 0.0, 0.2));
     const double point_angle = std::uniform_real_distribution<double>(0.0, 0.03)(rng) * kDeg;
     const Eigen::Vector3d point_axis = RandomUnit(rng);
-    const Eigen::Vector3d c_shift = std::uniform_real_distribution<double>(0.0, 0.0003)(rng) *
-                                    RandomUnit(rng);
+    const Eigen::Vector3d c_shift =
+        std::uniform_real_distribution<double>(0.0, 0.0003)(rng) * RandomUnit(rng);
     const Eigen::Vector3d dr(0.0, Signed(rng, 0.0, 0.001), Signed(rng, 0.0, 0.0003));
     const Eigen::Vector3d de(std::uniform_real_distribution<double>(0.0, 0.0005)(rng), 0.0, 0.0);
     if (!sources.camera) continue;
@@ -199,7 +200,8 @@ Execution SimulatedTruth::Execute(const Eigen::VectorXd& q_command, std::mt19937
   Eigen::VectorXd q_motor = q_command;
   // Drawn every time, so the random stream does not depend on which sources are on.
   const bool error = std::bernoulli_distribution(0.1)(rng);
-  const int joint = std::uniform_int_distribution<int>(0, static_cast<int>(q_command.size()) - 1)(rng);
+  const int joint =
+      std::uniform_int_distribution<int>(0, static_cast<int>(q_command.size()) - 1)(rng);
   const double size = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
   if (error && parameters_.trajectory_error_probability > 0) {
     q_motor[joint] += size * parameters_.trajectory_error_max_rad;
@@ -218,7 +220,8 @@ StatusOr<Sample> SimulatedTruth::Observe(const Execution& execution, std::mt1993
     VGM_ASSIGN_OR_RETURN(Eigen::Vector2d uv, ProjectToPixel(*cameras[k], execution.p_Rover));
     const Eigen::Vector2d n(noise(rng), noise(rng));
     if (uv.x() < margin_px - 0.5 || uv.y() < margin_px - 0.5 ||
-        uv.x() > cameras[k]->width - 0.5 - margin_px || uv.y() > cameras[k]->height - 0.5 - margin_px) {
+        uv.x() > cameras[k]->width - 0.5 - margin_px ||
+        uv.y() > cameras[k]->height - 0.5 - margin_px) {
       return NoSolution(std::string("the fiducial is not in the ") + (k ? "right" : "left") +
                         " image with a " + FormatDouble(margin_px) + " px margin");
     }

@@ -17,9 +17,15 @@
 namespace vgm {
 
 struct Proposal {
-  Eigen::VectorXd q;                // the joint command
-  Eigen::Vector3d p_target_Rover;   // T1: the triangulated target
-  Eigen::Vector3d p_command_Rover;  // T2: where the arm model is asked to go
+  Eigen::Vector2d uv_left, uv_right;  // the designated target
+  Eigen::VectorXd q;                  // the joint command
+  Eigen::Vector3d p_target_Rover;     // T1: the triangulated target
+  Eigen::Vector3d p_command_Rover;    // T2: where the arm model is asked to go
+  // Predicted 1-sigma distance between where the fiducial ends and the target (mm): the
+  // designation's detection noise through the cameras plus the fitted models' own uncertainty
+  // (their parameter covariance at the fit), to first order. It does not hold model
+  // inadequacy (an error no parameter represents); auto's cross-validated residuals do.
+  double predicted_residual_mm = 0;
 };
 
 // What a fit did, written to fit.json.
@@ -72,6 +78,11 @@ class VgmAlgorithm {
   virtual Eigen::Vector3d Correction(const Eigen::Vector3d& /*p_target_Rover*/) const {
     return Eigen::Vector3d::Zero();
   }
+  // The workspace covariance (m^2) that the fitted parameters' uncertainty adds to a proposal:
+  // zero for a model that fits nothing.
+  virtual Eigen::Matrix3d ModelCovariance(const Proposal& /*proposal*/) const {
+    return Eigen::Matrix3d::Zero();
+  }
   // Remembers the fit's inputs; IK resolves redundancy toward the training pose nearest the
   // target, and the online forms refit from them.
   void SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -82,6 +93,9 @@ class VgmAlgorithm {
   NominalSystem nominal_;
   std::vector<Sample> train_;
   FitOptions options_;
+  // The detection noise the designation is assumed to carry (px): the stated sigma, or the
+  // fit's a posteriori estimate of it.
+  double detection_sigma_px_ = 0.1;
   Status SaveReport(const std::string& dir) const;
   FitReport report_;
 

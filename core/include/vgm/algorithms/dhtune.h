@@ -14,6 +14,12 @@ class DhTuneAlgorithm : public VgmAlgorithm {
              const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
   const ArmModel& arm() const { return models_.arm; }
+
+ protected:
+  Eigen::Matrix3d ModelCovariance(const Proposal& proposal) const override;
+
+ private:
+  Eigen::MatrixXd covariance_;  // of the arm parameters (dh_template.h layout)
 };
 
 }  // namespace vgm

@@ -12,6 +12,7 @@ namespace vgm {
 struct CorrectionVector {
   Eigen::Vector3d p_vis_Rover;  // the fiducial triangulated by the nominal cameras
   Eigen::Vector3d cv_Rover;     // P_kin - P_vis (m)
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // of cv from detection noise (m^2)
 };
 
 class EpecAlgorithm : public VgmAlgorithm {
@@ -28,9 +29,12 @@ class EpecAlgorithm : public VgmAlgorithm {
 
  protected:
   Eigen::Vector3d Correction(const Eigen::Vector3d& p_target_Rover) const override;
+  // The noise of the correction vector used: the nearest entry's (or the online one's).
+  Eigen::Matrix3d ModelCovariance(const Proposal& proposal) const override;
+  const CorrectionVector* Nearest(const Eigen::Vector3d& p_Rover) const;
 
  private:
-  std::optional<Eigen::Vector3d> online_cv_;  // set only inside ProposeOnline's copy
+  std::optional<CorrectionVector> online_cv_;  // set only inside ProposeOnline's copy
   std::vector<CorrectionVector> table_;
 };
 

@@ -15,15 +15,16 @@
 namespace vgm {
 
 struct Score {
-  int size = 0;             // training samples used
-  int targets = 0;          // test rows scored
-  int failed = 0;           // test rows without a proposal (out of reach or view)
-  double mean_mm = 0;       // workspace residual ||FK_nom(q_vgm) - FK_nom(q_test)||
+  int size = 0;        // training samples used
+  int targets = 0;     // test rows scored
+  int failed = 0;      // test rows without a proposal (out of reach or view)
+  double mean_mm = 0;  // workspace residual ||FK_nom(q_vgm) - FK_nom(q_test)||
   double std_mm = 0;
-  double camera_px = 0;     // mean image distance of those two points through the nominal cameras
+  double camera_px = 0;  // mean image distance of those two points through the nominal cameras
   std::optional<double> true_mean_mm;  // ||p_true(q_vgm) - p_true(test)||, with a truth
   std::optional<double> true_std_mm;
-  double fit_ms = 0;        // time to fit
+  double fit_ms = 0;            // time to fit
+  double predicted_rms_mm = 0;  // RMS of the proposals' predicted residuals (1 sigma)
 };
 
 struct EvaluateOptions {

@@ -22,9 +22,12 @@ class JointAlgorithm : public VgmAlgorithm {
  protected:
   StatusOr<Eigen::VectorXd> SolveArm(const Eigen::Vector3d& p_Rover,
                                      const Eigen::VectorXd& reference) const override;
+  Eigen::Matrix3d ModelCovariance(const Proposal& proposal) const override;
 
  private:
   std::vector<double> compliance_;  // rad per metre of gravity lever, per joint
+  // Of all fitted parameters: left camera (21), right camera (21), arm, compliance.
+  Eigen::MatrixXd covariance_;
 };
 
 }  // namespace vgm

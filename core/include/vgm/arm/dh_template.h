@@ -14,7 +14,9 @@ namespace vgm {
 
 inline constexpr int kArmBaseParams = 6;
 inline constexpr int kArmParamsPerJoint = 4;
-inline int NumArmParams(int num_joints) { return kArmBaseParams + kArmParamsPerJoint * num_joints + 3; }
+inline int NumArmParams(int num_joints) {
+  return kArmBaseParams + kArmParamsPerJoint * num_joints + 3;
+}
 
 std::vector<double> ArmToParams(const ArmModel& arm);
 // The same arm (names, limits, normal) with the geometry from `params`.
@@ -25,7 +27,8 @@ namespace internal {
 // out = R * in for a row-major 3x3 rotation.
 template <typename T>
 void Rotate(const T* r, const T* in, T* out) {
-  for (int i = 0; i < 3; ++i) out[i] = r[3 * i] * in[0] + r[3 * i + 1] * in[1] + r[3 * i + 2] * in[2];
+  for (int i = 0; i < 3; ++i)
+    out[i] = r[3 * i] * in[0] + r[3 * i + 1] * in[1] + r[3 * i + 2] * in[2];
 }
 
 }  // namespace internal
@@ -61,9 +64,15 @@ void DhToolPosition(int num_joints, const T* params, const double* q, T* p_Rover
   const T& yaw = params[5];
   const T cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch), cy = cos(yaw),
           sy = sin(yaw);
-  const T r[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
-                  sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
-                  -sp,     cp * sr,                cp * cr};
+  const T r[9] = {cy * cp,
+                  cy * sp * sr - sy * cr,
+                  cy * sp * cr + sy * sr,
+                  sy * cp,
+                  sy * sp * sr + cy * cr,
+                  sy * sp * cr - cy * sr,
+                  -sp,
+                  cp * sr,
+                  cp * cr};
   T out[3];
   internal::Rotate(r, p, out);
   for (int k = 0; k < 3; ++k) p_Rover[k] = out[k] + params[k];
@@ -78,9 +87,15 @@ void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* or
   using std::sin;
   const T cr = cos(params[3]), sr = sin(params[3]), cp = cos(params[4]), sp = sin(params[4]),
           cy = cos(params[5]), sy = sin(params[5]);
-  T r[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
-            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
-            -sp,     cp * sr,                cp * cr};
+  T r[9] = {cy * cp,
+            cy * sp * sr - sy * cr,
+            cy * sp * cr + sy * sr,
+            sy * cp,
+            sy * sp * sr + cy * cr,
+            sy * sp * cr - cy * sr,
+            -sp,
+            cp * sr,
+            cp * cr};
   T t[3] = {params[0], params[1], params[2]};
   for (int i = 0; i < num_joints; ++i) {
     for (int k = 0; k < 3; ++k) {
@@ -113,15 +128,16 @@ void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* or
 // The tool point of a compliant arm: each joint yields by compliance_i (rad per metre of lever)
 // times the gravity torque of a unit mass at the tool, (z_i x (p - o_i)) . g, to first order.
 template <typename T>
-void DhToolPositionCompliant(int num_joints, const T* params, const T* compliance,
-                             const double* q, const double* gravity_Rover, T* p_Rover) {
+void DhToolPositionCompliant(int num_joints, const T* params, const T* compliance, const double* q,
+                             const double* gravity_Rover, T* p_Rover) {
   T axes[3 * kMaxJoints], origins[3 * kMaxJoints], p[3];
   T q_t[kMaxJoints] = {};
   for (int i = 0; i < num_joints; ++i) q_t[i] = T(q[i]);
   DhForward(num_joints, params, q_t, axes, origins, p);
   for (int i = 0; i < num_joints; ++i) {
     const T* z = axes + 3 * i;
-    const T lever[3] = {p[0] - origins[3 * i], p[1] - origins[3 * i + 1], p[2] - origins[3 * i + 2]};
+    const T lever[3] = {p[0] - origins[3 * i], p[1] - origins[3 * i + 1],
+                        p[2] - origins[3 * i + 2]};
     const T v[3] = {z[1] * lever[2] - z[2] * lever[1], z[2] * lever[0] - z[0] * lever[2],
                     z[0] * lever[1] - z[1] * lever[0]};
     const T torque = v[0] * gravity_Rover[0] + v[1] * gravity_Rover[1] + v[2] * gravity_Rover[2];

@@ -20,7 +20,8 @@ struct Collection {
 
 // Fails (naming the grid target) if a target is out of reach or not seen by both cameras with
 // `margin_px` to spare: nothing is silently dropped.
-StatusOr<Collection> CollectGrid(const SimulatedTruth& truth, const std::vector<Eigen::Vector3d>& grid,
-                                 uint64_t seed, double margin_px = 20.0);
+StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
+                                 const std::vector<Eigen::Vector3d>& grid, uint64_t seed,
+                                 double margin_px = 20.0);
 
 }  // namespace vgm
