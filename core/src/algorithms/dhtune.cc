@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "algorithms/ceres_fit.h"
+#include "algorithms/sensitivity.h"
 #include "camera/jet_scalar.h"
 #include "vgm/arm/dh_template.h"
 #include "vgm/camera/projection.h"
@@ -115,18 +116,12 @@ Eigen::Matrix3d DhTuneAlgorithm::ModelCovariance(const Proposal& proposal) const
   const int n = models_.arm.NumJoints();
   if (covariance_.rows() != static_cast<int>(params.size())) return Eigen::Matrix3d::Zero();
   // Where the commanded joints put the fiducial, as the arm's parameters vary.
-  Eigen::MatrixXd jacobian(3, params.size());
-  for (size_t k = 0; k < params.size(); ++k) {
-    const double step = 1e-6 * std::max(1.0, std::abs(params[k]));
-    std::vector<double> plus = params, minus = params;
-    plus[k] += step;
-    minus[k] -= step;
-    Eigen::Vector3d a, b;
-    DhToolPosition(n, plus.data(), proposal.q.data(), a.data());
-    DhToolPosition(n, minus.data(), proposal.q.data(), b.data());
-    jacobian.col(static_cast<Eigen::Index>(k)) = (a - b) / (2 * step);
-  }
-  return jacobian * covariance_ * jacobian.transpose();
+  const auto jacobian = internal::CentralDifferences(params, [&](const std::vector<double>& x) {
+    Eigen::Vector3d p;
+    DhToolPosition(n, x.data(), proposal.q.data(), p.data());
+    return std::optional<Eigen::Vector3d>(p);
+  });
+  return *jacobian * covariance_ * jacobian->transpose();
 }
 
 Status DhTuneAlgorithm::Save(const std::string& dir) const {

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "algorithms/ceres_fit.h"
+#include "algorithms/sensitivity.h"
 #include "camera/jet_scalar.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
@@ -150,33 +151,10 @@ Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const Came
                                              const Eigen::Vector2d& uv_right) {
   const int nl = left.NumParams(), nr = right.NumParams();
   if (covariance_left.rows() != nl || covariance_right.rows() != nr) return Eigen::Matrix3d::Zero();
-  Eigen::MatrixXd jacobian(3, nl + nr);
-  for (int side = 0; side < 2; ++side) {
-    const CameraModel& camera = side == 0 ? left : right;
-    const int n = side == 0 ? nl : nr;
-    double params[kMaxCameraParams];
-    camera.ToParams(params);
-    for (int k = 0; k < n; ++k) {
-      const double step = 1e-6 * std::max(1.0, std::abs(params[k]));
-      Eigen::Vector3d p[2];
-      for (int sign = 0; sign < 2; ++sign) {
-        double moved[kMaxCameraParams];
-        std::copy(params, params + kMaxCameraParams, moved);
-        moved[k] += sign == 0 ? step : -step;
-        CameraModel perturbed = camera;
-        perturbed.SetParams(moved);
-        auto point = side == 0 ? Triangulate(perturbed, right, uv_left, uv_right, 0.0)
-                               : Triangulate(left, perturbed, uv_left, uv_right, 0.0);
-        if (!point.ok()) return Eigen::Matrix3d::Zero();
-        p[sign] = point->p_Rover;
-      }
-      jacobian.col(side == 0 ? k : nl + k) = (p[0] - p[1]) / (2 * step);
-    }
-  }
-  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(nl + nr, nl + nr);
-  covariance.topLeftCorner(nl, nl) = covariance_left;
-  covariance.bottomRightCorner(nr, nr) = covariance_right;
-  return jacobian * covariance * jacobian.transpose();
+  const auto jl = internal::TriangulationJacobian(left, right, true, nl, uv_left, uv_right);
+  const auto jr = internal::TriangulationJacobian(left, right, false, nr, uv_left, uv_right);
+  if (!jl || !jr) return Eigen::Matrix3d::Zero();
+  return *jl * covariance_left * jl->transpose() + *jr * covariance_right * jr->transpose();
 }
 
 Eigen::Matrix3d HipsAlgorithm::ModelCovariance(const Proposal& proposal) const {

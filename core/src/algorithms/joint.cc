@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "algorithms/ceres_fit.h"
+#include "algorithms/sensitivity.h"
 #include "camera/jet_scalar.h"
 #include "vgm/arm/dh_template.h"
 #include "vgm/camera/model_io.h"
@@ -174,49 +175,26 @@ StatusOr<Eigen::VectorXd> JointAlgorithm::SolveArm(const Eigen::Vector3d& p_Rove
 }
 
 Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const {
-  // The miss is FK(q; arm) - triangulate(uv; cameras): differentiate both by each parameter.
+  // The miss is FK(q; arm, compliance) - triangulate(uv; cameras): both vary with the parameters.
   const int n = models_.arm.NumJoints();
   const std::vector<double> arm = ArmToParams(models_.arm);
   const int total = 2 * kCameraBlock + static_cast<int>(arm.size()) + n;
   if (covariance_.rows() != total) return Eigen::Matrix3d::Zero();
-  Eigen::MatrixXd jacobian(3, total);
-  int column = 0;
-  for (int side = 0; side < 2; ++side) {
-    const CameraModel& camera = side == 0 ? models_.left : models_.right;
-    double params[kMaxCameraParams];
-    camera.ToParams(params);
-    for (int k = 0; k < kCameraBlock; ++k, ++column) {
-      const double step = 1e-6 * std::max(1.0, std::abs(params[k]));
-      Eigen::Vector3d p[2];
-      for (int sign = 0; sign < 2; ++sign) {
-        double moved[kMaxCameraParams];
-        std::copy(params, params + kMaxCameraParams, moved);
-        moved[k] += sign == 0 ? step : -step;
-        CameraModel perturbed = camera;
-        perturbed.SetParams(moved);
-        auto point =
-            side == 0
-                ? Triangulate(perturbed, models_.right, proposal.uv_left, proposal.uv_right, 0.0)
-                : Triangulate(models_.left, perturbed, proposal.uv_left, proposal.uv_right, 0.0);
-        if (!point.ok()) return Eigen::Matrix3d::Zero();
-        p[sign] = point->p_Rover;
-      }
-      jacobian.col(column) = -(p[0] - p[1]) / (2 * step);
-    }
-  }
+  const auto jl = internal::TriangulationJacobian(models_.left, models_.right, true, kCameraBlock,
+                                                  proposal.uv_left, proposal.uv_right);
+  const auto jr = internal::TriangulationJacobian(models_.left, models_.right, false, kCameraBlock,
+                                                  proposal.uv_left, proposal.uv_right);
   std::vector<double> all = arm;
   all.insert(all.end(), compliance_.begin(), compliance_.end());
-  for (size_t k = 0; k < all.size(); ++k, ++column) {
-    const double step = 1e-6 * std::max(1.0, std::abs(all[k]));
-    Eigen::Vector3d p[2];
-    for (int sign = 0; sign < 2; ++sign) {
-      std::vector<double> moved = all;
-      moved[k] += sign == 0 ? step : -step;
-      DhToolPositionCompliant(n, moved.data(), moved.data() + arm.size(), proposal.q.data(),
-                              kGravity_Rover, p[sign].data());
-    }
-    jacobian.col(column) = (p[0] - p[1]) / (2 * step);
-  }
+  const auto ja = internal::CentralDifferences(all, [&](const std::vector<double>& x) {
+    Eigen::Vector3d p;
+    DhToolPositionCompliant(n, x.data(), x.data() + arm.size(), proposal.q.data(), kGravity_Rover,
+                            p.data());
+    return std::optional<Eigen::Vector3d>(p);
+  });
+  if (!jl || !jr || !ja) return Eigen::Matrix3d::Zero();
+  Eigen::MatrixXd jacobian(3, total);
+  jacobian << -*jl, -*jr, *ja;
   return jacobian * covariance_ * jacobian.transpose();
 }
 

@@ -31,6 +31,25 @@ void Rotate(const T* r, const T* in, T* out) {
     out[i] = r[3 * i] * in[0] + r[3 * i + 1] * in[1] + r[3 * i + 2] * in[2];
 }
 
+// Rz(yaw) Ry(pitch) Rx(roll) from the base's roll, pitch, yaw (params[3..5]), row-major.
+template <typename T>
+void BaseRotation(const T* params, T* r) {
+  using std::cos;
+  using std::sin;
+  const T cr = cos(params[3]), sr = sin(params[3]), cp = cos(params[4]), sp = sin(params[4]),
+          cy = cos(params[5]), sy = sin(params[5]);
+  const T values[9] = {cy * cp,
+                       cy * sp * sr - sy * cr,
+                       cy * sp * cr + sy * sr,
+                       sy * cp,
+                       sy * sp * sr + cy * cr,
+                       sy * sp * cr - cy * sr,
+                       -sp,
+                       cp * sr,
+                       cp * cr};
+  for (int k = 0; k < 9; ++k) r[k] = values[k];
+}
+
 }  // namespace internal
 
 // The tool point in the rover frame for joint angles q (double: they are measurements).
@@ -59,20 +78,8 @@ void DhToolPosition(int num_joints, const T* params, const double* q, T* p_Rover
     p[2] = z;
   }
   // Base: Rz(yaw) Ry(pitch) Rx(roll) p + xyz.
-  const T& roll = params[3];
-  const T& pitch = params[4];
-  const T& yaw = params[5];
-  const T cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch), cy = cos(yaw),
-          sy = sin(yaw);
-  const T r[9] = {cy * cp,
-                  cy * sp * sr - sy * cr,
-                  cy * sp * cr + sy * sr,
-                  sy * cp,
-                  sy * sp * sr + cy * cr,
-                  sy * sp * cr - cy * sr,
-                  -sp,
-                  cp * sr,
-                  cp * cr};
+  T r[9];
+  internal::BaseRotation(params, r);
   T out[3];
   internal::Rotate(r, p, out);
   for (int k = 0; k < 3; ++k) p_Rover[k] = out[k] + params[k];
@@ -85,17 +92,8 @@ void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* or
                T* p_Rover) {
   using std::cos;
   using std::sin;
-  const T cr = cos(params[3]), sr = sin(params[3]), cp = cos(params[4]), sp = sin(params[4]),
-          cy = cos(params[5]), sy = sin(params[5]);
-  T r[9] = {cy * cp,
-            cy * sp * sr - sy * cr,
-            cy * sp * cr + sy * sr,
-            sy * cp,
-            sy * sp * sr + cy * cr,
-            sy * sp * cr - cy * sr,
-            -sp,
-            cp * sr,
-            cp * cr};
+  T r[9];
+  internal::BaseRotation(params, r);
   T t[3] = {params[0], params[1], params[2]};
   for (int i = 0; i < num_joints; ++i) {
     for (int k = 0; k < 3; ++k) {
