@@ -193,7 +193,7 @@ TEST(PredictedResidual, IsFiniteAndShrinksWithTrainingData) {
   }
 }
 
-TEST(PredictedResidual, FlightScalesWithTheStatedDetectionNoise) {
+TEST(PredictedResidual, FlightWithoutSamplesScalesWithTheStatedDetectionNoise) {
   const auto data = testing::Simulate("all", 22);
   const Sample& t = data.dataset.test[0];
   FitOptions a, b;

@@ -102,8 +102,10 @@ def main():
     w("**predicted**: the RMS over the test targets of each proposal's predicted residual "
       "(1 sigma: the designation's detection noise plus the fit's parameter covariance, both at "
       "the fit's a posteriori noise level); **true (RMS)** is the achieved true residual's RMS, "
-      "for calibration. The prediction holds no model inadequacy beyond what the residuals "
-      "show; flight and EPEC fit no least squares and use the stated 0.1 px.\n")
+      "for calibration. Flight adds its training samples' visual-kinematic mismatch, EPEC its "
+      "leave-one-out residual; the least-squares fits take the noise level from their residuals, "
+      "so where a model cannot hold an error (HIPS and arm errors) the prediction is "
+      "conservative.\n")
     w("## Fig. 6: residual (paper metric, mm) against training size, all error sources\n")
     w("| algorithm | " + " | ".join(f"n={n}" for n in SIZES) + " |")
     w("|---|" + "---|" * len(SIZES))

@@ -41,7 +41,23 @@ Status FlightAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Samp
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, NominalFk(nominal, train), train);
   report_.residual_after = report_.residual_before;
+  // The flight standard's error is its models' mismatch, and the training samples measure it:
+  // the RMS of |P_kin - P_vis| (EPEC's raw correction vectors).
+  double sum = 0;
+  int count = 0;
+  const std::vector<Eigen::Vector3d> p_kin = NominalFk(nominal, train);
+  for (size_t i = 0; i < train.size(); ++i) {
+    auto point = Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right, 0.0);
+    if (!point.ok()) continue;
+    sum += (p_kin[i] - point->p_Rover).squaredNorm();
+    ++count;
+  }
+  mismatch_m_ = count ? std::sqrt(sum / count) : 0.0;
   return Status::Ok();
+}
+
+Eigen::Matrix3d FlightAlgorithm::ModelCovariance(const Proposal& /*proposal*/) const {
+  return (mismatch_m_ * mismatch_m_ / 3.0) * Eigen::Matrix3d::Identity();
 }
 
 Status FlightAlgorithm::Save(const std::string& dir) const {
@@ -154,7 +170,12 @@ Eigen::Vector3d EpecAlgorithm::Correction(const Eigen::Vector3d& p_target_Rover)
 
 Eigen::Matrix3d EpecAlgorithm::ModelCovariance(const Proposal& proposal) const {
   const CorrectionVector* entry = Nearest(proposal.p_target_Rover);
-  return entry ? entry->covariance : Eigen::Matrix3d::Zero();
+  if (entry == nullptr) return Eigen::Matrix3d::Zero();
+  if (online_cv_) return entry->covariance;
+  // How well a vector predicts its neighbours (the fit's leave-one-out residual, isotropic)
+  // plus the vector's own detection noise.
+  const double loo_m = report_.residual_after / 1000.0;
+  return entry->covariance + (loo_m * loo_m / 3.0) * Eigen::Matrix3d::Identity();
 }
 
 Status EpecAlgorithm::Save(const std::string& dir) const {

@@ -16,6 +16,13 @@ class FlightAlgorithm : public VgmAlgorithm {
                                    const std::vector<Sample>& /*online*/) const override {
     return Propose(uv_left, uv_right);
   }
+
+ protected:
+  // The visual-kinematic mismatch the training samples show (isotropic).
+  Eigen::Matrix3d ModelCovariance(const Proposal& proposal) const override;
+
+ private:
+  double mismatch_m_ = 0;  // RMS |P_kin - P_vis| over the training samples
 };
 
 }  // namespace vgm
