@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <ostream>
-#include <random>
 
 #include "vgm/algorithms/evaluate.h"
 #include "vgm/camera/model_io.h"

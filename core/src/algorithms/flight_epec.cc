@@ -143,6 +143,8 @@ StatusOr<Proposal> EpecAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   VGM_ASSIGN_OR_RETURN(const StereoPoint noise,
                        Triangulate(nominal_.left, nominal_.right, newest.uv_left, newest.uv_right,
                                    options_.sigma_px));
+  // A copy whose correction is the online vector (for epec-interp too: the vector measured at
+  // the target replaces any interpolation).
   EpecAlgorithm local = *this;
   local.online_cv_ = CorrectionVector{
       seen.p_Rover, DhChain(nominal_.arm).ToolPosition(newest.q) - seen.p_Rover, noise.covariance};

@@ -109,6 +109,21 @@ std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
   return downweighted;
 }
 
+// The workspace covariance the two cameras' parameter covariances give the point triangulated
+// from uv (first order).
+Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const CameraModel& right,
+                                             const Eigen::MatrixXd& covariance_left,
+                                             const Eigen::MatrixXd& covariance_right,
+                                             const Eigen::Vector2d& uv_left,
+                                             const Eigen::Vector2d& uv_right) {
+  const int nl = left.NumParams(), nr = right.NumParams();
+  if (covariance_left.rows() != nl || covariance_right.rows() != nr) return Eigen::Matrix3d::Zero();
+  const auto jl = internal::TriangulationJacobian(left, right, true, nl, uv_left, uv_right);
+  const auto jr = internal::TriangulationJacobian(left, right, false, nr, uv_left, uv_right);
+  if (!jl || !jr) return Eigen::Matrix3d::Zero();
+  return *jl * covariance_left * jl->transpose() + *jr * covariance_right * jr->transpose();
+}
+
 }  // namespace
 
 Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -142,19 +157,6 @@ Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
   report_.downweighted = merged;
   report_.residual_after = RmsReprojection(models_, points, train);
   return Status::Ok();
-}
-
-Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const CameraModel& right,
-                                             const Eigen::MatrixXd& covariance_left,
-                                             const Eigen::MatrixXd& covariance_right,
-                                             const Eigen::Vector2d& uv_left,
-                                             const Eigen::Vector2d& uv_right) {
-  const int nl = left.NumParams(), nr = right.NumParams();
-  if (covariance_left.rows() != nl || covariance_right.rows() != nr) return Eigen::Matrix3d::Zero();
-  const auto jl = internal::TriangulationJacobian(left, right, true, nl, uv_left, uv_right);
-  const auto jr = internal::TriangulationJacobian(left, right, false, nr, uv_left, uv_right);
-  if (!jl || !jr) return Eigen::Matrix3d::Zero();
-  return *jl * covariance_left * jl->transpose() + *jr * covariance_right * jr->transpose();
 }
 
 Eigen::Matrix3d HipsAlgorithm::ModelCovariance(const Proposal& proposal) const {

@@ -22,12 +22,4 @@ class HipsAlgorithm : public VgmAlgorithm {
   Eigen::MatrixXd covariance_left_, covariance_right_;  // of each camera's NumParams()
 };
 
-// The workspace covariance a pair of cameras' parameter covariances give the point triangulated
-// from uv (first order, central differences). Shared by HIPS and joint.
-Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const CameraModel& right,
-                                             const Eigen::MatrixXd& covariance_left,
-                                             const Eigen::MatrixXd& covariance_right,
-                                             const Eigen::Vector2d& uv_left,
-                                             const Eigen::Vector2d& uv_right);
-
 }  // namespace vgm
