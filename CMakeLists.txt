@@ -17,6 +17,10 @@ option(VGM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(VGM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
     -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion -Werror)
 if(VGM_SANITIZE)
+  # Under ASan, Eigen switches to its own aligned malloc (it checks __SANITIZE_ADDRESS__), while
+  # Debian's libceres was built without: a matrix Ceres frees would then come from the other
+  # allocator. glibc's malloc is 16-byte aligned, which is all Eigen needs without AVX.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -44,6 +44,15 @@ struct Accumulator {
   }
 };
 
+// The first `size` training rows of the nested order.
+std::vector<Sample> NestedSubset(const std::vector<Sample>& train, const std::vector<int>& order,
+                                 int size) {
+  std::vector<Sample> subset;
+  for (int i = 0; i < size; ++i)
+    subset.push_back(train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+  return subset;
+}
+
 // Scores one command for one test row.
 void ScoreCommand(const NominalSystem& nominal, const DhChain& nominal_chain,
                   const SimulatedTruth* truth, const Sample& test,
@@ -92,9 +101,7 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
   Evaluation evaluation;
   for (const std::string& name : options.algorithms) {
     for (int size : options.sizes) {
-      std::vector<Sample> subset;
-      for (int i = 0; i < size; ++i)
-        subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+      const std::vector<Sample> subset = NestedSubset(dataset.train, order, size);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       const auto start = std::chrono::steady_clock::now();
       VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
@@ -184,9 +191,7 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
   OnlineEvaluation out;
   for (const std::string& name : options.algorithms) {
     for (int size : options.sizes) {
-      std::vector<Sample> subset;
-      for (int i = 0; i < size; ++i)
-        subset.push_back(dataset.train[static_cast<size_t>(order[static_cast<size_t>(i)])]);
+      const std::vector<Sample> subset = NestedSubset(dataset.train, order, size);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
       OnlineTrace trace;

@@ -160,18 +160,9 @@ Eigen::Vector3d JointAlgorithm::ToolPosition(const Eigen::VectorXd& q) const {
 
 StatusOr<Eigen::VectorXd> JointAlgorithm::SolveArm(const Eigen::Vector3d& p_Rover,
                                                    const Eigen::VectorXd& reference) const {
-  // Rigid IK, then aim where the compliant arm fell short, until it lands (droop is small).
-  const DhChain chain(models_.arm);
-  Eigen::Vector3d aim = p_Rover;
-  Eigen::VectorXd q;
-  for (int iteration = 0; iteration < 10; ++iteration) {
-    VGM_ASSIGN_OR_RETURN(const IkSolution solution, chain.SolvePosition(aim, reference));
-    q = solution.q;
-    const Eigen::Vector3d miss = p_Rover - ToolPosition(q);
-    if (miss.norm() < 1e-9) return q;
-    aim += miss;
-  }
-  return NoSolution("joint: the compliant arm's IK did not settle within 1e-9 m");
+  return DhChain(models_.arm)
+      .SolveActualPosition(p_Rover, reference,
+                           [this](const Eigen::VectorXd& q) { return ToolPosition(q); });
 }
 
 Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const {

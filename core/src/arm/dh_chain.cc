@@ -222,4 +222,17 @@ StatusOr<IkSolution> DhChain::SolvePosition(const Eigen::Vector3d& p_Rover,
                     "' within its joint limits (to " + FormatDouble(kReachTolerance) + " m)");
 }
 
+StatusOr<Eigen::VectorXd> DhChain::SolveActualPosition(
+    const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& q_reference,
+    const std::function<Eigen::Vector3d(const Eigen::VectorXd&)>& actual) const {
+  Eigen::Vector3d aim = p_Rover;
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    VGM_ASSIGN_OR_RETURN(const IkSolution solution, SolvePosition(aim, q_reference));
+    const Eigen::Vector3d miss = p_Rover - actual(solution.q);
+    if (miss.norm() < 1e-9) return solution.q;
+    aim += miss;
+  }
+  return NoSolution("the arm's IK with its non-rigid effects did not settle within 1e-9 m");
+}
+
 }  // namespace vgm

@@ -235,18 +235,9 @@ StatusOr<Sample> SimulatedTruth::Observe(const Execution& execution, std::mt1993
 
 StatusOr<Eigen::VectorXd> SimulatedTruth::SolveTrue(const Eigen::Vector3d& p_Rover,
                                                     const Eigen::VectorXd& q_reference) const {
-  // Invert the true DH arm, then correct for what it does not hold (backlash, droop) by fixed
-  // point: aim the DH solve where the settled fiducial fell short.
-  Eigen::Vector3d aim = p_Rover;
-  Eigen::VectorXd q = q_reference;
-  for (int iteration = 0; iteration < 8; ++iteration) {
-    VGM_ASSIGN_OR_RETURN(const IkSolution solution, true_chain_.SolvePosition(aim, q_reference));
-    q = solution.q;
-    const Eigen::Vector3d miss = p_Rover - Settle(q).p_Rover;
-    if (miss.norm() < 1e-9) break;
-    aim += miss;
-  }
-  return q;
+  // The true DH arm, corrected for what it does not hold (backlash, droop).
+  return true_chain_.SolveActualPosition(
+      p_Rover, q_reference, [this](const Eigen::VectorXd& q) { return Settle(q).p_Rover; });
 }
 
 Status SimulatedTruth::Write(const std::string& dir) const {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -75,6 +76,13 @@ class DhChain {
   StatusOr<IkSolution> SolvePosition(const Eigen::Vector3d& p_Rover,
                                      const Eigen::VectorXd& q_reference,
                                      const IkOptions& options = {}) const;
+
+  // IK for an arm whose fiducial lands at actual(q) rather than at ToolPosition(q), by small,
+  // smooth effects no DH table holds (droop, backlash): solve this rigid chain, then re-aim by
+  // the miss until actual(q) is within 1e-9 m; kNoSolution if it does not settle.
+  StatusOr<Eigen::VectorXd> SolveActualPosition(
+      const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& q_reference,
+      const std::function<Eigen::Vector3d(const Eigen::VectorXd&)>& actual) const;
 
   // The default reference pose: the middle of each joint's range.
   Eigen::VectorXd MidRange() const;
