@@ -130,7 +130,8 @@ TEST(Algorithms, OnlineFormsConvergeTowardTheFloor) {
 }
 
 TEST(Auto, ChoosesByCrossValidationAndReportsEveryCandidate) {
-  const auto data = testing::Simulate("link_lengths,detection", 19);
+  auto data = testing::Simulate("link_lengths,detection", 19);
+  data.dataset.train.resize(20);  // leave-one-out costs n fits per candidate: keep it quick
   AutoAlgorithm chooser;
   ASSERT_TRUE(chooser.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
   EXPECT_EQ(chooser.report().selected_by, "auto");
@@ -141,7 +142,7 @@ TEST(Auto, ChoosesByCrossValidationAndReportsEveryCandidate) {
   EXPECT_LT(cv.at(chooser.chosen()), cv.at("hips"));
   // On the test set too the choice beats the camera refit. (How often it is the test set's
   // very best is measured, not asserted: docs/results.md, ablation table.)
-  const Evaluation e = EvaluateOn(data, CandidateAlgorithms());
+  const Evaluation e = EvaluateOn(data, CandidateAlgorithms(), {20});
   EXPECT_LT(Mean(e, chooser.chosen()), Mean(e, "hips"));
   EXPECT_LT(Mean(e, chooser.chosen()), 0.2 * Mean(e, "flight"));
 }
