@@ -195,9 +195,12 @@ def main():
     w(f"Floor (true, static oracle, all sources): {floor_true:.3f} mm.\n")
     hips_mix = mean([r["algorithms"]["hips"]["50"]["mean_mm"] for r in mix])
     w("## Where and why vgm differs from the paper\n")
-    w(f"- **Flight** is {cell('flight', 50, 'mean_mm'):.1f} mm here against the paper's 15.3: the "
-      "simulated truth uses the testbed README's error sizes as drawn, not tuned to 15 mm.")
-    w(f"- **HIPS** reaches {hips_mix / mix_floor_p:.2f}x its floor with the paper's error mix, at "
+    flight_mix = mean([r["algorithms"]["flight"]["50"]["mean_mm"] for r in mix])
+    w(f"- **Flight** is {cell('flight', 50, 'mean_mm'):.1f} mm here with every source on against "
+      f"the paper's 15.3, and {flight_mix:.1f} mm with the paper's mix alone (camera, mount, joint "
+      "offsets): the simulated truth uses the testbed README's error sizes as drawn, never tuned "
+      "to a flight figure; the mix needs the arm's other errors to reach 10-20 mm.")
+    w(f"- **HIPS** reaches {hips_mix / mix_floor_p:.4f}x its floor with the paper's error mix, at "
       "the 1.25x target's edge, and more with every source on. The ablation shows why: alone, "
       "camera and mount errors leave HIPS at the floor, but joint offsets and link lengths are "
       "non-rigid arm errors that no camera model holds (the paper's arm was calibrated well "
