@@ -137,7 +137,12 @@ TEST(Auto, ChoosesByCrossValidationAndReportsEveryCandidate) {
   EXPECT_EQ(chooser.report().selected_by, "auto");
   const auto& cv = chooser.report().cross_validated_mm;
   ASSERT_EQ(cv.size(), CandidateAlgorithms().size());
-  for (const auto& [name, score] : cv) EXPECT_LE(cv.at(chooser.chosen()), score) << name;
+  const auto& se = chooser.report().cross_validated_se_mm;
+  ASSERT_EQ(se.size(), cv.size());
+  for (const auto& [name, score] : cv) {
+    EXPECT_LE(cv.at(chooser.chosen()), score) << name;
+    EXPECT_GT(se.at(name), 0.0) << name;
+  }
   // Non-rigid arm errors: a camera refit (HIPS) cannot hold them, and cross-validation sees it.
   EXPECT_LT(cv.at(chooser.chosen()), cv.at("hips"));
   // On the test set too the choice beats the camera refit. (How often it is the test set's

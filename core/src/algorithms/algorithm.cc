@@ -136,6 +136,7 @@ Status VgmAlgorithm::SaveReport(const std::string& dir) const {
   if (!report_.selected_by.empty()) {
     j["selected_by"] = report_.selected_by;
     j["cross_validated_mm"] = report_.cross_validated_mm;
+    j["cross_validated_se_mm"] = report_.cross_validated_se_mm;
   }
   if (!WriteFile(dir + "/fit.json", j.dump(2) + "\n"))
     return Internal(dir + "/fit.json: cannot write");
@@ -164,8 +165,8 @@ const std::vector<std::string>& PaperAlgorithms() {
 }
 
 const std::vector<std::string>& CandidateAlgorithms() {
-  static const std::vector<std::string> names = {"flight", "hips",        "epec",
-                                                 "dhtune", "epec-interp", "joint"};
+  static const std::vector<std::string> names = {"flight", "epec",        "dhtune",
+                                                 "hips",   "epec-interp", "joint"};
   return names;
 }
 

@@ -1,6 +1,6 @@
 #include "vgm/algorithms/auto_select.h"
 
-#include <limits>
+#include <cmath>
 
 namespace vgm {
 
@@ -8,13 +8,11 @@ Status AutoAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
                           const FitOptions& options) {
   SetTrainingPoses(nominal, train, options);
   const DhChain chain(nominal.arm);
-  std::map<std::string, double> scores;
-  std::string best_name = "flight";
-  double best = std::numeric_limits<double>::infinity();
+  std::map<std::string, double> means, standard_errors;
+  std::string chosen = "flight";
   if (train.size() >= 2) {
     for (const std::string& name : CandidateAlgorithms()) {
-      double sum = 0;
-      int count = 0;
+      std::vector<double> residuals;
       for (size_t i = 0; i < train.size(); ++i) {
         std::vector<Sample> rest;
         FitOptions rest_options = options;
@@ -28,25 +26,32 @@ Status AutoAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
         VGM_RETURN_IF_ERROR(candidate->Fit(nominal, rest, rest_options));
         auto proposal = candidate->Propose(train[i].uv_left, train[i].uv_right);
         // A held-out sample the candidate cannot reach counts against it, at 1 m.
-        sum +=
+        residuals.push_back(
             proposal.ok()
                 ? 1000 * (chain.ToolPosition(proposal->q) - chain.ToolPosition(train[i].q)).norm()
-                : 1000.0;
-        ++count;
+                : 1000.0);
       }
-      scores[name] = sum / count;
-      if (scores[name] < best) {
-        best = scores[name];
-        best_name = name;
-      }
+      const double n = static_cast<double>(residuals.size());
+      double mean = 0, ss = 0;
+      for (double r : residuals) mean += r / n;
+      for (double r : residuals) ss += (r - mean) * (r - mean);
+      means[name] = mean;
+      standard_errors[name] = std::sqrt(ss / (n - 1) / n);
+    }
+    // The lowest cross-validated residual. (The one-standard-error rule, the simplest candidate
+    // within one SE of the best, was measured too: it matched the test set's best no more often
+    // and chose worse with every error source on, where the choice matters.)
+    for (const auto& [name, mean] : means) {
+      if (mean < means[chosen]) chosen = name;
     }
   }
-  VGM_ASSIGN_OR_RETURN(chosen_, MakeAlgorithm(best_name));
+  VGM_ASSIGN_OR_RETURN(chosen_, MakeAlgorithm(chosen));
   VGM_RETURN_IF_ERROR(chosen_->Fit(nominal, train, options));
   models_ = nominal;
   report_ = chosen_->report();
   report_.selected_by = "auto";
-  report_.cross_validated_mm = scores;
+  report_.cross_validated_mm = means;
+  report_.cross_validated_se_mm = standard_errors;
   return Status::Ok();
 }
 

@@ -41,6 +41,7 @@ struct FitReport {
   // auto only: each candidate's leave-one-out residual (mm, the paper's metric on the held-out
   // training sample), so planners know which prediction to trust.
   std::map<std::string, double> cross_validated_mm;
+  std::map<std::string, double> cross_validated_se_mm;  // their standard errors
   std::string selected_by;  // "auto" when chosen by cross-validation
 };
 
@@ -107,7 +108,8 @@ class VgmAlgorithm {
 // "flight", "hips", "epec", "dhtune", "epec-interp", "joint", "auto".
 StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name);
 const std::vector<std::string>& PaperAlgorithms();
-// Every algorithm auto chooses from: the paper's four and vgm's epec-interp and joint.
+// Every algorithm auto chooses from, simplest first (fewest fitted parameters): the paper's four
+// and vgm's epec-interp and joint.
 const std::vector<std::string>& CandidateAlgorithms();
 
 // The IK reference for a target at p_Rover: an inverse-distance blend of the (up to) four

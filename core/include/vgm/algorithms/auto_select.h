@@ -1,7 +1,8 @@
 // auto (vgm's own): picks the algorithm for a data set by leave-one-out cross-validation on the
 // training samples. Each candidate is fit without sample i and proposes for sample i's pixels;
-// its score is the paper's workspace residual ||FK_nom(q) - FK_nom(q_i)|| averaged over i. The
-// chosen candidate, fit on every sample, then does the work.
+// its score is the paper's workspace residual ||FK_nom(q) - FK_nom(q_i)|| averaged over i, with
+// its standard error (reported, so planners see which differences are noise). The lowest
+// residual is chosen; the chosen candidate, fit on every sample, then does the work.
 #pragma once
 
 #include <memory>
