@@ -41,6 +41,15 @@ MrcalCamera CameraFrom(const nlohmann::json& m) {
   return camera;
 }
 
+Eigen::Vector3d PointAt(const nlohmann::json& m, size_t i) {
+  const auto& p = m["points_rover"][i];
+  return {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+}
+
+Eigen::Vector2d PixelAt(const nlohmann::json& m, const char* key, size_t i) {
+  return {m[key][i][0].get<double>(), m[key][i][1].get<double>()};
+}
+
 bool HasPupilMotion(const CameraModel& model) {
   return model.kind == CameraModelKind::kCahvore && model.e.norm() > 0;
 }
@@ -54,10 +63,8 @@ TEST(MrcalCrossCheck, ProjectionAgreesWhereEIsZero) {
     if (HasPupilMotion(model)) continue;
     double worst = 0;
     for (size_t i = 0; i < m["uv"].size(); ++i) {
-      const Eigen::Vector3d p(m["points_rover"][i][0].get<double>(),
-                              m["points_rover"][i][1].get<double>(),
-                              m["points_rover"][i][2].get<double>());
-      const Eigen::Vector2d expected(m["uv"][i][0].get<double>(), m["uv"][i][1].get<double>());
+      const Eigen::Vector3d p = PointAt(m, i);
+      const Eigen::Vector2d expected = PixelAt(m, "uv", i);
       const auto uv = ProjectToPixel(model, p);
       ASSERT_TRUE(uv.ok()) << uv.status().message();
       worst = std::max(worst, (*uv - expected).norm());
@@ -81,12 +88,8 @@ TEST(MrcalCrossCheck, ReadsVgmWrittenFilesUnchanged) {
     if (HasPupilMotion(model)) continue;
     double worst = 0;
     for (size_t i = 0; i < m["uv"].size(); ++i) {
-      const Eigen::Vector3d p(m["points_rover"][i][0].get<double>(),
-                              m["points_rover"][i][1].get<double>(),
-                              m["points_rover"][i][2].get<double>());
-      const Eigen::Vector2d theirs(m["uv_rewritten"][i][0].get<double>(),
-                                   m["uv_rewritten"][i][1].get<double>());
-      worst = std::max(worst, (ProjectToPixel(model, p).value() - theirs).norm());
+      const Eigen::Vector2d theirs = PixelAt(m, "uv_rewritten", i);
+      worst = std::max(worst, (ProjectToPixel(model, PointAt(m, i)).value() - theirs).norm());
     }
     EXPECT_LE(worst, 1e-5);
   }
@@ -126,10 +129,8 @@ TEST(MrcalConvert, FromMrcalProjectsAsMrcalDoes) {
     if (HasPupilMotion(*model)) continue;
     double worst = 0;
     for (size_t i = 0; i < m["uv"].size(); ++i) {
-      const Eigen::Vector3d p(m["points_rover"][i][0].get<double>(),
-                              m["points_rover"][i][1].get<double>(),
-                              m["points_rover"][i][2].get<double>());
-      const Eigen::Vector2d expected(m["uv"][i][0].get<double>(), m["uv"][i][1].get<double>());
+      const Eigen::Vector3d p = PointAt(m, i);
+      const Eigen::Vector2d expected = PixelAt(m, "uv", i);
       worst = std::max(worst, (ProjectToPixel(*model, p).value() - expected).norm());
     }
     // The same parameters on both sides: only rounding remains.

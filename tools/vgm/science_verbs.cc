@@ -24,11 +24,6 @@ std::string Fmt(const char* format, double value) {
   return buffer;
 }
 
-Status WriteText(const std::string& path, const std::string& text) {
-  if (!WriteFile(path, text)) return Internal(path + ": cannot write");
-  return Status::Ok();
-}
-
 std::string FormatPoints(const std::vector<Eigen::Vector3d>& points) {
   std::string out = "x,y,z\n";
   for (const auto& p : points) out += FormatCsvRow(p.data(), 3);
@@ -48,26 +43,25 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   const Collection& c = *collected;
 
   const std::string& dir = options.out_dir;
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Internal(dir + ": cannot create the data set folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
   VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.left, dir + "/left.cahvore"));
   VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.right, dir + "/right.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/arm.json", FormatArmModel(nominal.arm)));
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(nominal.arm)));
   const int n = nominal.arm.NumJoints();
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/train.csv", FormatSamples(c.train, n)));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/test.csv", FormatSamples(c.test, n)));
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/train.csv", FormatSamples(c.train, n)));
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/test.csv", FormatSamples(c.test, n)));
   VGM_RETURN_IF_ERROR(truth.Write(dir + "/truth"));
   VGM_RETURN_IF_ERROR(
-      WriteText(dir + "/truth/train_truth.csv", FormatPoints(c.train_p_true_Rover)));
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/test_truth.csv", FormatPoints(c.test_p_true_Rover)));
+      WriteTextFile(dir + "/truth/train_truth.csv", FormatPoints(c.train_p_true_Rover)));
+  VGM_RETURN_IF_ERROR(
+      WriteTextFile(dir + "/truth/test_truth.csv", FormatPoints(c.test_p_true_Rover)));
   nlohmann::json split;
   split["seed"] = options.seed;
   split["errors"] = sources.ToString();
   split["excluded_grid_index"] = c.excluded;
   split["grid_index_train"] = c.train_grid_index;
   split["grid_index_test"] = c.test_grid_index;
-  VGM_RETURN_IF_ERROR(WriteText(dir + "/truth/split.json", split.dump(2) + "\n"));
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/split.json", split.dump(2) + "\n"));
   out << "vgm simulate: " << c.train.size() << " training and " << c.test.size()
       << " test samples (grid target " << c.excluded + 1
       << " excluded), errors: " << sources.ToString() << ", seed " << options.seed << " -> " << dir
@@ -85,8 +79,8 @@ Status Fit(const FitVerbOptions& options, std::ostream& out) {
   VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, train, FitOptions{}));
   VGM_RETURN_IF_ERROR(algorithm->Save(options.out_dir));
   // The training samples travel with the model: propose resolves redundancy toward them.
-  VGM_RETURN_IF_ERROR(WriteText(options.out_dir + "/train.csv",
-                                FormatSamples(train, dataset.nominal.arm.NumJoints())));
+  VGM_RETURN_IF_ERROR(WriteTextFile(options.out_dir + "/train.csv",
+                                    FormatSamples(train, dataset.nominal.arm.NumJoints())));
   const FitReport& r = algorithm->report();
   out << "vgm fit: " << r.algorithm << " on " << r.sample_count << " samples, residual "
       << Fmt("%.3f", r.residual_before) << " -> " << Fmt("%.3f", r.residual_after) << " "
@@ -166,7 +160,7 @@ Status EvaluateOnlineStudy(const Dataset& dataset, const std::optional<DatasetTr
     }
   }
   if (!options.json_path.empty())
-    VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
+    VGM_RETURN_IF_ERROR(WriteTextFile(options.json_path, json.dump(2) + "\n"));
   return Status::Ok();
 }
 
@@ -236,7 +230,7 @@ Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
                       {"true_std_mm", *s.true_std_mm}};
   }
   if (!options.json_path.empty())
-    VGM_RETURN_IF_ERROR(WriteText(options.json_path, json.dump(2) + "\n"));
+    VGM_RETURN_IF_ERROR(WriteTextFile(options.json_path, json.dump(2) + "\n"));
   return Status::Ok();
 }
 

@@ -138,9 +138,7 @@ Status VgmAlgorithm::SaveReport(const std::string& dir) const {
     j["cross_validated_mm"] = report_.cross_validated_mm;
     j["cross_validated_se_mm"] = report_.cross_validated_se_mm;
   }
-  if (!WriteFile(dir + "/fit.json", j.dump(2) + "\n"))
-    return Internal(dir + "/fit.json: cannot write");
-  return Status::Ok();
+  return WriteTextFile(dir + "/fit.json", j.dump(2) + "\n");
 }
 
 double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,
@@ -157,6 +155,20 @@ double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vec
     }
   }
   return count ? std::sqrt(sum / count) : 0.0;
+}
+
+std::vector<int> DownweightedSamples(const NominalSystem& system,
+                                     const std::vector<Eigen::Vector3d>& points,
+                                     const std::vector<Sample>& samples,
+                                     const FitOptions& options) {
+  std::vector<int> out;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (RmsReprojection(system, {points[i]}, {samples[i]}) >
+        options.robust_sigmas * options.sigma_px) {
+      out.push_back(static_cast<int>(i));
+    }
+  }
+  return out;
 }
 
 const std::vector<std::string>& PaperAlgorithms() {

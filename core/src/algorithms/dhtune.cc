@@ -102,12 +102,7 @@ Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Samp
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(nominal, p_after, train);
-  for (size_t i = 0; i < train.size(); ++i) {
-    const std::vector<Sample> one = {train[i]};
-    if (RmsReprojection(nominal, {p_after[i]}, one) > options.robust_sigmas * options.sigma_px) {
-      report_.downweighted.push_back(static_cast<int>(i));
-    }
-  }
+  report_.downweighted = DownweightedSamples(nominal, p_after, train, options);
   return Status::Ok();
 }
 
@@ -125,12 +120,8 @@ Eigen::Matrix3d DhTuneAlgorithm::ModelCovariance(const Proposal& proposal) const
 }
 
 Status DhTuneAlgorithm::Save(const std::string& dir) const {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
-  if (!WriteFile(dir + "/arm.json", FormatArmModel(models_.arm))) {
-    return Internal(dir + "/arm.json: cannot write");
-  }
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(models_.arm)));
   return SaveReport(dir);
 }
 

@@ -22,13 +22,6 @@ std::vector<Eigen::Vector3d> NominalFk(const NominalSystem& nominal,
   return out;
 }
 
-Status MakeDir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
-  return Status::Ok();
-}
-
 }  // namespace
 
 Status FlightAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -61,7 +54,7 @@ Eigen::Matrix3d FlightAlgorithm::ModelCovariance(const Proposal& /*proposal*/) c
 }
 
 Status FlightAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDir(dir));
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
   return SaveReport(dir);
 }
 
@@ -181,14 +174,14 @@ Eigen::Matrix3d EpecAlgorithm::ModelCovariance(const Proposal& proposal) const {
 }
 
 Status EpecAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDir(dir));
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
   std::string text = FormatCsvHeader({"x", "y", "z", "dx", "dy", "dz"}) + "\n";
   for (const CorrectionVector& entry : table_) {
     const double row[6] = {entry.p_vis_Rover.x(), entry.p_vis_Rover.y(), entry.p_vis_Rover.z(),
                            entry.cv_Rover.x(),    entry.cv_Rover.y(),    entry.cv_Rover.z()};
     text += FormatCsvRow(row, 6);
   }
-  if (!WriteFile(dir + "/epec.csv", text)) return Internal(dir + "/epec.csv: cannot write");
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/epec.csv", text));
   return SaveReport(dir);
 }
 

@@ -11,6 +11,7 @@
 #include "camera/jet_scalar.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm {
@@ -165,9 +166,7 @@ Eigen::Matrix3d HipsAlgorithm::ModelCovariance(const Proposal& proposal) const {
 }
 
 Status HipsAlgorithm::Save(const std::string& dir) const {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
   VGM_RETURN_IF_ERROR(WriteCameraModel(models_.left, dir + "/left.cahvore"));
   VGM_RETURN_IF_ERROR(WriteCameraModel(models_.right, dir + "/right.cahvore"));
   return SaveReport(dir);

@@ -141,12 +141,7 @@ Status JointAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sampl
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(models_, p_after, train);
-  for (size_t i = 0; i < train.size(); ++i) {
-    if (RmsReprojection(models_, {p_after[i]}, {train[i]}) >
-        options.robust_sigmas * options.sigma_px) {
-      report_.downweighted.push_back(static_cast<int>(i));
-    }
-  }
+  report_.downweighted = DownweightedSamples(models_, p_after, train, options);
   return Status::Ok();
 }
 
@@ -190,20 +185,14 @@ Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const 
 }
 
 Status JointAlgorithm::Save(const std::string& dir) const {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Internal(dir + ": cannot create the model folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
   VGM_RETURN_IF_ERROR(WriteCameraModel(models_.left, dir + "/left.cahvore"));
   VGM_RETURN_IF_ERROR(WriteCameraModel(models_.right, dir + "/right.cahvore"));
-  if (!WriteFile(dir + "/arm.json", FormatArmModel(models_.arm))) {
-    return Internal(dir + "/arm.json: cannot write");
-  }
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(models_.arm)));
   nlohmann::json j;
   j["compliance_rad_per_m"] = compliance_;
   j["gravity_Rover"] = {kGravity_Rover[0], kGravity_Rover[1], kGravity_Rover[2]};
-  if (!WriteFile(dir + "/compliance.json", j.dump(2) + "\n")) {
-    return Internal(dir + "/compliance.json: cannot write");
-  }
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/compliance.json", j.dump(2) + "\n"));
   return SaveReport(dir);
 }
 

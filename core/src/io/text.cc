@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -90,6 +91,18 @@ bool WriteFile(const std::string& path, const std::string& contents) {
     if (!out) return false;
   }
   return std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+Status WriteTextFile(const std::string& path, const std::string& contents) {
+  if (!WriteFile(path, contents)) return Internal(path + ": cannot write");
+  return Status::Ok();
+}
+
+Status MakeDirectories(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Internal(dir + ": cannot create the folder: " + ec.message());
+  return Status::Ok();
 }
 
 }  // namespace vgm

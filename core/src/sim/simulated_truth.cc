@@ -241,14 +241,10 @@ StatusOr<Eigen::VectorXd> SimulatedTruth::SolveTrue(const Eigen::Vector3d& p_Rov
 }
 
 Status SimulatedTruth::Write(const std::string& dir) const {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Internal(dir + ": cannot create the truth folder: " + ec.message());
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
   VGM_RETURN_IF_ERROR(WriteCameraModel(truth_.left, dir + "/left.cahvore"));
   VGM_RETURN_IF_ERROR(WriteCameraModel(truth_.right, dir + "/right.cahvore"));
-  if (!WriteFile(dir + "/arm.json", FormatArmModel(truth_.arm))) {
-    return Internal(dir + "/arm.json: cannot write");
-  }
+  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(truth_.arm)));
   nlohmann::json j;
   j["error_sources"] = sources_.ToString();
   j["droop_rad_per_m"] = parameters_.droop_rad_per_m;
@@ -260,10 +256,7 @@ Status SimulatedTruth::Write(const std::string& dir) const {
   j["detection_quantum_px"] = parameters_.detection_quantum_px;
   j["gravity_Rover"] = {parameters_.gravity_Rover.x(), parameters_.gravity_Rover.y(),
                         parameters_.gravity_Rover.z()};
-  if (!WriteFile(dir + "/truth.json", j.dump(2) + "\n")) {
-    return Internal(dir + "/truth.json: cannot write");
-  }
-  return Status::Ok();
+  return WriteTextFile(dir + "/truth.json", j.dump(2) + "\n");
 }
 
 StatusOr<SimulatedTruth> SimulatedTruth::Read(const std::string& dataset_dir) {

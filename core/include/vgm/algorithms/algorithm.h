@@ -42,7 +42,7 @@ struct FitReport {
   // training sample), so planners know which prediction to trust.
   std::map<std::string, double> cross_validated_mm;
   std::map<std::string, double> cross_validated_se_mm;  // their standard errors
-  std::string selected_by;  // "auto" when chosen by cross-validation
+  std::string selected_by;                              // "auto" when chosen by cross-validation
 };
 
 struct FitOptions {
@@ -118,6 +118,12 @@ const std::vector<std::string>& CandidateAlgorithms();
 Eigen::VectorXd ReferencePose(const std::vector<Eigen::Vector3d>& positions_Rover,
                               const std::vector<Eigen::VectorXd>& poses,
                               const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& fallback);
+
+// The training rows whose reprojection error (both cameras, px) exceeds options.robust_sigmas
+// times options.sigma_px: the ones a fit's robust loss discounted.
+std::vector<int> DownweightedSamples(const NominalSystem& system,
+                                     const std::vector<Eigen::Vector3d>& points,
+                                     const std::vector<Sample>& samples, const FitOptions& options);
 
 // RMS over samples of the reprojection error of p_i (px, both cameras).
 double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,

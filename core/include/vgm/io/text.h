@@ -26,3 +26,14 @@ std::optional<std::string> ReadFile(const std::string& path);
 bool WriteFile(const std::string& path, const std::string& contents);
 
 }  // namespace vgm
+
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+// The same, as a Status naming the file.
+Status WriteTextFile(const std::string& path, const std::string& contents);
+// Creates dir and its parents; a Status naming the folder if it cannot.
+Status MakeDirectories(const std::string& dir);
+
+}  // namespace vgm
