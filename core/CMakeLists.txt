@@ -22,10 +22,15 @@ add_library(vgm_core
   src/sim/collect.cc
   src/sim/grid.cc
   src/sim/simulated_truth.cc
+  src/imaging/detect.cc
+  src/imaging/fiducial.cc
+  src/imaging/image.cc
+  src/imaging/render.cc
   src/io/csv.cc
   src/io/text.cc
 )
 add_library(vgm::core ALIAS vgm_core)
 target_include_directories(vgm_core PUBLIC include PRIVATE src)
-target_link_libraries(vgm_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres nlohmann_json::nlohmann_json)
+target_link_libraries(vgm_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres nlohmann_json::nlohmann_json
+                      ${OpenCV_LIBS})
 vgm_add_warnings(vgm_core)

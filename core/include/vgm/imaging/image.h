@@ -1,0 +1,31 @@
+// Grey images as the hazcams deliver them: 8-bit or 16-bit, one channel, (u, v) = (column, row)
+// with (0, 0) the centre of the top-left pixel (INTERFACES.md §1).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+struct GrayImage {
+  int width = 0;
+  int height = 0;
+  int bit_depth = 8;              // 8 or 16
+  std::vector<uint16_t> pixels;   // row-major, width * height
+
+  GrayImage() = default;
+  GrayImage(int w, int h, int depth) : width(w), height(h), bit_depth(depth), pixels(size_t(w) * h) {}
+  uint16_t FullScale() const { return bit_depth == 16 ? 65535 : 255; }
+  uint16_t at(int u, int v) const { return pixels[size_t(v) * width + u]; }
+  uint16_t& at(int u, int v) { return pixels[size_t(v) * width + u]; }
+};
+
+// Reads a grey PNG (8 or 16 bit). Anything else (colour, alpha, another depth, not a PNG) is
+// refused with the file and what it holds.
+StatusOr<GrayImage> ReadPng(const std::string& path);
+Status WritePng(const std::string& path, const GrayImage& image);
+
+}  // namespace vgm

@@ -1,0 +1,831 @@
+#include "vgm/imaging/detect.h"
+
+#include <algorithm>
+#include <array>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+#include <cstdio>
+#include <cstdlib>
+
+#include "vgm/io/text.h"
+
+namespace vgm {
+namespace {
+
+// The acceptance tests. Each is a property of a checker saddle, not of a data set: the values
+// leave a wide margin for tilt, blur, noise and shadows and none for a texture, an edge or a corner.
+constexpr double kMinLineAngle = 20.0 * M_PI / 180;  // two distinct lines, even at 60 deg tilt
+constexpr double kMinFlip = 0.8;       // a boundary line reverses its step at the centre...
+constexpr double kMinSideRatio = 0.1;   // ...and continues on both sides of it
+constexpr double kMinExplained = 0.35; // the two lines hold most of the gradient energy
+constexpr double kMinSnr = 10.0;  // contrast over noise: a strong detection, well above texture
+constexpr double kMaxEdgeSigmaPx = 4.0;
+// The plate is printed black on white (~14 : 1): in the same light its dark quadrants must be
+// under a fifth of the bright ones, which allows a sensor black offset up to ~14 % of the white
+// level. Terrain and rocks rarely reach 5 : 1 between neighbours in the same light.
+constexpr double kMinPrintContrast = 5.0;
+constexpr double kMaxSaturated = 0.2;  // fraction of full-scale pixels in the fit window
+constexpr double kMinVisible = 0.5;
+constexpr double kMinExtentPx = 3.0;
+constexpr double kSmoothSigmaPx = 1.0;  // pre-smoothing for the response and the gradients
+constexpr int kMaxCandidates = 25;
+constexpr double kMaxModelRadiusPx = 15.0;
+// The fit must leave only noise: residuals within twice the noise plus 0.5 % of the contrast for
+// what the model simplifies (the exact blur of non-orthogonal lines, lens curvature).
+constexpr double kMaxFitRmsOverNoise = 1.5;
+constexpr double kModelError = 0.005;
+// A straight edge off the boundary lines with this share of the gradient energy near the centre
+// is allowed for as a shadow (a false one costs only the pixels on its band).
+constexpr double kMinShadowEnergy = 0.03;
+
+// ChESS ring of radius 5.
+constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
+                                                        {5, 2},
+                                                        {4, 4},
+                                                        {2, 5},
+                                                        {0, 5},
+                                                        {-2, 5},
+                                                        {-4, 4},
+                                                        {-5, 2},
+                                                        {-5, 0},
+                                                        {-5, -2},
+                                                        {-4, -4},
+                                                        {-2, -5},
+                                                        {0, -5},
+                                                        {2, -5},
+                                                        {4, -4},
+                                                        {5, -2}}};
+
+// The analysed part of the image as floats in [0, 1], raw and smoothed; (u, v) are image
+// coordinates, (u - u0, v - v0) the matrices' column and row.
+struct Region {
+  cv::Mat raw, smooth;
+  int u0 = 0, v0 = 0;
+  bool Inside(double u, double v, double margin) const {
+    return u - u0 >= margin && v - v0 >= margin && u - u0 <= raw.cols - 1 - margin &&
+           v - v0 <= raw.rows - 1 - margin;
+  }
+  float Raw(int u, int v) const { return raw.at<float>(v - v0, u - u0); }
+  float Smooth(int u, int v) const { return smooth.at<float>(v - v0, u - u0); }
+  Eigen::Vector2d Gradient(int u, int v) const {
+    return {0.5 * (Smooth(u + 1, v) - Smooth(u - 1, v)), 0.5 * (Smooth(u, v + 1) - Smooth(u, v - 1))};
+  }
+  // Bilinear gradient at a sub-pixel position (Inside(u, v, 2) must hold).
+  Eigen::Vector2d GradientAt(double u, double v) const {
+    const int iu = int(std::floor(u)), iv = int(std::floor(v));
+    const double a = u - iu, b = v - iv;
+    return (1 - a) * (1 - b) * Gradient(iu, iv) + a * (1 - b) * Gradient(iu + 1, iv) +
+           (1 - a) * b * Gradient(iu, iv + 1) + a * b * Gradient(iu + 1, iv + 1);
+  }
+};
+
+struct Pixel {
+  Eigen::Vector2d p;  // image position
+  Eigen::Vector2d g;  // gradient of the smoothed image
+  double weight;      // |g|^2 times the window
+  double angle;       // gradient direction modulo pi
+};
+
+struct Line {
+  Eigen::Vector2d n, d;  // unit normal and direction
+  double rho = 0;        // n . p = rho
+  int sign = 1;          // sign of (g . n) * (d . (p - c)) along the line
+  double flip = 0, inlier_weight = 0, rms = 0;
+};
+
+struct Fit {
+  Eigen::Vector2d c;
+  Line lines[2];
+  double explained = 0, angle = 0;
+  double tolerance = 0;  // of a pixel's gradient direction from a line's normal
+  // A third straight edge near the centre (a shadow edge), found by FindShadowEdge.
+  std::optional<Line> shadow;
+};
+
+double AngleDistance(double a, double b) {  // between directions modulo pi
+  const double d = std::fmod(std::abs(a - b), M_PI);
+  return std::min(d, M_PI - d);
+}
+
+// Whether a gradient pixel belongs to one of the fit's boundary lines: their orientation, near
+// them, and the step's sign on its side of the centre.
+bool OnBoundaryLine(const Fit& fit, const Pixel& pixel) {
+  for (const Line& line : fit.lines) {
+    if (AngleDistance(pixel.angle, std::atan2(line.n.y(), line.n.x())) > fit.tolerance) continue;
+    const double t = line.d.dot(pixel.p - fit.c);
+    const bool sign_ok =
+        std::abs(t) <= 1.0 || (((pixel.g.dot(line.n) > 0) == (t > 0)) == (line.sign > 0));
+    if (sign_ok && std::abs(line.n.dot(pixel.p) - line.rho) <= 3 * line.rms + 0.5) return true;
+  }
+  return false;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const auto mid = values.begin() + values.size() / 2;
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
+// Robust weighted total least squares for one boundary line through the class's pixels.
+Line FitLine(const std::vector<const Pixel*>& pixels, const Eigen::Vector2d& c) {
+  std::vector<double> w(pixels.size());
+  for (size_t i = 0; i < pixels.size(); ++i) w[i] = pixels[i]->weight;
+  Line line;
+  for (int round = 0; round < 4; ++round) {
+    double sum = 0;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      sum += w[i];
+      mean += w[i] * pixels[i]->p;
+    }
+    if (!(sum > 0)) return line;
+    mean /= sum;
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const Eigen::Vector2d e = pixels[i]->p - mean;
+      cov += w[i] * e * e.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(cov);
+    line.d = eigen.eigenvectors().col(1);
+    line.n = Eigen::Vector2d(-line.d.y(), line.d.x());
+    line.rho = line.n.dot(mean);
+    // The step's sign on each side of the centre; pixels of the other sign are another edge.
+    double agree = 0, total = 0, r2 = 0;
+    std::vector<int> side(pixels.size());
+    double signed_sum = 0;
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const double t = line.d.dot(pixels[i]->p - c);
+      side[i] = std::abs(t) > 1.0 ? (((pixels[i]->g.dot(line.n) > 0) == (t > 0)) ? 1 : -1) : 0;
+      signed_sum += pixels[i]->weight * side[i];
+    }
+    line.sign = signed_sum >= 0 ? 1 : -1;
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const double wi = pixels[i]->weight;
+      const double r = line.n.dot(pixels[i]->p) - line.rho;
+      if (side[i] != 0) {
+        total += wi;
+        if (side[i] == line.sign) agree += wi;
+      }
+      r2 += w[i] * r * r;
+    }
+    line.flip = total > 0 ? agree / total : 0;
+    line.rms = std::sqrt(r2 / sum);
+    line.inlier_weight = 0;
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const double r = line.n.dot(pixels[i]->p) - line.rho;
+      const bool inlier = side[i] != -line.sign && std::abs(r) <= 3 * line.rms + 0.5;
+      w[i] = inlier ? pixels[i]->weight : 0;
+      line.inlier_weight += w[i];
+    }
+  }
+  return line;
+}
+
+// Fits the two boundary lines in the disk of radius w around c.
+std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, double w,
+                            std::string* why) {
+  if (!region.Inside(c.x(), c.y(), w + 2)) {
+    *why = "too close to the image border";
+    return std::nullopt;
+  }
+  std::vector<Pixel> pixels;
+  constexpr int kBins = 180;
+  std::array<double, kBins> histogram{};
+  double total = 0;
+  for (int v = int(std::ceil(c.y() - w)); v <= int(std::floor(c.y() + w)); ++v) {
+    for (int u = int(std::ceil(c.x() - w)); u <= int(std::floor(c.x() + w)); ++u) {
+      const Eigen::Vector2d p(u, v);
+      const double r2 = (p - c).squaredNorm() / (w * w);
+      if (r2 >= 1) continue;
+      const Eigen::Vector2d g = region.Gradient(u, v);
+      const double weight = g.squaredNorm() * (1 - r2) * (1 - r2);
+      if (!(weight > 0)) continue;
+      double angle = std::atan2(g.y(), g.x());
+      if (angle < 0) angle += M_PI;
+      if (angle >= M_PI) angle -= M_PI;
+      pixels.push_back({p, g, weight, angle});
+      histogram[std::min(kBins - 1, int(angle / M_PI * kBins))] += weight;
+      total += weight;
+    }
+  }
+  if (!(total > 0)) {
+    *why = "no gradient";
+    return std::nullopt;
+  }
+  std::array<double, kBins> smooth{};
+  for (int b = 0; b < kBins; ++b) {
+    for (int k = -4; k <= 4; ++k) smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
+  }
+  const int peak1 = int(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
+  int peak2 = -1;
+  for (int b = 0; b < kBins; ++b) {
+    const int d = std::min(std::abs(b - peak1), kBins - std::abs(b - peak1));
+    if (d * M_PI / kBins >= kMinLineAngle && (peak2 < 0 || smooth[b] > smooth[peak2])) peak2 = b;
+  }
+  const double a1 = (peak1 + 0.5) * M_PI / kBins, a2 = (peak2 + 0.5) * M_PI / kBins;
+  const double tolerance = std::min(15.0 * M_PI / 180, 0.5 * AngleDistance(a1, a2));
+  // Soft class membership (a smooth taper in angle) and a smooth hole at the centre, where the
+  // two edges mix: hard masks would alias on the pixel grid around a sub-pixel centre.
+  std::vector<Pixel> members[2];
+  for (const Pixel& pixel : pixels) {
+    const double hole = (pixel.p - c).squaredNorm() / ((pixel.p - c).squaredNorm() + 4.0);
+    for (int k = 0; k < 2; ++k) {
+      const double x = AngleDistance(pixel.angle, k == 0 ? a1 : a2) / tolerance;
+      if (x >= 1) continue;
+      Pixel member = pixel;
+      member.weight *= (1 - x * x) * (1 - x * x) * hole;
+      members[k].push_back(member);
+    }
+  }
+  Fit fit;
+  fit.tolerance = tolerance;
+  for (int k = 0; k < 2; ++k) {
+    if (members[k].size() < 4) {
+      *why = "fewer than two edge directions";
+      return std::nullopt;
+    }
+    std::vector<const Pixel*> pointers;
+    for (const Pixel& member : members[k]) pointers.push_back(&member);
+    fit.lines[k] = FitLine(pointers, c);
+  }
+  Eigen::Matrix2d normals;
+  normals.row(0) = fit.lines[0].n.transpose();
+  normals.row(1) = fit.lines[1].n.transpose();
+  fit.angle = std::acos(std::min(1.0, std::abs(fit.lines[0].d.dot(fit.lines[1].d))));
+  if (fit.angle < kMinLineAngle) {
+    *why = "the two edges are nearly parallel";
+    return std::nullopt;
+  }
+  fit.c = normals.inverse() * Eigen::Vector2d(fit.lines[0].rho, fit.lines[1].rho);
+  // What the two lines explain: pixels of their orientation, near them and of their sign.
+  double explained = 0;
+  for (const Pixel& pixel : pixels) {
+    if (OnBoundaryLine(fit, pixel)) explained += pixel.weight;
+  }
+  fit.explained = explained / total;
+  return fit;
+}
+
+// Iterates the line fit to a fixed point.
+std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std::string* why) {
+  std::optional<Fit> fit;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    fit = FitLines(region, c, w, why);
+    if (!fit) return std::nullopt;
+    const double step = (fit->c - c).norm();
+    if (step > w) {
+      *why = "the edge fit does not converge on a point";
+      return std::nullopt;
+    }
+    c = fit->c;
+    if (step < 1e-5) break;
+  }
+  return fit;
+}
+
+// The strongest straight edge in the disk that the boundary lines do not explain, if it holds a
+// tenth of the gradient energy there: a shadow across the plate (or the edge of something else).
+std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double radius) {
+  constexpr int kBins = 180;
+  std::vector<Pixel> rest;
+  std::array<double, kBins> histogram{};
+  double total = 0;
+  for (int v = int(std::ceil(fit.c.y() - radius)); v <= int(std::floor(fit.c.y() + radius)); ++v) {
+    for (int u = int(std::ceil(fit.c.x() - radius)); u <= int(std::floor(fit.c.x() + radius)); ++u) {
+      const Eigen::Vector2d p(u, v);
+      if ((p - fit.c).squaredNorm() > radius * radius) continue;
+      const Eigen::Vector2d g = region.Gradient(u, v);
+      double angle = std::atan2(g.y(), g.x());
+      if (angle < 0) angle += M_PI;
+      if (angle >= M_PI) angle -= M_PI;
+      const Pixel pixel{p, g, g.squaredNorm(), angle};
+      total += pixel.weight;
+      if (OnBoundaryLine(fit, pixel)) continue;
+      rest.push_back(pixel);
+      histogram[std::min(kBins - 1, int(angle / M_PI * kBins))] += pixel.weight;
+    }
+  }
+  std::array<double, kBins> smooth{};
+  for (int b = 0; b < kBins; ++b) {
+    for (int k = -4; k <= 4; ++k) smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
+  }
+  const int peak = int(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
+  const double a = (peak + 0.5) * M_PI / kBins;
+  std::vector<const Pixel*> edge_pixels;
+  double weight = 0;
+  for (const Pixel& pixel : rest) {
+    if (AngleDistance(pixel.angle, a) <= 10.0 * M_PI / 180) {
+      edge_pixels.push_back(&pixel);
+      weight += pixel.weight;
+    }
+  }
+  if (edge_pixels.size() < 6 || !(weight >= kMinShadowEnergy * total)) return std::nullopt;
+  Line edge = FitLine(edge_pixels, fit.c);
+  double toward_light = 0;  // the gradient points to the lit side; n is to point into the shade
+  for (const Pixel* pixel : edge_pixels) toward_light += pixel->weight * pixel->g.dot(edge.n);
+  if (toward_light > 0) {
+    edge.n = -edge.n;
+    edge.rho = -edge.rho;
+  }
+  return edge;
+}
+
+// How far each boundary half-line keeps its step, from the centre: [line][0 = +d, 1 = -d].
+struct Extents {
+  double e[2][2] = {};
+  double peak[2][2] = {};  // the step's gradient just off the centre, per half-line
+};
+
+Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
+  Extents out;
+  for (int k = 0; k < 2; ++k) {
+    const Line& line = fit.lines[k];
+    auto strength = [&](double s, int dir) {
+      double best = -1e300;
+      for (double o = -1.5; o <= 1.5; o += 0.5) {
+        const Eigen::Vector2d q = fit.c + dir * s * line.d + o * line.n;
+        if (!region.Inside(q.x(), q.y(), 2)) return -1e300;
+        best = std::max(best, line.sign * dir * region.GradientAt(q.x(), q.y()).dot(line.n));
+      }
+      return best;
+    };
+    double peaks[2];
+    for (int side = 0; side < 2; ++side) {
+      const int dir = side == 0 ? 1 : -1;
+      std::vector<double> near;
+      for (double s = 2; s <= 4; s += 0.5) near.push_back(strength(s, dir));
+      std::nth_element(near.begin(), near.begin() + near.size() / 2, near.end());
+      peaks[side] = near[near.size() / 2];
+      double extent = 2;
+      int weak = 0;
+      for (double s = 2; s <= limit; s += 0.5) {
+        if (strength(s, dir) < 0.12 * peaks[side]) {
+          if (++weak == 2) break;
+        } else {
+          weak = 0;
+          extent = s;
+        }
+      }
+      out.e[k][side] = peaks[side] > 0 ? extent : 0;
+      out.peak[k][side] = std::max(0.0, peaks[side]);
+    }
+  }
+  return out;
+}
+
+// The final estimate: the blurred checker fitted to the raw pixels by least squares, the
+// maximum-likelihood centre under Gaussian noise. Near a saddle the image is
+//   I(p) = L(p) [a0 + a . p + (b0 + b . p) erf(d1 / (sqrt2 s)) erf(d2 / (sqrt2 s))],
+// d_k = n_k . (p - c): light that varies linearly over the window (a, b), two boundary lines
+// through c with normals at phi_1, phi_2 and a Gaussian blur s. L is 1, or, when the line fit
+// saw a shadow edge, 1 - (1 - f) Phi(d_s / s) with d_s = n_s . p - rho_s: the same blur, one
+// factor f for everything in the shade, so that the shade cannot take up a boundary line's
+// reversal. The six light terms are solved linearly inside each Gauss-Newton step on
+// (c, phi_1, phi_2, log s [, phi_s, rho_s, f]) (variable projection, Kaufman's Jacobian);
+// pixels the model still cannot explain are down-weighted (Huber at 2.5 robust sigmas).
+class SaddleModelFit {
+ public:
+  SaddleModelFit(const Region& region, const Fit& fit, double radius, double sigma)
+      : origin_(fit.c) {
+    const Eigen::Vector2d& c = fit.c;
+    for (int v = int(std::ceil(c.y() - radius)); v <= int(std::floor(c.y() + radius)); ++v) {
+      for (int u = int(std::ceil(c.x() - radius)); u <= int(std::floor(c.x() + radius)); ++u) {
+        if ((Eigen::Vector2d(u, v) - c).squaredNorm() > radius * radius) continue;
+        x_.push_back(u - c.x());
+        y_.push_back(v - c.y());
+        value_.push_back(region.Raw(u, v));
+      }
+    }
+    weight_.assign(x_.size(), 1.0);
+    theta_.resize(fit.shadow ? 8 : 5);
+    theta_.head<5>() << 0, 0, std::atan2(fit.lines[0].n.y(), fit.lines[0].n.x()),
+        std::atan2(fit.lines[1].n.y(), fit.lines[1].n.x()), std::log(sigma);
+    if (fit.shadow) {
+      const Line& edge = *fit.shadow;
+      theta_.tail<3>() << std::atan2(edge.n.y(), edge.n.x()), edge.rho - edge.n.dot(c), 0.5;
+    }
+  }
+
+  // One evaluation: the weighted cost, the residuals and, if asked, their Jacobian.
+  double Evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* r, Eigen::MatrixXd* jacobian) const {
+    const Eigen::Index n = Eigen::Index(x_.size());
+    const Eigen::Index m = theta.size();
+    const bool shadow = m == 8;
+    const double c1 = std::cos(theta[2]), s1 = std::sin(theta[2]);
+    const double c2 = std::cos(theta[3]), s2 = std::sin(theta[3]);
+    const double k = 1.0 / (std::sqrt(2.0) * std::exp(theta[4]));
+    const double g = 2.0 / std::sqrt(M_PI) * k;
+    const double cs = shadow ? std::cos(theta[5]) : 0, ss = shadow ? std::sin(theta[5]) : 0;
+    const double f = shadow ? theta[7] : 1.0;
+    Eigen::Matrix<double, Eigen::Dynamic, 6> basis(n, 6);
+    Eigen::MatrixXd dsaddle(n, 5), dlight(n, 4);  // dlight: d L / d(log s, phi_s, rho_s, f)
+    Eigen::VectorXd light_factor(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double dx = x_[i] - theta[0], dy = y_[i] - theta[1];
+      const double d1 = c1 * dx + s1 * dy, d2 = c2 * dx + s2 * dy;
+      const double e1 = std::erf(k * d1), e2 = std::erf(k * d2);
+      const double saddle = e1 * e2;
+      double light = 1.0;
+      if (shadow) {
+        const double z = k * (cs * x_[i] + ss * y_[i] - theta[6]);
+        const double phi = 0.5 * (1 + std::erf(z));
+        const double dphi = std::exp(-z * z) / std::sqrt(M_PI);  // d Phi / dz
+        light = 1 - (1 - f) * phi;
+        if (jacobian) {
+          dlight(i, 0) = (1 - f) * dphi * z;                            // d/d log s: dz = -z
+          dlight(i, 1) = -(1 - f) * dphi * k * (-ss * x_[i] + cs * y_[i]);
+          dlight(i, 2) = (1 - f) * dphi * k;
+          dlight(i, 3) = phi;
+        }
+      }
+      light_factor[i] = light;
+      basis.row(i) << light, light * x_[i], light * y_[i], light * saddle, light * x_[i] * saddle,
+          light * y_[i] * saddle;
+      if (jacobian) {
+        const double de1 = light * g * std::exp(-k * k * d1 * d1) * e2;  // dI/dd1 per amplitude
+        const double de2 = light * g * std::exp(-k * k * d2 * d2) * e1;
+        dsaddle(i, 0) = -de1 * c1 - de2 * c2;
+        dsaddle(i, 1) = -de1 * s1 - de2 * s2;
+        dsaddle(i, 2) = de1 * (-s1 * dx + c1 * dy);
+        dsaddle(i, 3) = de2 * (-s2 * dx + c2 * dy);
+        dsaddle(i, 4) = -(de1 * d1 + de2 * d2);
+      }
+    }
+    const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), n);
+    const Eigen::Map<const Eigen::VectorXd> y(value_.data(), n);
+    const Eigen::Matrix<double, Eigen::Dynamic, 6> wb = w.asDiagonal() * basis;
+    Eigen::Matrix<double, 6, 6> normal = basis.transpose() * wb;
+    normal.diagonal().array() += 1e-12;
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(normal);
+    const Eigen::Matrix<double, 6, 1> light = solver.solve(wb.transpose() * y);
+    light_ = light;
+    const Eigen::VectorXd model = basis * light;
+    *r = y - model;
+    if (jacobian) {
+      // Kaufman: J_j = -(I - P) (dB/dtheta_j) light, P the weighted projection on the basis.
+      jacobian->resize(n, m);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double amplitude = light[3] + light[4] * x_[i] + light[5] * y_[i];
+        jacobian->row(i).head<5>() = -amplitude * dsaddle.row(i);
+        if (shadow) {
+          const double unlit = model[i] / light_factor[i];  // the bracket, before the shade
+          (*jacobian)(i, 4) -= dlight(i, 0) * unlit;
+          for (int j = 0; j < 3; ++j) (*jacobian)(i, 5 + j) = -dlight(i, 1 + j) * unlit;
+        }
+      }
+      *jacobian -= basis * solver.solve(wb.transpose() * *jacobian);
+    }
+    return r->dot(w.asDiagonal() * *r);
+  }
+
+  // Gauss-Newton with Levenberg damping; false if it fails or the centre wanders off.
+  bool Solve() {
+    if (x_.size() < 30) return false;
+    const Eigen::Index m = theta_.size();
+    Eigen::VectorXd r, r_trial;
+    Eigen::MatrixXd jacobian;
+    for (int robust_round = 0; robust_round < 3; ++robust_round) {
+      double cost = Evaluate(theta_, &r, &jacobian);
+      double lambda = 1e-4;
+      for (int iteration = 0; iteration < 40; ++iteration) {
+        const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), Eigen::Index(weight_.size()));
+        const Eigen::MatrixXd jtj = jacobian.transpose() * w.asDiagonal() * jacobian;
+        const Eigen::VectorXd jtr = jacobian.transpose() * (w.array() * r.array()).matrix();
+        bool improved = false, converged = false;
+        for (int attempt = 0; attempt < 8 && !improved; ++attempt) {
+          Eigen::MatrixXd a = jtj;
+          a.diagonal() = a.diagonal() * (1 + lambda) + Eigen::VectorXd::Constant(m, 1e-12);
+          const Eigen::VectorXd delta = -a.ldlt().solve(jtr);
+          Eigen::VectorXd trial = theta_ + delta;
+          if (m == 8) trial[7] = std::clamp(trial[7], 0.0, 1.0);  // shade dims, never brightens
+          const double trial_cost = Evaluate(trial, &r_trial, nullptr);
+          if (trial_cost <= cost) {
+            converged = delta.head<2>().norm() < 1e-7;
+            theta_ = trial;
+            cost = Evaluate(theta_, &r, &jacobian);
+            lambda = std::max(lambda * 0.1, 1e-9);
+            improved = true;
+          } else {
+            lambda *= 10;
+          }
+        }
+        if (!improved || converged) break;
+      }
+      if (!theta_.allFinite() || theta_.head<2>().norm() > 2.0) return false;
+      std::vector<double> a(size_t(r.size()));
+      for (Eigen::Index i = 0; i < r.size(); ++i) a[size_t(i)] = std::abs(r[i]);
+      robust_rms_ = 1.4826 * Median(a);
+      const double scale = std::max(2.5 * robust_rms_, 1e-9);
+      for (Eigen::Index i = 0; i < r.size(); ++i) {
+        weight_[size_t(i)] = std::abs(r[i]) <= scale ? 1.0 : scale / std::abs(r[i]);
+      }
+    }
+    return true;
+  }
+
+  Eigen::Vector2d Centre() const { return origin_ + theta_.head<2>(); }
+  bool shadow() const { return theta_.size() == 8; }
+  double Sigma() const { return std::exp(theta_[4]); }
+  // Bright over dark quadrant level at the centre, in the same light (infinite if dark <= 0).
+  double PrintContrast() const {
+    Eigen::VectorXd r;
+    Evaluate(theta_, &r, nullptr);  // light_ for the final parameters
+    const double mean = light_[0], half = std::abs(light_[3]);
+    return mean - half > 0 ? (mean + half) / (mean - half) : 1e300;
+  }
+  double RobustRms() const { return robust_rms_; }
+
+ private:
+  Eigen::Vector2d origin_;
+  std::vector<double> x_, y_, value_, weight_;
+  Eigen::VectorXd theta_;
+  double robust_rms_ = 0;
+  mutable Eigen::Matrix<double, 6, 1> light_ = Eigen::Matrix<double, 6, 1>::Zero();
+};
+
+// Verifies a candidate saddle and measures it; the reason in *why when it is not the fiducial.
+std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vector2d& start,
+                                        double full_scale, std::string* why) {
+  std::optional<Fit> fit = Refine(region, start, 6.0, why);
+  if (!fit) return std::nullopt;
+  const double limit = 90;
+  Extents extents = MeasureExtents(region, *fit, limit);
+  double min_extent = 1e300;
+  for (auto& line : extents.e) min_extent = std::min({min_extent, line[0], line[1]});
+  if (min_extent < kMinExtentPx) {
+    *why = "a boundary line ends within " + FormatDouble(kMinExtentPx) + " px of the centre";
+    return std::nullopt;
+  }
+  const double w = std::clamp(0.6 * min_extent, 3.5, 40.0);
+  if (getenv("DBG")) fprintf(stderr, "c %.2f %.2f extents %.1f %.1f %.1f %.1f w %.1f expl6 %.2f l0 %.2f %.2f l1 %.2f %.2f\n", fit->c.x(), fit->c.y(), extents.e[0][0], extents.e[0][1], extents.e[1][0], extents.e[1][1], w, fit->explained, fit->lines[0].n.x(), fit->lines[0].n.y(), fit->lines[1].n.x(), fit->lines[1].n.y());
+  fit = Refine(region, fit->c, w, why);
+  if (!fit) return std::nullopt;
+  extents = MeasureExtents(region, *fit, limit);
+
+  FiducialDetection out;
+  out.uv = fit->c;
+  out.window_px = w;
+  out.line_angle = fit->angle;
+  out.explained = fit->explained;
+  const Line* l = fit->lines;
+  const double flip = std::min(l[0].flip, l[1].flip);
+  if (flip < kMinFlip) {
+    *why = "an edge does not reverse at the centre (" + FormatDouble(flip) + " < " +
+           FormatDouble(kMinFlip) + "): a corner or an edge, not a saddle";
+    return std::nullopt;
+  }
+  // Each boundary line continues through the centre (a shadow may weaken one side): a T or L
+  // junction has a line on one side only.
+  for (int k = 0; k < 2; ++k) {
+    const double weak = std::min(extents.peak[k][0], extents.peak[k][1]);
+    const double strong = std::max(extents.peak[k][0], extents.peak[k][1]);
+    if (!(weak >= kMinSideRatio * strong)) {
+      *why = "an edge stops at the centre: a T or L junction, not a saddle";
+      return std::nullopt;
+    }
+  }
+  if (fit->explained < kMinExplained) {
+    *why = "the two edges explain " + FormatDouble(fit->explained) +
+           " of the gradient energy (< " + FormatDouble(kMinExplained) + ")";
+    return std::nullopt;
+  }
+
+  // Quadrant levels and the noise, from the raw pixels away from both lines.
+  const double clear = std::max(2.0, 2 * std::max(l[0].rms, l[1].rms));
+  std::vector<double> levels[4], residuals;
+  int saturated = 0, in_window = 0;
+  for (int v = int(std::ceil(fit->c.y() - w)); v <= int(std::floor(fit->c.y() + w)); ++v) {
+    for (int u = int(std::ceil(fit->c.x() - w)); u <= int(std::floor(fit->c.x() + w)); ++u) {
+      const Eigen::Vector2d p(u, v);
+      if ((p - fit->c).squaredNorm() > w * w) continue;
+      ++in_window;
+      const double value = region.Raw(u, v);
+      if (value >= 1.0) ++saturated;
+      const double s0 = l[0].n.dot(p) - l[0].rho, s1 = l[1].n.dot(p) - l[1].rho;
+      if (std::abs(s0) < clear || std::abs(s1) < clear) continue;
+      levels[(s0 > 0 ? 0 : 2) + ((s0 > 0) == (s1 > 0) ? 0 : 1)].push_back(value);
+      residuals.push_back(value - 0.25 * (region.Raw(u - 1, v) + region.Raw(u + 1, v) +
+                                          region.Raw(u, v - 1) + region.Raw(u, v + 1)));
+    }
+  }
+  if (double(saturated) > kMaxSaturated * in_window) {
+    *why = "saturated: " + FormatDouble(std::round(100.0 * saturated / in_window)) +
+           " % of the pixels around the centre are at full scale";
+    return std::nullopt;
+  }
+  for (auto& level : levels) {
+    if (level.size() < 3) {
+      *why = "a quadrant has too few pixels to measure";
+      return std::nullopt;
+    }
+  }
+  // levels[0], levels[2] are opposite quadrants (one colour), levels[1], levels[3] the other.
+  const double m[4] = {Median(levels[0]), Median(levels[1]), Median(levels[2]), Median(levels[3])};
+  double contrast = std::min(m[0], m[2]) - std::max(m[1], m[3]);
+  contrast = std::max(contrast, std::min(m[1], m[3]) - std::max(m[0], m[2]));
+  if (!(contrast > 0)) {
+    *why = "the quadrants do not alternate dark and bright";
+    return std::nullopt;
+  }
+  std::vector<double> abs_residuals(residuals.size());
+  const double residual_median = Median(residuals);
+  for (size_t i = 0; i < residuals.size(); ++i) abs_residuals[i] = std::abs(residuals[i] - residual_median);
+  // MAD to sigma; x - mean(4 neighbours) has 1.25 times the pixel variance. The floor is the
+  // quantisation noise.
+  out.noise = std::max(1.4826 * Median(abs_residuals) / std::sqrt(1.25),
+                       1.0 / (full_scale * std::sqrt(12.0)));
+  out.contrast = contrast;
+  const double snr = contrast / out.noise;
+  if (snr < kMinSnr) {
+    *why = "contrast " + FormatDouble(contrast) + " is only " + FormatDouble(snr) +
+           " times the noise (< " + FormatDouble(kMinSnr) + ")";
+    return std::nullopt;
+  }
+  // A step of height h blurred by a Gaussian of sigma s peaks at h / (s sqrt(2 pi)).
+  const double step = 0.5 * (std::abs(m[0] - m[1]) + std::abs(m[2] - m[3]) +
+                             std::abs(m[0] - m[3]) + std::abs(m[2] - m[1])) / 2;
+  const double peak = 0.25 * (extents.peak[0][0] + extents.peak[0][1] + extents.peak[1][0] + extents.peak[1][1]);
+  const double sigma_total = peak > 0 ? step / (peak * std::sqrt(2 * M_PI)) : 1e300;
+  out.edge_sigma_px =
+      std::sqrt(std::max(0.0, sigma_total * sigma_total - kSmoothSigmaPx * kSmoothSigmaPx));
+  if (out.edge_sigma_px > 2 * kMaxEdgeSigmaPx) {  // a rough early look; the fit decides
+    *why = "the edges are too soft (blur sigma about " + FormatDouble(out.edge_sigma_px) + " px)";
+    return std::nullopt;
+  }
+  // Where the lines end bounds the visible quadrants: quadrant (i, j) spans about e[0][i] by
+  // e[1][j], the whole plate max(e[0]) by max(e[1]) per quadrant.
+  const double E0 = std::max(extents.e[0][0], extents.e[0][1]);
+  const double E1 = std::max(extents.e[1][0], extents.e[1][1]);
+  double visible = 0;
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) visible += extents.e[0][i] * extents.e[1][j];
+  }
+  out.visible_fraction = visible / (4 * E0 * E1);
+  if (out.visible_fraction < kMinVisible) {
+    *why = "the plate is mostly hidden (about " + FormatDouble(std::round(100 * out.visible_fraction)) +
+           " % visible)";
+    return std::nullopt;
+  }
+  // Refine by the model fit in the largest window that stays inside the four quadrants.
+  const double model_radius = std::clamp(std::min(0.85 * min_extent, min_extent - 3.0), 3.5, kMaxModelRadiusPx);
+  fit->shadow = FindShadowEdge(region, *fit, model_radius);
+  SaddleModelFit model(region, *fit, model_radius, std::max(0.5, std::hypot(out.edge_sigma_px, 0.3)));
+  if (!model.Solve()) {
+    *why = "the checker model does not fit the pixels around the centre";
+    return std::nullopt;
+  }
+  out.uv = model.Centre();
+  out.shadow_edge = model.shadow();
+  out.edge_sigma_px = model.Sigma();
+  out.print_contrast = model.PrintContrast();
+  if (out.edge_sigma_px > kMaxEdgeSigmaPx) {
+    *why = "the edges are too soft (blur sigma " + FormatDouble(out.edge_sigma_px) + " px > " +
+           FormatDouble(kMaxEdgeSigmaPx) + ")";
+    return std::nullopt;
+  }
+  if (out.print_contrast < kMinPrintContrast) {
+    *why = "bright and dark quadrants differ by " + FormatDouble(out.print_contrast) +
+           " : 1 in the same light, not a black-on-white print (>= " +
+           FormatDouble(kMinPrintContrast) + " : 1)";
+    return std::nullopt;
+  }
+  out.fit_rms = model.RobustRms();
+  if (out.fit_rms > kMaxFitRmsOverNoise * out.noise + kModelError * contrast) {
+    *why = "the checker model leaves residuals of " + FormatDouble(out.fit_rms) + ", " +
+           FormatDouble(out.fit_rms / out.noise) + " times the noise: something else is in the window";
+    return std::nullopt;
+  }
+  out.confidence = std::min(1.0, fit->explained / 0.8) * flip * std::min(1.0, snr / 30.0) *
+                   out.visible_fraction;
+  return out;
+}
+
+}  // namespace
+
+StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectOptions& options) {
+  VGM_CHECK(image.pixels.size() == size_t(image.width) * image.height);
+  if (options.near) {
+    if (!options.near->allFinite()) return InvalidInput("--near is not finite");
+    if (!(options.radius_px > 0 && options.radius_px <= 4096)) {
+      return InvalidInput("--radius " + FormatDouble(options.radius_px) + " is outside (0, 4096] px");
+    }
+  }
+  // The region analysed: the search window plus room for the fit and the line extents.
+  int u0 = 0, v0 = 0, u1 = image.width - 1, v1 = image.height - 1;
+  if (options.near) {
+    const double reach = options.radius_px + 100;
+    u0 = std::max(u0, int(std::floor(options.near->x() - reach)));
+    v0 = std::max(v0, int(std::floor(options.near->y() - reach)));
+    u1 = std::min(u1, int(std::ceil(options.near->x() + reach)));
+    v1 = std::min(v1, int(std::ceil(options.near->y() + reach)));
+  }
+  if (u1 - u0 < 16 || v1 - v0 < 16) {
+    return NoSolution("fiducial not found: the search window is outside the image or too small");
+  }
+  Region region;
+  region.u0 = u0;
+  region.v0 = v0;
+  region.raw.create(v1 - v0 + 1, u1 - u0 + 1, CV_32F);
+  const float scale = 1.0f / image.FullScale();
+  for (int v = v0; v <= v1; ++v) {
+    float* row = region.raw.ptr<float>(v - v0);
+    const uint16_t* src = &image.pixels[size_t(v) * image.width];
+    for (int u = u0; u <= u1; ++u) row[u - u0] = src[u] * scale;
+  }
+  cv::GaussianBlur(region.raw, region.smooth, cv::Size(0, 0), kSmoothSigmaPx, 0,
+                   cv::BORDER_REPLICATE);
+
+  // ChESS response over the search window.
+  const cv::Mat& s = region.smooth;
+  const int cols = s.cols, rows = s.rows;
+  int su0 = 6, sv0 = 6, su1 = cols - 7, sv1 = rows - 7;
+  if (options.near) {
+    su0 = std::max(su0, int(std::floor(options.near->x() - options.radius_px)) - u0);
+    sv0 = std::max(sv0, int(std::floor(options.near->y() - options.radius_px)) - v0);
+    su1 = std::min(su1, int(std::ceil(options.near->x() + options.radius_px)) - u0);
+    sv1 = std::min(sv1, int(std::ceil(options.near->y() + options.radius_px)) - v0);
+  }
+  if (su1 <= su0 || sv1 <= sv0) {
+    return NoSolution("fiducial not found: the search window is outside the image");
+  }
+  cv::Mat response(rows, cols, CV_32F, cv::Scalar(0));
+  std::array<int, 16> offsets;
+  const int stride = int(s.step1());
+  for (int k = 0; k < 16; ++k) offsets[k] = kRing[k][1] * stride + kRing[k][0];
+  for (int v = sv0; v <= sv1; ++v) {
+    const float* row = s.ptr<float>(v);
+    float* out = response.ptr<float>(v);
+    for (int u = su0; u <= su1; ++u) {
+      const float* c = row + u;
+      float ring[16];
+      float mean = 0;
+      for (int k = 0; k < 16; ++k) {
+        ring[k] = c[offsets[k]];
+        mean += ring[k];
+      }
+      float sum_response = 0, diff_response = 0;
+      for (int k = 0; k < 4; ++k) {
+        sum_response += std::abs(ring[k] + ring[k + 8] - ring[k + 4] - ring[k + 12]);
+      }
+      for (int k = 0; k < 8; ++k) diff_response += std::abs(ring[k] - ring[k + 8]);
+      const float local = (c[0] + c[1] + c[-1] + c[stride] + c[-stride]) / 5;
+      out[u] = sum_response - diff_response - std::abs(mean - 16 * local);
+    }
+  }
+  // Local maxima (3 px non-maximum suppression), strongest first.
+  std::vector<std::pair<float, Eigen::Vector2d>> candidates;
+  for (int v = sv0; v <= sv1; ++v) {
+    for (int u = su0; u <= su1; ++u) {
+      const float r = response.at<float>(v, u);
+      if (!(r > 0)) continue;
+      bool is_max = true;
+      for (int dv = -3; dv <= 3 && is_max; ++dv) {
+        for (int du = -3; du <= 3; ++du) {
+          const int uu = u + du, vv = v + dv;
+          if ((du || dv) && uu >= 0 && vv >= 0 && uu < cols && vv < rows &&
+              (response.at<float>(vv, uu) > r ||
+               (response.at<float>(vv, uu) == r && (dv < 0 || (dv == 0 && du < 0))))) {
+            is_max = false;
+            break;
+          }
+        }
+      }
+      if (is_max) candidates.push_back({r, Eigen::Vector2d(u + u0, v + v0)});
+    }
+  }
+  if (candidates.empty()) {
+    return NoSolution("fiducial not found: no saddle-like point in the search window");
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
+
+  std::optional<FiducialDetection> best;
+  std::string first_reason;
+  Eigen::Vector2d first_at = candidates.front().second;
+  for (const auto& [r, at] : candidates) {
+    std::string why;
+    auto found = Verify(region, at, image.FullScale(), &why);
+    if (found && options.near && (found->uv - *options.near).norm() > options.radius_px) {
+      found.reset();
+      why = "the saddle lies outside the search radius";
+    }
+    if (!found) {
+      if (first_reason.empty()) first_reason = why;
+      continue;
+    }
+    if (!best || found->confidence > best->confidence) best = found;
+  }
+  if (!best) {
+    return NoSolution("fiducial not found: " + first_reason + " (strongest candidate near " +
+                      FormatDouble(std::round(first_at.x())) + "," +
+                      FormatDouble(std::round(first_at.y())) + ")");
+  }
+  return *best;
+}
+
+}  // namespace vgm

@@ -1,0 +1,368 @@
+#include "vgm/imaging/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
+
+namespace vgm {
+namespace {
+
+// A rank-1 Fibonacci lattice: 233 well-spread samples whose projections on both axes are all
+// distinct, so an edge at any angle, axis-aligned included, is resolved to 1/233 of a pixel.
+constexpr int kSamples = 233;
+constexpr int kGenerator = 144;
+
+Status CheckOptions(const RenderOptions& o) {
+  auto out_of = [](const char* field, double value, const std::string& range) {
+    return InvalidInput(std::string("render option ") + field + " = " + FormatDouble(value) +
+                        " is outside " + range);
+  };
+  if (o.bit_depth != 8 && o.bit_depth != 16) return out_of("bit_depth", o.bit_depth, "{8, 16}");
+  if (!(o.plate_side > 0)) return out_of("plate_side", o.plate_side, "(0, inf) m");
+  for (auto [name, value] : {std::pair{"black_albedo", o.black_albedo},
+                             {"white_albedo", o.white_albedo},
+                             {"back_albedo", o.back_albedo},
+                             {"occlusion_albedo", o.occlusion_albedo},
+                             {"terrain_albedo", o.terrain_albedo},
+                             {"arm_albedo", o.arm_albedo},
+                             {"shadow_factor", o.shadow_factor}}) {
+    if (!(value >= 0 && value <= 1)) return out_of(name, value, "[0, 1]");
+  }
+  if (!(o.exposure > 0)) return out_of("exposure", o.exposure, "(0, inf)");
+  if (!(o.occlusion_fraction >= 0 && o.occlusion_fraction < 1)) {
+    return out_of("occlusion_fraction", o.occlusion_fraction, "[0, 1)");
+  }
+  if (!(o.terrain_contrast >= 0)) return out_of("terrain_contrast", o.terrain_contrast, "[0, inf)");
+  if (o.rocks < 0) return out_of("rocks", o.rocks, "[0, inf)");
+  if (!(o.blur_sigma_px >= 0 && o.blur_sigma_px <= 20)) {
+    return out_of("blur_sigma_px", o.blur_sigma_px, "[0, 20] px");
+  }
+  if (!(o.read_noise >= 0)) return out_of("read_noise", o.read_noise, "[0, inf)");
+  if (!(o.shot_noise >= 0)) return out_of("shot_noise", o.shot_noise, "[0, inf)");
+  if (!(o.arm_radius >= 0)) return out_of("arm_radius", o.arm_radius, "[0, inf) m");
+  if (!o.gradient_per_m.allFinite()) return InvalidInput("render option gradient_per_m is not finite");
+  if (o.shadow && !(o.shadow_normal.norm() > 0)) {
+    return InvalidInput("render option shadow_normal is zero");
+  }
+  return Status::Ok();
+}
+
+// Fractal (1/f-like) terrain albedo: white noise on ever finer lattices, each upsampled onto the
+// next, so the cost is one full-size resize.
+void PaintTerrain(const RenderOptions& o, cv::RNG& rng, cv::Mat* radiance) {
+  const int w = radiance->cols, h = radiance->rows;
+  cv::Mat acc;
+  double amplitude = 1.0;
+  for (int spacing = 128; spacing >= 2; spacing /= 2) {
+    cv::Mat level((h + spacing - 1) / spacing + 2, (w + spacing - 1) / spacing + 2, CV_32F);
+    rng.fill(level, cv::RNG::NORMAL, 0.0, amplitude);
+    if (!acc.empty()) {
+      cv::Mat up;
+      cv::resize(acc, up, level.size(), 0, 0, cv::INTER_LINEAR);
+      level += up;
+    }
+    acc = level;
+    amplitude *= 0.6;
+  }
+  cv::resize(acc, acc, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(acc, mean, stddev);
+  const double scale = stddev[0] > 0 ? o.terrain_contrast / stddev[0] : 0.0;
+  for (int v = 0; v < h; ++v) {
+    float* row = radiance->ptr<float>(v);
+    const float* a = acc.ptr<float>(v);
+    const double light = 0.85 + 0.3 * v / h;  // nearer ground, lower in the image, is brighter
+    for (int u = 0; u < w; ++u) {
+      row[u] = static_cast<float>(
+          std::clamp(o.terrain_albedo + scale * (a[u] - mean[0]), 0.02, 1.0) * light);
+    }
+  }
+}
+
+// Rocks: shaded ellipsoids with a cast shadow, lit from a direction in the image.
+void PaintRocks(const RenderOptions& o, cv::RNG& rng, cv::Mat* radiance) {
+  const int w = radiance->cols, h = radiance->rows;
+  const double sun = rng.uniform(0.0, 2 * M_PI);
+  const Eigen::Vector2d s(std::cos(sun), std::sin(sun));
+  for (int k = 0; k < o.rocks; ++k) {
+    const Eigen::Vector2d c(rng.uniform(0.0, double(w)), rng.uniform(0.0, double(h)));
+    const double a = rng.uniform(4.0, 0.06 * std::max(w, h) + 4.0);
+    const double b = a * rng.uniform(0.5, 1.0);
+    const double angle = rng.uniform(0.0, M_PI);
+    const double albedo = std::clamp(o.terrain_albedo + rng.uniform(-0.12, 0.15), 0.02, 1.0);
+    const Eigen::Vector2d e1(std::cos(angle), std::sin(angle)), e2(-e1.y(), e1.x());
+    const double reach = 1.8 * a;
+    for (int v = std::max(0, int(c.y() - reach)); v < std::min(h, int(c.y() + reach) + 1); ++v) {
+      float* row = radiance->ptr<float>(v);
+      for (int u = std::max(0, int(c.x() - reach)); u < std::min(w, int(c.x() + reach) + 1); ++u) {
+        const Eigen::Vector2d d = Eigen::Vector2d(u, v) - c;
+        const double x = d.dot(e1) / a, y = d.dot(e2) / b;
+        const double r2 = x * x + y * y;
+        if (r2 < 1) {
+          const double z = std::sqrt(1 - r2);
+          const Eigen::Vector2d n2 = x * e1 + y * e2;
+          const double shade = std::clamp(0.35 + 0.65 * (0.5 * z - n2.dot(s)), 0.15, 1.2);
+          row[u] = static_cast<float>(albedo * shade);
+        } else {
+          const Eigen::Vector2d ds = d + 0.7 * a * s;  // shadow falls away from the light
+          const double xs = ds.dot(e1) / a, ys = ds.dot(e2) / b;
+          if (xs * xs + ys * ys < 1) row[u] *= 0.55f;
+        }
+      }
+    }
+  }
+}
+
+// The arm behind the plate: a shaded tube through the projected path.
+void PaintArm(const CameraModel& camera, const RenderOptions& o, cv::Mat* radiance) {
+  const int w = radiance->cols, h = radiance->rows;
+  const double focal_px = camera.Hs();
+  for (size_t i = 0; i + 1 < o.arm_path_Rover.size(); ++i) {
+    const auto a = ProjectToPixel(camera, o.arm_path_Rover[i]);
+    const auto b = ProjectToPixel(camera, o.arm_path_Rover[i + 1]);
+    if (!a.ok() || !b.ok()) continue;
+    const double depth_a = (o.arm_path_Rover[i] - camera.c).dot(camera.a);
+    const double depth_b = (o.arm_path_Rover[i + 1] - camera.c).dot(camera.a);
+    if (depth_a <= 0 || depth_b <= 0) continue;
+    const double r_a = o.arm_radius * focal_px / depth_a, r_b = o.arm_radius * focal_px / depth_b;
+    const Eigen::Vector2d pa = a.value(), pb = b.value(), ab = pb - pa;
+    const double len2 = std::max(ab.squaredNorm(), 1e-12);
+    const double reach = std::max(r_a, r_b) + 1;
+    const int u0 = std::max(0, int(std::min(pa.x(), pb.x()) - reach));
+    const int u1 = std::min(w - 1, int(std::max(pa.x(), pb.x()) + reach));
+    const int v0 = std::max(0, int(std::min(pa.y(), pb.y()) - reach));
+    const int v1 = std::min(h - 1, int(std::max(pa.y(), pb.y()) + reach));
+    for (int v = v0; v <= v1; ++v) {
+      float* row = radiance->ptr<float>(v);
+      for (int u = u0; u <= u1; ++u) {
+        const Eigen::Vector2d p(u, v);
+        const double t = std::clamp((p - pa).dot(ab) / len2, 0.0, 1.0);
+        const double r = r_a + t * (r_b - r_a);
+        const double dist = (p - (pa + t * ab)).norm();
+        const double cover = std::clamp(r - dist + 0.5, 0.0, 1.0);
+        if (cover <= 0) continue;
+        const double across = std::min(dist / std::max(r, 1e-9), 1.0);
+        const double tube = o.arm_albedo * (0.45 + 0.55 * std::sqrt(1 - across * across));
+        row[u] = static_cast<float>((1 - cover) * row[u] + cover * tube);
+      }
+    }
+  }
+}
+
+// Where a pixel corner's ray meets the plate plane, in plate coordinates.
+struct Corner {
+  bool valid = false;
+  double x = 0, y = 0;
+};
+
+// The part of the plate at (x, y), with the shadow as a second bit so that a pixel whose four
+// corners share a label lies wholly inside one convex piece.
+int Label(const RenderOptions& o, bool facing, double x, double y) {
+  const PlateRegion region = PlateRegionAt(x, y, o.plate_side);
+  if (region == PlateRegion::kOff) return 0;
+  int label = !facing ? 3 : region == PlateRegion::kBlack ? 1 : 2;
+  if (o.shadow && o.shadow_normal.x() * x + o.shadow_normal.y() * y > o.shadow_offset) label += 4;
+  return label;
+}
+
+double PlateRadiance(const RenderOptions& o, int label, double x, double y) {
+  const int part = label & 3;
+  const double albedo = part == 1 ? o.black_albedo : part == 2 ? o.white_albedo : o.back_albedo;
+  double light = std::max(0.0, 1 + o.gradient_per_m.x() * x + o.gradient_per_m.y() * y);
+  if (label & 4) light *= o.shadow_factor;
+  return albedo * light;
+}
+
+}  // namespace
+
+StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isometry3d& X_RoverPlate,
+                                   const RenderOptions& o) {
+  VGM_RETURN_IF_ERROR(CheckOptions(o));
+  const int w = camera.width, h = camera.height;
+  if (w <= 0 || h <= 0) return InvalidInput("the camera model has no image dimensions");
+  cv::RNG rng(o.seed);
+  cv::Mat radiance(h, w, CV_32F);
+  PaintTerrain(o, rng, &radiance);
+  PaintRocks(o, rng, &radiance);
+  PaintArm(camera, o, &radiance);
+
+  Rendering out;
+  const Eigen::Vector3d p0 = X_RoverPlate.translation();
+  const Eigen::Matrix3d R = X_RoverPlate.linear();
+  const Eigen::Vector3d n = R.col(2);
+  if (auto uv = ProjectToPixel(camera, p0); uv.ok()) out.uv_centre = uv.value();
+  out.facing = n.dot(camera.c - p0) > 0;
+
+  // The plate's footprint: its outline, densely sampled because distortion bends it.
+  double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+  const double half = 0.5 * o.plate_side;
+  constexpr int kOutline = 32;
+  for (int side = 0; side < 4; ++side) {
+    for (int i = 0; i <= kOutline; ++i) {
+      const double t = -half + o.plate_side * i / kOutline;
+      const double x = side == 0 ? t : side == 1 ? half : side == 2 ? -t : -half;
+      const double y = side == 0 ? -half : side == 1 ? t : side == 2 ? half : -t;
+      const auto uv = ProjectToPixel(camera, p0 + R.col(0) * x + R.col(1) * y);
+      if (!uv.ok()) continue;
+      umin = std::min(umin, uv.value().x());
+      umax = std::max(umax, uv.value().x());
+      vmin = std::min(vmin, uv.value().y());
+      vmax = std::max(vmax, uv.value().y());
+    }
+  }
+  // Pixels [u0, u1] x [v0, v1] may hold part of the plate.
+  const int u0 = std::max(0, int(std::floor(umin)) - 2), u1 = std::min(w - 1, int(std::ceil(umax)) + 2);
+  const int v0 = std::max(0, int(std::floor(vmin)) - 2), v1 = std::min(h - 1, int(std::ceil(vmax)) + 2);
+  cv::Mat coverage(h, w, CV_32F, cv::Scalar(0));
+  if (umin <= umax && u0 <= u1 && v0 <= v1) {
+    const int cw = u1 - u0 + 2, ch = v1 - v0 + 2;  // pixel corners
+    std::vector<Corner> corners(size_t(cw) * ch);
+    for (int j = 0; j < ch; ++j) {
+      for (int i = 0; i < cw; ++i) {
+        const auto ray = PixelToRay(camera, Eigen::Vector2d(u0 - 0.5 + i, v0 - 0.5 + j));
+        if (!ray.ok()) continue;
+        const double denominator = n.dot(ray.value().direction_Rover);
+        if (std::abs(denominator) < 1e-12) continue;
+        const double t = n.dot(p0 - ray.value().origin_Rover) / denominator;
+        if (t <= 0) continue;
+        const Eigen::Vector3d p_Plate =
+            R.transpose() * (ray.value().origin_Rover + t * ray.value().direction_Rover - p0);
+        corners[size_t(j) * cw + i] = {true, p_Plate.x(), p_Plate.y()};
+      }
+    }
+    for (int v = v0; v <= v1; ++v) {
+      float* row = radiance.ptr<float>(v);
+      float* cover_row = coverage.ptr<float>(v);
+      for (int u = u0; u <= u1; ++u) {
+        const size_t k = size_t(v - v0) * cw + (u - u0);
+        const Corner& c00 = corners[k];
+        const Corner& c10 = corners[k + 1];
+        const Corner& c01 = corners[k + cw];
+        const Corner& c11 = corners[k + cw + 1];
+        if (!(c00.valid && c10.valid && c01.valid && c11.valid)) continue;  // plate edge-on
+        const int l = Label(o, out.facing, c00.x, c00.y);
+        const bool uniform = l == Label(o, out.facing, c10.x, c10.y) &&
+                             l == Label(o, out.facing, c01.x, c01.y) &&
+                             l == Label(o, out.facing, c11.x, c11.y);
+        const double cx = 0.25 * (c00.x + c10.x + c01.x + c11.x);
+        const double cy = 0.25 * (c00.y + c10.y + c01.y + c11.y);
+        if (uniform && l != 0) {
+          row[u] = static_cast<float>(PlateRadiance(o, l, cx, cy));
+          cover_row[u] = 1;
+          continue;
+        }
+        if (uniform) {
+          // All four corners off the plate: only a plate corner poking in can change the pixel.
+          const double xmin = std::min({c00.x, c10.x, c01.x, c11.x});
+          const double xmax = std::max({c00.x, c10.x, c01.x, c11.x});
+          const double ymin = std::min({c00.y, c10.y, c01.y, c11.y});
+          const double ymax = std::max({c00.y, c10.y, c01.y, c11.y});
+          if (xmax <= -half || xmin >= half || ymax <= -half || ymin >= half) continue;
+        }
+        double sum = 0;
+        int on_plate = 0;
+        for (int s = 0; s < kSamples; ++s) {
+          const double a = (s + 0.5) / kSamples;
+          const double b = std::fmod((s * kGenerator + 0.5) / kSamples, 1.0);
+          const double x = (1 - a) * (1 - b) * c00.x + a * (1 - b) * c10.x + (1 - a) * b * c01.x +
+                           a * b * c11.x;
+          const double y = (1 - a) * (1 - b) * c00.y + a * (1 - b) * c10.y + (1 - a) * b * c01.y +
+                           a * b * c11.y;
+          const int label = Label(o, out.facing, x, y);
+          if (label == 0) continue;
+          sum += PlateRadiance(o, label, cx, cy);
+          ++on_plate;
+        }
+        const double f = double(on_plate) / kSamples;
+        row[u] = static_cast<float>(sum / kSamples + (1 - f) * row[u]);
+        cover_row[u] = static_cast<float>(f);
+      }
+    }
+  }
+  out.plate_area_px = cv::sum(coverage)[0];
+
+  // Occlusion: a half-plane in the image, placed so that it hides the asked fraction of the
+  // plate's area (by the area-weighted quantile of the plate's pixels along its normal).
+  if (o.occlusion_fraction > 0 && out.plate_area_px > 0) {
+    const Eigen::Vector2d m(std::cos(o.occlusion_angle), std::sin(o.occlusion_angle));
+    std::vector<std::pair<double, double>> along;  // (m . p, coverage)
+    for (int v = v0; v <= v1; ++v) {
+      for (int u = u0; u <= u1; ++u) {
+        const float c = coverage.at<float>(v, u);
+        if (c > 0) along.emplace_back(m.x() * u + m.y() * v, c);
+      }
+    }
+    std::sort(along.begin(), along.end());
+    double hidden = 0, offset = along.back().first + 1;
+    for (auto it = along.rbegin(); it != along.rend(); ++it) {
+      hidden += it->second;
+      offset = it->first;
+      if (hidden >= o.occlusion_fraction * out.plate_area_px) break;
+    }
+    offset -= 0.5;  // the quantile pixel is wholly hidden
+    double hidden_area = 0;
+    for (int v = 0; v < h; ++v) {
+      float* row = radiance.ptr<float>(v);
+      for (int u = 0; u < w; ++u) {
+        const double c = std::clamp(m.x() * u + m.y() * v - offset + 0.5, 0.0, 1.0);
+        if (c <= 0) continue;
+        row[u] = static_cast<float>((1 - c) * row[u] + c * o.occlusion_albedo);
+        hidden_area += c * coverage.at<float>(v, u);
+      }
+    }
+    out.occluded_fraction = hidden_area / out.plate_area_px;
+  }
+
+  if (o.blur_sigma_px > 0.05) cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), o.blur_sigma_px);
+
+  // Exposure, shot and read noise, saturation and quantisation, as the sensor does them.
+  cv::Mat noise(h, w, CV_32F);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+  out.image = GrayImage(w, h, o.bit_depth);
+  const double full = out.image.FullScale();
+  const double read2 = o.read_noise * o.read_noise, shot2 = o.shot_noise * o.shot_noise;
+  for (int v = 0; v < h; ++v) {
+    const float* row = radiance.ptr<float>(v);
+    const float* z = noise.ptr<float>(v);
+    uint16_t* dst = &out.image.pixels[size_t(v) * w];
+    for (int u = 0; u < w; ++u) {
+      const double signal = o.exposure * row[u];
+      const double value = signal + std::sqrt(read2 + shot2 * std::max(signal, 0.0)) * z[u];
+      dst[u] = static_cast<uint16_t>(std::lround(std::clamp(value, 0.0, 1.0) * full));
+    }
+  }
+  return out;
+}
+
+RenderOptions RandomConditions(std::mt19937_64& rng, const ConditionRanges& ranges) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  auto uniform = [&](double a, double b) { return a + (b - a) * unit(rng); };
+  RenderOptions o;
+  o.seed = rng();
+  o.exposure = uniform(0.35, 1.0);
+  const double g = uniform(0.0, 12.0), ga = uniform(0.0, 2 * M_PI);  // up to +-24 % over the plate
+  o.gradient_per_m = g * Eigen::Vector2d(std::cos(ga), std::sin(ga));
+  o.blur_sigma_px = uniform(0.4, 1.5);
+  o.read_noise = uniform(0.002, 0.012);
+  o.shot_noise = uniform(0.005, 0.02);
+  o.terrain_albedo = uniform(0.2, 0.4);
+  o.terrain_contrast = uniform(0.05, 0.15);
+  if (unit(rng) < ranges.shadow_probability) {
+    o.shadow = true;
+    const double a = uniform(0.0, 2 * M_PI);
+    o.shadow_normal = Eigen::Vector2d(std::cos(a), std::sin(a));
+    o.shadow_offset = uniform(-0.4, 0.4) * o.plate_side;
+    o.shadow_factor = uniform(0.2, 0.5);
+  }
+  if (unit(rng) < ranges.occlusion_probability) {
+    o.occlusion_fraction = uniform(0.05, ranges.max_occlusion);
+    o.occlusion_angle = uniform(0.0, 2 * M_PI);
+  }
+  return o;
+}
+
+}  // namespace vgm
