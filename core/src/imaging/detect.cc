@@ -7,8 +7,6 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
-#include <cstdio>
-#include <cstdlib>
 
 #include "vgm/io/text.h"
 
@@ -73,6 +71,19 @@ struct Region {
   Eigen::Vector2d Gradient(int u, int v) const {
     return {0.5 * (Smooth(u + 1, v) - Smooth(u - 1, v)), 0.5 * (Smooth(u, v + 1) - Smooth(u, v - 1))};
   }
+  // The gradient's direction modulo pi, computed once per pixel when first asked for.
+  double Angle(int u, int v) const {
+    float& cached = angle_cache.at<float>(v - v0, u - u0);
+    if (std::isnan(cached)) {
+      const Eigen::Vector2d g = Gradient(u, v);
+      double angle = std::atan2(g.y(), g.x());
+      if (angle < 0) angle += M_PI;
+      if (angle >= M_PI) angle -= M_PI;
+      cached = static_cast<float>(angle);
+    }
+    return cached;
+  }
+  mutable cv::Mat angle_cache;
   // Bilinear gradient at a sub-pixel position (Inside(u, v, 2) must hold).
   Eigen::Vector2d GradientAt(double u, double v) const {
     const int iu = int(std::floor(u)), iv = int(std::floor(v));
@@ -204,9 +215,7 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
       const Eigen::Vector2d g = region.Gradient(u, v);
       const double weight = g.squaredNorm() * (1 - r2) * (1 - r2);
       if (!(weight > 0)) continue;
-      double angle = std::atan2(g.y(), g.x());
-      if (angle < 0) angle += M_PI;
-      if (angle >= M_PI) angle -= M_PI;
+      const double angle = region.Angle(u, v);
       pixels.push_back({p, g, weight, angle});
       histogram[std::min(kBins - 1, int(angle / M_PI * kBins))] += weight;
       total += weight;
@@ -273,16 +282,21 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
 // Iterates the line fit to a fixed point.
 std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std::string* why) {
   std::optional<Fit> fit;
-  for (int iteration = 0; iteration < 30; ++iteration) {
+  // The model fit gives the final centre: the lines need only converge to 1e-3 px.
+  for (int iteration = 0; iteration < 15; ++iteration) {
     fit = FitLines(region, c, w, why);
     if (!fit) return std::nullopt;
+    if (iteration == 0 && std::min(fit->lines[0].flip, fit->lines[1].flip) < 0.6) {
+      *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
+      return std::nullopt;  // an early look saves the iterations on texture
+    }
     const double step = (fit->c - c).norm();
     if (step > w) {
       *why = "the edge fit does not converge on a point";
       return std::nullopt;
     }
     c = fit->c;
-    if (step < 1e-5) break;
+    if (step < 1e-3) break;
   }
   return fit;
 }
@@ -299,14 +313,11 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
       const Eigen::Vector2d p(u, v);
       if ((p - fit.c).squaredNorm() > radius * radius) continue;
       const Eigen::Vector2d g = region.Gradient(u, v);
-      double angle = std::atan2(g.y(), g.x());
-      if (angle < 0) angle += M_PI;
-      if (angle >= M_PI) angle -= M_PI;
-      const Pixel pixel{p, g, g.squaredNorm(), angle};
+      const Pixel pixel{p, g, g.squaredNorm(), region.Angle(u, v)};
       total += pixel.weight;
       if (OnBoundaryLine(fit, pixel)) continue;
       rest.push_back(pixel);
-      histogram[std::min(kBins - 1, int(angle / M_PI * kBins))] += pixel.weight;
+      histogram[std::min(kBins - 1, int(pixel.angle / M_PI * kBins))] += pixel.weight;
     }
   }
   std::array<double, kBins> smooth{};
@@ -552,6 +563,10 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
                                         double full_scale, std::string* why) {
   std::optional<Fit> fit = Refine(region, start, 6.0, why);
   if (!fit) return std::nullopt;
+  if (std::min(fit->lines[0].flip, fit->lines[1].flip) < kMinFlip) {
+    *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
+    return std::nullopt;
+  }
   const double limit = 90;
   Extents extents = MeasureExtents(region, *fit, limit);
   double min_extent = 1e300;
@@ -561,7 +576,6 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     return std::nullopt;
   }
   const double w = std::clamp(0.6 * min_extent, 3.5, 40.0);
-  if (getenv("DBG")) fprintf(stderr, "c %.2f %.2f extents %.1f %.1f %.1f %.1f w %.1f expl6 %.2f l0 %.2f %.2f l1 %.2f %.2f\n", fit->c.x(), fit->c.y(), extents.e[0][0], extents.e[0][1], extents.e[1][0], extents.e[1][1], w, fit->explained, fit->lines[0].n.x(), fit->lines[0].n.y(), fit->lines[1].n.x(), fit->lines[1].n.y());
   fit = Refine(region, fit->c, w, why);
   if (!fit) return std::nullopt;
   extents = MeasureExtents(region, *fit, limit);
@@ -738,6 +752,7 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
   }
   cv::GaussianBlur(region.raw, region.smooth, cv::Size(0, 0), kSmoothSigmaPx, 0,
                    cv::BORDER_REPLICATE);
+  region.angle_cache = cv::Mat(region.raw.size(), CV_32F, cv::Scalar(std::nanf("")));
 
   // ChESS response over the search window.
   const cv::Mat& s = region.smooth;
@@ -776,38 +791,40 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
       out[u] = sum_response - diff_response - std::abs(mean - 16 * local);
     }
   }
-  // Local maxima (3 px non-maximum suppression), strongest first.
-  std::vector<std::pair<float, Eigen::Vector2d>> candidates;
+  // The strongest local maxima, at least 3 px apart: the best few thousand responses, sorted,
+  // taken greedily.
+  std::vector<std::pair<float, int>> ranked;
   for (int v = sv0; v <= sv1; ++v) {
+    const float* row = response.ptr<float>(v);
     for (int u = su0; u <= su1; ++u) {
-      const float r = response.at<float>(v, u);
-      if (!(r > 0)) continue;
-      bool is_max = true;
-      for (int dv = -3; dv <= 3 && is_max; ++dv) {
-        for (int du = -3; du <= 3; ++du) {
-          const int uu = u + du, vv = v + dv;
-          if ((du || dv) && uu >= 0 && vv >= 0 && uu < cols && vv < rows &&
-              (response.at<float>(vv, uu) > r ||
-               (response.at<float>(vv, uu) == r && (dv < 0 || (dv == 0 && du < 0))))) {
-            is_max = false;
-            break;
-          }
-        }
-      }
-      if (is_max) candidates.push_back({r, Eigen::Vector2d(u + u0, v + v0)});
+      if (row[u] > 0) ranked.push_back({row[u], v * cols + u});
     }
   }
-  if (candidates.empty()) {
+  if (ranked.empty()) {
     return NoSolution("fiducial not found: no saddle-like point in the search window");
   }
-  std::sort(candidates.begin(), candidates.end(),
-            [](const auto& a, const auto& b) { return a.first > b.first; });
-  if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
+  auto stronger = [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  };
+  constexpr size_t kRanked = 4000;
+  if (ranked.size() > kRanked) {
+    std::nth_element(ranked.begin(), ranked.begin() + kRanked, ranked.end(), stronger);
+    ranked.resize(kRanked);
+  }
+  std::sort(ranked.begin(), ranked.end(), stronger);
+  std::vector<Eigen::Vector2d> candidates;
+  for (const auto& [r, index] : ranked) {
+    const Eigen::Vector2d at(index % cols + u0, index / cols + v0);
+    bool apart = true;
+    for (const auto& other : candidates) apart = apart && (other - at).squaredNorm() > 9.0;
+    if (apart) candidates.push_back(at);
+    if (candidates.size() == kMaxCandidates) break;
+  }
 
   std::optional<FiducialDetection> best;
   std::string first_reason;
-  Eigen::Vector2d first_at = candidates.front().second;
-  for (const auto& [r, at] : candidates) {
+  const Eigen::Vector2d first_at = candidates.front();
+  for (const Eigen::Vector2d& at : candidates) {
     std::string why;
     auto found = Verify(region, at, image.FullScale(), &why);
     if (found && options.near && (found->uv - *options.near).norm() > options.radius_px) {
@@ -818,7 +835,10 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
       if (first_reason.empty()) first_reason = why;
       continue;
     }
-    if (!best || found->confidence > best->confidence) best = found;
+    // Candidates come strongest first, and a checker's saddle responds more strongly than
+    // texture: the first that passes every test is the fiducial.
+    best = found;
+    break;
   }
   if (!best) {
     return NoSolution("fiducial not found: " + first_reason + " (strongest candidate near " +

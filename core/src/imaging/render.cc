@@ -332,7 +332,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     for (int u = 0; u < w; ++u) {
       const double signal = o.exposure * row[u];
       const double value = signal + std::sqrt(read2 + shot2 * std::max(signal, 0.0)) * z[u];
-      dst[u] = static_cast<uint16_t>(std::lround(std::clamp(value, 0.0, 1.0) * full));
+      dst[u] = static_cast<uint16_t>(std::clamp(value, 0.0, 1.0) * full + 0.5);
     }
   }
   return out;
