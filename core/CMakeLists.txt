@@ -21,6 +21,7 @@ add_library(vgm_core
   src/algorithms/joint.cc
   src/sim/collect.cc
   src/sim/grid.cc
+  src/sim/imaging.cc
   src/sim/simulated_truth.cc
   src/imaging/detect.cc
   src/imaging/fiducial.cc

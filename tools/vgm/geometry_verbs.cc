@@ -126,19 +126,9 @@ Status ArmIk(const IkOptions& options, std::istream& in, std::ostream& out) {
   const DhChain chain(std::move(arm));
   Eigen::VectorXd q_reference = chain.MidRange();
   if (!options.reference.empty()) {
-    const auto cells = Split(options.reference, ',');
-    if (static_cast<int>(cells.size()) != chain.NumJoints()) {
-      return InvalidInput("--reference: expected " + std::to_string(chain.NumJoints()) +
-                          " comma-separated angles, got " + std::to_string(cells.size()));
-    }
-    for (size_t k = 0; k < cells.size(); ++k) {
-      const auto value = ParseDouble(cells[k]);
-      if (!value || !std::isfinite(*value)) {
-        return InvalidInput("--reference: q" + std::to_string(k + 1) + " '" +
-                            std::string(cells[k]) + "' is not a finite number");
-      }
-      q_reference[static_cast<Eigen::Index>(k)] = *value;
-    }
+    VGM_ASSIGN_OR_RETURN(const std::vector<double> q,
+                         ParseNumberList("--reference", options.reference, chain.NumJoints()));
+    q_reference = Eigen::Map<const Eigen::VectorXd>(q.data(), Eigen::Index(q.size()));
   }
   VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, kStdin, {"x", "y", "z"}));
   std::string text = FormatCsvHeader(JointColumns(chain.NumJoints())) + "\n";

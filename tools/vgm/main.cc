@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "imaging_verbs.h"
 #include "science_verbs.h"
 #include "verbs.h"
 
@@ -103,7 +104,56 @@ int main(int argc, char** argv) {
                    "link_lengths, twists, base, droop, backlash, quantization, "
                    "trajectory, detection")
       ->capture_default_str();
+  simulate_cmd->add_flag("--images", simulate.images,
+                         "observe through rendered images (DATASET/images) and the fiducial "
+                         "detector instead of noisy projections");
   simulate_cmd->callback(run([&] { return vgm::cli::Simulate(simulate, std::cout); }));
+
+  // imaging
+  vgm::cli::DetectVerbOptions detect;
+  auto* detect_cmd = app.add_subcommand(
+      "detect", "the fiducial's centre in a grey PNG: u,v (sub-pixel) and a confidence");
+  detect_cmd->add_option("IMAGE", detect.image_path, "8-bit or 16-bit grey PNG")->required();
+  detect_cmd->add_option("--near", detect.near,
+                         "predicted centre u,v (e.g. from the kinematics); default: search the "
+                         "whole image");
+  detect_cmd->add_option("--radius", detect.radius_px, "search radius around --near (px)")
+      ->capture_default_str();
+  detect_cmd->callback(
+      run([&] { return vgm::cli::Detect(detect, std::cout, std::cerr); }));
+
+  vgm::cli::RenderVerbOptions render;
+  auto* render_cmd = app.add_subcommand(
+      "render", "what a testbed camera sees of the fiducial plate, as a PNG; prints the centre's "
+                "exact image u,v");
+  render_cmd->add_option("TESTBED", render.testbed_dir, "folder with left/right.cahvore, arm.json")
+      ->required();
+  render_cmd->add_option("--camera", render.camera, "left or right")->capture_default_str();
+  render_cmd->add_option("--joints", render.joints, "arm pose q1,...,qN (rad)");
+  render_cmd->add_option("--target", render.target,
+                         "plate centre x,y,z (rover frame, m), turned toward the cameras");
+  render_cmd->add_option("--out", render.out_path, "PNG to write")->required();
+  render_cmd->add_option("--seed", render.seed, "seed of the terrain and the noise")
+      ->capture_default_str();
+  render_cmd->add_option("--bit-depth", render.bit_depth, "8 or 16")->capture_default_str();
+  render_cmd->add_flag("--random-conditions", render.random_conditions,
+                       "draw exposure, light gradient, blur and noise from the seed");
+  render_cmd->add_flag("--shadow", render.shadow, "a hard shadow edge through the plate centre");
+  render_cmd->add_option("--occlusion", render.occlusion, "fraction of the plate hidden, [0, 1)");
+  render_cmd->callback(run([&] { return vgm::cli::Render(render, std::cout); }));
+
+  vgm::cli::DetectSweepOptions sweep;
+  auto* sweep_cmd = app.add_subcommand(
+      "detect-sweep",
+      "the detector's accuracy on rendered images across a testbed's workspace, and its false "
+      "detections on images without the fiducial");
+  sweep_cmd->add_option("TESTBED", sweep.testbed_dir, "folder with the models and grid.json")
+      ->required();
+  sweep_cmd->add_option("--poses", sweep.poses, "images with the fiducial")->capture_default_str();
+  sweep_cmd->add_option("--blank", sweep.blank, "images without it")->capture_default_str();
+  sweep_cmd->add_option("--seed", sweep.seed, "seed of poses and conditions")->capture_default_str();
+  sweep_cmd->add_option("--json", sweep.json_path, "also write the results as JSON");
+  sweep_cmd->callback(run([&] { return vgm::cli::DetectSweep(sweep, std::cout); }));
 
   vgm::cli::FitVerbOptions fit;
   auto* fit_cmd = app.add_subcommand("fit", "fit one correction model to training samples");

@@ -1,6 +1,7 @@
 // `vgm simulate`, `vgm fit`, `vgm propose`, `vgm evaluate` (INTERFACES.md §4-5).
 #include "science_verbs.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -38,7 +39,10 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
                        ReadGrid(options.testbed_dir + "/grid.json"));
   VGM_ASSIGN_OR_RETURN(const ErrorSources sources, ErrorSources::Parse(options.errors));
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed);
-  auto collected = CollectGrid(truth, grid, options.seed, kViewMarginPx);
+  ImagingOptions imaging;
+  imaging.image_dir = options.out_dir + "/images";
+  auto collected =
+      CollectGrid(truth, grid, options.seed, kViewMarginPx, options.images ? &imaging : nullptr);
   if (!collected.ok()) return collected.status().WithContext(options.testbed_dir + "/grid.json");
   const Collection& c = *collected;
 
@@ -66,6 +70,21 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
       << " test samples (grid target " << c.excluded + 1
       << " excluded), errors: " << sources.ToString() << ", seed " << options.seed << " -> " << dir
       << "\n";
+  if (options.images) {
+    std::vector<double> e = c.detection_error_px;
+    std::sort(e.begin(), e.end());
+    double mean = 0;
+    for (double x : e) mean += x;
+    mean /= double(std::max<size_t>(1, e.size()));
+    nlohmann::json imaged;
+    imaged["images"] = e.size();
+    imaged["retakes"] = c.retakes;
+    imaged["detection_error_px"] = {{"mean", mean}, {"max", e.empty() ? 0.0 : e.back()}};
+    VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/imaging.json", imaged.dump(2) + "\n"));
+    out << "vgm simulate: " << e.size() << " images rendered and detected -> " << dir
+        << "/images, " << c.retakes << " retaken, detection error mean " << Fmt("%.4f", mean)
+        << " px, max " << Fmt("%.4f", e.empty() ? 0.0 : e.back()) << " px\n";
+  }
   return Status::Ok();
 }
 

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -103,6 +104,25 @@ Status MakeDirectories(const std::string& dir) {
   std::filesystem::create_directories(dir, ec);
   if (ec) return Internal(dir + ": cannot create the folder: " + ec.message());
   return Status::Ok();
+}
+
+StatusOr<std::vector<double>> ParseNumberList(const std::string& option, std::string_view text,
+                                              size_t count) {
+  const auto cells = Split(text, ',');
+  if (cells.size() != count) {
+    return InvalidInput(option + ": expected " + std::to_string(count) +
+                        " comma-separated numbers, got " + std::to_string(cells.size()));
+  }
+  std::vector<double> values;
+  for (size_t k = 0; k < cells.size(); ++k) {
+    const auto value = ParseDouble(Trim(cells[k]));
+    if (!value || !std::isfinite(*value)) {
+      return InvalidInput(option + ": entry " + std::to_string(k + 1) + " '" +
+                          std::string(cells[k]) + "' is not a finite number");
+    }
+    values.push_back(*value);
+  }
+  return values;
 }
 
 }  // namespace vgm

@@ -1,25 +1,41 @@
 #include "vgm/sim/collect.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <random>
+
+#include "vgm/imaging/fiducial.h"
 
 namespace vgm {
 
 StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
                                  const std::vector<Eigen::Vector3d>& grid, uint64_t seed,
-                                 double margin_px) {
+                                 double margin_px, const ImagingOptions* imaging) {
   if (grid.size() < 3) return InvalidInput("the grid has fewer than 3 targets");
   const NominalSystem& nominal = truth.nominal();
   const DhChain nominal_chain(nominal.arm);
+  const Eigen::Vector3d p_cameras_Rover = 0.5 * (nominal.left.c + nominal.right.c);
+  Collection out;
   std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
   std::vector<Sample> samples;
   std::vector<Eigen::Vector3d> p_true;
   for (size_t i = 0; i < grid.size(); ++i) {
     const std::string where = "grid target " + std::to_string(i + 1);
-    auto q = nominal_chain.SolvePosition(grid[i], truth.stow());
+    auto q = SolvePresenting(nominal_chain, grid[i], p_cameras_Rover, truth.stow());
     if (!q.ok()) return q.status().WithContext(where);
-    const Execution execution = truth.Execute(q->q, rng);
-    auto sample = truth.Observe(execution, rng, margin_px);
+    const Execution execution = truth.Execute(*q, rng);
+    StatusOr<Sample> sample = InvalidInput("unobserved");
+    if (imaging) {
+      char stem[32];
+      std::snprintf(stem, sizeof(stem), "grid_%03zu", i + 1);
+      auto imaged = ObserveByImaging(truth, execution, rng, margin_px, *imaging, stem);
+      if (!imaged.ok()) return imaged.status().WithContext(where);
+      sample = imaged->sample;
+      out.retakes += imaged->retakes;
+      for (const auto& e : imaged->error_px) out.detection_error_px.push_back(e.norm());
+    } else {
+      sample = truth.Observe(execution, rng, margin_px);
+    }
     if (!sample.ok()) return sample.status().WithContext(where);
     if (!nominal.arm.CheckLimits(sample->q).ok()) {
       return NoSolution(where + ": the executed pose leaves the joint limits");
@@ -30,7 +46,6 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const auto& p : grid) centre += p;
   centre /= static_cast<double>(grid.size());
-  Collection out;
   for (size_t i = 1; i < grid.size(); ++i) {
     if ((grid[i] - centre).norm() > (grid[out.excluded] - centre).norm() + 1e-12) out.excluded = i;
   }

@@ -36,4 +36,9 @@ Status WriteTextFile(const std::string& path, const std::string& contents);
 // Creates dir and its parents; a Status naming the folder if it cannot.
 Status MakeDirectories(const std::string& dir);
 
+// A comma-separated list of `count` finite numbers given to a command-line option, e.g.
+// "--near 312.5,240"; the error names the option and the entry.
+StatusOr<std::vector<double>> ParseNumberList(const std::string& option, std::string_view text,
+                                              size_t count);
+
 }  // namespace vgm

@@ -1,5 +1,6 @@
 // The paper's data collection (its Section 3.1.1) on a simulated truth: the arm is commanded to
-// each grid target through the nominal IK, the truth executes and the hazcams observe; the
+// each grid target through the nominal IK, with the fiducial turned toward the hazcams (it must
+// be seen), the truth executes and the hazcams observe; the
 // target farthest from the grid's centre is excluded and the rest split at random into training
 // and test halves (50 / 49 for the 100-point grid).
 #pragma once
@@ -7,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "vgm/sim/imaging.h"
 #include "vgm/sim/simulated_truth.h"
 
 namespace vgm {
@@ -16,12 +18,17 @@ struct Collection {
   std::vector<Eigen::Vector3d> train_p_true_Rover, test_p_true_Rover;
   size_t excluded = 0;  // grid index
   std::vector<size_t> train_grid_index, test_grid_index;
+  // Through images only: retaken images, and each detection's error (left then right, px,
+  // in grid order).
+  int retakes = 0;
+  std::vector<double> detection_error_px;
 };
 
 // Fails (naming the grid target) if a target is out of reach or not seen by both cameras with
-// `margin_px` to spare: nothing is silently dropped.
+// `margin_px` to spare: nothing is silently dropped. With `imaging`, the pixels come from
+// rendered images through the detector (ObserveByImaging; images named grid_NNN_left.png).
 StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
                                  const std::vector<Eigen::Vector3d>& grid, uint64_t seed,
-                                 double margin_px = 20.0);
+                                 double margin_px = 20.0, const ImagingOptions* imaging = nullptr);
 
 }  // namespace vgm

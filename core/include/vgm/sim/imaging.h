@@ -1,0 +1,37 @@
+// Observation through images: what the simulated hazcams see of the fiducial plate is rendered
+// and run through the detector, so a data set exercises render -> detect -> fit -> propose.
+#pragma once
+
+#include <random>
+#include <string>
+
+#include "vgm/imaging/render.h"
+#include "vgm/sim/simulated_truth.h"
+
+namespace vgm {
+
+struct ImagingOptions {
+  ConditionRanges conditions;  // light, blur, noise, shadows, occlusion drawn per image
+  // A refused detection is retaken under freshly drawn conditions, as an operator would
+  // re-image; after this many takes the sample fails.
+  int max_takes = 4;
+  double search_radius_px = 40;  // around the kinematic prediction
+  std::string image_dir;         // where the PNGs go; empty: not written
+};
+
+struct ImagedSample {
+  Sample sample;  // q as reported, uv as detected
+  int retakes = 0;
+  Eigen::Vector2d error_px[2];  // detected minus the plate centre's true image, left and right
+};
+
+// Renders both true cameras' view of the plate at the executed pose (the true arm's link angles)
+// and detects it near where the nominal models predict it from the reported joints. Writes
+// <image_dir>/<stem>_left.png and _right.png (the last take) when image_dir is set.
+// kNoSolution naming the camera and the detector's reason when every take is refused or the
+// plate is not in both images with margin_px to spare.
+StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execution& execution,
+                                        std::mt19937_64& rng, double margin_px,
+                                        const ImagingOptions& options, const std::string& stem);
+
+}  // namespace vgm

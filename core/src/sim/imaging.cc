@@ -1,0 +1,64 @@
+#include "vgm/sim/imaging.h"
+
+#include "vgm/camera/projection.h"
+#include "vgm/imaging/detect.h"
+#include "vgm/io/text.h"
+
+namespace vgm {
+
+StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execution& execution,
+                                        std::mt19937_64& rng, double margin_px,
+                                        const ImagingOptions& options, const std::string& stem) {
+  const NominalSystem& nominal = truth.nominal();
+  const DhChain true_chain(truth.truth().arm);
+  const Eigen::Isometry3d X_RoverPlate = PlatePose(true_chain, execution.q_link);
+  // The kinematic prediction: the nominal arm at the reported joints, the nominal cameras.
+  const Eigen::Vector3d p_predicted = DhChain(nominal.arm).ToolPosition(execution.q_reported);
+  const CameraModel* true_cameras[2] = {&truth.truth().left, &truth.truth().right};
+  const CameraModel* nominal_cameras[2] = {&nominal.left, &nominal.right};
+  const char* names[2] = {"left", "right"};
+  if (!options.image_dir.empty()) VGM_RETURN_IF_ERROR(MakeDirectories(options.image_dir));
+
+  ImagedSample out;
+  out.sample.q = execution.q_reported;
+  Eigen::Vector2d* uv[2] = {&out.sample.uv_left, &out.sample.uv_right};
+  for (int k = 0; k < 2; ++k) {
+    const std::string where = std::string("the ") + names[k] + " image";
+    auto predicted = ProjectToPixel(*nominal_cameras[k], p_predicted);
+    if (!predicted.ok()) return predicted.status().WithContext("predicting " + where);
+    std::string reason;
+    bool found = false;
+    for (int take = 0; take < options.max_takes && !found; ++take) {
+      RenderOptions conditions = RandomConditions(rng, options.conditions);
+      VGM_ASSIGN_OR_RETURN(Rendering rendering,
+                           RenderFiducial(*true_cameras[k], X_RoverPlate, conditions));
+      const CameraModel& camera = *true_cameras[k];
+      if (!rendering.uv_centre || !rendering.facing ||
+          rendering.uv_centre->x() < margin_px - 0.5 || rendering.uv_centre->y() < margin_px - 0.5 ||
+          rendering.uv_centre->x() > camera.width - 0.5 - margin_px ||
+          rendering.uv_centre->y() > camera.height - 0.5 - margin_px) {
+        return NoSolution("the fiducial's face is not in " + where + " with a " +
+                          FormatDouble(margin_px) + " px margin");
+      }
+      if (!options.image_dir.empty()) {
+        VGM_RETURN_IF_ERROR(WritePng(options.image_dir + "/" + stem + "_" + names[k] + ".png",
+                                     rendering.image));
+      }
+      auto detection = DetectFiducial(rendering.image, {predicted.value(), options.search_radius_px});
+      if (!detection.ok()) {
+        reason = detection.status().message();
+        ++out.retakes;
+        continue;
+      }
+      *uv[k] = detection.value().uv;
+      out.error_px[k] = detection.value().uv - *rendering.uv_centre;
+      found = true;
+    }
+    if (!found) {
+      return NoSolution(where + ", " + std::to_string(options.max_takes) + " takes: " + reason);
+    }
+  }
+  return out;
+}
+
+}  // namespace vgm

@@ -1,0 +1,264 @@
+// `vgm detect`, `vgm render`, `vgm detect-sweep`.
+#include "imaging_verbs.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <random>
+
+#include "vgm/algorithms/dataset.h"
+#include "vgm/imaging/detect.h"
+#include "vgm/imaging/render.h"
+#include "vgm/io/csv.h"
+#include "vgm/io/text.h"
+#include "vgm/sim/grid.h"
+
+namespace vgm::cli {
+namespace {
+
+std::string Fmt(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+Eigen::Vector3d CamerasMidpoint(const NominalSystem& system) {
+  return 0.5 * (system.left.c + system.right.c);
+}
+
+// The reason in a "fiducial not found: REASON (strongest candidate near u,v)" message.
+std::string RefusalReason(const std::string& message) {
+  std::string reason = message;
+  const std::string prefix = "fiducial not found: ";
+  if (reason.rfind(prefix, 0) == 0) reason = reason.substr(prefix.size());
+  if (const auto at = reason.find(" (strongest"); at != std::string::npos) reason.resize(at);
+  // Drop the measured values so that like refusals count together.
+  std::string general;
+  for (char c : reason) {
+    if ((c >= '0' && c <= '9') || c == '.') {
+      if (general.empty() || general.back() != '#') general += '#';
+    } else {
+      general += c;
+    }
+  }
+  return general;
+}
+
+struct Distribution {
+  double mean = 0, median = 0, p95 = 0, max = 0;
+  size_t count = 0;
+};
+
+Distribution Describe(std::vector<double> values) {
+  Distribution d;
+  d.count = values.size();
+  if (values.empty()) return d;
+  std::sort(values.begin(), values.end());
+  for (double v : values) d.mean += v;
+  d.mean /= double(values.size());
+  d.median = values[values.size() / 2];
+  d.p95 = values[std::min(values.size() - 1, size_t(0.95 * double(values.size())))];
+  d.max = values.back();
+  return d;
+}
+
+nlohmann::json ToJson(const Distribution& d) {
+  return {{"count", d.count}, {"mean", d.mean}, {"median", d.median}, {"p95", d.p95}, {"max", d.max}};
+}
+
+}  // namespace
+
+Status Detect(const DetectVerbOptions& options, std::ostream& out, std::ostream& log) {
+  VGM_ASSIGN_OR_RETURN(const GrayImage image, ReadPng(options.image_path));
+  DetectOptions detect;
+  detect.radius_px = options.radius_px;
+  if (!options.near.empty()) {
+    VGM_ASSIGN_OR_RETURN(const std::vector<double> uv, ParseNumberList("--near", options.near, 2));
+    detect.near = Eigen::Vector2d(uv[0], uv[1]);
+  }
+  auto found = DetectFiducial(image, detect);
+  if (!found.ok()) return found.status().WithContext(options.image_path);
+  const FiducialDetection& d = found.value();
+  out << "u,v,confidence\n" << FormatCsvRow(Eigen::Vector3d(d.uv.x(), d.uv.y(), d.confidence).data(), 3);
+  log << "vgm detect: " << options.image_path << ": contrast " << Fmt("%.3f", d.contrast)
+      << " (print " << Fmt("%.1f", d.print_contrast) << ":1), noise " << Fmt("%.4f", d.noise)
+      << ", edge blur " << Fmt("%.2f", d.edge_sigma_px) << " px, lines "
+      << Fmt("%.1f", d.line_angle * 180 / M_PI) << " deg apart, visible "
+      << Fmt("%.0f", 100 * d.visible_fraction) << " %, shadow edge "
+      << (d.shadow_edge ? "allowed for" : "none") << "\n";
+  return Status::Ok();
+}
+
+Status Render(const RenderVerbOptions& options, std::ostream& out) {
+  VGM_ASSIGN_OR_RETURN(const NominalSystem system, ReadNominalSystem(options.testbed_dir));
+  if (options.camera != "left" && options.camera != "right") {
+    return InvalidInput("--camera: '" + options.camera + "' is neither left nor right");
+  }
+  const CameraModel& camera = options.camera == "left" ? system.left : system.right;
+  const DhChain chain(system.arm);
+  Eigen::VectorXd q;
+  if (options.joints.empty() == options.target.empty()) {
+    return InvalidInput("give exactly one of --joints and --target");
+  }
+  if (!options.joints.empty()) {
+    VGM_ASSIGN_OR_RETURN(const std::vector<double> values,
+                         ParseNumberList("--joints", options.joints, chain.NumJoints()));
+    q = Eigen::Map<const Eigen::VectorXd>(values.data(), Eigen::Index(values.size()));
+    VGM_RETURN_IF_ERROR(system.arm.CheckLimits(q).WithContext("--joints"));
+  } else {
+    VGM_ASSIGN_OR_RETURN(const std::vector<double> p, ParseNumberList("--target", options.target, 3));
+    auto solved = SolvePresenting(chain, Eigen::Vector3d(p[0], p[1], p[2]), CamerasMidpoint(system),
+                                  chain.MidRange());
+    if (!solved.ok()) return solved.status().WithContext("--target");
+    q = solved.value();
+  }
+  RenderOptions render;
+  if (options.random_conditions) {
+    std::mt19937_64 rng(options.seed);
+    render = RandomConditions(rng, {0.0, 0.0, 0.0});
+  }
+  render.seed = options.seed;
+  render.bit_depth = options.bit_depth;
+  render.shadow = options.shadow;
+  render.occlusion_fraction = options.occlusion;
+  render.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q).translation()};
+  VGM_ASSIGN_OR_RETURN(const Rendering rendering, RenderFiducial(camera, PlatePose(chain, q), render));
+  VGM_RETURN_IF_ERROR(WritePng(options.out_path, rendering.image));
+  if (!rendering.uv_centre) return NoSolution("the plate centre does not project into the camera");
+  out << "u,v\n" << FormatCsvRow(rendering.uv_centre->data(), 2);
+  return Status::Ok();
+}
+
+Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
+  if (options.poses < 1 || options.blank < 0) {
+    return InvalidInput("--poses must be at least 1 and --blank at least 0");
+  }
+  VGM_ASSIGN_OR_RETURN(const NominalSystem system, ReadNominalSystem(options.testbed_dir));
+  VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
+                       ReadGrid(options.testbed_dir + "/grid.json"));
+  Eigen::Vector3d lo = grid.front(), hi = grid.front();
+  for (const auto& p : grid) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const DhChain chain(system.arm);
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
+
+  std::vector<double> errors, errors_clear, errors_shadow, errors_occluded, near_ms, full_ms;
+  std::map<std::string, int> refusals;
+  int refused = 0, shadowed = 0, occluded = 0;
+  for (int i = 0; i < options.poses; ++i) {
+    const Eigen::Vector3d target = lo + (hi - lo).cwiseProduct(
+                                            Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+    auto q = SolvePresenting(chain, target, CamerasMidpoint(system), chain.MidRange());
+    if (!q.ok()) return q.status().WithContext("sweep pose " + std::to_string(i + 1));
+    // Tilt the plate about a random axis in its plane, up to 60 degrees from facing the cameras.
+    Eigen::Isometry3d X_RoverPlate = PlatePose(chain, q.value());
+    const double axis_angle = 2 * M_PI * unit(rng), tilt = M_PI / 3 * unit(rng);
+    X_RoverPlate.linear() =
+        X_RoverPlate.linear() *
+        Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis_angle), std::sin(axis_angle), 0))
+            .toRotationMatrix();
+    const CameraModel& camera = i % 2 == 0 ? system.left : system.right;
+    RenderOptions conditions = RandomConditions(rng, {0.3, 0.2, 0.3});
+    conditions.bit_depth = i % 4 < 2 ? 8 : 16;
+    conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};
+    VGM_ASSIGN_OR_RETURN(const Rendering rendering, RenderFiducial(camera, X_RoverPlate, conditions));
+    if (!rendering.uv_centre || !rendering.facing) {
+      return Internal("sweep pose " + std::to_string(i + 1) + ": the plate does not face the camera");
+    }
+    // The prediction is up to 20 px off, uniformly over the disk.
+    const double r = 20 * std::sqrt(unit(rng)), a = 2 * M_PI * unit(rng);
+    const Eigen::Vector2d near = *rendering.uv_centre + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+    const auto t0 = Clock::now();
+    auto found = DetectFiducial(rendering.image, {near, 40.0});
+    near_ms.push_back(ms_since(t0));
+    shadowed += conditions.shadow;
+    occluded += conditions.occlusion_fraction > 0;
+    if (!found.ok()) {
+      ++refused;
+      ++refusals[RefusalReason(found.status().message())];
+      continue;
+    }
+    const double e = (found.value().uv - *rendering.uv_centre).norm();
+    errors.push_back(e);
+    (conditions.occlusion_fraction > 0 ? errors_occluded
+     : conditions.shadow              ? errors_shadow
+                                      : errors_clear)
+        .push_back(e);
+  }
+
+  int false_detections = 0;
+  for (int i = 0; i < options.blank; ++i) {
+    RenderOptions conditions = RandomConditions(rng, {0.0, 0.0, 0.0});
+    conditions.rocks = 30;
+    conditions.terrain_contrast = 0.2;
+    conditions.bit_depth = i % 2 == 0 ? 8 : 16;
+    const Eigen::Vector3d reach = lo + (hi - lo).cwiseProduct(
+                                           Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+    conditions.arm_path_Rover = {system.arm.base_xyz, reach};
+    Eigen::Isometry3d X_RoverPlate = Eigen::Isometry3d::Identity();
+    X_RoverPlate.translation() = system.left.c - 10.0 * system.left.a;  // behind the cameras
+    VGM_ASSIGN_OR_RETURN(const Rendering rendering,
+                         RenderFiducial(i % 2 == 0 ? system.left : system.right, X_RoverPlate, conditions));
+    const auto t0 = Clock::now();
+    auto found = DetectFiducial(rendering.image, {});
+    full_ms.push_back(ms_since(t0));
+    false_detections += found.ok();
+  }
+
+  const Distribution all = Describe(errors), clear = Describe(errors_clear),
+                     shadow = Describe(errors_shadow), occlusion = Describe(errors_occluded);
+  const Distribution near_time = Describe(near_ms), full_time = Describe(full_ms);
+  out << "vgm detect-sweep: " << options.poses << " poses across " << options.testbed_dir
+      << " (tilt 0-60 deg, both cameras, 8 and 16 bit, prediction up to 20 px off), seed "
+      << options.seed << "\n";
+  out << "condition   images detected  mean_px  median_px  p95_px  max_px\n";
+  auto row = [&](const char* name, const Distribution& d, int images) {
+    std::string label = name;
+    label.resize(10, ' ');
+    out << label << Fmt("%7.0f", images) << Fmt("%9.0f", double(d.count))
+        << Fmt("%9.4f", d.mean) << Fmt("%11.4f", d.median) << Fmt("%8.4f", d.p95)
+        << Fmt("%8.4f", d.max) << "\n";
+  };
+  const int clear_images = options.poses - shadowed - occluded;
+  row("all", all, options.poses);
+  row("clear", clear, clear_images);
+  row("shadow", shadow, shadowed);
+  row("occluded", occlusion, occluded);
+  out << "refused: " << refused << "\n";
+  for (const auto& [reason, count] : refusals) out << "  " << count << " x " << reason << "\n";
+  out << "images without the fiducial: " << options.blank << ", false detections: "
+      << false_detections << "\n";
+  out << "detect time (ms, " << system.left.width << "x" << system.left.height
+      << "): with --near mean " << Fmt("%.2f", near_time.mean) << " max "
+      << Fmt("%.2f", near_time.max) << "; whole image mean " << Fmt("%.2f", full_time.mean)
+      << " max " << Fmt("%.2f", full_time.max) << "\n";
+  if (!options.json_path.empty()) {
+    nlohmann::json j;
+    j["poses"] = options.poses;
+    j["seed"] = options.seed;
+    j["image_size"] = {system.left.width, system.left.height};
+    j["error_px"] = {{"all", ToJson(all)},
+                     {"clear", ToJson(clear)},
+                     {"shadow", ToJson(shadow)},
+                     {"occluded", ToJson(occlusion)}};
+    j["images"] = {{"clear", clear_images}, {"shadow", shadowed}, {"occluded", occluded}};
+    j["refused"] = refused;
+    j["refusals"] = refusals;
+    j["blank"] = {{"images", options.blank}, {"false_detections", false_detections}};
+    j["detect_ms"] = {{"near", ToJson(near_time)}, {"full", ToJson(full_time)}};
+    VGM_RETURN_IF_ERROR(WriteTextFile(options.json_path, j.dump(2) + "\n"));
+  }
+  return Status::Ok();
+}
+
+}  // namespace vgm::cli

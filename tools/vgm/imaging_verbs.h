@@ -1,0 +1,46 @@
+// The imaging verbs of `vgm`: detect (INTERFACES.md §5), render and detect-sweep.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+#include "vgm/common/status.h"
+
+namespace vgm::cli {
+
+struct DetectVerbOptions {
+  std::string image_path;
+  std::string near;  // "u,v"; empty: the whole image
+  double radius_px = 40;
+};
+// Writes "u,v,confidence" and one row; the measurements behind it go to `log`.
+Status Detect(const DetectVerbOptions& options, std::ostream& out, std::ostream& log);
+
+struct RenderVerbOptions {
+  std::string testbed_dir;
+  std::string camera = "left";
+  std::string joints;  // "q1,...,qN"
+  std::string target;  // "x,y,z": the plate centre, turned toward the cameras
+  std::string out_path;
+  uint64_t seed = 1;
+  int bit_depth = 8;
+  bool random_conditions = false;  // exposure, light gradient, blur, noise drawn from the seed
+  bool shadow = false;             // a shadow edge across the plate through its centre
+  double occlusion = 0;            // fraction of the plate hidden
+};
+// Writes the PNG and, on `out`, the plate centre's exact image "u,v".
+Status Render(const RenderVerbOptions& options, std::ostream& out);
+
+struct DetectSweepOptions {
+  std::string testbed_dir;
+  int poses = 120;
+  int blank = 60;
+  uint64_t seed = 1;
+  std::string json_path;
+};
+// The detector's accuracy across the testbed's workspace under varied light, noise, shadows and
+// occlusion, and its false detections on images without the fiducial.
+Status DetectSweep(const DetectSweepOptions& options, std::ostream& out);
+
+}  // namespace vgm::cli
