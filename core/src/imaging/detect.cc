@@ -35,6 +35,9 @@ constexpr double kMaxModelRadiusPx = 15.0;
 // what the model simplifies (the exact blur of non-orthogonal lines, lens curvature).
 constexpr double kMaxFitRmsOverNoise = 1.5;
 constexpr double kModelError = 0.005;
+// Pixels missed by more than 3 noise sigmas (plus the allowance): 0.3 % for pure noise; more
+// than this share means an occluder or another object covers part of the fit window.
+constexpr double kMaxOutliers = 0.05;
 // A straight edge off the boundary lines with this share of the gradient energy near the centre
 // is allowed for as a shadow (a false one costs only the pixels on its band).
 constexpr double kMinShadowEnergy = 0.03;
@@ -400,12 +403,20 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 // pixels the model still cannot explain are down-weighted (Huber at 2.5 robust sigmas).
 class SaddleModelFit {
  public:
-  SaddleModelFit(const Region& region, const Fit& fit, double radius, double sigma)
+  // The window is the parallelogram |n_k . (p - c)| <= half_width[k] around the lines' crossing,
+  // which follows the plate's own shape however foreshortened.
+  SaddleModelFit(const Region& region, const Fit& fit, const double half_width[2], double sigma)
       : origin_(fit.c) {
     const Eigen::Vector2d& c = fit.c;
-    for (int v = int(std::ceil(c.y() - radius)); v <= int(std::floor(c.y() + radius)); ++v) {
-      for (int u = int(std::ceil(c.x() - radius)); u <= int(std::floor(c.x() + radius)); ++u) {
-        if ((Eigen::Vector2d(u, v) - c).squaredNorm() > radius * radius) continue;
+    const double sin_angle = std::max(std::sin(fit.angle), 0.2);
+    const double reach = std::hypot(half_width[0], half_width[1]) / sin_angle;
+    for (int v = int(std::ceil(c.y() - reach)); v <= int(std::floor(c.y() + reach)); ++v) {
+      for (int u = int(std::ceil(c.x() - reach)); u <= int(std::floor(c.x() + reach)); ++u) {
+        const Eigen::Vector2d d = Eigen::Vector2d(u, v) - c;
+        if (std::abs(fit.lines[0].n.dot(d)) > half_width[0] ||
+            std::abs(fit.lines[1].n.dot(d)) > half_width[1] || !region.Inside(u, v, 0)) {
+          continue;
+        }
         x_.push_back(u - c.x());
         y_.push_back(v - c.y());
         value_.push_back(region.Raw(u, v));
@@ -530,6 +541,7 @@ class SaddleModelFit {
       std::vector<double> a(size_t(r.size()));
       for (Eigen::Index i = 0; i < r.size(); ++i) a[size_t(i)] = std::abs(r[i]);
       robust_rms_ = 1.4826 * Median(a);
+      residuals_ = r;
       const double scale = std::max(2.5 * robust_rms_, 1e-9);
       for (Eigen::Index i = 0; i < r.size(); ++i) {
         weight_[size_t(i)] = std::abs(r[i]) <= scale ? 1.0 : scale / std::abs(r[i]);
@@ -549,11 +561,18 @@ class SaddleModelFit {
     return mean - half > 0 ? (mean + half) / (mean - half) : 1e300;
   }
   double RobustRms() const { return robust_rms_; }
+  // The share of the window's pixels the final fit misses by more than `threshold`.
+  double OutlierFraction(double threshold) const {
+    Eigen::Index outliers = 0;
+    for (Eigen::Index i = 0; i < residuals_.size(); ++i) outliers += std::abs(residuals_[i]) > threshold;
+    return residuals_.size() > 0 ? double(outliers) / double(residuals_.size()) : 1.0;
+  }
 
  private:
   Eigen::Vector2d origin_;
   std::vector<double> x_, y_, value_, weight_;
   Eigen::VectorXd theta_;
+  Eigen::VectorXd residuals_;
   double robust_rms_ = 0;
   mutable Eigen::Matrix<double, 6, 1> light_ = Eigen::Matrix<double, 6, 1>::Zero();
 };
@@ -575,7 +594,10 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "a boundary line ends within " + FormatDouble(kMinExtentPx) + " px of the centre";
     return std::nullopt;
   }
-  const double w = std::clamp(0.6 * min_extent, 3.5, 40.0);
+  // The plate's border runs parallel to each line at (extent) x sin(angle between the lines)
+  // from the centre: the windows stay inside that.
+  const double inside = min_extent * std::sin(fit->angle);
+  const double w = std::clamp(0.6 * inside, 3.5, 40.0);
   fit = Refine(region, fit->c, w, why);
   if (!fit) return std::nullopt;
   extents = MeasureExtents(region, *fit, limit);
@@ -685,9 +707,21 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     return std::nullopt;
   }
   // Refine by the model fit in the largest window that stays inside the four quadrants.
-  const double model_radius = std::clamp(std::min(0.85 * min_extent, min_extent - 3.0), 3.5, kMaxModelRadiusPx);
-  fit->shadow = FindShadowEdge(region, *fit, model_radius);
-  SaddleModelFit model(region, *fit, model_radius, std::max(0.5, std::hypot(out.edge_sigma_px, 0.3)));
+  // Its window reaches to within a blurred edge's width of the border parallel to each line,
+  // which lies at the other line's extent times the sine of their angle.
+  const double sigma_guess = std::clamp(std::hypot(out.edge_sigma_px, 0.3), 0.5, kMaxEdgeSigmaPx);
+  const double margin = 2.5 * sigma_guess + 0.5;
+  double half_width[2];
+  for (int k = 0; k < 2; ++k) {
+    const double other = std::min(extents.e[1 - k][0], extents.e[1 - k][1]);
+    half_width[k] = std::min(other * std::sin(fit->angle) - margin, kMaxModelRadiusPx);
+  }
+  if (std::min(half_width[0], half_width[1]) < 1.5) {
+    *why = "the quadrants are too small or too foreshortened here to fit the checker";
+    return std::nullopt;
+  }
+  fit->shadow = FindShadowEdge(region, *fit, std::max(half_width[0], half_width[1]));
+  SaddleModelFit model(region, *fit, half_width, sigma_guess);
   if (!model.Solve()) {
     *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
@@ -708,6 +742,13 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     return std::nullopt;
   }
   out.fit_rms = model.RobustRms();
+  const double outliers = model.OutlierFraction(3 * out.noise + kModelError * contrast);
+  if (outliers > kMaxOutliers) {
+    *why = FormatDouble(std::round(100 * outliers)) +
+           " % of the pixels around the centre do not fit the checker (> " +
+           FormatDouble(100 * kMaxOutliers) + " %): partly hidden or something else in the window";
+    return std::nullopt;
+  }
   if (out.fit_rms > kMaxFitRmsOverNoise * out.noise + kModelError * contrast) {
     *why = "the checker model leaves residuals of " + FormatDouble(out.fit_rms) + ", " +
            FormatDouble(out.fit_rms / out.noise) + " times the noise: something else is in the window";
