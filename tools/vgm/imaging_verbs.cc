@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -179,10 +178,6 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     // The prediction is up to 20 px off, uniformly over the disk.
     const double r = 20 * std::sqrt(unit(rng)), a = 2 * M_PI * unit(rng);
     const Eigen::Vector2d near = *rendering.uv_centre + r * Eigen::Vector2d(std::cos(a), std::sin(a));
-    if (std::getenv("VGM_SWEEP_DUMP") && std::atoi(std::getenv("VGM_SWEEP_DUMP")) == i) {
-      (void)WritePng("/tmp/sweep.png", rendering.image);
-      std::fprintf(stderr, "true %.3f %.3f\n", rendering.uv_centre->x(), rendering.uv_centre->y());
-    }
     const auto t0 = Clock::now();
     auto found = DetectFiducial(rendering.image, {near, 40.0});
     near_ms.push_back(ms_since(t0));
@@ -193,7 +188,6 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     if (!found.ok()) {
       ++refused;
       ++refusals[RefusalReason(found.status().message())];
-      if (std::getenv("VGM_SWEEP_DEBUG")) std::fprintf(stderr, "pose %d %s tilt %.0f occl %.2f: %s\n", i, is_occluded ? "occluded" : is_shadowed ? "shadow" : "clear", tilt * 180 / M_PI, conditions.occlusion_fraction, found.status().message().c_str());
       continue;
     }
     const double e = (found.value().uv - *rendering.uv_centre).norm();

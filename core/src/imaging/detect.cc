@@ -41,6 +41,8 @@ constexpr double kMaxOutliers = 0.05;
 // A straight edge off the boundary lines with this share of the gradient energy near the centre
 // is allowed for as a shadow (a false one costs only the pixels on its band).
 constexpr double kMinShadowEnergy = 0.03;
+constexpr double kMinShadowDistanceSigmas = 2.0;
+constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
 
 // ChESS ring of radius 5.
 constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
@@ -551,7 +553,13 @@ class SaddleModelFit {
   }
 
   Eigen::Vector2d Centre() const { return origin_ + theta_.head<2>(); }
-  bool shadow() const { return theta_.size() == 8; }
+  bool shadow() const { return theta_.size() == 8 && theta_[7] <= kMaxShadowFactor; }
+  // How far the fitted shadow edge passes from the fitted centre, in blur sigmas.
+  double ShadowDistanceSigmas() const {
+    if (theta_.size() != 8 || theta_[7] > kMaxShadowFactor) return 1e300;  // no shade to speak of
+    const double d = std::cos(theta_[5]) * theta_[0] + std::sin(theta_[5]) * theta_[1] - theta_[6];
+    return std::abs(d) / std::exp(theta_[4]);
+  }
   double Sigma() const { return std::exp(theta_[4]); }
   // Bright over dark quadrant level at the centre, in the same light (infinite if dark <= 0).
   double PrintContrast() const {
@@ -728,6 +736,13 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   }
   out.uv = model.Centre();
   out.shadow_edge = model.shadow();
+  // Near the centre a shadow edge and the boundary lines blur into each other in a way the
+  // product model only approximates, and the centre trades off against the edge: refuse.
+  if (model.ShadowDistanceSigmas() < kMinShadowDistanceSigmas) {
+    *why = "a shadow edge crosses the plate within " + FormatDouble(kMinShadowDistanceSigmas) +
+           " blur widths of the centre";
+    return std::nullopt;
+  }
   out.edge_sigma_px = model.Sigma();
   out.print_contrast = model.PrintContrast();
   if (out.edge_sigma_px > kMaxEdgeSigmaPx) {
