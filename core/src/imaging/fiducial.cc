@@ -5,6 +5,9 @@
 #include <cmath>
 
 namespace vgm {
+namespace {
+constexpr double kLimitMargin = 0.05;  // rad
+}  // namespace
 
 Eigen::Isometry3d PlateInLastLink(const ArmModel& arm) {
   Eigen::Vector3d n = arm.tool_normal ? *arm.tool_normal : arm.p_LastTool;
@@ -54,10 +57,20 @@ StatusOr<Eigen::VectorXd> SolvePresenting(const DhChain& chain, const Eigen::Vec
     if (dq.norm() > step_limit) dq *= step_limit / dq.norm();
     Eigen::VectorXd stepped = q + dq;
     for (int j = 0; j < n; ++j) {
-      stepped[j] = std::clamp(stepped[j], chain.model().joints[j].min, chain.model().joints[j].max);
+      // Keep clear of the limits: a pose commanded at a limit is left by the smallest error.
+      const DhJoint& joint = chain.model().joints[j];
+      const double margin = std::min(kLimitMargin, 0.05 * (joint.max - joint.min));
+      stepped[j] = std::clamp(stepped[j], joint.min + margin, joint.max - margin);
     }
     auto next = chain.SolvePosition(p_Rover, stepped);
-    const double next_misalignment = next.ok() ? (normal(next.value().q) - u).norm() : 1e300;
+    bool clear = next.ok();
+    for (int j = 0; j < n && clear; ++j) {
+      const DhJoint& joint = chain.model().joints[j];
+      const double margin = std::min(kLimitMargin, 0.05 * (joint.max - joint.min));
+      const double qj = next.value().q[j];
+      clear = qj >= joint.min + margin && qj <= joint.max - margin;
+    }
+    const double next_misalignment = clear ? (normal(next.value().q) - u).norm() : 1e300;
     if (next_misalignment < misalignment - 1e-12) {
       q = next.value().q;
       misalignment = next_misalignment;

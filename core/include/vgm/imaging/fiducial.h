@@ -22,7 +22,8 @@ Eigen::Isometry3d PlatePose(const DhChain& chain, const Eigen::VectorXd& q);
 // the printed face turned as far toward toward_Rover (e.g. the cameras) as the remaining degrees
 // of freedom and the joint limits allow: the plate normal is rotated in the null space of the
 // position task by damped Gauss-Newton steps, each followed by the position IK from the stepped
-// pose. kNoSolution when the position is out of reach.
+// pose, which is kept 0.05 rad (or 5 % of the range) inside the joint limits. kNoSolution when
+// the position is out of reach.
 StatusOr<Eigen::VectorXd> SolvePresenting(const DhChain& chain, const Eigen::Vector3d& p_Rover,
                                           const Eigen::Vector3d& toward_Rover,
                                           const Eigen::VectorXd& q_reference);
