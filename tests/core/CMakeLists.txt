@@ -8,6 +8,10 @@ add_executable(core_tests
   linearize_test.cc
   simulated_truth_test.cc
   algorithms_test.cc
+  fiducial_test.cc
+  render_test.cc
+  detect_test.cc
+  image_test.cc
 )
 target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(core_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -160,14 +160,20 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
                                             Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
     auto q = SolvePresenting(chain, target, CamerasMidpoint(system), chain.MidRange());
     if (!q.ok()) return q.status().WithContext("sweep pose " + std::to_string(i + 1));
-    // Tilt the plate about a random axis in its plane, up to 60 degrees from facing the cameras.
+    // The arm's pose, the plate turned to face this camera exactly (the arm may stop short),
+    // then tilted about a random axis in its plane by up to 60 degrees.
+    const CameraModel& camera = i % 2 == 0 ? system.left : system.right;
     Eigen::Isometry3d X_RoverPlate = PlatePose(chain, q.value());
+    X_RoverPlate.linear() =
+        Eigen::Quaterniond::FromTwoVectors(X_RoverPlate.linear().col(2),
+                                           camera.c - X_RoverPlate.translation())
+            .toRotationMatrix() *
+        X_RoverPlate.linear();
     const double axis_angle = 2 * M_PI * unit(rng), tilt = M_PI / 3 * unit(rng);
     X_RoverPlate.linear() =
         X_RoverPlate.linear() *
         Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis_angle), std::sin(axis_angle), 0))
             .toRotationMatrix();
-    const CameraModel& camera = i % 2 == 0 ? system.left : system.right;
     RenderOptions conditions = RandomConditions(rng, {0.3, 0.2, 0.3});
     conditions.bit_depth = i % 4 < 2 ? 8 : 16;
     conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};

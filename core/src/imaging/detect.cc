@@ -31,10 +31,10 @@ constexpr double kMinExtentPx = 3.0;
 constexpr double kSmoothSigmaPx = 1.0;  // pre-smoothing for the response and the gradients
 constexpr int kMaxCandidates = 25;
 constexpr double kMaxModelRadiusPx = 15.0;
-// The fit must leave only noise: residuals within twice the noise plus 0.5 % of the contrast for
+// The fit must leave only noise: residuals within 1.5 times the noise plus 2 % of the contrast for
 // what the model simplifies (the exact blur of non-orthogonal lines, lens curvature).
 constexpr double kMaxFitRmsOverNoise = 1.5;
-constexpr double kModelError = 0.005;
+constexpr double kModelError = 0.02;
 // Pixels missed by more than 3 noise sigmas (plus the allowance): 0.3 % for pure noise; more
 // than this share means an occluder or another object covers part of the fit window.
 constexpr double kMaxOutliers = 0.05;

@@ -1,0 +1,219 @@
+#include "vgm/imaging/detect.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "imaging_fixtures.h"
+#include "test_models.h"
+#include "vgm/camera/projection.h"
+#include "vgm/imaging/render.h"
+
+namespace vgm {
+namespace {
+
+// Renders the plate and detects it from a prediction `offset_px` off; the error in px.
+struct Trial {
+  Rendering rendering;
+  StatusOr<FiducialDetection> detection = InvalidInput("not run");
+  double error() const { return (detection.value().uv - *rendering.uv_centre).norm(); }
+};
+
+Trial RenderAndDetect(const CameraModel& camera, const Eigen::Isometry3d& X_RoverPlate,
+                      const RenderOptions& options, const Eigen::Vector2d& offset_px = {0, 0},
+                      bool use_near = true) {
+  Trial t{RenderFiducial(camera, X_RoverPlate, options).value()};
+  DetectOptions detect;
+  if (use_near) detect.near = *t.rendering.uv_centre + offset_px;
+  t.detection = DetectFiducial(t.rendering.image, detect);
+  return t;
+}
+
+RenderOptions NoiseFree() {
+  RenderOptions o;
+  o.bit_depth = 16;
+  o.read_noise = 0;
+  o.shot_noise = 0;
+  return o;
+}
+
+TEST(DetectFiducial, FindsTheCentreToAHundredthOfAPixelOnAnIdealImage) {
+  const CameraModel camera = testing::Pinhole();
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int i = 0; i < 12; ++i) {
+    const Eigen::Vector3d p(0.8, 0.02 * (unit(rng) - 0.5), 0.02 * (unit(rng) - 0.5));
+    RenderOptions o = NoiseFree();
+    o.seed = uint64_t(i);
+    const Trial t = RenderAndDetect(
+        camera, testing::PlateFacing(p, -Eigen::Vector3d::UnitX(), M_PI * unit(rng)), o);
+    ASSERT_TRUE(t.detection.ok()) << t.detection.status().message();
+    EXPECT_LT(t.error(), 0.01) << "trial " << i;
+    EXPECT_GT(t.detection->confidence, 0.8);
+  }
+}
+
+TEST(DetectFiducial, StaysAccurateToSixtyDegreesOfTilt) {
+  const CameraModel camera = testing::Pinhole();
+  for (double tilt_deg : {20.0, 40.0, 50.0, 60.0}) {
+    for (double roll : {0.3, 1.2}) {
+      RenderOptions o;
+      o.seed = uint64_t(tilt_deg + 10 * roll);
+      const Trial t = RenderAndDetect(
+          camera,
+          testing::PlateFacing({0.5, 0.01, -0.01}, -Eigen::Vector3d::UnitX(), roll,
+                               tilt_deg * M_PI / 180),
+          o);
+      ASSERT_TRUE(t.detection.ok()) << tilt_deg << " deg: " << t.detection.status().message();
+      EXPECT_LT(t.error(), 0.1) << tilt_deg << " deg";
+    }
+  }
+}
+
+// Through the Vision Workbench fisheye (CAHVORE, moving entrance pupil), across the field.
+TEST(DetectFiducial, StaysAccurateThroughAFisheye) {
+  const CameraModel camera = testing::VwFisheye();
+  const Eigen::Vector3d h = (camera.h - camera.h.dot(camera.a) * camera.a).normalized();
+  const Eigen::Vector3d v = (camera.v - camera.v.dot(camera.a) * camera.a).normalized();
+  int tried = 0;
+  for (double across : {-0.6, 0.0, 0.6}) {
+    for (double down : {-0.5, 0.4}) {
+      const Eigen::Vector3d p = camera.c + 0.45 * (camera.a + across * h + down * v).normalized();
+      RenderOptions o;
+      o.seed = uint64_t(++tried);
+      const Trial t = RenderAndDetect(camera, testing::PlateFacing(p, camera.c - p, 0.5), o);
+      ASSERT_TRUE(t.detection.ok()) << across << "," << down << ": "
+                                    << t.detection.status().message();
+      EXPECT_LT(t.error(), 0.1) << across << "," << down;
+    }
+  }
+}
+
+TEST(DetectFiducial, ReadsSixteenBitImagesAsWellAsEightBit) {
+  const CameraModel camera = testing::Pinhole();
+  for (int depth : {8, 16}) {
+    RenderOptions o;
+    o.bit_depth = depth;
+    o.exposure = 0.5;
+    const Trial t =
+        RenderAndDetect(camera, testing::PlateFacing({0.7, 0.003, 0.004}, -Eigen::Vector3d::UnitX(), 0.7), o);
+    ASSERT_TRUE(t.detection.ok()) << t.detection.status().message();
+    EXPECT_LT(t.error(), 0.05) << depth << " bit";
+  }
+}
+
+TEST(DetectFiducial, StartsFromAPredictionTwentyPixelsOffOrFromNothing) {
+  const CameraModel camera = testing::Pinhole();
+  const auto X = testing::PlateFacing({0.8, -0.05, 0.03}, -Eigen::Vector3d::UnitX(), 0.2);
+  for (const Eigen::Vector2d offset : {Eigen::Vector2d(20, 0), Eigen::Vector2d(-14, 14)}) {
+    const Trial t = RenderAndDetect(camera, X, RenderOptions{}, offset);
+    ASSERT_TRUE(t.detection.ok()) << t.detection.status().message();
+    EXPECT_LT(t.error(), 0.05);
+  }
+  const Trial whole = RenderAndDetect(camera, X, RenderOptions{}, {0, 0}, false);
+  ASSERT_TRUE(whole.detection.ok()) << whole.detection.status().message();
+  EXPECT_LT(whole.error(), 0.05);
+}
+
+TEST(DetectFiducial, IsRobustToUnevenLightBlurAndNoise) {
+  const CameraModel camera = testing::Pinhole();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0, 1);
+  double sum = 0;
+  int detected = 0;
+  for (int i = 0; i < 20; ++i) {
+    const RenderOptions o = RandomConditions(rng, {0.0, 0.0, 0.0});
+    const Eigen::Vector3d p(0.6 + 0.4 * unit(rng), 0.1 * (unit(rng) - 0.5), 0.1 * (unit(rng) - 0.5));
+    const Trial t = RenderAndDetect(
+        camera, testing::PlateFacing(p, -p, 3 * unit(rng), 0.8 * unit(rng)), o);
+    if (!t.detection.ok()) continue;
+    ++detected;
+    sum += t.error();
+    EXPECT_LT(t.error(), 0.2);
+  }
+  EXPECT_GE(detected, 18);
+  EXPECT_LT(sum / detected, 0.05);
+}
+
+// A shadow edge across the plate: the detector allows for it (and is accurate) or refuses; it
+// never returns a point pulled off by the shade.
+TEST(DetectFiducial, AllowsForAShadowEdgeAcrossThePlateOrRefuses) {
+  const CameraModel camera = testing::Pinhole();
+  const auto X = testing::PlateFacing({0.6, 0.004, -0.002}, -Eigen::Vector3d::UnitX(), 0.3);
+  int detected = 0, modelled = 0, trials = 0;
+  for (double offset_mm : {-10.0, -6.0, -3.0, 3.0, 6.0, 10.0}) {
+    for (double angle : {0.5, 2.0, 4.0}) {
+      RenderOptions o;
+      o.seed = uint64_t(++trials);
+      o.shadow = true;
+      o.shadow_normal = Eigen::Vector2d(std::cos(angle), std::sin(angle));
+      o.shadow_offset = offset_mm / 1000;
+      o.shadow_factor = 0.3;
+      const Trial t = RenderAndDetect(camera, X, o);
+      if (!t.detection.ok()) {
+        EXPECT_EQ(t.detection.status().code(), StatusCode::kNoSolution);
+        continue;
+      }
+      ++detected;
+      modelled += t.detection->shadow_edge;
+      EXPECT_LT(t.error(), 0.15) << offset_mm << " mm, " << angle << " rad";
+    }
+  }
+  EXPECT_GE(detected, trials / 3);
+  EXPECT_GE(modelled, 1);
+}
+
+TEST(DetectFiducial, FindsNothingInImagesWithoutTheFiducial) {
+  const CameraModel camera = testing::Pinhole();
+  std::mt19937_64 rng(17);
+  Eigen::Isometry3d behind = Eigen::Isometry3d::Identity();
+  behind.translation() = Eigen::Vector3d(-5, 0, 0);
+  for (int i = 0; i < 25; ++i) {
+    RenderOptions o = RandomConditions(rng, {0.0, 0.0, 0.0});
+    o.rocks = 30;
+    o.terrain_contrast = 0.2;
+    o.arm_path_Rover = {{0.5, -0.2, -0.2}, {0.8, 0.05, 0.05}};
+    const auto image = RenderFiducial(camera, behind, o).value().image;
+    const auto found = DetectFiducial(image, {});
+    ASSERT_FALSE(found.ok()) << "image " << i << ": found at " << found->uv.transpose();
+    EXPECT_EQ(found.status().code(), StatusCode::kNoSolution);
+    EXPECT_EQ(found.status().message().rfind("fiducial not found: ", 0), 0u);
+  }
+}
+
+TEST(DetectFiducial, RefusesAMostlyHiddenPlate) {
+  const CameraModel camera = testing::Pinhole();
+  const auto X = testing::PlateFacing({0.7, 0.0, 0.0}, -Eigen::Vector3d::UnitX(), 0.4);
+  for (double angle : {0.0, 1.0, 2.5, 4.0}) {
+    RenderOptions o;
+    o.occlusion_fraction = 0.6;
+    o.occlusion_angle = angle;
+    const Trial t = RenderAndDetect(camera, X, o);
+    EXPECT_FALSE(t.detection.ok()) << "occluder at " << angle << ": found "
+                                   << t.detection->uv.transpose();
+  }
+}
+
+TEST(DetectFiducial, RefusesASaturatedImage) {
+  const CameraModel camera = testing::Pinhole();
+  RenderOptions o;
+  o.exposure = 6;  // the white quadrants, and much of the black, at full scale
+  const Trial t =
+      RenderAndDetect(camera, testing::PlateFacing({0.7, 0, 0}, -Eigen::Vector3d::UnitX(), 0.4), o);
+  ASSERT_FALSE(t.detection.ok());
+  EXPECT_EQ(t.detection.status().code(), StatusCode::kNoSolution);
+}
+
+TEST(DetectFiducial, RefusesABadSearchWindow) {
+  const GrayImage image(64, 64, 8);
+  DetectOptions options;
+  options.near = Eigen::Vector2d(30, 30);
+  options.radius_px = 0;
+  EXPECT_EQ(DetectFiducial(image, options).status().code(), StatusCode::kInvalidInput);
+  options.radius_px = 10;
+  options.near = Eigen::Vector2d(5000, 30);
+  EXPECT_EQ(DetectFiducial(image, options).status().code(), StatusCode::kNoSolution);
+}
+
+}  // namespace
+}  // namespace vgm
