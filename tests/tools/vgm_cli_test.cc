@@ -344,3 +344,95 @@ TEST_F(VgmScienceCli, RejectsABadDataSetNamingFileAndLine) {
 }
 
 }  // namespace
+
+namespace {
+
+// "u,v[,confidence]\n<row>\n" -> the numbers of the row.
+std::vector<double> Row(const std::string& csv) {
+  std::vector<double> values;
+  std::stringstream lines(csv);
+  std::string header, row, cell;
+  std::getline(lines, header);
+  std::getline(lines, row);
+  std::stringstream cells(row);
+  while (std::getline(cells, cell, ',')) values.push_back(std::stod(cell));
+  return values;
+}
+
+TEST_F(VgmCli, RendersAndDetectsTheFiducialToAFewHundredthsOfAPixel) {
+  const std::string png = (dir_ / "plate.png").string();
+  const CliRun render = Vgm("render " + Data("data/testbed") + " --target 0.87,-0.1,0.04 --out " +
+                            png + " --random-conditions --seed 3");
+  ASSERT_EQ(render.exit_code, 0) << render.err;
+  const std::vector<double> truth = Row(render.out);
+  ASSERT_EQ(truth.size(), 2u);
+  for (const std::string& near : {std::string(""), " --near " + std::to_string(truth[0] + 15) +
+                                                       "," + std::to_string(truth[1] - 10)}) {
+    const CliRun detect = Vgm("detect " + png + near);
+    ASSERT_EQ(detect.exit_code, 0) << detect.err;
+    EXPECT_EQ(detect.out.substr(0, detect.out.find('\n')), "u,v,confidence");
+    const std::vector<double> found = Row(detect.out);
+    ASSERT_EQ(found.size(), 3u);
+    EXPECT_LT(std::hypot(found[0] - truth[0], found[1] - truth[1]), 0.05) << near;
+    EXPECT_GT(found[2], 0.5);
+    EXPECT_NE(detect.err.find("contrast"), std::string::npos);
+  }
+  // 16-bit images too.
+  ASSERT_EQ(Vgm("render " + Data("data/testbed") + " --target 0.87,-0.1,0.04 --bit-depth 16 --out " +
+                png).exit_code, 0);
+  EXPECT_EQ(Vgm("detect " + png).exit_code, 0);
+}
+
+TEST_F(VgmCli, DetectSaysWhyTheFiducialIsNotFoundAndRefusesBadInput) {
+  const std::string png = (dir_ / "hidden.png").string();
+  ASSERT_EQ(Vgm("render " + Data("data/testbed") + " --target 0.87,-0.1,0.04 --occlusion 0.7 --out " +
+                png).exit_code, 0);
+  const CliRun hidden = Vgm("detect " + png);
+  EXPECT_EQ(hidden.exit_code, 3);
+  EXPECT_NE(hidden.err.find("fiducial not found"), std::string::npos) << hidden.err;
+  EXPECT_TRUE(hidden.out.empty());
+
+  const CliRun bad_near = Vgm("detect " + png + " --near 12");
+  EXPECT_EQ(bad_near.exit_code, 2);
+  EXPECT_NE(bad_near.err.find("--near"), std::string::npos);
+  const std::string csv = (dir_ / "not.png").string();
+  std::ofstream(csv) << "u,v\n";
+  const CliRun not_png = Vgm("detect " + csv);
+  EXPECT_EQ(not_png.exit_code, 2);
+  EXPECT_NE(not_png.err.find("not a PNG"), std::string::npos);
+  EXPECT_EQ(Vgm("render " + Data("data/testbed") + " --joints 0,0 --out " + png).exit_code, 2);
+}
+
+TEST_F(VgmCli, DetectSweepReportsTheErrorDistributionAndFalseDetections) {
+  const std::string json = (dir_ / "sweep.json").string();
+  const CliRun run =
+      Vgm("detect-sweep " + Data("data/testbed") + " --poses 12 --blank 6 --seed 2 --json " + json);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("false detections: 0"), std::string::npos) << run.out;
+  const std::string text = Slurp(json);
+  for (const char* key : {"\"error_px\"", "\"clear\"", "\"refusals\"", "\"false_detections\": 0",
+                          "\"detect_ms\""}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+}
+
+TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
+  const std::string dataset = (dir_ / "imaged").string();
+  const CliRun run =
+      Vgm("simulate " + Data("data/testbed") + " --out " + dataset + " --seed 3 --images");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(fs::exists(fs::path(dataset) / "images/grid_001_left.png"));
+  EXPECT_TRUE(fs::exists(fs::path(dataset) / "images/grid_100_right.png"));
+  const std::string imaging = Slurp(fs::path(dataset) / "truth/imaging.json");
+  EXPECT_NE(imaging.find("\"images\": 200"), std::string::npos) << imaging;
+  // The detected pixels differ from the noisy projections of the plain simulation...
+  const std::string plain = (dir_ / "plain").string();
+  ASSERT_EQ(Vgm("simulate " + Data("data/testbed") + " --out " + plain + " --seed 3").exit_code, 0);
+  EXPECT_NE(Slurp(fs::path(dataset) / "test.csv"), Slurp(fs::path(plain) / "test.csv"));
+  // ...and the whole pipeline runs on them.
+  const CliRun evaluate = Vgm("evaluate " + dataset + " --sizes 50");
+  ASSERT_EQ(evaluate.exit_code, 0) << evaluate.err;
+  EXPECT_NE(evaluate.out.find("hips"), std::string::npos);
+}
+
+}  // namespace
