@@ -14,5 +14,8 @@ taskset -c 0 "$bench" --benchmark_repetitions=3 --benchmark_report_aggregates_on
 echo "== vgm science_bench (one core)"
 taskset -c 0 "$build/tests/bench/science_bench" --benchmark_repetitions=3 \
   --benchmark_report_aggregates_only=true 2>&1 | grep -E '^(Benchmark|BM_.*_median)'
+echo "== vgm imaging_bench (one core)"
+taskset -c 0 "$build/tests/bench/imaging_bench" --benchmark_repetitions=3 \
+  --benchmark_report_aggregates_only=true 2>&1 | grep -E '^(Benchmark|BM_.*_median)'
 echo "== mrcal.project (python3-mrcal $(dpkg-query -W -f='${Version}' python3-mrcal), one core)"
 OPENBLAS_NUM_THREADS=1 taskset -c 0 /usr/bin/python3 "$here/tests/bench/mrcal_project_bench.py" "$here"

@@ -68,17 +68,16 @@ void PaintTerrain(const RenderOptions& o, cv::RNG& rng, cv::Mat* radiance) {
     acc = level;
     amplitude *= 0.6;
   }
-  cv::resize(acc, acc, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+  cv::resize(acc, *radiance, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);  // into place
   cv::Scalar mean, stddev;
-  cv::meanStdDev(acc, mean, stddev);
+  cv::meanStdDev(*radiance, mean, stddev);
   const double scale = stddev[0] > 0 ? o.terrain_contrast / stddev[0] : 0.0;
   for (int v = 0; v < h; ++v) {
     float* row = radiance->ptr<float>(v);
-    const float* a = acc.ptr<float>(v);
     const double light = 0.85 + 0.3 * v / h;  // nearer ground, lower in the image, is brighter
     for (int u = 0; u < w; ++u) {
       row[u] = static_cast<float>(
-          std::clamp(o.terrain_albedo + scale * (a[u] - mean[0]), 0.02, 1.0) * light);
+          std::clamp(o.terrain_albedo + scale * (row[u] - mean[0]), 0.02, 1.0) * light);
     }
   }
 }
@@ -217,7 +216,8 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
   // Pixels [u0, u1] x [v0, v1] may hold part of the plate.
   const int u0 = std::max(0, int(std::floor(umin)) - 2), u1 = std::min(w - 1, int(std::ceil(umax)) + 2);
   const int v0 = std::max(0, int(std::floor(vmin)) - 2), v1 = std::min(h - 1, int(std::ceil(vmax)) + 2);
-  cv::Mat coverage(h, w, CV_32F, cv::Scalar(0));
+  // Plate coverage of the pixels [u0, u1] x [v0, v1] (only there can it be non-zero).
+  cv::Mat coverage(std::max(0, v1 - v0 + 1), std::max(0, u1 - u0 + 1), CV_32F, cv::Scalar(0));
   if (umin <= umax && u0 <= u1 && v0 <= v1) {
     const int cw = u1 - u0 + 2, ch = v1 - v0 + 2;  // pixel corners
     std::vector<Corner> corners(size_t(cw) * ch);
@@ -236,7 +236,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     }
     for (int v = v0; v <= v1; ++v) {
       float* row = radiance.ptr<float>(v);
-      float* cover_row = coverage.ptr<float>(v);
+      float* cover_row = coverage.ptr<float>(v - v0) - u0;
       for (int u = u0; u <= u1; ++u) {
         const size_t k = size_t(v - v0) * cw + (u - u0);
         const Corner& c00 = corners[k];
@@ -283,7 +283,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
       }
     }
   }
-  out.plate_area_px = cv::sum(coverage)[0];
+  out.plate_area_px = coverage.empty() ? 0.0 : cv::sum(coverage)[0];
 
   // Occlusion: a half-plane in the image, placed so that it hides the asked fraction of the
   // plate's area (by the area-weighted quantile of the plate's pixels along its normal).
@@ -292,7 +292,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     std::vector<std::pair<double, double>> along;  // (m . p, coverage)
     for (int v = v0; v <= v1; ++v) {
       for (int u = u0; u <= u1; ++u) {
-        const float c = coverage.at<float>(v, u);
+        const float c = coverage.at<float>(v - v0, u - u0);
         if (c > 0) along.emplace_back(m.x() * u + m.y() * v, c);
       }
     }
@@ -311,7 +311,9 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
         const double c = std::clamp(m.x() * u + m.y() * v - offset + 0.5, 0.0, 1.0);
         if (c <= 0) continue;
         row[u] = static_cast<float>((1 - c) * row[u] + c * o.occlusion_albedo);
-        hidden_area += c * coverage.at<float>(v, u);
+        if (u >= u0 && u <= u1 && v >= v0 && v <= v1) {
+          hidden_area += c * coverage.at<float>(v - v0, u - u0);
+        }
       }
     }
     out.occluded_fraction = hidden_area / out.plate_area_px;
@@ -320,14 +322,14 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
   if (o.blur_sigma_px > 0.05) cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), o.blur_sigma_px);
 
   // Exposure, shot and read noise, saturation and quantisation, as the sensor does them.
-  cv::Mat noise(h, w, CV_32F);
-  rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+  cv::Mat noise(1, w, CV_32F);  // one row at a time: no second full-size buffer
   out.image = GrayImage(w, h, o.bit_depth);
   const double full = out.image.FullScale();
   const double read2 = o.read_noise * o.read_noise, shot2 = o.shot_noise * o.shot_noise;
   for (int v = 0; v < h; ++v) {
     const float* row = radiance.ptr<float>(v);
-    const float* z = noise.ptr<float>(v);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+    const float* z = noise.ptr<float>(0);
     uint16_t* dst = &out.image.pixels[size_t(v) * w];
     for (int u = 0; u < w; ++u) {
       const double signal = o.exposure * row[u];
