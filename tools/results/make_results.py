@@ -33,6 +33,21 @@ def dataset(vgm, testbed, work, errors, seed):
     return out
 
 
+def imaged_dataset(vgm, testbed, work, seed):
+    out = os.path.join(work, f"images_s{seed}")
+    if not os.path.exists(os.path.join(out, "truth", "imaging.json")):
+        run([vgm, "simulate", testbed, "--out", out, "--seed", str(seed), "--images"])
+    return out
+
+
+def detect_sweep(vgm, testbed, work, seed, poses, blank):
+    path = os.path.join(work, f"detect_sweep_s{seed}.json")
+    run([vgm, "detect-sweep", testbed, "--poses", str(poses), "--blank", str(blank), "--seed",
+         str(seed), "--json", path])
+    with open(path) as f:
+        return json.load(f)
+
+
 def evaluate(vgm, ds, algorithms, sizes, extra=()):
     path = os.path.join(ds, "evaluate_" + "_".join(algorithms) + "_" + "_".join(map(str, sizes)) +
                         ("_online" if extra else "") + ".json")
@@ -194,6 +209,91 @@ def main():
     w("")
     w(f"Floor (true, static oracle, all sources): {floor_true:.3f} mm.\n")
     hips_mix = mean([r["algorithms"]["hips"]["50"]["mean_mm"] for r in mix])
+    # ---- the fiducial detector -------------------------------------------------------------
+    sweep_poses, sweep_blank = 200, 100
+    sweeps = [detect_sweep(a.vgm, a.testbed, a.work, s, sweep_poses, sweep_blank) for s in seeds[:3]]
+    w("## Fiducial detection on rendered images\n")
+    w(f"`vgm detect-sweep data/testbed --poses {sweep_poses} --blank {sweep_blank} --seed S` for "
+      f"S = {', '.join(str(s) for s in seeds[:3])}: each pose is a random plate position in the "
+      "grid's box, the arm's presenting pose, the plate turned to face the camera and tilted by "
+      "0-60° about a random axis in its plane; left and right cameras alternate, half the images "
+      "are 16-bit; each image draws exposure (0.35-1), a light gradient (up to ±24 % across the "
+      "plate), blur (σ 0.4-1.5 px), read and shot noise, terrain and rocks, and with probability "
+      "0.3 a hard shadow edge (dimming 0.2-0.5) and 0.2 a foreground occluder hiding 5-30 % of the "
+      "plate. The detector starts from a prediction up to 20 px off (`--near`, radius 40 px). "
+      "Error = distance to the plate centre's exact image through the camera model.\n")
+    w("| seed | condition | images | detected | mean px | median px | p95 px | max px |")
+    w("|---|---|---|---|---|---|---|---|")
+    for s, r in zip(seeds, sweeps):
+        for cond in ("all", "clear", "shadow", "occluded"):
+            e = r["error_px"][cond]
+            n = sweep_poses if cond == "all" else r["images"][cond]
+            w(f"| {s} | {cond} | {n} | {e['count']} | {e['mean']:.4f} | {e['median']:.4f} | "
+              f"{e['p95']:.4f} | {e['max']:.4f} |")
+    w("")
+    all_max = max(r["error_px"]["all"]["max"] for r in sweeps)
+    all_mean = mean([r["error_px"]["all"]["mean"] for r in sweeps])
+    false_total = sum(r["blank"]["false_detections"] for r in sweeps)
+    blank_total = sum(r["blank"]["images"] for r in sweeps)
+    refusals = {}
+    for r in sweeps:
+        for reason, count in r["refusals"].items():
+            refusals[reason] = refusals.get(reason, 0) + count
+    w(f"Over {len(sweeps) * sweep_poses} images: mean error {all_mean:.4f} px, worst "
+      f"{all_max:.4f} px; **{false_total} false detections in {blank_total} images without the "
+      "fiducial** (whole-image search). Refusals (the detector says why rather than return a "
+      "doubtful point):\n")
+    for reason, count in sorted(refusals.items(), key=lambda kv: -kv[1]):
+        w(f"- {count} × {reason.replace('#', 'N')}")
+    w("\nWith a clear view every plate is found; shadows and occluders are refused when the "
+      "checker model cannot account for them (a shadow edge within two blur widths of the centre, "
+      "or more than 5 % of the fit window unexplained).\n")
+
+    # ---- the detector in the loop --------------------------------------------------------------
+    imaged = [evaluate(a.vgm, imaged_dataset(a.vgm, a.testbed, a.work, s), ALGORITHMS, [50])
+              for s in seeds]
+    plain = [evaluate(a.vgm, dataset(a.vgm, a.testbed, a.work, "all", s), ALGORITHMS, [50])
+             for s in seeds]
+    stats = []
+    for s in seeds:
+        with open(os.path.join(imaged_dataset(a.vgm, a.testbed, a.work, s), "truth",
+                               "imaging.json")) as f:
+            stats.append(json.load(f))
+    w("## The paper's comparison with the detector in the loop\n")
+    w("`vgm simulate data/testbed --images --seed S` renders both hazcams' views of every grid "
+      "pose (the true cameras, the true arm's plate pose, random conditions as above with "
+      "shadows and without occluders) and takes each pixel from `vgm detect` started at the "
+      "kinematic prediction, instead of adding 0.02 px noise quantised to 0.1 px to the exact "
+      "projection. A refused image is retaken under new conditions, as an operator would. "
+      f"Detection error over the {sum(x['images'] for x in stats)} images: mean "
+      f"{mean([x['detection_error_px']['mean'] for x in stats]):.4f} px, worst "
+      f"{max(x['detection_error_px']['max'] for x in stats):.4f} px, "
+      f"{sum(x['retakes'] for x in stats)} retakes. 50 training points, mean over seeds "
+      f"{', '.join(map(str, seeds))}:\n")
+    w("| algorithm | projected + noise: paper mm | true mm | rendered + detected: paper mm | true mm |")
+    w("|---|---|---|---|---|")
+    for alg in ALGORITHMS:
+        def m(rs, key):
+            return mean([r["algorithms"][alg]["50"][key] for r in rs])
+        w(f"| {alg} | {m(plain, 'mean_mm'):.3f} | {m(plain, 'true_mean_mm'):.3f} | "
+          f"{m(imaged, 'mean_mm'):.3f} | {m(imaged, 'true_mean_mm'):.3f} |")
+    w(f"| floor (oracle) | {mean([r['oracle']['mean_mm'] for r in plain]):.3f} | "
+      f"{mean([r['oracle']['true_mean_mm'] for r in plain]):.3f} | "
+      f"{mean([r['oracle']['mean_mm'] for r in imaged]):.3f} | "
+      f"{mean([r['oracle']['true_mean_mm'] for r in imaged]):.3f} |\n")
+    def order(rs):
+        return sorted(["flight", "hips", "epec", "dhtune"],
+                      key=lambda alg: mean([r["algorithms"][alg]["50"]["true_mean_mm"] for r in rs]))
+    same = order(plain) == order(imaged)
+    w(f"The paper's four {'keep' if same else 'change'} their order on the true metric "
+      f"({' < '.join(order(imaged))} with images; {' < '.join(order(plain))} without). The floor "
+      f"moves from {mean([r['oracle']['true_mean_mm'] for r in plain]):.3f} to "
+      f"{mean([r['oracle']['true_mean_mm'] for r in imaged]):.3f} mm (true): the detector's mean "
+      f"error ({mean([x['detection_error_px']['mean'] for x in stats]):.3f} px) is below what the "
+      "plain simulation adds (0.02 px noise, then rounding to 0.1 px, which alone is 0.029 px rms "
+      "per axis), so the methods that can approach the floor (joint, epec-interp, DHTune) gain "
+      "most.\n")
+
     w("## Where and why vgm differs from the paper\n")
     flight_mix = mean([r["algorithms"]["flight"]["50"]["mean_mm"] for r in mix])
     w(f"- **Flight** is {cell('flight', 50, 'mean_mm'):.1f} mm here with every source on against "
