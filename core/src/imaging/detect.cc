@@ -62,23 +62,33 @@ constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
                                                         {4, -4},
                                                         {5, -2}}};
 
-// The analysed part of the image as floats in [0, 1], raw and smoothed; (u, v) are image
-// coordinates, (u - u0, v - v0) the matrices' column and row.
+// The analysed part of the image: the raw pixels scaled to [0, 1] and a smoothed float copy;
+// (u, v) are image coordinates, (u - u0, v - v0) the smoothed matrix's column and row. Nothing
+// else is allocated at image size: fresh pages cost more than the arithmetic here.
 struct Region {
-  cv::Mat raw, smooth;
+  const GrayImage* image = nullptr;
+  float scale = 1;
+  cv::Mat smooth;
   int u0 = 0, v0 = 0;
   bool Inside(double u, double v, double margin) const {
-    return u - u0 >= margin && v - v0 >= margin && u - u0 <= raw.cols - 1 - margin &&
-           v - v0 <= raw.rows - 1 - margin;
+    return u - u0 >= margin && v - v0 >= margin && u - u0 <= smooth.cols - 1 - margin &&
+           v - v0 <= smooth.rows - 1 - margin;
   }
-  float Raw(int u, int v) const { return raw.at<float>(v - v0, u - u0); }
+  float Raw(int u, int v) const { return image->at(u, v) * scale; }
   float Smooth(int u, int v) const { return smooth.at<float>(v - v0, u - u0); }
   Eigen::Vector2d Gradient(int u, int v) const {
     return {0.5 * (Smooth(u + 1, v) - Smooth(u - 1, v)), 0.5 * (Smooth(u, v + 1) - Smooth(u, v - 1))};
   }
-  // The gradient's direction modulo pi, computed once per pixel when first asked for.
+  // The gradient's direction modulo pi, computed once per pixel when first asked for (in 32 x 32
+  // tiles allocated on first use).
   double Angle(int u, int v) const {
-    float& cached = angle_cache.at<float>(v - v0, u - u0);
+    const int x = u - u0, y = v - v0;
+    const int tiles_x = (smooth.cols + 31) / 32;
+    const size_t tile = size_t(y / 32) * tiles_x + size_t(x / 32);
+    if (angle_tiles.empty()) angle_tiles.resize(size_t((smooth.rows + 31) / 32) * tiles_x);
+    auto& block = angle_tiles[tile];
+    if (block.empty()) block.assign(32 * 32, std::nanf(""));
+    float& cached = block[size_t(y % 32) * 32 + size_t(x % 32)];
     if (std::isnan(cached)) {
       const Eigen::Vector2d g = Gradient(u, v);
       double angle = std::atan2(g.y(), g.x());
@@ -88,7 +98,7 @@ struct Region {
     }
     return cached;
   }
-  mutable cv::Mat angle_cache;
+  mutable std::vector<std::vector<float>> angle_tiles;
   // Bilinear gradient at a sub-pixel position (Inside(u, v, 2) must hold).
   Eigen::Vector2d GradientAt(double u, double v) const {
     const int iu = int(std::floor(u)), iv = int(std::floor(v));
@@ -799,16 +809,12 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
   Region region;
   region.u0 = u0;
   region.v0 = v0;
-  region.raw.create(v1 - v0 + 1, u1 - u0 + 1, CV_32F);
-  const float scale = 1.0f / image.FullScale();
-  for (int v = v0; v <= v1; ++v) {
-    float* row = region.raw.ptr<float>(v - v0);
-    const uint16_t* src = &image.pixels[size_t(v) * image.width];
-    for (int u = u0; u <= u1; ++u) row[u - u0] = src[u] * scale;
-  }
-  cv::GaussianBlur(region.raw, region.smooth, cv::Size(0, 0), kSmoothSigmaPx, 0,
+  region.image = &image;
+  region.scale = 1.0f / image.FullScale();
+  const cv::Mat pixels(image.height, image.width, CV_16U, const_cast<uint16_t*>(image.pixels.data()));
+  pixels(cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1)).convertTo(region.smooth, CV_32F, region.scale);
+  cv::GaussianBlur(region.smooth, region.smooth, cv::Size(0, 0), kSmoothSigmaPx, 0,
                    cv::BORDER_REPLICATE);
-  region.angle_cache = cv::Mat(region.raw.size(), CV_32F, cv::Scalar(std::nanf("")));
 
   // ChESS response over the search window.
   const cv::Mat& s = region.smooth;
@@ -823,20 +829,25 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
   if (su1 <= su0 || sv1 <= sv0) {
     return NoSolution("fiducial not found: the search window is outside the image");
   }
-  cv::Mat response(rows, cols, CV_32F, cv::Scalar(0));
+  // ChESS response, keeping the strongest few thousand in a heap (weakest on top).
+  constexpr size_t kRanked = 4000;
+  auto stronger = [](const std::pair<float, int>& a, const std::pair<float, int>& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  };
+  std::vector<std::pair<float, int>> ranked;
+  ranked.reserve(kRanked);
   std::array<int, 16> offsets;
   const int stride = int(s.step1());
   for (int k = 0; k < 16; ++k) offsets[k] = kRing[k][1] * stride + kRing[k][0];
   for (int v = sv0; v <= sv1; ++v) {
     const float* row = s.ptr<float>(v);
-    float* out = response.ptr<float>(v);
     for (int u = su0; u <= su1; ++u) {
       const float* c = row + u;
       float ring[16];
-      float mean = 0;
+      float sum = 0;
       for (int k = 0; k < 16; ++k) {
         ring[k] = c[offsets[k]];
-        mean += ring[k];
+        sum += ring[k];
       }
       float sum_response = 0, diff_response = 0;
       for (int k = 0; k < 4; ++k) {
@@ -844,28 +855,21 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
       }
       for (int k = 0; k < 8; ++k) diff_response += std::abs(ring[k] - ring[k + 8]);
       const float local = (c[0] + c[1] + c[-1] + c[stride] + c[-stride]) / 5;
-      out[u] = sum_response - diff_response - std::abs(mean - 16 * local);
-    }
-  }
-  // The strongest local maxima, at least 3 px apart: the best few thousand responses, sorted,
-  // taken greedily.
-  std::vector<std::pair<float, int>> ranked;
-  for (int v = sv0; v <= sv1; ++v) {
-    const float* row = response.ptr<float>(v);
-    for (int u = su0; u <= su1; ++u) {
-      if (row[u] > 0) ranked.push_back({row[u], v * cols + u});
+      const float r = sum_response - diff_response - std::abs(sum - 16 * local);
+      if (!(r > 0)) continue;
+      const std::pair<float, int> entry{r, v * cols + u};
+      if (ranked.size() < kRanked) {
+        ranked.push_back(entry);
+        std::push_heap(ranked.begin(), ranked.end(), stronger);
+      } else if (stronger(entry, ranked.front())) {
+        std::pop_heap(ranked.begin(), ranked.end(), stronger);
+        ranked.back() = entry;
+        std::push_heap(ranked.begin(), ranked.end(), stronger);
+      }
     }
   }
   if (ranked.empty()) {
     return NoSolution("fiducial not found: no saddle-like point in the search window");
-  }
-  auto stronger = [](const auto& a, const auto& b) {
-    return a.first > b.first || (a.first == b.first && a.second < b.second);
-  };
-  constexpr size_t kRanked = 4000;
-  if (ranked.size() > kRanked) {
-    std::nth_element(ranked.begin(), ranked.begin() + kRanked, ranked.end(), stronger);
-    ranked.resize(kRanked);
   }
   std::sort(ranked.begin(), ranked.end(), stronger);
   std::vector<Eigen::Vector2d> candidates;
