@@ -58,7 +58,8 @@ void BM_Detect(benchmark::State& state) {
   state.SetLabel(std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height) +
                  (state.range(1) ? " near" : " whole image"));
 }
-BENCHMARK(BM_Detect)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Detect)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Unit(
+    benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace vgm

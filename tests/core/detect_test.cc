@@ -59,11 +59,11 @@ TEST(DetectFiducial, StaysAccurateToSixtyDegreesOfTilt) {
     for (double roll : {0.3, 1.2}) {
       RenderOptions o;
       o.seed = uint64_t(tilt_deg + 10 * roll);
-      const Trial t = RenderAndDetect(
-          camera,
-          testing::PlateFacing({0.5, 0.01, -0.01}, -Eigen::Vector3d::UnitX(), roll,
-                               tilt_deg * M_PI / 180),
-          o);
+      const Trial t =
+          RenderAndDetect(camera,
+                          testing::PlateFacing({0.5, 0.01, -0.01}, -Eigen::Vector3d::UnitX(), roll,
+                                               tilt_deg * M_PI / 180),
+                          o);
       ASSERT_TRUE(t.detection.ok()) << tilt_deg << " deg: " << t.detection.status().message();
       EXPECT_LT(t.error(), 0.1) << tilt_deg << " deg";
     }
@@ -82,8 +82,8 @@ TEST(DetectFiducial, StaysAccurateThroughAFisheye) {
       RenderOptions o;
       o.seed = uint64_t(++tried);
       const Trial t = RenderAndDetect(camera, testing::PlateFacing(p, camera.c - p, 0.5), o);
-      ASSERT_TRUE(t.detection.ok()) << across << "," << down << ": "
-                                    << t.detection.status().message();
+      ASSERT_TRUE(t.detection.ok())
+          << across << "," << down << ": " << t.detection.status().message();
       EXPECT_LT(t.error(), 0.1) << across << "," << down;
     }
   }
@@ -95,8 +95,8 @@ TEST(DetectFiducial, ReadsSixteenBitImagesAsWellAsEightBit) {
     RenderOptions o;
     o.bit_depth = depth;
     o.exposure = 0.5;
-    const Trial t =
-        RenderAndDetect(camera, testing::PlateFacing({0.7, 0.003, 0.004}, -Eigen::Vector3d::UnitX(), 0.7), o);
+    const Trial t = RenderAndDetect(
+        camera, testing::PlateFacing({0.7, 0.003, 0.004}, -Eigen::Vector3d::UnitX(), 0.7), o);
     ASSERT_TRUE(t.detection.ok()) << t.detection.status().message();
     EXPECT_LT(t.error(), 0.05) << depth << " bit";
   }
@@ -123,9 +123,10 @@ TEST(DetectFiducial, IsRobustToUnevenLightBlurAndNoise) {
   int detected = 0;
   for (int i = 0; i < 20; ++i) {
     const RenderOptions o = RandomConditions(rng, {0.0, 0.0, 0.0});
-    const Eigen::Vector3d p(0.6 + 0.4 * unit(rng), 0.1 * (unit(rng) - 0.5), 0.1 * (unit(rng) - 0.5));
-    const Trial t = RenderAndDetect(
-        camera, testing::PlateFacing(p, -p, 3 * unit(rng), 0.8 * unit(rng)), o);
+    const Eigen::Vector3d p(0.6 + 0.4 * unit(rng), 0.1 * (unit(rng) - 0.5),
+                            0.1 * (unit(rng) - 0.5));
+    const Trial t =
+        RenderAndDetect(camera, testing::PlateFacing(p, -p, 3 * unit(rng), 0.8 * unit(rng)), o);
     if (!t.detection.ok()) continue;
     ++detected;
     sum += t.error();
@@ -189,8 +190,8 @@ TEST(DetectFiducial, RefusesAMostlyHiddenPlate) {
     o.occlusion_fraction = 0.6;
     o.occlusion_angle = angle;
     const Trial t = RenderAndDetect(camera, X, o);
-    EXPECT_FALSE(t.detection.ok()) << "occluder at " << angle << ": found "
-                                   << t.detection->uv.transpose();
+    EXPECT_FALSE(t.detection.ok())
+        << "occluder at " << angle << ": found " << t.detection->uv.transpose();
   }
 }
 

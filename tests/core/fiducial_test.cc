@@ -69,14 +69,13 @@ TEST(SolvePresenting, ReachesThePositionAndTurnsThePlateToTheCameras) {
         std::acos(std::min(1.0, n_plain.dot((cameras - grid[i]).normalized())));
     EXPECT_LT(facing, 1.0) << "grid target " << i + 1;  // the limits may stop it short
     EXPECT_LT(facing, facing_plain - 0.2) << "grid target " << i + 1;
-
   }
 }
 
 TEST(SolvePresenting, SaysWhenTheTargetIsOutOfReach) {
   const DhChain chain(ReadArmModel(testing::SourcePath("data/testbed/arm.json")).value());
-  const auto q = SolvePresenting(chain, Eigen::Vector3d(3, 0, 0), Eigen::Vector3d::Zero(),
-                                 chain.MidRange());
+  const auto q =
+      SolvePresenting(chain, Eigen::Vector3d(3, 0, 0), Eigen::Vector3d::Zero(), chain.MidRange());
   ASSERT_FALSE(q.ok());
   EXPECT_EQ(q.status().code(), StatusCode::kNoSolution);
 }

@@ -76,7 +76,8 @@ TEST(RenderFiducial, SaturatesLikeASensor) {
   RenderOptions o;
   o.exposure = 4;
   const auto r =
-      RenderFiducial(camera, testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX()), o).value();
+      RenderFiducial(camera, testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX()), o)
+          .value();
   size_t full = 0;
   for (uint16_t p : r.image.pixels) full += p == 255;
   EXPECT_GT(full, r.image.pixels.size() / 2);

@@ -378,15 +378,19 @@ TEST_F(VgmCli, RendersAndDetectsTheFiducialToAFewHundredthsOfAPixel) {
     EXPECT_NE(detect.err.find("contrast"), std::string::npos);
   }
   // 16-bit images too.
-  ASSERT_EQ(Vgm("render " + Data("data/testbed") + " --target 0.87,-0.1,0.04 --bit-depth 16 --out " +
-                png).exit_code, 0);
+  ASSERT_EQ(
+      Vgm("render " + Data("data/testbed") + " --target 0.87,-0.1,0.04 --bit-depth 16 --out " + png)
+          .exit_code,
+      0);
   EXPECT_EQ(Vgm("detect " + png).exit_code, 0);
 }
 
 TEST_F(VgmCli, DetectSaysWhyTheFiducialIsNotFoundAndRefusesBadInput) {
   const std::string png = (dir_ / "hidden.png").string();
-  ASSERT_EQ(Vgm("render " + Data("data/testbed") + " --target 0.87,-0.1,0.04 --occlusion 0.7 --out " +
-                png).exit_code, 0);
+  ASSERT_EQ(Vgm("render " + Data("data/testbed") +
+                " --target 0.87,-0.1,0.04 --occlusion 0.7 --out " + png)
+                .exit_code,
+            0);
   const CliRun hidden = Vgm("detect " + png);
   EXPECT_EQ(hidden.exit_code, 3);
   EXPECT_NE(hidden.err.find("fiducial not found"), std::string::npos) << hidden.err;
@@ -410,8 +414,8 @@ TEST_F(VgmCli, DetectSweepReportsTheErrorDistributionAndFalseDetections) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("false detections: 0"), std::string::npos) << run.out;
   const std::string text = Slurp(json);
-  for (const char* key : {"\"error_px\"", "\"clear\"", "\"refusals\"", "\"false_detections\": 0",
-                          "\"detect_ms\""}) {
+  for (const char* key :
+       {"\"error_px\"", "\"clear\"", "\"refusals\"", "\"false_detections\": 0", "\"detect_ms\""}) {
     EXPECT_NE(text.find(key), std::string::npos) << key;
   }
 }

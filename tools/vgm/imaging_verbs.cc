@@ -66,7 +66,8 @@ Distribution Describe(std::vector<double> values) {
 }
 
 nlohmann::json ToJson(const Distribution& d) {
-  return {{"count", d.count}, {"mean", d.mean}, {"median", d.median}, {"p95", d.p95}, {"max", d.max}};
+  return {
+      {"count", d.count}, {"mean", d.mean}, {"median", d.median}, {"p95", d.p95}, {"max", d.max}};
 }
 
 }  // namespace
@@ -82,7 +83,8 @@ Status Detect(const DetectVerbOptions& options, std::ostream& out, std::ostream&
   auto found = DetectFiducial(image, detect);
   if (!found.ok()) return found.status().WithContext(options.image_path);
   const FiducialDetection& d = found.value();
-  out << "u,v,confidence\n" << FormatCsvRow(Eigen::Vector3d(d.uv.x(), d.uv.y(), d.confidence).data(), 3);
+  out << "u,v,confidence\n"
+      << FormatCsvRow(Eigen::Vector3d(d.uv.x(), d.uv.y(), d.confidence).data(), 3);
   log << "vgm detect: " << options.image_path << ": contrast " << Fmt("%.3f", d.contrast)
       << " (print " << Fmt("%.1f", d.print_contrast) << ":1), noise " << Fmt("%.4f", d.noise)
       << ", edge blur " << Fmt("%.2f", d.edge_sigma_px) << " px, lines "
@@ -109,7 +111,8 @@ Status Render(const RenderVerbOptions& options, std::ostream& out) {
     q = Eigen::Map<const Eigen::VectorXd>(values.data(), Eigen::Index(values.size()));
     VGM_RETURN_IF_ERROR(system.arm.CheckLimits(q).WithContext("--joints"));
   } else {
-    VGM_ASSIGN_OR_RETURN(const std::vector<double> p, ParseNumberList("--target", options.target, 3));
+    VGM_ASSIGN_OR_RETURN(const std::vector<double> p,
+                         ParseNumberList("--target", options.target, 3));
     auto solved = SolvePresenting(chain, Eigen::Vector3d(p[0], p[1], p[2]), CamerasMidpoint(system),
                                   chain.MidRange());
     if (!solved.ok()) return solved.status().WithContext("--target");
@@ -125,7 +128,8 @@ Status Render(const RenderVerbOptions& options, std::ostream& out) {
   render.shadow = options.shadow;
   render.occlusion_fraction = options.occlusion;
   render.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q).translation()};
-  VGM_ASSIGN_OR_RETURN(const Rendering rendering, RenderFiducial(camera, PlatePose(chain, q), render));
+  VGM_ASSIGN_OR_RETURN(const Rendering rendering,
+                       RenderFiducial(camera, PlatePose(chain, q), render));
   VGM_RETURN_IF_ERROR(WritePng(options.out_path, rendering.image));
   if (!rendering.uv_centre) return NoSolution("the plate centre does not project into the camera");
   out << "u,v\n" << FormatCsvRow(rendering.uv_centre->data(), 2);
@@ -156,19 +160,18 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
   std::map<std::string, int> refusals;
   int refused = 0, shadowed = 0, occluded = 0;
   for (int i = 0; i < options.poses; ++i) {
-    const Eigen::Vector3d target = lo + (hi - lo).cwiseProduct(
-                                            Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+    const Eigen::Vector3d target =
+        lo + (hi - lo).cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
     auto q = SolvePresenting(chain, target, CamerasMidpoint(system), chain.MidRange());
     if (!q.ok()) return q.status().WithContext("sweep pose " + std::to_string(i + 1));
     // The arm's pose, the plate turned to face this camera exactly (the arm may stop short),
     // then tilted about a random axis in its plane by up to 60 degrees.
     const CameraModel& camera = i % 2 == 0 ? system.left : system.right;
     Eigen::Isometry3d X_RoverPlate = PlatePose(chain, q.value());
-    X_RoverPlate.linear() =
-        Eigen::Quaterniond::FromTwoVectors(X_RoverPlate.linear().col(2),
-                                           camera.c - X_RoverPlate.translation())
-            .toRotationMatrix() *
-        X_RoverPlate.linear();
+    X_RoverPlate.linear() = Eigen::Quaterniond::FromTwoVectors(
+                                X_RoverPlate.linear().col(2), camera.c - X_RoverPlate.translation())
+                                .toRotationMatrix() *
+                            X_RoverPlate.linear();
     const double axis_angle = 2 * M_PI * unit(rng), tilt = M_PI / 3 * unit(rng);
     X_RoverPlate.linear() =
         X_RoverPlate.linear() *
@@ -177,13 +180,16 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     RenderOptions conditions = RandomConditions(rng, {0.3, 0.2, 0.3});
     conditions.bit_depth = i % 4 < 2 ? 8 : 16;
     conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};
-    VGM_ASSIGN_OR_RETURN(const Rendering rendering, RenderFiducial(camera, X_RoverPlate, conditions));
+    VGM_ASSIGN_OR_RETURN(const Rendering rendering,
+                         RenderFiducial(camera, X_RoverPlate, conditions));
     if (!rendering.uv_centre || !rendering.facing) {
-      return Internal("sweep pose " + std::to_string(i + 1) + ": the plate does not face the camera");
+      return Internal("sweep pose " + std::to_string(i + 1) +
+                      ": the plate does not face the camera");
     }
     // The prediction is up to 20 px off, uniformly over the disk.
     const double r = 20 * std::sqrt(unit(rng)), a = 2 * M_PI * unit(rng);
-    const Eigen::Vector2d near = *rendering.uv_centre + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+    const Eigen::Vector2d near =
+        *rendering.uv_centre + r * Eigen::Vector2d(std::cos(a), std::sin(a));
     const auto t0 = Clock::now();
     auto found = DetectFiducial(rendering.image, {near, 40.0});
     near_ms.push_back(ms_since(t0));
@@ -207,13 +213,14 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     conditions.rocks = 30;
     conditions.terrain_contrast = 0.2;
     conditions.bit_depth = i % 2 == 0 ? 8 : 16;
-    const Eigen::Vector3d reach = lo + (hi - lo).cwiseProduct(
-                                           Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+    const Eigen::Vector3d reach =
+        lo + (hi - lo).cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
     conditions.arm_path_Rover = {system.arm.base_xyz, reach};
     Eigen::Isometry3d X_RoverPlate = Eigen::Isometry3d::Identity();
     X_RoverPlate.translation() = system.left.c - 10.0 * system.left.a;  // behind the cameras
-    VGM_ASSIGN_OR_RETURN(const Rendering rendering,
-                         RenderFiducial(i % 2 == 0 ? system.left : system.right, X_RoverPlate, conditions));
+    VGM_ASSIGN_OR_RETURN(
+        const Rendering rendering,
+        RenderFiducial(i % 2 == 0 ? system.left : system.right, X_RoverPlate, conditions));
     const auto t0 = Clock::now();
     auto found = DetectFiducial(rendering.image, {});
     full_ms.push_back(ms_since(t0));
@@ -230,9 +237,8 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
   auto row = [&](const char* name, const Distribution& d, int images) {
     std::string label = name;
     label.resize(10, ' ');
-    out << label << Fmt("%7.0f", images) << Fmt("%9.0f", double(d.count))
-        << Fmt("%9.4f", d.mean) << Fmt("%11.4f", d.median) << Fmt("%8.4f", d.p95)
-        << Fmt("%8.4f", d.max) << "\n";
+    out << label << Fmt("%7.0f", images) << Fmt("%9.0f", double(d.count)) << Fmt("%9.4f", d.mean)
+        << Fmt("%11.4f", d.median) << Fmt("%8.4f", d.p95) << Fmt("%8.4f", d.max) << "\n";
   };
   const int clear_images = options.poses - shadowed - occluded;
   row("all", all, options.poses);
@@ -241,8 +247,8 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
   row("occluded", occlusion, occluded);
   out << "refused: " << refused << "\n";
   for (const auto& [reason, count] : refusals) out << "  " << count << " x " << reason << "\n";
-  out << "images without the fiducial: " << options.blank << ", false detections: "
-      << false_detections << "\n";
+  out << "images without the fiducial: " << options.blank
+      << ", false detections: " << false_detections << "\n";
   out << "detect time (ms, " << system.left.width << "x" << system.left.height
       << "): with --near mean " << Fmt("%.2f", near_time.mean) << " max "
       << Fmt("%.2f", near_time.max) << "; whole image mean " << Fmt("%.2f", full_time.mean)

@@ -119,13 +119,13 @@ int main(int argc, char** argv) {
                          "whole image");
   detect_cmd->add_option("--radius", detect.radius_px, "search radius around --near (px)")
       ->capture_default_str();
-  detect_cmd->callback(
-      run([&] { return vgm::cli::Detect(detect, std::cout, std::cerr); }));
+  detect_cmd->callback(run([&] { return vgm::cli::Detect(detect, std::cout, std::cerr); }));
 
   vgm::cli::RenderVerbOptions render;
   auto* render_cmd = app.add_subcommand(
-      "render", "what a testbed camera sees of the fiducial plate, as a PNG; prints the centre's "
-                "exact image u,v");
+      "render",
+      "what a testbed camera sees of the fiducial plate, as a PNG; prints the centre's "
+      "exact image u,v");
   render_cmd->add_option("TESTBED", render.testbed_dir, "folder with left/right.cahvore, arm.json")
       ->required();
   render_cmd->add_option("--camera", render.camera, "left or right")->capture_default_str();
@@ -151,7 +151,8 @@ int main(int argc, char** argv) {
       ->required();
   sweep_cmd->add_option("--poses", sweep.poses, "images with the fiducial")->capture_default_str();
   sweep_cmd->add_option("--blank", sweep.blank, "images without it")->capture_default_str();
-  sweep_cmd->add_option("--seed", sweep.seed, "seed of poses and conditions")->capture_default_str();
+  sweep_cmd->add_option("--seed", sweep.seed, "seed of poses and conditions")
+      ->capture_default_str();
   sweep_cmd->add_option("--json", sweep.json_path, "also write the results as JSON");
   sweep_cmd->callback(run([&] { return vgm::cli::DetectSweep(sweep, std::cout); }));
 

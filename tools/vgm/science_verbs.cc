@@ -81,9 +81,9 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
     imaged["retakes"] = c.retakes;
     imaged["detection_error_px"] = {{"mean", mean}, {"max", e.empty() ? 0.0 : e.back()}};
     VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/imaging.json", imaged.dump(2) + "\n"));
-    out << "vgm simulate: " << e.size() << " images rendered and detected -> " << dir
-        << "/images, " << c.retakes << " retaken, detection error mean " << Fmt("%.4f", mean)
-        << " px, max " << Fmt("%.4f", e.empty() ? 0.0 : e.back()) << " px\n";
+    out << "vgm simulate: " << e.size() << " images rendered and detected -> " << dir << "/images, "
+        << c.retakes << " retaken, detection error mean " << Fmt("%.4f", mean) << " px, max "
+        << Fmt("%.4f", e.empty() ? 0.0 : e.back()) << " px\n";
   }
   return Status::Ok();
 }

@@ -138,8 +138,9 @@ StatusOr<ArmModel> ParseArmModel(const std::string& text, const std::string& sou
     arm.tool_normal = n;
   } else if (arm.p_LastTool.norm() < 1e-6) {
     // INTERFACES.md §6 takes the fiducial's normal from the tool offset when none is given.
-    return reader.Error("tool.normal", "missing, and tool.xyz is at the last link origin, so the "
-                                       "fiducial plate has no direction");
+    return reader.Error("tool.normal",
+                        "missing, and tool.xyz is at the last link origin, so the "
+                        "fiducial plate has no direction");
   }
   return arm;
 }

@@ -1,8 +1,8 @@
 #include "vgm/imaging/detect.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,11 +14,12 @@ namespace vgm {
 namespace {
 
 // The acceptance tests. Each is a property of a checker saddle, not of a data set: the values
-// leave a wide margin for tilt, blur, noise and shadows and none for a texture, an edge or a corner.
+// leave a wide margin for tilt, blur, noise and shadows and none for a texture, an edge or a
+// corner.
 constexpr double kMinLineAngle = 20.0 * M_PI / 180;  // two distinct lines, even at 60 deg tilt
-constexpr double kMinFlip = 0.8;       // a boundary line reverses its step at the centre...
+constexpr double kMinFlip = 0.8;        // a boundary line reverses its step at the centre...
 constexpr double kMinSideRatio = 0.1;   // ...and continues on both sides of it
-constexpr double kMinExplained = 0.35; // the two lines hold most of the gradient energy
+constexpr double kMinExplained = 0.35;  // the two lines hold most of the gradient energy
 constexpr double kMinSnr = 10.0;  // contrast over noise: a strong detection, well above texture
 constexpr double kMaxEdgeSigmaPx = 4.0;
 // The plate is printed black on white (~14 : 1): in the same light its dark quadrants must be
@@ -46,21 +47,21 @@ constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is 
 
 // ChESS ring of radius 5.
 constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
-                                                        {5, 2},
-                                                        {4, 4},
-                                                        {2, 5},
-                                                        {0, 5},
-                                                        {-2, 5},
-                                                        {-4, 4},
-                                                        {-5, 2},
-                                                        {-5, 0},
-                                                        {-5, -2},
-                                                        {-4, -4},
-                                                        {-2, -5},
-                                                        {0, -5},
-                                                        {2, -5},
-                                                        {4, -4},
-                                                        {5, -2}}};
+                                                       {5, 2},
+                                                       {4, 4},
+                                                       {2, 5},
+                                                       {0, 5},
+                                                       {-2, 5},
+                                                       {-4, 4},
+                                                       {-5, 2},
+                                                       {-5, 0},
+                                                       {-5, -2},
+                                                       {-4, -4},
+                                                       {-2, -5},
+                                                       {0, -5},
+                                                       {2, -5},
+                                                       {4, -4},
+                                                       {5, -2}}};
 
 // The analysed part of the image: the raw pixels scaled to [0, 1] and a smoothed float copy;
 // (u, v) are image coordinates, (u - u0, v - v0) the smoothed matrix's column and row. Nothing
@@ -77,7 +78,8 @@ struct Region {
   float Raw(int u, int v) const { return image->at(u, v) * scale; }
   float Smooth(int u, int v) const { return smooth.at<float>(v - v0, u - u0); }
   Eigen::Vector2d Gradient(int u, int v) const {
-    return {0.5 * (Smooth(u + 1, v) - Smooth(u - 1, v)), 0.5 * (Smooth(u, v + 1) - Smooth(u, v - 1))};
+    return {0.5 * (Smooth(u + 1, v) - Smooth(u - 1, v)),
+            0.5 * (Smooth(u, v + 1) - Smooth(u, v - 1))};
   }
   // The gradient's direction modulo pi, computed once per pixel when first asked for (in 32 x 32
   // tiles allocated on first use).
@@ -242,7 +244,8 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
   }
   std::array<double, kBins> smooth{};
   for (int b = 0; b < kBins; ++b) {
-    for (int k = -4; k <= 4; ++k) smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
+    for (int k = -4; k <= 4; ++k)
+      smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
   }
   const int peak1 = int(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
   int peak2 = -1;
@@ -324,7 +327,8 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
   std::array<double, kBins> histogram{};
   double total = 0;
   for (int v = int(std::ceil(fit.c.y() - radius)); v <= int(std::floor(fit.c.y() + radius)); ++v) {
-    for (int u = int(std::ceil(fit.c.x() - radius)); u <= int(std::floor(fit.c.x() + radius)); ++u) {
+    for (int u = int(std::ceil(fit.c.x() - radius)); u <= int(std::floor(fit.c.x() + radius));
+         ++u) {
       const Eigen::Vector2d p(u, v);
       if ((p - fit.c).squaredNorm() > radius * radius) continue;
       const Eigen::Vector2d g = region.Gradient(u, v);
@@ -337,7 +341,8 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
   }
   std::array<double, kBins> smooth{};
   for (int b = 0; b < kBins; ++b) {
-    for (int k = -4; k <= 4; ++k) smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
+    for (int k = -4; k <= 4; ++k)
+      smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
   }
   const int peak = int(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
   const double a = (peak + 0.5) * M_PI / kBins;
@@ -445,7 +450,8 @@ class SaddleModelFit {
   }
 
   // One evaluation: the weighted cost, the residuals and, if asked, their Jacobian.
-  double Evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* r, Eigen::MatrixXd* jacobian) const {
+  double Evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* r,
+                  Eigen::MatrixXd* jacobian) const {
     const Eigen::Index n = Eigen::Index(x_.size());
     const Eigen::Index m = theta.size();
     const bool shadow = m == 8;
@@ -470,7 +476,7 @@ class SaddleModelFit {
         const double dphi = std::exp(-z * z) / std::sqrt(M_PI);  // d Phi / dz
         light = 1 - (1 - f) * phi;
         if (jacobian) {
-          dlight(i, 0) = (1 - f) * dphi * z;                            // d/d log s: dz = -z
+          dlight(i, 0) = (1 - f) * dphi * z;  // d/d log s: dz = -z
           dlight(i, 1) = -(1 - f) * dphi * k * (-ss * x_[i] + cs * y_[i]);
           dlight(i, 2) = (1 - f) * dphi * k;
           dlight(i, 3) = phi;
@@ -582,7 +588,8 @@ class SaddleModelFit {
   // The share of the window's pixels the final fit misses by more than `threshold`.
   double OutlierFraction(double threshold) const {
     Eigen::Index outliers = 0;
-    for (Eigen::Index i = 0; i < residuals_.size(); ++i) outliers += std::abs(residuals_[i]) > threshold;
+    for (Eigen::Index i = 0; i < residuals_.size(); ++i)
+      outliers += std::abs(residuals_[i]) > threshold;
     return residuals_.size() > 0 ? double(outliers) / double(residuals_.size()) : 1.0;
   }
 
@@ -643,8 +650,8 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     }
   }
   if (fit->explained < kMinExplained) {
-    *why = "the two edges explain " + FormatDouble(fit->explained) +
-           " of the gradient energy (< " + FormatDouble(kMinExplained) + ")";
+    *why = "the two edges explain " + FormatDouble(fit->explained) + " of the gradient energy (< " +
+           FormatDouble(kMinExplained) + ")";
     return std::nullopt;
   }
 
@@ -687,7 +694,8 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   }
   std::vector<double> abs_residuals(residuals.size());
   const double residual_median = Median(residuals);
-  for (size_t i = 0; i < residuals.size(); ++i) abs_residuals[i] = std::abs(residuals[i] - residual_median);
+  for (size_t i = 0; i < residuals.size(); ++i)
+    abs_residuals[i] = std::abs(residuals[i] - residual_median);
   // MAD to sigma; x - mean(4 neighbours) has 1.25 times the pixel variance. The floor is the
   // quantisation noise.
   out.noise = std::max(1.4826 * Median(abs_residuals) / std::sqrt(1.25),
@@ -700,9 +708,12 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     return std::nullopt;
   }
   // A step of height h blurred by a Gaussian of sigma s peaks at h / (s sqrt(2 pi)).
-  const double step = 0.5 * (std::abs(m[0] - m[1]) + std::abs(m[2] - m[3]) +
-                             std::abs(m[0] - m[3]) + std::abs(m[2] - m[1])) / 2;
-  const double peak = 0.25 * (extents.peak[0][0] + extents.peak[0][1] + extents.peak[1][0] + extents.peak[1][1]);
+  const double step = 0.5 *
+                      (std::abs(m[0] - m[1]) + std::abs(m[2] - m[3]) + std::abs(m[0] - m[3]) +
+                       std::abs(m[2] - m[1])) /
+                      2;
+  const double peak =
+      0.25 * (extents.peak[0][0] + extents.peak[0][1] + extents.peak[1][0] + extents.peak[1][1]);
   const double sigma_total = peak > 0 ? step / (peak * std::sqrt(2 * M_PI)) : 1e300;
   out.edge_sigma_px =
       std::sqrt(std::max(0.0, sigma_total * sigma_total - kSmoothSigmaPx * kSmoothSigmaPx));
@@ -720,8 +731,8 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   }
   out.visible_fraction = visible / (4 * E0 * E1);
   if (out.visible_fraction < kMinVisible) {
-    *why = "the plate is mostly hidden (about " + FormatDouble(std::round(100 * out.visible_fraction)) +
-           " % visible)";
+    *why = "the plate is mostly hidden (about " +
+           FormatDouble(std::round(100 * out.visible_fraction)) + " % visible)";
     return std::nullopt;
   }
   // Refine by the model fit in the largest window that stays inside the four quadrants.
@@ -776,11 +787,12 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   }
   if (out.fit_rms > kMaxFitRmsOverNoise * out.noise + kModelError * contrast) {
     *why = "the checker model leaves residuals of " + FormatDouble(out.fit_rms) + ", " +
-           FormatDouble(out.fit_rms / out.noise) + " times the noise: something else is in the window";
+           FormatDouble(out.fit_rms / out.noise) +
+           " times the noise: something else is in the window";
     return std::nullopt;
   }
-  out.confidence = std::min(1.0, fit->explained / 0.8) * flip * std::min(1.0, snr / 30.0) *
-                   out.visible_fraction;
+  out.confidence =
+      std::min(1.0, fit->explained / 0.8) * flip * std::min(1.0, snr / 30.0) * out.visible_fraction;
   return out;
 }
 
@@ -791,7 +803,8 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
   if (options.near) {
     if (!options.near->allFinite()) return InvalidInput("--near is not finite");
     if (!(options.radius_px > 0 && options.radius_px <= 4096)) {
-      return InvalidInput("--radius " + FormatDouble(options.radius_px) + " is outside (0, 4096] px");
+      return InvalidInput("--radius " + FormatDouble(options.radius_px) +
+                          " is outside (0, 4096] px");
     }
   }
   // The region analysed: the search window plus room for the fit and the line extents.
@@ -811,7 +824,8 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
   region.v0 = v0;
   region.image = &image;
   region.scale = 1.0f / image.FullScale();
-  const cv::Mat pixels(image.height, image.width, CV_16U, const_cast<uint16_t*>(image.pixels.data()));
+  const cv::Mat pixels(image.height, image.width, CV_16U,
+                       const_cast<uint16_t*>(image.pixels.data()));
   pixels(cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1)).convertTo(region.smooth, CV_32F, region.scale);
   cv::GaussianBlur(region.smooth, region.smooth, cv::Size(0, 0), kSmoothSigmaPx, 0,
                    cv::BORDER_REPLICATE);

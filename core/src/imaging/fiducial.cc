@@ -11,7 +11,8 @@ constexpr double kLimitMargin = 0.05;  // rad
 
 Eigen::Isometry3d PlateInLastLink(const ArmModel& arm) {
   Eigen::Vector3d n = arm.tool_normal ? *arm.tool_normal : arm.p_LastTool;
-  VGM_CHECK(n.norm() > 0);  // the arm reader refuses a tool at the last link origin without a normal
+  VGM_CHECK(n.norm() >
+            0);  // the arm reader refuses a tool at the last link origin without a normal
   n.normalize();
   Eigen::Vector3d x = Eigen::Vector3d::UnitY() - n.y() * n;
   if (x.norm() < 1e-9) x = Eigen::Vector3d::UnitZ() - n.z() * n;  // n along y: any x will do
@@ -36,7 +37,9 @@ StatusOr<Eigen::VectorXd> SolvePresenting(const DhChain& chain, const Eigen::Vec
   Eigen::VectorXd q = start.value().q;
   const Eigen::Vector3d u = (toward_Rover - p_Rover).normalized();
   const int n = chain.NumJoints();
-  auto normal = [&](const Eigen::VectorXd& x) { return PlatePose(chain, x).linear().col(2).eval(); };
+  auto normal = [&](const Eigen::VectorXd& x) {
+    return PlatePose(chain, x).linear().col(2).eval();
+  };
   double misalignment = (normal(q) - u).norm();
   double step_limit = 0.5;
   for (int iteration = 0; iteration < 60 && misalignment > 1e-9 && step_limit > 1e-6; ++iteration) {

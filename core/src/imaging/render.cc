@@ -44,7 +44,8 @@ Status CheckOptions(const RenderOptions& o) {
   if (!(o.read_noise >= 0)) return out_of("read_noise", o.read_noise, "[0, inf)");
   if (!(o.shot_noise >= 0)) return out_of("shot_noise", o.shot_noise, "[0, inf)");
   if (!(o.arm_radius >= 0)) return out_of("arm_radius", o.arm_radius, "[0, inf) m");
-  if (!o.gradient_per_m.allFinite()) return InvalidInput("render option gradient_per_m is not finite");
+  if (!o.gradient_per_m.allFinite())
+    return InvalidInput("render option gradient_per_m is not finite");
   if (o.shadow && !(o.shadow_normal.norm() > 0)) {
     return InvalidInput("render option shadow_normal is zero");
   }
@@ -214,8 +215,10 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     }
   }
   // Pixels [u0, u1] x [v0, v1] may hold part of the plate.
-  const int u0 = std::max(0, int(std::floor(umin)) - 2), u1 = std::min(w - 1, int(std::ceil(umax)) + 2);
-  const int v0 = std::max(0, int(std::floor(vmin)) - 2), v1 = std::min(h - 1, int(std::ceil(vmax)) + 2);
+  const int u0 = std::max(0, int(std::floor(umin)) - 2),
+            u1 = std::min(w - 1, int(std::ceil(umax)) + 2);
+  const int v0 = std::max(0, int(std::floor(vmin)) - 2),
+            v1 = std::min(h - 1, int(std::ceil(vmax)) + 2);
   // Plate coverage of the pixels [u0, u1] x [v0, v1] (only there can it be non-zero).
   cv::Mat coverage(std::max(0, v1 - v0 + 1), std::max(0, u1 - u0 + 1), CV_32F, cv::Scalar(0));
   if (umin <= umax && u0 <= u1 && v0 <= v1) {
@@ -268,10 +271,10 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
         for (int s = 0; s < kSamples; ++s) {
           const double a = (s + 0.5) / kSamples;
           const double b = std::fmod((s * kGenerator + 0.5) / kSamples, 1.0);
-          const double x = (1 - a) * (1 - b) * c00.x + a * (1 - b) * c10.x + (1 - a) * b * c01.x +
-                           a * b * c11.x;
-          const double y = (1 - a) * (1 - b) * c00.y + a * (1 - b) * c10.y + (1 - a) * b * c01.y +
-                           a * b * c11.y;
+          const double x =
+              (1 - a) * (1 - b) * c00.x + a * (1 - b) * c10.x + (1 - a) * b * c01.x + a * b * c11.x;
+          const double y =
+              (1 - a) * (1 - b) * c00.y + a * (1 - b) * c10.y + (1 - a) * b * c01.y + a * b * c11.y;
           const int label = Label(o, out.facing, x, y);
           if (label == 0) continue;
           sum += PlateRadiance(o, label, cx, cy);

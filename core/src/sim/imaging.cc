@@ -33,18 +33,19 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
       VGM_ASSIGN_OR_RETURN(Rendering rendering,
                            RenderFiducial(*true_cameras[k], X_RoverPlate, conditions));
       const CameraModel& camera = *true_cameras[k];
-      if (!rendering.uv_centre || !rendering.facing ||
-          rendering.uv_centre->x() < margin_px - 0.5 || rendering.uv_centre->y() < margin_px - 0.5 ||
+      if (!rendering.uv_centre || !rendering.facing || rendering.uv_centre->x() < margin_px - 0.5 ||
+          rendering.uv_centre->y() < margin_px - 0.5 ||
           rendering.uv_centre->x() > camera.width - 0.5 - margin_px ||
           rendering.uv_centre->y() > camera.height - 0.5 - margin_px) {
         return NoSolution("the fiducial's face is not in " + where + " with a " +
                           FormatDouble(margin_px) + " px margin");
       }
       if (!options.image_dir.empty()) {
-        VGM_RETURN_IF_ERROR(WritePng(options.image_dir + "/" + stem + "_" + names[k] + ".png",
-                                     rendering.image));
+        VGM_RETURN_IF_ERROR(
+            WritePng(options.image_dir + "/" + stem + "_" + names[k] + ".png", rendering.image));
       }
-      auto detection = DetectFiducial(rendering.image, {predicted.value(), options.search_radius_px});
+      auto detection =
+          DetectFiducial(rendering.image, {predicted.value(), options.search_radius_px});
       if (!detection.ok()) {
         reason = detection.status().message();
         ++out.retakes;

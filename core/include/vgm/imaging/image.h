@@ -13,11 +13,12 @@ namespace vgm {
 struct GrayImage {
   int width = 0;
   int height = 0;
-  int bit_depth = 8;              // 8 or 16
-  std::vector<uint16_t> pixels;   // row-major, width * height
+  int bit_depth = 8;             // 8 or 16
+  std::vector<uint16_t> pixels;  // row-major, width * height
 
   GrayImage() = default;
-  GrayImage(int w, int h, int depth) : width(w), height(h), bit_depth(depth), pixels(size_t(w) * h) {}
+  GrayImage(int w, int h, int depth)
+      : width(w), height(h), bit_depth(depth), pixels(size_t(w) * h) {}
   uint16_t FullScale() const { return bit_depth == 16 ? 65535 : 255; }
   uint16_t at(int u, int v) const { return pixels[size_t(v) * width + u]; }
   uint16_t& at(int u, int v) { return pixels[size_t(v) * width + u]; }
