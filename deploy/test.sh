@@ -6,6 +6,8 @@ cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
 bash deploy/build.sh
 ctest --test-dir build --output-on-failure --timeout 300 -j2
-BUILD_DIR=build-asan CMAKE_BUILD_TYPE=Debug bash deploy/build.sh -DVGM_SANITIZE=ON -DVGM_BUILD_BENCHMARKS=OFF
+# Optimised (-O2 -g): the sanitizers still instrument every access, and the imaging tests
+# (thousands of rendered and detected images) finish in minutes rather than tens of minutes.
+BUILD_DIR=build-asan CMAKE_BUILD_TYPE=RelWithDebInfo bash deploy/build.sh -DVGM_SANITIZE=ON -DVGM_BUILD_BENCHMARKS=OFF
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir build-asan --output-on-failure --timeout 600 -j2

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <ostream>
 
+#include "fmt.h"
 #include "verbs.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/model_io.h"
@@ -13,15 +14,7 @@
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm::cli {
-namespace {
-
-std::string Fmt(const char* format, double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), format, value);
-  return buffer;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Status Demo(const std::string& dir, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const CameraModel left, ReadCameraModel(dir + "/left.cahvore"));

@@ -9,6 +9,7 @@
 #include <ostream>
 #include <random>
 
+#include "fmt.h"
 #include "vgm/algorithms/dataset.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/imaging/render.h"
@@ -18,12 +19,6 @@
 
 namespace vgm::cli {
 namespace {
-
-std::string Fmt(const char* format, double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), format, value);
-  return buffer;
-}
 
 Eigen::Vector3d CamerasMidpoint(const NominalSystem& system) {
   return 0.5 * (system.left.c + system.right.c);

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 
+#include "fmt.h"
 #include "vgm/algorithms/evaluate.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/io/csv.h"
@@ -18,12 +19,6 @@ namespace vgm::cli {
 namespace {
 
 constexpr double kViewMarginPx = 20.0;  // the testbed README's margin for the grid
-
-std::string Fmt(const char* format, double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), format, value);
-  return buffer;
-}
 
 std::string FormatPoints(const std::vector<Eigen::Vector3d>& points) {
   std::string out = "x,y,z\n";
