@@ -13,7 +13,8 @@ add_executable(core_tests
   detect_test.cc
   image_test.cc
 )
-target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_json::nlohmann_json
+                      ${OpenCV_LIBS})
 target_compile_definitions(core_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(core_tests PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)

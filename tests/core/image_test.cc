@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 namespace vgm {
 namespace {
@@ -42,6 +44,16 @@ TEST(Png, RefusesWhatIsNotAPngNamingTheFile) {
   EXPECT_NE(read.status().message().find(path.string()), std::string::npos);
   EXPECT_NE(read.status().message().find("not a PNG"), std::string::npos);
   EXPECT_FALSE(ReadPng(TempPath("missing.png")).ok());
+}
+
+TEST(Png, RefusesAColourImage) {
+  const fs::path path = TempPath("colour.png");
+  ASSERT_TRUE(cv::imwrite(path.string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar(10, 20, 30))));
+  const auto read = ReadPng(path);
+  fs::remove(path);
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.status().message().find("grey"), std::string::npos) << read.status().message();
+  EXPECT_NE(read.status().message().find("3 channels"), std::string::npos);
 }
 
 }  // namespace

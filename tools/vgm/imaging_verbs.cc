@@ -125,8 +125,8 @@ Status Render(const RenderVerbOptions& options, std::ostream& out) {
   render.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q).translation()};
   VGM_ASSIGN_OR_RETURN(const Rendering rendering,
                        RenderFiducial(camera, PlatePose(chain, q), render));
-  VGM_RETURN_IF_ERROR(WritePng(options.out_path, rendering.image));
   if (!rendering.uv_centre) return NoSolution("the plate centre does not project into the camera");
+  VGM_RETURN_IF_ERROR(WritePng(options.out_path, rendering.image));
   out << "u,v\n" << FormatCsvRow(rendering.uv_centre->data(), 2);
   return Status::Ok();
 }
