@@ -29,21 +29,13 @@ Trial RenderAndDetect(const CameraModel& camera, const Eigen::Isometry3d& X_Rove
   return t;
 }
 
-RenderOptions NoiseFree() {
-  RenderOptions o;
-  o.bit_depth = 16;
-  o.read_noise = 0;
-  o.shot_noise = 0;
-  return o;
-}
-
 TEST(DetectFiducial, FindsTheCentreToAHundredthOfAPixelOnAnIdealImage) {
   const CameraModel camera = testing::Pinhole();
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> unit(0, 1);
   for (int i = 0; i < 12; ++i) {
     const Eigen::Vector3d p(0.8, 0.02 * (unit(rng) - 0.5), 0.02 * (unit(rng) - 0.5));
-    RenderOptions o = NoiseFree();
+    RenderOptions o = testing::NoiseFree();
     o.seed = uint64_t(i);
     const Trial t = RenderAndDetect(
         camera, testing::PlateFacing(p, -Eigen::Vector3d::UnitX(), M_PI * unit(rng)), o);

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 
 #include "vgm/camera/camera_model.h"
+#include "vgm/imaging/render.h"
 
 namespace vgm::testing {
 
@@ -36,6 +37,15 @@ inline Eigen::Isometry3d PlateFacing(const Eigen::Vector3d& p, const Eigen::Vect
                Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
   X.translation() = p;
   return X;
+}
+
+// Default conditions without sensor noise, in 16 bits.
+inline RenderOptions NoiseFree() {
+  RenderOptions o;
+  o.bit_depth = 16;
+  o.read_noise = 0;
+  o.shot_noise = 0;
+  return o;
 }
 
 }  // namespace vgm::testing

@@ -7,11 +7,9 @@
 namespace vgm {
 namespace {
 
+// No noise, no blur, black 0 and white 1 at full scale: pixel values are coverages.
 RenderOptions Ideal() {
-  RenderOptions o;
-  o.bit_depth = 16;
-  o.read_noise = 0;
-  o.shot_noise = 0;
+  RenderOptions o = testing::NoiseFree();
   o.blur_sigma_px = 0;
   o.exposure = 1;
   o.black_albedo = 0;
