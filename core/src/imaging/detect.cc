@@ -19,7 +19,7 @@ namespace {
 constexpr double kMinLineAngle = 20.0 * M_PI / 180;  // two distinct lines, even at 60 deg tilt
 constexpr double kMinFlip = 0.8;        // a boundary line reverses its step at the centre...
 constexpr double kMinSideRatio = 0.1;   // ...and continues on both sides of it
-constexpr double kMinExplained = 0.35;  // the two lines hold most of the gradient energy
+constexpr double kMinExplained = 0.35;  // the two lines hold a good share of the gradient energy
 constexpr double kMinSnr = 10.0;  // contrast over noise: a strong detection, well above texture
 constexpr double kMaxEdgeSigmaPx = 4.0;
 // The plate is printed black on white (~14 : 1): in the same light its dark quadrants must be
@@ -40,7 +40,7 @@ constexpr double kModelError = 0.02;
 // than this share means an occluder or another object covers part of the fit window.
 constexpr double kMaxOutliers = 0.05;
 // A straight edge off the boundary lines with this share of the gradient energy near the centre
-// is allowed for as a shadow (a false one costs only the pixels on its band).
+// is allowed for as a shadow (a false one fits a shade factor near 1 and changes nothing).
 constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMinShadowDistanceSigmas = 2.0;
 constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
