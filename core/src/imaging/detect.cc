@@ -807,6 +807,12 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
                           " is outside (0, 4096] px");
     }
   }
+  if (options.near && (options.near->x() < -options.radius_px ||
+                       options.near->x() > image.width - 1 + options.radius_px ||
+                       options.near->y() < -options.radius_px ||
+                       options.near->y() > image.height - 1 + options.radius_px)) {
+    return NoSolution("fiducial not found: the search window is outside the image");
+  }
   // The region analysed: the search window plus room for the fit and the line extents.
   int u0 = 0, v0 = 0, u1 = image.width - 1, v1 = image.height - 1;
   if (options.near) {

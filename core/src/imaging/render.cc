@@ -130,6 +130,8 @@ void PaintArm(const CameraModel& camera, const RenderOptions& o, cv::Mat* radian
     if (depth_a <= 0 || depth_b <= 0) continue;
     const double r_a = o.arm_radius * focal_px / depth_a, r_b = o.arm_radius * focal_px / depth_b;
     const Eigen::Vector2d pa = a.value(), pb = b.value(), ab = pb - pa;
+    const double far = 4.0 * std::max(w, h);  // beyond this a segment is not drawn (nor an int)
+    if (pa.cwiseAbs().maxCoeff() > far || pb.cwiseAbs().maxCoeff() > far) continue;
     const double len2 = std::max(ab.squaredNorm(), 1e-12);
     const double reach = std::max(r_a, r_b) + 1;
     const int u0 = std::max(0, int(std::min(pa.x(), pb.x()) - reach));
@@ -214,14 +216,17 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
       vmax = std::max(vmax, uv.value().y());
     }
   }
-  // Pixels [u0, u1] x [v0, v1] may hold part of the plate.
-  const int u0 = std::max(0, int(std::floor(umin)) - 2),
-            u1 = std::min(w - 1, int(std::ceil(umax)) + 2);
-  const int v0 = std::max(0, int(std::floor(vmin)) - 2),
-            v1 = std::min(h - 1, int(std::ceil(vmax)) + 2);
+  // Pixels [u0, u1] x [v0, v1] may hold part of the plate (none if no outline point projects).
+  // The bounds are clamped to just outside the image before they become integers.
+  auto pixel = [](double x, double limit) { return int(std::clamp(x, -4.0, limit + 4.0)); };
+  const bool seen = umin <= umax;
+  const int u0 = seen ? std::max(0, pixel(std::floor(umin), w) - 2) : 0;
+  const int u1 = seen ? std::min(w - 1, pixel(std::ceil(umax), w) + 2) : -1;
+  const int v0 = seen ? std::max(0, pixel(std::floor(vmin), h) - 2) : 0;
+  const int v1 = seen ? std::min(h - 1, pixel(std::ceil(vmax), h) + 2) : -1;
   // Plate coverage of the pixels [u0, u1] x [v0, v1] (only there can it be non-zero).
   cv::Mat coverage(std::max(0, v1 - v0 + 1), std::max(0, u1 - u0 + 1), CV_32F, cv::Scalar(0));
-  if (umin <= umax && u0 <= u1 && v0 <= v1) {
+  if (u0 <= u1 && v0 <= v1) {
     const int cw = u1 - u0 + 2, ch = v1 - v0 + 2;  // pixel corners
     std::vector<Corner> corners(size_t(cw) * ch);
     for (int j = 0; j < ch; ++j) {
