@@ -121,7 +121,7 @@ struct Line {
   Eigen::Vector2d n, d;  // unit normal and direction
   double rho = 0;        // n . p = rho
   int sign = 1;          // sign of (g . n) * (d . (p - c)) along the line
-  double flip = 0, inlier_weight = 0, rms = 0;
+  double flip = 0, rms = 0;
 };
 
 struct Fit {
@@ -202,12 +202,10 @@ Line FitLine(const std::vector<const Pixel*>& pixels, const Eigen::Vector2d& c) 
     }
     line.flip = total > 0 ? agree / total : 0;
     line.rms = std::sqrt(r2 / sum);
-    line.inlier_weight = 0;
     for (size_t i = 0; i < pixels.size(); ++i) {
       const double r = line.n.dot(pixels[i]->p) - line.rho;
       const bool inlier = side[i] != -line.sign && std::abs(r) <= 3 * line.rms + 0.5;
       w[i] = inlier ? pixels[i]->weight : 0;
-      line.inlier_weight += w[i];
     }
   }
   return line;
