@@ -30,7 +30,18 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(Protobuf REQUIRED)
+find_package(PkgConfig REQUIRED)
+# Debian ships gRPC's pkg-config files; its CMake package files are incomplete on Debian 12.
+pkg_check_modules(GRPCPP REQUIRED IMPORTED_TARGET grpc++)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+find_program(PROTOC protoc REQUIRED)
+find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+# Small processes: link only the shared libraries a binary really uses.
+add_link_options(LINKER:--as-needed)
 
 # vgm_add_warnings(target): the project's warning set.
 function(vgm_add_warnings target)
@@ -38,6 +49,10 @@ function(vgm_add_warnings target)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(proto)
+add_subdirectory(storage)
+add_subdirectory(hw)
+add_subdirectory(rover_daemon)
 add_subdirectory(tools/vgm)
 
 if(VGM_BUILD_TESTS)

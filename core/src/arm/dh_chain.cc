@@ -89,6 +89,23 @@ Eigen::Isometry3d DhChain::X_RoverLast(const Eigen::VectorXd& q) const {
   return x;
 }
 
+std::vector<Eigen::Vector3d> DhChain::SkeletonPoints(const Eigen::VectorXd& q) const {
+  VGM_CHECK(q.size() == NumJoints());
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(2 * size_t(NumJoints()) + 2);
+  Eigen::Isometry3d x = X_RoverBase_;
+  points.push_back(x.translation());
+  for (int i = 0; i < NumJoints(); ++i) {
+    const DhJoint& j = model_.joints[i];
+    // The link's two legs: d along the previous z, then a along the new x.
+    points.push_back(x * Eigen::Vector3d(0, 0, j.d));
+    x = x * LinkTransform(q[i] + j.theta_offset, j.d, j.a, j.alpha);
+    points.push_back(x.translation());
+  }
+  points.push_back(x * model_.p_LastTool);
+  return points;
+}
+
 Eigen::Vector3d DhChain::ToolPosition(const Eigen::VectorXd& q) const {
   return X_RoverLast(q) * model_.p_LastTool;
 }

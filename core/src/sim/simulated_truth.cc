@@ -174,16 +174,23 @@ SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSou
 }
 
 Execution SimulatedTruth::Settle(const Eigen::VectorXd& q_motor) const {
+  Eigen::VectorXd approach(q_motor.size());
+  for (int i = 0; i < q_motor.size(); ++i) {
+    approach[i] = q_motor[i] > stow_[i] ? 1.0 : (q_motor[i] < stow_[i] ? -1.0 : 0.0);
+  }
+  return Settle(q_motor, approach);
+}
+
+Execution SimulatedTruth::Settle(const Eigen::VectorXd& q_motor,
+                                 const Eigen::VectorXd& approach) const {
+  VGM_CHECK(approach.size() == q_motor.size());
   Execution out;
   out.q_motor = q_motor;
   const double step = parameters_.encoder_step_rad;
   out.q_reported = step > 0 ? Eigen::VectorXd((q_motor / step).array().round() * step) : q_motor;
   // Backlash: the links lag the servo by half the deadband on the side they were driven from.
   Eigen::VectorXd q = q_motor;
-  for (int i = 0; i < q.size(); ++i) {
-    const double direction = q_motor[i] > stow_[i] ? 1.0 : (q_motor[i] < stow_[i] ? -1.0 : 0.0);
-    q[i] -= 0.5 * parameters_.backlash_rad * direction;
-  }
+  for (int i = 0; i < q.size(); ++i) q[i] -= 0.5 * parameters_.backlash_rad * approach[i];
   // Droop: each joint yields by its compliance times the gravity torque of a mass at the tool;
   // J_i . g is that torque's lever arm. A fixed point: the deflection changes the pose.
   Eigen::VectorXd q_link = q;

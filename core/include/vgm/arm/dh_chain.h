@@ -63,6 +63,10 @@ class DhChain {
 
   // Pose of the last link frame in the rover frame.
   Eigen::Isometry3d X_RoverLast(const Eigen::VectorXd& q) const;
+  // The arm as a polyline in the rover frame, from the base origin through each link's two legs
+  // (d along the joint axis, then a) to the tool point: what fault protection keeps out of
+  // keep-out volumes.
+  std::vector<Eigen::Vector3d> SkeletonPoints(const Eigen::VectorXd& q) const;
   // The fiducial's position in the rover frame (forward kinematics, T3).
   Eigen::Vector3d ToolPosition(const Eigen::VectorXd& q) const;
   // d ToolPosition / dq (3 x N), exact (geometric Jacobian of revolute joints).

@@ -28,5 +28,9 @@ struct GrayImage {
 // refused with the file and what it holds.
 StatusOr<GrayImage> ReadPng(const std::string& path);
 Status WritePng(const std::string& path, const GrayImage& image);
+// The same in memory, for images that travel as bytes (downlink, camera services); `name`
+// labels errors.
+std::string EncodePng(const GrayImage& image);
+StatusOr<GrayImage> DecodePng(const std::string& bytes, const std::string& name);
 
 }  // namespace vgm

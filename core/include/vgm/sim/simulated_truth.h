@@ -76,6 +76,9 @@ class SimulatedTruth {
   Execution Execute(const Eigen::VectorXd& q_command, std::mt19937_64& rng) const;
   // The true fiducial position for given servo angles approached from stow (no random error).
   Execution Settle(const Eigen::VectorXd& q_motor) const;
+  // The same for servos that last moved in the given directions (+1, -1 or 0 per joint), as a
+  // controller that moves from pose to pose sees it.
+  Execution Settle(const Eigen::VectorXd& q_motor, const Eigen::VectorXd& approach) const;
   // What the hazcams and the detector report for the fiducial at p_Rover; kNoSolution if it is
   // not in both images with `margin_px` to spare.
   StatusOr<Sample> Observe(const Execution& execution, std::mt19937_64& rng,

@@ -1,0 +1,33 @@
+// The stereo hazcams as the daemon sees them: a pair of grey PNG images taken together.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+struct StereoFrame {
+  std::string left_png;
+  std::string right_png;
+  int64_t unix_ms = 0;
+};
+
+class StereoCamera {
+ public:
+  virtual ~StereoCamera() = default;
+  virtual StatusOr<StereoFrame> Capture() = 0;
+};
+
+// vgm-testbed's rendered cameras, reached over its gRPC TestbedService at host:port.
+std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address,
+                                                      int timeout_ms);
+
+// Two real cameras through OpenCV VideoCapture: a device path (/dev/video0), a stream URL or an
+// image sequence (frames/left_%03d.png); frames are converted to grey and encoded as PNG.
+StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(const std::string& left,
+                                                                     const std::string& right);
+
+}  // namespace vgm

@@ -1,0 +1,53 @@
+// vgm-roverd's configuration (a JSON file; docs/rover.md lists every field). Relative paths are
+// relative to the configuration file's folder.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "vgm/common/status.h"
+#include "vgm/hw/modbus_arm_controller.h"
+#include "vgm/rover/fault_protection.h"
+
+namespace vgm {
+
+struct CameraConfig {
+  std::string kind = "testbed";  // "testbed" or "video_capture"
+  std::string address;           // testbed: host:port of TestbedService
+  int timeout_ms = 10000;
+  std::string left, right;  // video_capture: device, URL or image sequence
+};
+
+struct SolConfig {
+  int64_t length_ms = 88'775'000;
+  bool manual = false;
+  int64_t first_sol = 0;
+  // The instant sol first_sol began; 0: the daemon's first start (kept in its database).
+  int64_t epoch_unix_ms = 0;
+};
+
+struct MotionConfig {
+  int poll_ms = 20;               // controller status poll while moving
+  int settle_ms = 100;            // after arrival, before the reading and the images
+  int move_timeout_ms = 120000;   // a move not arrived by then is stopped and the plan aborted
+  int idle_poll_ms = 1000;        // status (and link) check while idle
+};
+
+struct RoverConfig {
+  std::string listen = "127.0.0.1:0";
+  std::string database = "rover.db";
+  std::string arm_model;
+  std::string ground_public_key;
+  ModbusOptions modbus;
+  CameraConfig camera;
+  SolConfig sol;
+  FaultProtectionOptions fault_protection;
+  MotionConfig motion;
+  uint32_t downlink_chunk_bytes = 64 * 1024;
+};
+
+// Strict: an unknown field, a wrong type or a value out of range is an error naming the file
+// and the field.
+StatusOr<RoverConfig> ReadRoverConfig(const std::string& path);
+
+}  // namespace vgm

@@ -1,0 +1,204 @@
+#include "vgm/rover/config.h"
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+namespace vgm {
+namespace {
+
+using nlohmann::json;
+
+// Reads one JSON object's fields, remembering which it used so that the rest can be refused.
+class Fields {
+ public:
+  Fields(const json& object, std::string where) : object_(object), where_(std::move(where)) {}
+
+  Status Check() const {
+    if (object_.is_null()) return Status::Ok();  // absent: every field keeps its default
+    if (!object_.is_object()) return InvalidInput(where_ + ": expected an object");
+    for (const auto& [key, value] : object_.items()) {
+      if (!known_.count(key)) return InvalidInput(Name(key) + ": unknown field");
+    }
+    return Status::Ok();
+  }
+
+  template <typename T>
+  Status Number(const std::string& key, T* out, double min, double max) {
+    known_.insert(key);
+    if (!object_.is_object() || !object_.contains(key)) return Status::Ok();
+    const json& v = object_.at(key);
+    if (!v.is_number() || (std::is_integral_v<T> && !v.is_number_integer())) {
+      return InvalidInput(Name(key) + std::string(": expected ") +
+                          (std::is_integral_v<T> ? "an integer" : "a number"));
+    }
+    const double value = v.get<double>();
+    if (!(value >= min && value <= max)) {
+      return InvalidInput(Name(key) + ": " + v.dump() + " is outside [" + Fmt(min) + ", " +
+                          Fmt(max) + "]");
+    }
+    *out = v.get<T>();
+    return Status::Ok();
+  }
+
+  Status String(const std::string& key, std::string* out) {
+    known_.insert(key);
+    if (!object_.is_object() || !object_.contains(key)) return Status::Ok();
+    if (!object_.at(key).is_string()) return InvalidInput(Name(key) + ": expected a string");
+    *out = object_.at(key).get<std::string>();
+    return Status::Ok();
+  }
+
+  Status Bool(const std::string& key, bool* out) {
+    known_.insert(key);
+    if (!object_.is_object() || !object_.contains(key)) return Status::Ok();
+    if (!object_.at(key).is_boolean()) return InvalidInput(Name(key) + ": expected true or false");
+    *out = object_.at(key).get<bool>();
+    return Status::Ok();
+  }
+
+  Status Vector3(const std::string& key, Eigen::Vector3d* out) {
+    known_.insert(key);
+    const json& v = object_.contains(key) ? object_.at(key) : json();
+    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
+        !v[2].is_number()) {
+      return InvalidInput(Name(key) + ": expected [x, y, z] in metres");
+    }
+    *out = Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+    return Status::Ok();
+  }
+
+  // A nested object (or null when absent).
+  const json& Child(const std::string& key) {
+    known_.insert(key);
+    static const json kNull;
+    return object_.is_object() && object_.contains(key) ? object_.at(key) : kNull;
+  }
+  bool Has(const std::string& key) const { return object_.is_object() && object_.contains(key); }
+  std::string Name(const std::string& key) const { return where_ + "." + key; }
+
+ private:
+  static std::string Fmt(double x) {
+    std::ostringstream out;
+    out << x;
+    return out.str();
+  }
+  const json& object_;
+  std::string where_;
+  std::set<std::string> known_;
+};
+
+constexpr double kIntMax = 2147483647.0;
+constexpr double kInt64Max = 9.0e18;
+
+Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
+  Fields top(root, file + ": config");
+  VGM_RETURN_IF_ERROR(top.String("listen", &c->listen));
+  VGM_RETURN_IF_ERROR(top.String("database", &c->database));
+  VGM_RETURN_IF_ERROR(top.String("arm_model", &c->arm_model));
+  VGM_RETURN_IF_ERROR(top.String("ground_public_key", &c->ground_public_key));
+  VGM_RETURN_IF_ERROR(top.Number("downlink_chunk_bytes", &c->downlink_chunk_bytes, 1024, 4 << 20));
+  if (c->arm_model.empty()) return InvalidInput(top.Name("arm_model") + ": required");
+  if (c->ground_public_key.empty()) {
+    return InvalidInput(top.Name("ground_public_key") + ": required (the rover executes only signed plans)");
+  }
+
+  Fields modbus(top.Child("modbus"), top.Name("modbus"));
+  VGM_RETURN_IF_ERROR(modbus.String("host", &c->modbus.host));
+  VGM_RETURN_IF_ERROR(modbus.Number("port", &c->modbus.port, 1, 65535));
+  VGM_RETURN_IF_ERROR(modbus.Number("unit_id", &c->modbus.unit_id, 0, 255));
+  VGM_RETURN_IF_ERROR(modbus.Number("response_timeout_ms", &c->modbus.response_timeout_ms, 1, 60000));
+  VGM_RETURN_IF_ERROR(modbus.Number("retries", &c->modbus.retries, 0, 10));
+  VGM_RETURN_IF_ERROR(modbus.Number("reconnect_delay_ms", &c->modbus.reconnect_delay_ms, 0, 60000));
+  if (!top.Has("modbus")) return InvalidInput(top.Name("modbus") + ": required");
+  VGM_RETURN_IF_ERROR(modbus.Check());
+
+  Fields camera(top.Child("camera"), top.Name("camera"));
+  VGM_RETURN_IF_ERROR(camera.String("kind", &c->camera.kind));
+  VGM_RETURN_IF_ERROR(camera.String("address", &c->camera.address));
+  VGM_RETURN_IF_ERROR(camera.Number("timeout_ms", &c->camera.timeout_ms, 1, 600000));
+  VGM_RETURN_IF_ERROR(camera.String("left", &c->camera.left));
+  VGM_RETURN_IF_ERROR(camera.String("right", &c->camera.right));
+  if (!top.Has("camera")) return InvalidInput(top.Name("camera") + ": required");
+  VGM_RETURN_IF_ERROR(camera.Check());
+  if (c->camera.kind == "testbed") {
+    if (c->camera.address.empty()) return InvalidInput(camera.Name("address") + ": required for kind testbed");
+  } else if (c->camera.kind == "video_capture") {
+    if (c->camera.left.empty() || c->camera.right.empty()) {
+      return InvalidInput(camera.Name("left") + ", right: required for kind video_capture");
+    }
+  } else {
+    return InvalidInput(camera.Name("kind") + ": '" + c->camera.kind +
+                        "' is not testbed or video_capture");
+  }
+
+  Fields sol(top.Child("sol"), top.Name("sol"));
+  double length_s = static_cast<double>(c->sol.length_ms) / 1000.0;
+  VGM_RETURN_IF_ERROR(sol.Number("length_s", &length_s, 1, 1e7));
+  c->sol.length_ms = static_cast<int64_t>(length_s * 1000);
+  VGM_RETURN_IF_ERROR(sol.Bool("manual", &c->sol.manual));
+  VGM_RETURN_IF_ERROR(sol.Number("first_sol", &c->sol.first_sol, 0, kIntMax));
+  VGM_RETURN_IF_ERROR(sol.Number("epoch_unix_ms", &c->sol.epoch_unix_ms, 0, kInt64Max));
+  VGM_RETURN_IF_ERROR(sol.Check());
+
+  FaultProtectionOptions& fp = c->fault_protection;
+  Fields fault(top.Child("fault_protection"), top.Name("fault_protection"));
+  VGM_RETURN_IF_ERROR(fault.Number("max_joint_step_rad", &fp.max_joint_step_rad, 1e-6, 10));
+  VGM_RETURN_IF_ERROR(fault.Number("path_resolution_rad", &fp.path_resolution_rad, 1e-5, 0.5));
+  VGM_RETURN_IF_ERROR(fault.Number("segment_spacing_m", &fp.segment_spacing_m, 1e-4, 1));
+  VGM_RETURN_IF_ERROR(fault.Number("link_radius_m", &fp.link_radius_m, 0, 1));
+  fp.has_ground = fault.Has("ground_z");
+  VGM_RETURN_IF_ERROR(fault.Number("ground_z", &fp.ground_z_Rover, -100, 100));
+  const json& boxes = fault.Child("keep_out");
+  if (!boxes.is_null() && !boxes.is_array()) {
+    return InvalidInput(fault.Name("keep_out") + ": expected a list of boxes");
+  }
+  for (size_t i = 0; i < (boxes.is_array() ? boxes.size() : 0); ++i) {
+    KeepOutBox box;
+    Fields b(boxes[i], fault.Name("keep_out") + "[" + std::to_string(i) + "]");
+    VGM_RETURN_IF_ERROR(b.String("name", &box.name));
+    VGM_RETURN_IF_ERROR(b.Vector3("min", &box.min_Rover));
+    VGM_RETURN_IF_ERROR(b.Vector3("max", &box.max_Rover));
+    VGM_RETURN_IF_ERROR(b.Check());
+    if (!(box.min_Rover.array() < box.max_Rover.array()).all()) {
+      return InvalidInput(b.Name("min") + ": must be below max on every axis");
+    }
+    if (box.name.empty()) box.name = "box " + std::to_string(i);
+    fp.keep_out.push_back(box);
+  }
+  VGM_RETURN_IF_ERROR(fault.Check());
+
+  Fields motion(top.Child("motion"), top.Name("motion"));
+  VGM_RETURN_IF_ERROR(motion.Number("poll_ms", &c->motion.poll_ms, 1, 10000));
+  VGM_RETURN_IF_ERROR(motion.Number("settle_ms", &c->motion.settle_ms, 0, 60000));
+  VGM_RETURN_IF_ERROR(motion.Number("move_timeout_ms", &c->motion.move_timeout_ms, 1, 3600000));
+  VGM_RETURN_IF_ERROR(motion.Number("idle_poll_ms", &c->motion.idle_poll_ms, 10, 600000));
+  VGM_RETURN_IF_ERROR(motion.Check());
+  return top.Check();
+}
+
+}  // namespace
+
+StatusOr<RoverConfig> ReadRoverConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return InvalidInput("cannot read the configuration " + path);
+  json root;
+  try {
+    root = json::parse(in);
+  } catch (const json::parse_error& e) {
+    return InvalidInput(path + ": not JSON: " + e.what());
+  }
+  RoverConfig config;
+  VGM_RETURN_IF_ERROR(ReadConfig(root, path, &config));
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  for (std::string* file : {&config.database, &config.arm_model, &config.ground_public_key}) {
+    if (!file->empty() && std::filesystem::path(*file).is_relative()) {
+      *file = (base / *file).string();
+    }
+  }
+  return config;
+}
+
+}  // namespace vgm

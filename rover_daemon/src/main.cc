@@ -1,0 +1,81 @@
+// vgm-roverd: the rover daemon. Owns the arm controller (Modbus TCP) and the stereo cameras,
+// executes at most one signed, checked plan per sol, and serves vgm.v1.RoverService.
+//
+// Prints one line when ready: "vgm-roverd ready grpc=HOST:PORT sol=N".
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "rover.h"
+#include "rover_service.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+int Fail(const vgm::Status& status) {
+  std::cerr << "vgm-roverd: " << status.message() << "\n";
+  return vgm::ExitCode(status);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vgm-roverd: the rover daemon (docs/rover.md)"};
+  std::string config_path;
+  app.add_option("config", config_path, "the daemon's configuration (JSON)")->required();
+  CLI11_PARSE(app, argc, argv);
+
+  auto config = vgm::ReadRoverConfig(config_path);
+  if (!config.ok()) return Fail(config.status());
+  auto arm = vgm::ReadArmModel(config->arm_model);
+  if (!arm.ok()) return Fail(arm.status());
+  auto key = vgm::ReadPublicKey(config->ground_public_key);
+  if (!key.ok()) return Fail(key.status());
+  auto store = vgm::RoverStore::Open(config->database);
+  if (!store.ok()) return Fail(store.status());
+  auto clock = vgm::MakeSolClock(config->sol, **store);
+  if (!clock.ok()) return Fail(clock.status());
+
+  std::unique_ptr<vgm::StereoCamera> camera;
+  if (config->camera.kind == "testbed") {
+    camera = vgm::MakeTestbedStereoCamera(config->camera.address, config->camera.timeout_ms);
+  } else {
+    auto opened = vgm::OpenVideoCaptureStereoCamera(config->camera.left, config->camera.right);
+    if (!opened.ok()) return Fail(opened.status());
+    camera = std::move(*opened);
+  }
+  const vgm::ModbusOptions modbus = config->modbus;
+  const int joints = arm->NumJoints();
+  vgm::ControllerFactory connect = [modbus, joints] {
+    return vgm::ConnectModbusArmController(modbus, joints);
+  };
+
+  vgm::Rover rover(*config, vgm::DhChain(*arm), std::move(*store), connect, std::move(camera), *key,
+                   std::move(*clock));
+  if (auto started = rover.Start(); !started.ok()) return Fail(started);
+
+  vgm::RoverServiceImpl service(&rover);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config->listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    return Fail(vgm::Internal("cannot listen for gRPC on " + config->listen));
+  }
+  const std::string host = config->listen.substr(0, config->listen.rfind(':'));
+  std::cout << "vgm-roverd ready grpc=" << host << ":" << port
+            << " sol=" << rover.GetStatus().sol() << std::endl;
+
+  std::signal(SIGTERM, [](int) { g_stop = true; });
+  std::signal(SIGINT, [](int) { g_stop = true; });
+  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  rover.Shutdown();
+  return 0;
+}

@@ -1,0 +1,492 @@
+#include "rover.h"
+
+#include <chrono>
+#include <iostream>
+
+namespace vgm {
+
+int64_t UnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+namespace {
+
+v1::PlanState ToProto(PlanState state) {
+  switch (state) {
+    case PlanState::kPending:
+      return v1::PLAN_STATE_PENDING;
+    case PlanState::kExecuting:
+      return v1::PLAN_STATE_EXECUTING;
+    case PlanState::kExecuted:
+      return v1::PLAN_STATE_EXECUTED;
+    case PlanState::kRejected:
+      return v1::PLAN_STATE_REJECTED;
+    case PlanState::kAborted:
+      return v1::PLAN_STATE_ABORTED;
+  }
+  return v1::PLAN_STATE_UNSPECIFIED;
+}
+
+v1::PlanRecord ToRecord(const StoredPlan& plan) {
+  v1::PlanRecord record;
+  record.set_sequence(plan.sequence);
+  record.set_sol(plan.sol);
+  record.set_plan_id(plan.plan_id);
+  record.set_state(ToProto(plan.state));
+  record.set_reason(plan.reason);
+  record.set_poses_done(plan.poses_done);
+  record.set_poses_total(plan.poses_total);
+  record.set_received_unix_ms(plan.received_unix_ms);
+  record.set_started_unix_ms(plan.started_unix_ms);
+  record.set_finished_unix_ms(plan.finished_unix_ms);
+  return record;
+}
+
+OutboxRecord OutcomeRecord(const v1::PlanRecord& record) {
+  return {.kind = "outcome",
+          .plan_sequence = record.sequence(),
+          .pose_index = -1,
+          .camera = "",
+          .payload = record.SerializeAsString()};
+}
+
+void ToProto(const Eigen::VectorXd& q, v1::JointVector* out) {
+  for (int i = 0; i < q.size(); ++i) out->add_q_rad(q[i]);
+}
+
+std::vector<Eigen::VectorXd> Poses(const v1::PlanBody& body) {
+  std::vector<Eigen::VectorXd> poses;
+  auto add = [&](const v1::JointVector& v) {
+    poses.push_back(Eigen::Map<const Eigen::VectorXd>(v.q_rad().data(), v.q_rad_size()));
+  };
+  if (body.has_move()) add(body.move().target());
+  if (body.has_sweep()) {
+    for (const auto& pose : body.sweep().poses()) add(pose);
+  }
+  return poses;
+}
+
+bool Captures(const v1::PlanBody& body) { return body.has_sweep() || body.move().capture(); }
+
+}  // namespace
+
+Rover::Rover(const RoverConfig& config, DhChain chain, std::unique_ptr<RoverStore> store,
+             ControllerFactory connect, std::unique_ptr<StereoCamera> camera, PublicKey ground_key,
+             SolClock clock)
+    : config_(config),
+      chain_(chain),
+      protection_(std::move(chain), config.fault_protection),
+      store_(std::move(store)),
+      connect_(std::move(connect)),
+      camera_(std::move(camera)),
+      ground_key_(ground_key),
+      clock_(std::move(clock)) {}
+
+Rover::~Rover() { Shutdown(); }
+
+Status Rover::Start() {
+  VGM_ASSIGN_OR_RETURN(std::vector<StoredPlan> interrupted, store_->Plans(PlanState::kExecuting));
+  for (StoredPlan& plan : interrupted) {
+    // Never resumed: the arm's state after a restart is not what the plan was checked against,
+    // and a plan runs at most once. The ground re-plans from the downlinked outcome.
+    VGM_RETURN_IF_ERROR(Finish(&plan, PlanState::kAborted,
+                               "interrupted: the daemon restarted after pose " +
+                                   std::to_string(plan.poses_done) + " of " +
+                                   std::to_string(plan.poses_total) + "; not resumed"));
+  }
+  // The arm may still be moving toward a pose of the interrupted plan: halt it first.
+  executor_ = std::thread([this, halt = !interrupted.empty()] {
+    if (halt) StopArm();
+    ExecutorLoop();
+  });
+  return Status::Ok();
+}
+
+void Rover::Shutdown() {
+  stop_ = true;
+  {
+    std::lock_guard lock(wake_mutex_);
+    woken_ = true;
+  }
+  wake_.notify_all();
+  if (executor_.joinable()) executor_.join();
+}
+
+int64_t Rover::CurrentSol() {
+  std::lock_guard lock(clock_mutex_);
+  return clock_.CurrentSol();
+}
+
+v1::PlanRecord Rover::Reject(const StoredPlan* plan, uint64_t sequence, const std::string& reason) {
+  std::cerr << "vgm-roverd: plan " << sequence << " rejected: " << reason << std::endl;
+  v1::PlanRecord record;
+  if (plan != nullptr) {
+    StoredPlan rejected = *plan;
+    rejected.state = PlanState::kRejected;
+    rejected.reason = reason;
+    rejected.finished_unix_ms = UnixMs();
+    record = ToRecord(rejected);
+    const Status stored = store_->InsertPlan(rejected, {OutcomeRecord(record)});
+    if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
+    return record;
+  }
+  // Not a plan the rover can attribute (unverified, or a sequence already taken): the reply and
+  // the outbox say so, the queue is untouched.
+  record.set_sequence(sequence);
+  record.set_state(v1::PLAN_STATE_REJECTED);
+  record.set_reason(reason);
+  record.set_received_unix_ms(UnixMs());
+  record.set_finished_unix_ms(record.received_unix_ms());
+  const Status stored = store_->Append({OutcomeRecord(record)});
+  if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
+  return record;
+}
+
+Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const {
+  if (!body.has_move() && !body.has_sweep()) return InvalidInput("the plan has no command");
+  if (body.has_move() && !body.move().has_target()) return InvalidInput("the move has no target");
+  *poses = Poses(body);
+  if (poses->empty()) return InvalidInput("the sweep has no poses");
+  // Where the arm starts is known only at execution, when the whole path is checked again.
+  return protection_.CheckPath(poses->front(), *poses);
+}
+
+v1::PlanRecord Rover::Uplink(const v1::SignedPlan& signed_plan) {
+  std::lock_guard lock(uplink_mutex_);
+  StatusOr<v1::PlanBody> body = VerifyPlan(signed_plan, ground_key_);
+  if (!body.ok()) return Reject(nullptr, 0, body.status().message());
+  const uint64_t sequence = body->sequence();
+  if (sequence == 0) return Reject(nullptr, 0, "sequence 0: plan sequences start at 1");
+  StatusOr<std::optional<StoredPlan>> existing = store_->FindPlan(sequence);
+  StatusOr<uint64_t> highest = store_->HighestSequence();
+  if (!existing.ok() || !highest.ok()) {
+    return Reject(nullptr, sequence,
+                  "rover database: " + (existing.ok() ? highest.status() : existing.status()).message());
+  }
+  if (existing->has_value()) {
+    return Reject(nullptr, sequence,
+                  "replay: sequence " + std::to_string(sequence) + " was already received (" +
+                      ToString((*existing)->state) + ")");
+  }
+  if (sequence < *highest) {
+    return Reject(nullptr, sequence,
+                  "out of order: sequence " + std::to_string(sequence) +
+                      " is below the highest received, " + std::to_string(*highest));
+  }
+
+  StoredPlan plan;
+  plan.sequence = sequence;
+  plan.sol = body->sol();
+  plan.plan_id = body->plan_id();
+  plan.received_unix_ms = UnixMs();
+  plan.signed_plan = signed_plan.SerializeAsString();
+  std::vector<Eigen::VectorXd> poses;
+  const int64_t sol = CurrentSol();
+  if (body->sol() < sol) {
+    return Reject(&plan, sequence,
+                  "wrong sol: the plan is for sol " + std::to_string(body->sol()) +
+                      ", the rover is in sol " + std::to_string(sol));
+  }
+  if (plan.received_unix_ms > body->expires_unix_ms()) {
+    return Reject(&plan, sequence,
+                  "expired: valid until " + std::to_string(body->expires_unix_ms()) +
+                      " ms (Unix), received at " + std::to_string(plan.received_unix_ms));
+  }
+  const Status checked = CheckStatic(*body, &poses);
+  plan.poses_total = static_cast<int>(poses.size());
+  if (!checked.ok()) return Reject(&plan, sequence, "fault protection: " + checked.message());
+
+  const Status stored = store_->InsertPlan(plan, {});
+  if (!stored.ok()) return Reject(nullptr, sequence, "rover database: " + stored.message());
+  {
+    std::lock_guard wake_lock(wake_mutex_);
+    woken_ = true;
+  }
+  wake_.notify_all();
+  return ToRecord(plan);
+}
+
+v1::RoverStatus Rover::GetStatus() {
+  v1::RoverStatus status;
+  {
+    std::lock_guard lock(clock_mutex_);
+    status.set_sol(clock_.CurrentSol());
+    status.set_sol_length_ms(clock_.sol_length_ms());
+    status.set_manual_sol_clock(clock_.manual());
+  }
+  {
+    std::lock_guard lock(snapshot_mutex_);
+    ToProto(snapshot_.q_measured, status.mutable_q_measured());
+    status.set_controller_state(snapshot_.controller_state);
+    status.set_fault(snapshot_.fault);
+  }
+  if (auto cursor = store_->LastCursor(); cursor.ok()) status.set_last_cursor(*cursor);
+  if (auto highest = store_->HighestSequence(); highest.ok()) status.set_highest_sequence(*highest);
+  if (auto plans = store_->Plans(std::nullopt); plans.ok()) {
+    for (const StoredPlan& plan : *plans) *status.add_plans() = ToRecord(plan);
+  }
+  return status;
+}
+
+StatusOr<v1::RoverStatus> Rover::AdvanceSol(int64_t sols) {
+  if (sols < 1) return InvalidInput("sols: must be at least 1, got " + std::to_string(sols));
+  {
+    std::lock_guard lock(clock_mutex_);
+    if (!clock_.manual()) {
+      return InvalidInput("the sol clock is automatic (sol.manual is false in the configuration)");
+    }
+    clock_.Advance(sols);
+    VGM_RETURN_IF_ERROR(store_->SetValue("manual_sol", clock_.CurrentSol()));
+  }
+  {
+    std::lock_guard lock(wake_mutex_);
+    woken_ = true;
+  }
+  wake_.notify_all();
+  return GetStatus();
+}
+
+StatusOr<std::vector<OutboxRecord>> Rover::OutboxAfter(uint64_t cursor, uint32_t limit) {
+  return store_->OutboxAfter(cursor, limit);
+}
+
+void Rover::ExecutorLoop() {
+  while (!stop_) {
+    Step();
+    std::unique_lock lock(wake_mutex_);
+    wake_.wait_for(lock, std::chrono::milliseconds(config_.motion.idle_poll_ms),
+                   [this] { return woken_; });
+    woken_ = false;
+  }
+}
+
+void Rover::Step() {
+  const int64_t sol = CurrentSol();
+  StatusOr<std::vector<StoredPlan>> plans = store_->Plans(std::nullopt);
+  if (!plans.ok()) {
+    std::cerr << "vgm-roverd: " << plans.status().message() << std::endl;
+    return;
+  }
+  const StoredPlan* ran = nullptr;
+  for (const StoredPlan& plan : *plans) {
+    if (plan.sol == sol && (plan.state == PlanState::kExecuted ||
+                            plan.state == PlanState::kAborted || plan.state == PlanState::kExecuting)) {
+      ran = &plan;
+    }
+  }
+  uint64_t ran_sequence = ran ? ran->sequence : 0;
+  bool executed_now = false;
+  for (StoredPlan& plan : *plans) {
+    if (plan.state != PlanState::kPending || stop_) continue;
+    if (plan.sol < sol) {
+      (void)Finish(&plan, PlanState::kRejected,
+                   "expired: sol " + std::to_string(plan.sol) + " ended before the plan ran");
+    } else if (plan.sol == sol && ran_sequence != 0) {
+      (void)Finish(&plan, PlanState::kRejected,
+                   "sol " + std::to_string(sol) + " already ran plan " +
+                       std::to_string(ran_sequence) + ": at most one plan per sol");
+    } else if (plan.sol == sol) {
+      Execute(plan);
+      executed_now = true;
+      StatusOr<std::optional<StoredPlan>> after = store_->FindPlan(plan.sequence);
+      if (after.ok() && after->has_value() && (*after)->state != PlanState::kRejected) {
+        ran_sequence = plan.sequence;  // it moved the arm: the sol is used
+      }
+    }
+  }
+  if (!executed_now) (void)ReadController();  // keeps the status (and the link) fresh
+}
+
+StatusOr<ControllerStatus> Rover::ReadController() {
+  auto update = [this](const std::string& state, const std::string& fault,
+                       const Eigen::VectorXd* q) {
+    std::lock_guard lock(snapshot_mutex_);
+    snapshot_.controller_state = state;
+    snapshot_.fault = fault;
+    if (q != nullptr) snapshot_.q_measured = *q;
+  };
+  if (controller_ == nullptr) {
+    StatusOr<std::unique_ptr<ArmController>> connected = connect_();
+    if (!connected.ok()) {
+      update("unreachable", connected.status().message(), nullptr);
+      return connected.status();
+    }
+    controller_ = std::move(*connected);
+  }
+  StatusOr<ControllerStatus> status = controller_->ReadStatus();
+  if (!status.ok()) {
+    controller_.reset();  // the driver has retried; the next call reconnects from scratch
+    update("unreachable", status.status().message(), nullptr);
+    return status.status();
+  }
+  update(ToString(status->state),
+         status->fault == ControllerFault::kNone ? "" : "controller fault: " + ToString(status->fault),
+         &status->q_measured);
+  return status;
+}
+
+StatusOr<uint16_t> Rover::NextCommandSequence() {
+  VGM_ASSIGN_OR_RETURN(std::optional<int64_t> counter, store_->GetValue("command_counter"));
+  const int64_t next = counter.value_or(0) + 1;
+  // Stored before it is used: a restarted daemon never reuses a sequence the controller saw.
+  VGM_RETURN_IF_ERROR(store_->SetValue("command_counter", next));
+  return static_cast<uint16_t>(next % 65535 + 1);
+}
+
+void Rover::StopArm() {
+  if (controller_ == nullptr) {
+    StatusOr<std::unique_ptr<ArmController>> connected = connect_();
+    if (!connected.ok()) return;  // unreachable: the controller's own watchdog halts the arm
+    controller_ = std::move(*connected);
+  }
+  StatusOr<uint16_t> sequence = NextCommandSequence();
+  if (sequence.ok() && !controller_->Stop(*sequence).ok()) controller_.reset();
+}
+
+StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
+  VGM_ASSIGN_OR_RETURN(const uint16_t sequence, NextCommandSequence());
+  if (controller_ == nullptr) VGM_RETURN_IF_ERROR(ReadController().status());
+  VGM_RETURN_IF_ERROR(controller_->Move(q, sequence));
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.motion.move_timeout_ms);
+  while (true) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(config_.motion.poll_ms));
+    StatusOr<ControllerStatus> status = ReadController();
+    if (!status.ok()) return Internal("link lost during the move: " + status.status().message());
+    if (status->sequence == sequence) {
+      if (status->state == ControllerState::kArrived) break;
+      if (status->state == ControllerState::kFault) {
+        return Internal("controller fault during the move: " + ToString(status->fault));
+      }
+      if (status->state == ControllerState::kIdle) {
+        return Internal("the controller stopped the move before arrival");
+      }
+    }
+    if (stop_) return Internal("daemon shut down during the move");
+    if (std::chrono::steady_clock::now() > deadline) {
+      return Internal("not arrived within " + std::to_string(config_.motion.move_timeout_ms) +
+                      " ms" + (status->sequence == sequence ? "" : " (command not accepted)"));
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(config_.motion.settle_ms));
+  return ReadController();
+}
+
+Status Rover::Finish(StoredPlan* plan, PlanState state, const std::string& reason,
+                     std::vector<OutboxRecord> records) {
+  plan->state = state;
+  plan->reason = reason;
+  plan->finished_unix_ms = UnixMs();
+  records.push_back(OutcomeRecord(ToRecord(*plan)));
+  std::cerr << "vgm-roverd: plan " << plan->sequence << " " << ToString(state)
+            << (reason.empty() ? "" : ": " + reason) << std::endl;
+  const Status stored = store_->UpdatePlan(*plan, records);
+  if (!stored.ok()) std::cerr << "vgm-roverd: " << stored.message() << std::endl;
+  return stored;
+}
+
+void Rover::Execute(StoredPlan plan) {
+  v1::SignedPlan signed_plan;
+  // Verified again from the stored bytes: what runs is exactly what was signed.
+  StatusOr<v1::PlanBody> body = signed_plan.ParseFromString(plan.signed_plan)
+                                    ? VerifyPlan(signed_plan, ground_key_)
+                                    : StatusOr<v1::PlanBody>(InvalidInput("unreadable stored plan"));
+  if (!body.ok()) {
+    (void)Finish(&plan, PlanState::kRejected, "stored plan: " + body.status().message());
+    return;
+  }
+  if (UnixMs() > body->expires_unix_ms()) {
+    (void)Finish(&plan, PlanState::kRejected,
+                 "expired: valid until " + std::to_string(body->expires_unix_ms()) +
+                     " ms (Unix), not started");
+    return;
+  }
+  StatusOr<ControllerStatus> status = ReadController();
+  if (!status.ok()) {
+    (void)Finish(&plan, PlanState::kRejected, "controller: " + status.status().message());
+    return;
+  }
+  if (status->state == ControllerState::kFault || status->state == ControllerState::kMoving) {
+    (void)Finish(&plan, PlanState::kRejected,
+                 "the controller is " + ToString(status->state) +
+                     (status->state == ControllerState::kFault ? " (" + ToString(status->fault) + ")"
+                                                               : ""));
+    return;
+  }
+  const std::vector<Eigen::VectorXd> poses = Poses(*body);
+  if (Status checked = protection_.CheckPath(status->q_measured, poses); !checked.ok()) {
+    (void)Finish(&plan, PlanState::kRejected, "fault protection: " + checked.message());
+    return;
+  }
+
+  plan.state = PlanState::kExecuting;
+  plan.started_unix_ms = UnixMs();
+  if (!store_->UpdatePlan(plan, {}).ok()) return;  // not marked: never moved
+  const bool capture = Captures(*body);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const std::string at = "pose " + std::to_string(i) + " of " + std::to_string(poses.size());
+    if (stop_) {
+      (void)Finish(&plan, PlanState::kAborted, "daemon shut down before " + at);
+      return;
+    }
+    StatusOr<ControllerStatus> reached = MoveTo(poses[i]);
+    if (!reached.ok()) {
+      StopArm();
+      (void)Finish(&plan, PlanState::kAborted, at + ": " + reached.status().message());
+      return;
+    }
+    v1::JointReading reading;
+    reading.set_plan_sequence(plan.sequence);
+    reading.set_pose_index(static_cast<int>(i));
+    ToProto(poses[i], reading.mutable_q_commanded());
+    ToProto(reached->q_measured, reading.mutable_q_measured());
+    reading.set_unix_ms(UnixMs());
+    std::vector<OutboxRecord> records = {{.kind = "reading",
+                                          .plan_sequence = plan.sequence,
+                                          .pose_index = static_cast<int>(i),
+                                          .camera = "",
+                                          .payload = reading.SerializeAsString()}};
+    if (capture) {
+      StatusOr<StereoFrame> frame = camera_->Capture();
+      if (!frame.ok()) {
+        (void)Finish(&plan, PlanState::kAborted, at + ": camera: " + frame.status().message(),
+                     std::move(records));
+        return;
+      }
+      for (auto [camera, png] : {std::pair{"left", &frame->left_png}, {"right", &frame->right_png}}) {
+        records.push_back({.kind = "image",
+                           .plan_sequence = plan.sequence,
+                           .pose_index = static_cast<int>(i),
+                           .camera = camera,
+                           .payload = std::move(*png)});
+      }
+    }
+    plan.poses_done = static_cast<int>(i + 1);
+    if (i + 1 == poses.size()) {
+      (void)Finish(&plan, PlanState::kExecuted, "", std::move(records));
+      return;
+    }
+    if (!store_->UpdatePlan(plan, records).ok()) {
+      (void)Finish(&plan, PlanState::kAborted, at + ": the rover database refused the results");
+      return;
+    }
+  }
+}
+
+StatusOr<SolClock> MakeSolClock(const SolConfig& config, RoverStore& store) {
+  if (config.manual) {
+    VGM_ASSIGN_OR_RETURN(std::optional<int64_t> sol, store.GetValue("manual_sol"));
+    return SolClock::Manual(sol.value_or(config.first_sol), config.length_ms);
+  }
+  int64_t epoch = config.epoch_unix_ms;
+  if (epoch == 0) {
+    VGM_ASSIGN_OR_RETURN(std::optional<int64_t> stored, store.GetValue("epoch_unix_ms"));
+    epoch = stored.value_or(UnixMs());
+    if (!stored) VGM_RETURN_IF_ERROR(store.SetValue("epoch_unix_ms", epoch));
+  }
+  return SolClock::Automatic(epoch, config.length_ms, config.first_sol, UnixMs);
+}
+
+}  // namespace vgm

@@ -1,0 +1,98 @@
+// The rover daemon's core: verifies and queues uplinked plans, executes at most one per sol
+// through fault protection, the arm controller and the cameras, and keeps every outcome and
+// product in the rover database for downlink.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "vgm/hw/arm_controller.h"
+#include "vgm/hw/stereo_camera.h"
+#include "vgm/plan/plan_signing.h"
+#include "vgm/rover/config.h"
+#include "vgm/rover/fault_protection.h"
+#include "vgm/rover/sol_clock.h"
+#include "vgm/storage/rover_store.h"
+#include "vgm/v1/rover.pb.h"
+
+namespace vgm {
+
+using ControllerFactory = std::function<StatusOr<std::unique_ptr<ArmController>>()>;
+
+class Rover {
+ public:
+  Rover(const RoverConfig& config, DhChain chain, std::unique_ptr<RoverStore> store,
+        ControllerFactory connect, std::unique_ptr<StereoCamera> camera, PublicKey ground_key,
+        SolClock clock);
+  ~Rover();
+
+  // Settles what a previous run left executing (aborted, never resumed), then starts the
+  // executor thread.
+  Status Start();
+  void Shutdown();
+
+  v1::PlanRecord Uplink(const v1::SignedPlan& plan);
+  v1::RoverStatus GetStatus();
+  // kInvalidInput when the clock is not manual or sols < 1.
+  StatusOr<v1::RoverStatus> AdvanceSol(int64_t sols);
+  StatusOr<std::vector<OutboxRecord>> OutboxAfter(uint64_t cursor, uint32_t limit);
+  uint32_t chunk_bytes() const { return config_.downlink_chunk_bytes; }
+
+ private:
+  struct Snapshot {
+    Eigen::VectorXd q_measured;
+    std::string controller_state = "unknown";
+    std::string fault;
+  };
+
+  int64_t CurrentSol();
+  v1::PlanRecord Reject(const StoredPlan* plan, uint64_t sequence, const std::string& reason);
+  Status CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const;
+
+  void ExecutorLoop();
+  void Step();
+  void Execute(StoredPlan plan);
+  // Moves to q and waits for arrival; the reading afterwards.
+  StatusOr<ControllerStatus> MoveTo(const Eigen::VectorXd& q);
+  Status Finish(StoredPlan* plan, PlanState state, const std::string& reason,
+                std::vector<OutboxRecord> records = {});
+  StatusOr<uint16_t> NextCommandSequence();
+  StatusOr<ControllerStatus> ReadController();
+  void StopArm();
+
+  const RoverConfig config_;
+  const DhChain chain_;
+  const FaultProtection protection_;
+  std::unique_ptr<RoverStore> store_;
+  ControllerFactory connect_;
+  std::unique_ptr<ArmController> controller_;  // the executor thread's own
+  std::unique_ptr<StereoCamera> camera_;
+  const PublicKey ground_key_;
+
+  std::mutex clock_mutex_;
+  SolClock clock_;
+
+  std::mutex uplink_mutex_;  // one uplink verified and recorded at a time
+
+  std::mutex snapshot_mutex_;
+  Snapshot snapshot_;
+
+  std::mutex wake_mutex_;
+  std::condition_variable wake_;
+  bool woken_ = false;
+  std::atomic<bool> stop_{false};
+  std::thread executor_;
+};
+
+int64_t UnixMs();
+
+}  // namespace vgm
+
+namespace vgm {
+// The configured clock; a manual sol and an implicit epoch persist in the rover database.
+StatusOr<SolClock> MakeSolClock(const SolConfig& config, RoverStore& store);
+}  // namespace vgm

@@ -1,0 +1,97 @@
+#include "rover_service.h"
+
+namespace vgm {
+namespace {
+
+grpc::Status ToGrpc(const Status& status) {
+  switch (status.code()) {
+    case StatusCode::kOk:
+      return grpc::Status::OK;
+    case StatusCode::kInvalidInput:
+      return {grpc::StatusCode::INVALID_ARGUMENT, status.message()};
+    case StatusCode::kNoSolution:
+      return {grpc::StatusCode::FAILED_PRECONDITION, status.message()};
+    case StatusCode::kInternal:
+      return {grpc::StatusCode::INTERNAL, status.message()};
+  }
+  return {grpc::StatusCode::UNKNOWN, status.message()};
+}
+
+}  // namespace
+
+grpc::Status RoverServiceImpl::UplinkPlan(grpc::ServerContext*, const v1::SignedPlan* request,
+                                          v1::UplinkReply* reply) {
+  *reply->mutable_plan() = rover_->Uplink(*request);
+  return grpc::Status::OK;
+}
+
+grpc::Status RoverServiceImpl::GetStatus(grpc::ServerContext*, const v1::StatusRequest*,
+                                         v1::RoverStatus* reply) {
+  *reply = rover_->GetStatus();
+  return grpc::Status::OK;
+}
+
+grpc::Status RoverServiceImpl::AdvanceSol(grpc::ServerContext*, const v1::AdvanceSolRequest* request,
+                                          v1::RoverStatus* reply) {
+  StatusOr<v1::RoverStatus> status = rover_->AdvanceSol(request->sols());
+  if (!status.ok()) {
+    if (status.status().code() == StatusCode::kInvalidInput &&
+        status.status().message().find("automatic") != std::string::npos) {
+      return {grpc::StatusCode::FAILED_PRECONDITION, status.status().message()};
+    }
+    return ToGrpc(status.status());
+  }
+  *reply = std::move(*status);
+  return grpc::Status::OK;
+}
+
+grpc::Status RoverServiceImpl::Downlink(grpc::ServerContext* context,
+                                        const v1::DownlinkRequest* request,
+                                        grpc::ServerWriter<v1::DownlinkRecord>* writer) {
+  const uint32_t chunk = request->chunk_bytes() != 0 ? request->chunk_bytes() : rover_->chunk_bytes();
+  if (chunk < 1024 || chunk > (4u << 20)) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "chunk_bytes: " + std::to_string(chunk) + " is outside [1024, 4194304]"};
+  }
+  uint64_t cursor = request->after_cursor();
+  uint32_t remaining = request->max_records();
+  // Pages of records, so a long backlog is never held in memory at once.
+  constexpr uint32_t kPage = 16;
+  while (!context->IsCancelled()) {
+    const uint32_t page = remaining == 0 ? kPage : std::min(kPage, remaining);
+    StatusOr<std::vector<OutboxRecord>> records = rover_->OutboxAfter(cursor, page);
+    if (!records.ok()) return ToGrpc(records.status());
+    if (records->empty()) break;
+    for (const OutboxRecord& record : *records) {
+      v1::DownlinkRecord out;
+      out.set_cursor(record.cursor);
+      if (record.kind == "image") {
+        v1::ImageChunk* image = out.mutable_image();
+        image->set_plan_sequence(record.plan_sequence);
+        image->set_pose_index(record.pose_index);
+        image->set_camera(record.camera);
+        image->set_total_bytes(record.payload.size());
+        for (size_t offset = 0; offset < record.payload.size() || offset == 0; offset += chunk) {
+          image->set_offset(offset);
+          image->set_data(record.payload.substr(offset, chunk));
+          if (!writer->Write(out)) return {grpc::StatusCode::CANCELLED, "downlink cut short"};
+          if (record.payload.empty()) break;
+        }
+      } else {
+        const bool parsed = record.kind == "outcome"
+                                ? out.mutable_outcome()->ParseFromString(record.payload)
+                                : out.mutable_reading()->ParseFromString(record.payload);
+        VGM_CHECK(parsed);  // the daemon wrote these bytes itself
+        if (!writer->Write(out)) return {grpc::StatusCode::CANCELLED, "downlink cut short"};
+      }
+      cursor = record.cursor;
+    }
+    if (remaining != 0) {
+      remaining -= static_cast<uint32_t>(records->size());
+      if (remaining == 0) break;
+    }
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace vgm

@@ -1,0 +1,132 @@
+// A thin RAII layer over SQLite for the stores; SQLite types never leave storage/src.
+#pragma once
+
+#include <sqlite3.h>
+
+#include <functional>
+#include <string>
+
+#include "vgm/common/status.h"
+
+namespace vgm::sqlite {
+
+class Statement {
+ public:
+  Statement(sqlite3* db, sqlite3_stmt* stmt, std::string sql) : db_(db), stmt_(stmt), sql_(std::move(sql)) {}
+  Statement(Statement&& other) noexcept
+      : db_(other.db_), stmt_(std::exchange(other.stmt_, nullptr)), sql_(std::move(other.sql_)) {}
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  Statement& operator=(Statement&&) = delete;
+  ~Statement() { sqlite3_finalize(stmt_); }
+
+  // Binding can only fail on a programming error (index, type), so it is checked, not returned.
+  void Bind(int index, int64_t value) { VGM_CHECK(sqlite3_bind_int64(stmt_, index, value) == SQLITE_OK); }
+  void Bind(int index, const std::string& value) {
+    VGM_CHECK(sqlite3_bind_text(stmt_, index, value.data(), static_cast<int>(value.size()),
+                                SQLITE_TRANSIENT) == SQLITE_OK);
+  }
+  void BindBlob(int index, const std::string& value) {
+    VGM_CHECK(sqlite3_bind_blob64(stmt_, index, value.data(), value.size(), SQLITE_TRANSIENT) ==
+              SQLITE_OK);
+  }
+
+  // true: a row is ready; false: done.
+  StatusOr<bool> Step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    return Internal("sqlite: " + std::string(sqlite3_errmsg(db_)) + " in: " + sql_);
+  }
+  Status Run() {
+    VGM_ASSIGN_OR_RETURN(bool row, Step());
+    (void)row;
+    return Status::Ok();
+  }
+
+  int64_t Int(int column) { return sqlite3_column_int64(stmt_, column); }
+  std::string Text(int column) {
+    const auto* text = sqlite3_column_text(stmt_, column);
+    return text == nullptr ? std::string()
+                           : std::string(reinterpret_cast<const char*>(text),
+                                         static_cast<size_t>(sqlite3_column_bytes(stmt_, column)));
+  }
+  std::string Blob(int column) {
+    const void* data = sqlite3_column_blob(stmt_, column);
+    return data == nullptr ? std::string()
+                           : std::string(static_cast<const char*>(data),
+                                         static_cast<size_t>(sqlite3_column_bytes(stmt_, column)));
+  }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_;
+  std::string sql_;
+};
+
+class Database {
+ public:
+  // WAL with synchronous=FULL: a committed transaction survives a killed process and a power
+  // cut; a busy timeout covers a second process (a reader) briefly holding the lock.
+  static StatusOr<Database> Open(const std::string& path) {
+    sqlite3* db = nullptr;
+    const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
+                                   nullptr);
+    Database database(db, path);
+    if (rc != SQLITE_OK) {
+      return InvalidInput(path + ": cannot open the database: " +
+                          (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
+    }
+    sqlite3_busy_timeout(db, 5000);
+    VGM_RETURN_IF_ERROR(database.Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL; "
+                                      "PRAGMA foreign_keys=ON;")
+                            .WithContext(path));
+    return database;
+  }
+
+  Database(Database&& other) noexcept
+      : db_(std::exchange(other.db_, nullptr)), path_(std::move(other.path_)) {}
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+  Database& operator=(Database&&) = delete;
+  ~Database() { sqlite3_close(db_); }
+
+  const std::string& path() const { return path_; }
+
+  Status Exec(const std::string& sql) {
+    char* error = nullptr;
+    if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
+      const std::string message = error ? error : sqlite3_errmsg(db_);
+      sqlite3_free(error);
+      // Not a database at all (a stray file) is the caller's input, not an internal error.
+      return InvalidInput(path_ + ": " + message);
+    }
+    return Status::Ok();
+  }
+
+  StatusOr<Statement> Prepare(const std::string& sql) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+      return Internal("sqlite: " + std::string(sqlite3_errmsg(db_)) + " in: " + sql);
+    }
+    return Statement(db_, stmt, sql);
+  }
+
+  int Changes() { return sqlite3_changes(db_); }
+
+  // Runs body in one IMMEDIATE transaction: committed if it returns Ok, rolled back otherwise.
+  Status Transaction(const std::function<Status()>& body) {
+    VGM_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE"));
+    Status status = body();
+    if (status.ok()) status = Exec("COMMIT");
+    if (!status.ok()) (void)Exec("ROLLBACK");
+    return status;
+  }
+
+ private:
+  Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+  sqlite3* db_;
+  std::string path_;
+};
+
+}  // namespace vgm::sqlite

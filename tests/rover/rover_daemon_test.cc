@@ -1,0 +1,571 @@
+// Integration: the real vgm-testbed and vgm-roverd processes on loopback with ephemeral ports,
+// driven through RoverService as the ground would, checked against the testbed's truth.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "support/process.h"
+#include "vgm/algorithms/dataset.h"
+#include "vgm/arm/dh_chain.h"
+#include "vgm/camera/projection.h"
+#include "vgm/imaging/detect.h"
+#include "vgm/imaging/fiducial.h"
+#include "vgm/imaging/image.h"
+#include "vgm/plan/plan_signing.h"
+#include "vgm/rover/fault_protection.h"
+#include "vgm/sim/simulated_truth.h"
+#include "vgm/v1/rover.grpc.pb.h"
+#include "vgm/v1/testbed.grpc.pb.h"
+
+namespace vgm {
+namespace {
+
+using nlohmann::json;
+using testing::ChildProcess;
+using testing::Field;
+
+constexpr uint64_t kSeed = 5;
+
+int64_t NowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+struct TestbedOptions {
+  double joint_speed = 2.0;
+  int watchdog_ms = 500;
+};
+
+struct Downlinked {
+  std::map<uint64_t, std::vector<v1::PlanRecord>> outcomes;  // by plan sequence
+  std::vector<v1::JointReading> readings;
+  std::map<std::tuple<uint64_t, int, std::string>, std::string> images;  // (plan, pose, camera)
+  uint64_t last_cursor = 0;
+};
+
+class RoverDaemonTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::path(::testing::TempDir()) /
+           ("vgm_rover_" + std::string(info->name()) + "_" + std::to_string(getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    nominal_ = *ReadNominalSystem(std::string(VGM_SOURCE_DIR) + "/data/testbed");
+    keys_ = GenerateKeyPair();
+    ASSERT_TRUE(WritePublicKey((dir_ / "ground.pub").string(), keys_.public_key).ok());
+  }
+
+  void TearDown() override {
+    if (HasFailure()) {
+      std::cerr << "--- vgm-roverd log\n" << roverd_.Log() << "--- vgm-testbed log\n"
+                << testbed_.Log();
+    }
+    roverd_.Kill(SIGKILL);
+    testbed_.Kill(SIGTERM);
+  }
+
+  void StartTestbed(const TestbedOptions& options = {}) {
+    ASSERT_TRUE(testbed_.Start({VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed",
+                                "--seed", std::to_string(kSeed), "--joint-speed",
+                                std::to_string(options.joint_speed), "--watchdog-ms",
+                                std::to_string(options.watchdog_ms)},
+                               (dir_ / "testbed.log").string()));
+    const auto line = testbed_.ReadLine(20000);
+    ASSERT_TRUE(line.has_value()) << testbed_.Log();
+    const std::string modbus = Field(*line, "modbus");
+    modbus_port_ = std::stoi(modbus.substr(modbus.rfind(':') + 1));
+    testbed_address_ = Field(*line, "grpc");
+    testbed_stub_ = v1::TestbedService::NewStub(
+        grpc::CreateChannel(testbed_address_, grpc::InsecureChannelCredentials()));
+  }
+
+  // A configuration with a manual sol clock at sol 1, a ground plane and the rover body.
+  json Config() const {
+    return {{"listen", "127.0.0.1:0"},
+            {"database", "rover.db"},
+            {"arm_model", std::string(VGM_SOURCE_DIR) + "/data/testbed/arm.json"},
+            {"ground_public_key", "ground.pub"},
+            {"modbus",
+             {{"host", "127.0.0.1"},
+              {"port", modbus_port_},
+              {"response_timeout_ms", 300},
+              {"retries", 2},
+              {"reconnect_delay_ms", 100}}},
+            {"camera", {{"kind", "testbed"}, {"address", testbed_address_}, {"timeout_ms", 20000}}},
+            {"sol", {{"manual", true}, {"first_sol", 1}, {"length_s", 88775}}},
+            {"fault_protection",
+             {{"max_joint_step_rad", 2.5},
+              {"link_radius_m", 0.02},
+              {"ground_z", 0.35},
+              {"keep_out",
+               json::array({{{"name", "rover body"},
+                             {"min", {-0.6, -0.5, -0.6}},
+                             {"max", {0.45, 0.5, 0.1}}}})}}},
+            {"motion", {{"poll_ms", 10}, {"settle_ms", 20}, {"idle_poll_ms", 200}}}};
+  }
+
+  void StartRoverd(const json& config) {
+    {
+      std::ofstream out(dir_ / "rover.json");
+      out << config.dump(2);
+    }
+    ASSERT_TRUE(roverd_.Start({VGM_ROVERD_BINARY, (dir_ / "rover.json").string()},
+                              (dir_ / "roverd.log").string()));
+    const auto line = roverd_.ReadLine(20000);
+    ASSERT_TRUE(line.has_value()) << roverd_.Log();
+    rover_stub_ = v1::RoverService::NewStub(
+        grpc::CreateChannel(Field(*line, "grpc"), grpc::InsecureChannelCredentials()));
+  }
+
+  void StartAll(const TestbedOptions& options = {}) {
+    ASSERT_NO_FATAL_FAILURE(StartTestbed(options));
+    ASSERT_NO_FATAL_FAILURE(StartRoverd(Config()));
+  }
+
+  v1::TestbedTruth Truth() {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::TestbedTruth truth;
+    EXPECT_TRUE(testbed_stub_->GetTruth(&context, v1::TruthRequest(), &truth).ok());
+    return truth;
+  }
+
+  v1::RoverStatus GetStatus() {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::RoverStatus status;
+    const grpc::Status result = rover_stub_->GetStatus(&context, v1::StatusRequest(), &status);
+    EXPECT_TRUE(result.ok()) << result.error_message();
+    return status;
+  }
+
+  void AdvanceSol() {
+    grpc::ClientContext context;
+    v1::AdvanceSolRequest request;
+    request.set_sols(1);
+    v1::RoverStatus status;
+    ASSERT_TRUE(rover_stub_->AdvanceSol(&context, request, &status).ok());
+  }
+
+  v1::PlanBody Body(uint64_t sequence, int64_t sol) const {
+    v1::PlanBody body;
+    body.set_sequence(sequence);
+    body.set_sol(sol);
+    body.set_expires_unix_ms(NowMs() + 3600 * 1000);
+    body.set_plan_id("test-" + std::to_string(sequence));
+    body.set_approved_by("test planner");
+    return body;
+  }
+  static v1::PlanBody WithMove(v1::PlanBody body, const Eigen::VectorXd& q, bool capture) {
+    for (int i = 0; i < q.size(); ++i) body.mutable_move()->mutable_target()->add_q_rad(q[i]);
+    body.mutable_move()->set_capture(capture);
+    return body;
+  }
+  static v1::PlanBody WithSweep(v1::PlanBody body, const std::vector<Eigen::VectorXd>& poses) {
+    for (const Eigen::VectorXd& q : poses) {
+      v1::JointVector* pose = body.mutable_sweep()->add_poses();
+      for (int i = 0; i < q.size(); ++i) pose->add_q_rad(q[i]);
+    }
+    return body;
+  }
+
+  v1::PlanRecord Uplink(const v1::SignedPlan& plan) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::UplinkReply reply;
+    EXPECT_TRUE(rover_stub_->UplinkPlan(&context, plan, &reply).ok());
+    return reply.plan();
+  }
+  v1::PlanRecord Uplink(const v1::PlanBody& body) { return Uplink(SignPlan(body, keys_.secret_key)); }
+
+  // Polls the daemon until the plan is in a final state (or timeout_ms passes).
+  v1::PlanRecord WaitFinal(uint64_t sequence, int timeout_ms) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    v1::PlanRecord last;
+    while (std::chrono::steady_clock::now() < deadline) {
+      const v1::RoverStatus status = GetStatus();
+      for (const v1::PlanRecord& plan : status.plans()) {
+        if (plan.sequence() != sequence) continue;
+        last = plan;
+        if (plan.state() == v1::PLAN_STATE_EXECUTED || plan.state() == v1::PLAN_STATE_REJECTED ||
+            plan.state() == v1::PLAN_STATE_ABORTED) {
+          return plan;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return last;
+  }
+
+  Downlinked Downlink(uint64_t after_cursor = 0) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    v1::DownlinkRequest request;
+    request.set_after_cursor(after_cursor);
+    request.set_chunk_bytes(16 * 1024);
+    auto reader = rover_stub_->Downlink(&context, request);
+    Downlinked out;
+    v1::DownlinkRecord record;
+    std::map<uint64_t, std::string> partial;
+    while (reader->Read(&record)) {
+      EXPECT_GT(record.cursor(), out.last_cursor == 0 ? after_cursor : out.last_cursor - 1);
+      if (record.has_outcome()) out.outcomes[record.outcome().sequence()].push_back(record.outcome());
+      if (record.has_reading()) out.readings.push_back(record.reading());
+      if (record.has_image()) {
+        const v1::ImageChunk& chunk = record.image();
+        std::string& data = partial[record.cursor()];
+        EXPECT_EQ(chunk.offset(), data.size());
+        data += chunk.data();
+        if (data.size() == chunk.total_bytes()) {
+          out.images[{chunk.plan_sequence(), chunk.pose_index(), chunk.camera()}] = data;
+        }
+      }
+      out.last_cursor = record.cursor();
+    }
+    EXPECT_TRUE(reader->Finish().ok());
+    return out;
+  }
+
+  // Joint angles that present the plate to the cameras at a grid-like target, from stow.
+  Eigen::VectorXd Presenting(const Eigen::Vector3d& p_Rover) const {
+    const DhChain chain(nominal_.arm);
+    const Eigen::Vector3d cameras = 0.5 * (nominal_.left.c + nominal_.right.c);
+    auto q = SolvePresenting(chain, p_Rover, cameras, chain.MidRange());
+    EXPECT_TRUE(q.ok()) << q.status().message();
+    return q.ok() ? *q : chain.MidRange();
+  }
+
+  std::filesystem::path dir_;
+  NominalSystem nominal_;
+  KeyPair keys_;
+  ChildProcess testbed_, roverd_;
+  int modbus_port_ = 0;
+  std::string testbed_address_;
+  std::unique_ptr<v1::TestbedService::Stub> testbed_stub_;
+  std::unique_ptr<v1::RoverService::Stub> rover_stub_;
+};
+
+// The fiducial in the downlinked images lies where the true cameras see the true arm.
+void ExpectImagesShowTruth(const std::string& left_png, const std::string& right_png,
+                           const SimulatedTruth& truth, const Eigen::Vector3d& p_true_Rover) {
+  const std::string pngs[2] = {left_png, right_png};
+  const CameraModel* cameras[2] = {&truth.truth().left, &truth.truth().right};
+  for (int k = 0; k < 2; ++k) {
+    auto image = DecodePng(pngs[k], k == 0 ? "left" : "right");
+    ASSERT_TRUE(image.ok()) << image.status().message();
+    auto uv_true = ProjectToPixel(*cameras[k], p_true_Rover);
+    ASSERT_TRUE(uv_true.ok());
+    auto detection = DetectFiducial(*image, {.near = *uv_true, .radius_px = 40});
+    ASSERT_TRUE(detection.ok()) << detection.status().message();
+    EXPECT_LT((detection->uv - *uv_true).norm(), 0.5) << "camera " << k;
+  }
+}
+
+TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  const SimulatedTruth truth = SimulatedTruth::Draw(nominal_, *ErrorSources::Parse("all"), kSeed);
+  std::vector<Eigen::VectorXd> sweep;
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.81, -0.16, 0.01), Eigen::Vector3d(0.87, -0.10, 0.01),
+                                   Eigen::Vector3d(0.93, -0.04, 0.07), Eigen::Vector3d(0.87, -0.16, 0.07)}) {
+    sweep.push_back(Presenting(p));
+  }
+  const v1::PlanRecord queued = Uplink(WithSweep(Body(1, 1), sweep));
+  ASSERT_EQ(queued.state(), v1::PLAN_STATE_PENDING) << queued.reason();
+  const v1::PlanRecord swept = WaitFinal(1, 60000);
+  ASSERT_EQ(swept.state(), v1::PLAN_STATE_EXECUTED) << swept.reason();
+  EXPECT_EQ(swept.poses_done(), 4);
+
+  const v1::TestbedTruth after_sweep = Truth();
+  EXPECT_EQ(after_sweep.moves_started(), 4u);
+  Downlinked first = Downlink();
+  ASSERT_EQ(first.readings.size(), 4u);
+  ASSERT_EQ(first.outcomes[1].size(), 1u);
+  EXPECT_EQ(first.outcomes[1][0].state(), v1::PLAN_STATE_EXECUTED);
+  for (int i = 0; i < 4; ++i) {
+    const v1::JointReading& reading = first.readings[i];
+    EXPECT_EQ(reading.pose_index(), i);
+    const Eigen::Map<const Eigen::VectorXd> q(reading.q_measured().q_rad().data(), 5);
+    // Encoder readings: the command plus at most a trajectory error and an encoder step.
+    EXPECT_LT((q - sweep[i]).cwiseAbs().maxCoeff(), truth.parameters().trajectory_error_max_rad +
+                                                        truth.parameters().encoder_step_rad + 1e-6);
+    EXPECT_TRUE(first.images.count({1, i, "left"}) && first.images.count({1, i, "right"}));
+  }
+  // The last reading is the testbed's encoder now; the last images show its true tool position.
+  for (int j = 0; j < 5; ++j) {
+    EXPECT_NEAR(first.readings[3].q_measured().q_rad(j), after_sweep.q_motor_rad(j),
+                truth.parameters().encoder_step_rad);
+  }
+  const Eigen::Vector3d p_true(after_sweep.tool_x(), after_sweep.tool_y(), after_sweep.tool_z());
+  ExpectImagesShowTruth(first.images[{1, 3, "left"}], first.images[{1, 3, "right"}], truth, p_true);
+
+  // Next sol: one move with capture.
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  const Eigen::VectorXd target = Presenting({0.90, -0.13, 0.04});
+  ASSERT_EQ(Uplink(WithMove(Body(2, 2), target, true)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord moved = WaitFinal(2, 30000);
+  ASSERT_EQ(moved.state(), v1::PLAN_STATE_EXECUTED) << moved.reason();
+  const v1::TestbedTruth after_move = Truth();
+  EXPECT_EQ(after_move.moves_started(), 5u);
+  const Downlinked second = Downlink(first.last_cursor);
+  ASSERT_EQ(second.readings.size(), 1u);
+  EXPECT_EQ(second.outcomes.size(), 1u);
+  EXPECT_EQ(second.images.size(), 2u);
+  const Eigen::Vector3d p_moved(after_move.tool_x(), after_move.tool_y(), after_move.tool_z());
+  // The true tool lands near the nominal target: within the flight standard's ~2 cm.
+  EXPECT_LT((p_moved - DhChain(nominal_.arm).ToolPosition(target)).norm(), 0.03);
+  ExpectImagesShowTruth(second.images.at({2, 0, "left"}), second.images.at({2, 0, "right"}), truth,
+                        p_moved);
+}
+
+// Every off-nominal plan: rejected with its reason, and the testbed saw no write at all.
+class RejectedPlanTest : public RoverDaemonTest {
+ protected:
+  void ExpectRejectedWithoutWrites(const v1::PlanRecord& record, const std::string& reason) {
+    EXPECT_EQ(record.state(), v1::PLAN_STATE_REJECTED);
+    EXPECT_NE(record.reason().find(reason), std::string::npos) << record.reason();
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the executor had its chance
+    const v1::TestbedTruth truth = Truth();
+    EXPECT_EQ(truth.modbus_writes(), 0u);
+    EXPECT_EQ(truth.moves_started(), 0u);
+  }
+  Eigen::VectorXd Target() const { return Presenting({0.87, -0.10, 0.04}); }
+};
+
+TEST_F(RejectedPlanTest, Unsigned) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  v1::SignedPlan plan;
+  plan.set_body(WithMove(Body(1, 1), Target(), false).SerializeAsString());
+  ExpectRejectedWithoutWrites(Uplink(plan), "unsigned");
+}
+
+TEST_F(RejectedPlanTest, Tampered) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  v1::SignedPlan plan = SignPlan(WithMove(Body(1, 1), Target(), false), keys_.secret_key);
+  v1::PlanBody body;
+  ASSERT_TRUE(body.ParseFromString(plan.body()));
+  body.mutable_move()->mutable_target()->set_q_rad(1, body.move().target().q_rad(1) + 0.1);
+  plan.set_body(body.SerializeAsString());
+  ExpectRejectedWithoutWrites(Uplink(plan), "bad signature");
+}
+
+TEST_F(RejectedPlanTest, SignedByAnotherKey) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  ExpectRejectedWithoutWrites(
+      Uplink(SignPlan(WithMove(Body(1, 1), Target(), false), GenerateKeyPair().secret_key)),
+      "bad signature");
+}
+
+TEST_F(RejectedPlanTest, WrongSol) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  ExpectRejectedWithoutWrites(Uplink(WithMove(Body(1, 0), Target(), false)), "wrong sol");
+}
+
+TEST_F(RejectedPlanTest, Expired) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  v1::PlanBody body = WithMove(Body(1, 1), Target(), false);
+  body.set_expires_unix_ms(NowMs() - 1000);
+  ExpectRejectedWithoutWrites(Uplink(body), "expired");
+}
+
+TEST_F(RejectedPlanTest, JointLimit) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  Eigen::VectorXd q = Target();
+  q[1] = nominal_.arm.joints[1].max + 0.05;
+  ExpectRejectedWithoutWrites(Uplink(WithMove(Body(1, 1), q, false)), "outside its limits");
+}
+
+TEST_F(RejectedPlanTest, JointStepTooLarge) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  Eigen::VectorXd far = DhChain(nominal_.arm).MidRange();
+  far[2] = nominal_.arm.joints[2].max - 0.01;  // 2.89 rad from stow, limit 2.5
+  ExpectRejectedWithoutWrites(Uplink(WithMove(Body(1, 1), far, false)), "rad limit");
+}
+
+TEST_F(RejectedPlanTest, PathThroughKeepOutBetweenLegalEnds) {
+  ASSERT_NO_FATAL_FAILURE(StartTestbed());
+  // Two legal poses; a box around where the tool passes halfway between them, in joint space.
+  const DhChain chain(nominal_.arm);
+  const Eigen::VectorXd stow = chain.MidRange();
+  const Eigen::VectorXd target = Presenting({0.87, -0.10, 0.04});
+  const Eigen::Vector3d p_mid = chain.ToolPosition(0.5 * (stow + target));
+  json config = Config();
+  config["fault_protection"]["keep_out"].push_back(
+      {{"name", "test rock"},
+       {"min", {p_mid.x() - 0.01, p_mid.y() - 0.01, p_mid.z() - 0.01}},
+       {"max", {p_mid.x() + 0.01, p_mid.y() + 0.01, p_mid.z() + 0.01}}});
+  // Both ends are clear of the box by far more than the link radius.
+  for (const Eigen::VectorXd& q : {stow, target}) {
+    for (const Eigen::Vector3d& p : chain.SkeletonPoints(q)) {
+      EXPECT_GT((p - p_mid).cwiseAbs().maxCoeff(), 0.01 + 0.02 + 0.02);
+    }
+  }
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
+  const v1::PlanRecord record = Uplink(WithMove(Body(1, 1), target, false));
+  ExpectRejectedWithoutWrites(record, "keep-out volume 'test rock'");
+  EXPECT_NE(record.reason().find("on the way"), std::string::npos) << record.reason();
+}
+
+TEST_F(RoverDaemonTest, ReplayedPlanDoesNotMoveAgain) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  const v1::SignedPlan plan =
+      SignPlan(WithMove(Body(1, 1), Presenting({0.87, -0.10, 0.04}), false), keys_.secret_key);
+  ASSERT_EQ(Uplink(plan).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_EQ(WaitFinal(1, 30000).state(), v1::PLAN_STATE_EXECUTED);
+  const uint64_t writes = Truth().modbus_writes();
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  const v1::PlanRecord replay = Uplink(plan);
+  EXPECT_EQ(replay.state(), v1::PLAN_STATE_REJECTED);
+  EXPECT_NE(replay.reason().find("replay"), std::string::npos) << replay.reason();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(Truth().modbus_writes(), writes);
+  EXPECT_EQ(Truth().moves_started(), 1u);
+  EXPECT_EQ(WaitFinal(1, 1000).state(), v1::PLAN_STATE_EXECUTED);  // the original is untouched
+}
+
+TEST_F(RoverDaemonTest, SecondPlanInOneSolWaitsNotRuns) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  const Eigen::VectorXd q = Presenting({0.87, -0.10, 0.04});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), q, false)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_EQ(WaitFinal(1, 30000).state(), v1::PLAN_STATE_EXECUTED);
+  ASSERT_EQ(Uplink(WithMove(Body(2, 1), q, false)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord second = WaitFinal(2, 5000);
+  EXPECT_EQ(second.state(), v1::PLAN_STATE_REJECTED);
+  EXPECT_NE(second.reason().find("at most one plan per sol"), std::string::npos) << second.reason();
+  EXPECT_EQ(Truth().moves_started(), 1u);
+}
+
+TEST_F(RoverDaemonTest, LinkDropMidMoveStopsAndReports) {
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.2, .watchdog_ms = 300}));
+  const Eigen::VectorXd target = Presenting({0.87, -0.10, 0.04});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, true)).state(), v1::PLAN_STATE_PENDING);
+  // Wait for the motion to start, then pull the cable for 3 s.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
+  {
+    grpc::ClientContext context;
+    v1::DropLinkRequest request;
+    request.set_duration_ms(3000);
+    v1::DropLinkReply reply;
+    ASSERT_TRUE(testbed_stub_->DropLink(&context, request, &reply).ok());
+  }
+  const v1::PlanRecord record = WaitFinal(1, 10000);
+  EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(record.reason().find("link lost"), std::string::npos) << record.reason();
+  // The arm halted short of the target (the controller's watchdog: fault 4, estop) and stays.
+  const v1::TestbedTruth halted = Truth();
+  EXPECT_EQ(halted.state(), 3u);
+  EXPECT_EQ(halted.fault(), 4u);
+  Eigen::VectorXd q(5);
+  for (int j = 0; j < 5; ++j) q[j] = halted.q_motor_rad(j);
+  EXPECT_GT((q - target).cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_EQ(halted.moves_started(), 1u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));  // the link is back
+  const v1::TestbedTruth later = Truth();
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(later.q_motor_rad(j), halted.q_motor_rad(j));
+  EXPECT_EQ(later.moves_started(), 1u);
+  // The daemon reconnects and reports the controller's fault.
+  const v1::RoverStatus status = GetStatus();
+  EXPECT_EQ(status.controller_state(), "fault");
+  EXPECT_NE(status.fault().find("estop"), std::string::npos) << status.fault();
+  // No images of a pose never reached; the outcome is downlinked once.
+  const Downlinked down = Downlink();
+  EXPECT_TRUE(down.images.empty());
+  EXPECT_EQ(down.outcomes.at(1).size(), 1u);
+}
+
+TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.5, .watchdog_ms = 0}));
+  std::vector<Eigen::VectorXd> sweep;
+  for (double y : {-0.22, -0.16, -0.10, -0.04, 0.02, -0.04, -0.10, -0.16}) {
+    sweep.push_back(Presenting({0.87, y, 0.04}));
+  }
+  ASSERT_EQ(Uplink(WithSweep(Body(1, 1), sweep)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_EQ(Uplink(WithSweep(Body(2, 2), {sweep[0], sweep[1]})).state(), v1::PLAN_STATE_PENDING);
+  // Kill -9 once two poses are done.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  int done = 0;
+  while (done < 2 && std::chrono::steady_clock::now() < deadline) {
+    const v1::RoverStatus status = GetStatus();
+    for (const auto& plan : status.plans()) {
+      if (plan.sequence() == 1) done = plan.poses_done();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_GE(done, 2);
+  roverd_.Kill(SIGKILL);
+  const uint64_t moves_at_kill = Truth().moves_started();
+
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(Config()));
+  const v1::PlanRecord interrupted = WaitFinal(1, 10000);
+  EXPECT_EQ(interrupted.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(interrupted.reason().find("interrupted"), std::string::npos) << interrupted.reason();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const v1::TestbedTruth after = Truth();
+  EXPECT_EQ(after.moves_started(), moves_at_kill) << "the interrupted sweep was resumed";
+  EXPECT_NE(after.state(), 1u) << "the arm is still moving after the restart";
+  EXPECT_EQ(WaitFinal(2, 100).state(), v1::PLAN_STATE_PENDING);
+
+  // Downlink: exactly the poses that completed, each once, and one outcome.
+  Downlinked down = Downlink();
+  std::vector<int> poses;
+  for (const auto& reading : down.readings) {
+    if (reading.plan_sequence() == 1) poses.push_back(reading.pose_index());
+  }
+  ASSERT_EQ(static_cast<int>(poses.size()), interrupted.poses_done());
+  for (size_t i = 0; i < poses.size(); ++i) EXPECT_EQ(poses[i], static_cast<int>(i));
+  EXPECT_EQ(down.outcomes[1].size(), 1u);
+  EXPECT_EQ(down.images.size(), 2 * poses.size());
+
+  // The next sol runs the queued plan once.
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  EXPECT_EQ(WaitFinal(2, 30000).state(), v1::PLAN_STATE_EXECUTED);
+  EXPECT_EQ(Truth().moves_started(), moves_at_kill + 2);
+  down = Downlink(down.last_cursor);
+  EXPECT_EQ(down.outcomes.size(), 1u);
+  EXPECT_EQ(down.outcomes[2].size(), 1u);
+  EXPECT_EQ(down.readings.size(), 2u);
+}
+
+TEST_F(RoverDaemonTest, AdvanceSolRefusedOnAutomaticClock) {
+  ASSERT_NO_FATAL_FAILURE(StartTestbed());
+  json config = Config();
+  config["sol"] = {{"manual", false}, {"length_s", 88775}};
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
+  grpc::ClientContext context;
+  v1::AdvanceSolRequest request;
+  request.set_sols(1);
+  v1::RoverStatus status;
+  const grpc::Status result = rover_stub_->AdvanceSol(&context, request, &status);
+  EXPECT_EQ(result.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(GetStatus().sol(), 0);
+}
+
+TEST_F(RoverDaemonTest, BadConfigurationNamesTheField) {
+  ASSERT_NO_FATAL_FAILURE(StartTestbed());
+  json config = Config();
+  config["modbus"]["port"] = 70000;
+  {
+    std::ofstream out(dir_ / "rover.json");
+    out << config.dump(2);
+  }
+  ASSERT_TRUE(roverd_.Start({VGM_ROVERD_BINARY, (dir_ / "rover.json").string()},
+                            (dir_ / "roverd.log").string()));
+  const auto status = roverd_.Wait(10000);
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(WEXITSTATUS(*status), 2);
+  EXPECT_NE(roverd_.Log().find("modbus.port: 70000 is outside [1, 65535]"), std::string::npos)
+      << roverd_.Log();
+}
+
+}  // namespace
+}  // namespace vgm
