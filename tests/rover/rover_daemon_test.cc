@@ -327,7 +327,9 @@ TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
 // Every off-nominal plan: rejected with its reason, and the testbed saw no write at all.
 class RejectedPlanTest : public RoverDaemonTest {
  protected:
-  void ExpectRejectedWithoutWrites(const v1::PlanRecord& record, const std::string& reason) {
+  // Checks that depend on where the arm is happen when the plan is due, not at uplink.
+  void ExpectRejectedWithoutWrites(v1::PlanRecord record, const std::string& reason) {
+    if (record.state() == v1::PLAN_STATE_PENDING) record = WaitFinal(record.sequence(), 10000);
     EXPECT_EQ(record.state(), v1::PLAN_STATE_REJECTED);
     EXPECT_NE(record.reason().find(reason), std::string::npos) << record.reason();
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the executor had its chance
@@ -407,7 +409,8 @@ TEST_F(RejectedPlanTest, PathThroughKeepOutBetweenLegalEnds) {
     }
   }
   ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
-  const v1::PlanRecord record = Uplink(WithMove(Body(1, 1), target, false));
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, false)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord record = WaitFinal(1, 10000);
   ExpectRejectedWithoutWrites(record, "keep-out volume 'test rock'");
   EXPECT_NE(record.reason().find("on the way"), std::string::npos) << record.reason();
 }
