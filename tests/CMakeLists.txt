@@ -1,3 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(tools)
 add_subdirectory(rover)
+add_subdirectory(hw)
+add_subdirectory(storage)
+add_subdirectory(proto)

@@ -1,0 +1,5 @@
+include(GoogleTest)
+add_executable(plan_tests plan_signing_test.cc)
+target_link_libraries(plan_tests PRIVATE vgm::plan GTest::gtest_main)
+vgm_add_warnings(plan_tests)
+gtest_discover_tests(plan_tests PROPERTIES LABELS proto DISCOVERY_TIMEOUT 60)
