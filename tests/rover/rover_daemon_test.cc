@@ -570,5 +570,31 @@ TEST_F(RoverDaemonTest, BadConfigurationNamesTheField) {
       << roverd_.Log();
 }
 
+// vgm-roverd drives any controller that implements §7, here one written independently in Python
+// from the specification alone.
+TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
+  ChildProcess controller;
+  ASSERT_TRUE(controller.Start({"/usr/bin/python3", std::string(VGM_SOURCE_DIR) +
+                                                        "/tests/rover/independent_controller.py"},
+                               (dir_ / "controller.log").string()));
+  const auto line = controller.ReadLine(20000);
+  ASSERT_TRUE(line.has_value()) << controller.Log();
+  modbus_port_ = std::stoi(Field(*line, "port"));
+  testbed_address_ = "127.0.0.1:1";  // no cameras: the move does not capture
+  json config = Config();
+  config["fault_protection"].erase("keep_out");
+  config["fault_protection"].erase("ground_z");
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
+  Eigen::VectorXd target(5);
+  target << 0.3, -0.4, 0.5, -0.2, 0.1;
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, false)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord record = WaitFinal(1, 20000);
+  EXPECT_EQ(record.state(), v1::PLAN_STATE_EXECUTED) << record.reason();
+  const Downlinked down = Downlink();
+  ASSERT_EQ(down.readings.size(), 1u);
+  for (int j = 0; j < 5; ++j) EXPECT_NEAR(down.readings[0].q_measured().q_rad(j), target[j], 1e-6);
+  controller.Kill(SIGTERM);
+}
+
 }  // namespace
 }  // namespace vgm
