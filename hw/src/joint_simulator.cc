@@ -65,6 +65,9 @@ void JointSimulator::Command(ControllerCommand command, uint16_t sequence,
       move_start_ = now;
       status_.state = ControllerState::kMoving;
       ++moves_started_;
+      last_move_start_unix_us_ = std::chrono::duration_cast<std::chrono::microseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count();
       AdvanceLocked(now);
       return;
     }
@@ -104,6 +107,11 @@ Execution JointSimulator::Truth() {
 uint64_t JointSimulator::moves_started() {
   std::lock_guard lock(mutex_);
   return moves_started_;
+}
+
+int64_t JointSimulator::last_move_start_unix_us() {
+  std::lock_guard lock(mutex_);
+  return last_move_start_unix_us_;
 }
 
 namespace {

@@ -74,6 +74,7 @@ class TestbedServiceImpl final : public vgm::v1::TestbedService::Service {
     reply->set_state(static_cast<uint32_t>(status.state));
     reply->set_fault(static_cast<uint32_t>(status.fault));
     reply->set_captures(captures_);
+    reply->set_last_move_start_unix_us(sim_->last_move_start_unix_us());
     return grpc::Status::OK;
   }
 

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "support/process.h"
+#include "support/rover_harness.h"
 #include "vgm/algorithms/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
@@ -27,27 +27,13 @@ namespace {
 
 using nlohmann::json;
 using testing::ChildProcess;
+using testing::Downlinked;
 using testing::Field;
+using testing::NowMs;
+using testing::RoverHarness;
+using testing::TestbedOptions;
 
-constexpr uint64_t kSeed = 5;
-
-int64_t NowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-struct TestbedOptions {
-  double joint_speed = 2.0;
-  int watchdog_ms = 500;
-};
-
-struct Downlinked {
-  std::map<uint64_t, std::vector<v1::PlanRecord>> outcomes;  // by plan sequence
-  std::vector<v1::JointReading> readings;
-  std::map<std::tuple<uint64_t, int, std::string>, std::string> images;  // (plan, pose, camera)
-  uint64_t last_cursor = 0;
-};
+constexpr uint64_t kSeed = 5;  // the harness's default testbed seed
 
 class RoverDaemonTest : public ::testing::Test {
  protected:
@@ -55,182 +41,62 @@ class RoverDaemonTest : public ::testing::Test {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     dir_ = std::filesystem::path(::testing::TempDir()) /
            ("vgm_rover_" + std::string(info->name()) + "_" + std::to_string(getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    nominal_ = *ReadNominalSystem(std::string(VGM_SOURCE_DIR) + "/data/testbed");
-    keys_ = GenerateKeyPair();
-    ASSERT_TRUE(WritePublicKey((dir_ / "ground.pub").string(), keys_.public_key).ok());
+    harness_ = std::make_unique<RoverHarness>(dir_);
+    nominal_ = harness_->nominal();
+    keys_ = harness_->keys();
   }
 
   void TearDown() override {
     if (HasFailure()) {
-      std::cerr << "--- vgm-roverd log\n" << roverd_.Log() << "--- vgm-testbed log\n"
-                << testbed_.Log();
+      std::cerr << "--- vgm-roverd log\n" << harness_->roverd().Log() << "--- vgm-testbed log\n"
+                << harness_->testbed().Log();
     }
-    roverd_.Kill(SIGKILL);
-    testbed_.Kill(SIGTERM);
+    harness_.reset();
   }
 
   void StartTestbed(const TestbedOptions& options = {}) {
-    ASSERT_TRUE(testbed_.Start({VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed",
-                                "--seed", std::to_string(kSeed), "--joint-speed",
-                                std::to_string(options.joint_speed), "--watchdog-ms",
-                                std::to_string(options.watchdog_ms)},
-                               (dir_ / "testbed.log").string()));
-    const auto line = testbed_.ReadLine(20000);
-    ASSERT_TRUE(line.has_value()) << testbed_.Log();
-    const std::string modbus = Field(*line, "modbus");
-    modbus_port_ = std::stoi(modbus.substr(modbus.rfind(':') + 1));
-    testbed_address_ = Field(*line, "grpc");
-    testbed_stub_ = v1::TestbedService::NewStub(
-        grpc::CreateChannel(testbed_address_, grpc::InsecureChannelCredentials()));
+    const std::string error = harness_->StartTestbed(options);
+    ASSERT_TRUE(error.empty()) << error;
   }
-
-  // A configuration with a manual sol clock at sol 1, a ground plane and the rover body.
-  json Config() const {
-    return {{"listen", "127.0.0.1:0"},
-            {"database", "rover.db"},
-            {"arm_model", std::string(VGM_SOURCE_DIR) + "/data/testbed/arm.json"},
-            {"ground_public_key", "ground.pub"},
-            {"modbus",
-             {{"host", "127.0.0.1"},
-              {"port", modbus_port_},
-              {"response_timeout_ms", 300},
-              {"retries", 2},
-              {"reconnect_delay_ms", 100}}},
-            {"camera", {{"kind", "testbed"}, {"address", testbed_address_}, {"timeout_ms", 20000}}},
-            {"sol", {{"manual", true}, {"first_sol", 1}, {"length_s", 88775}}},
-            {"fault_protection",
-             {{"max_joint_step_rad", 2.5},
-              {"link_radius_m", 0.02},
-              {"ground_z", 0.35},
-              {"keep_out",
-               json::array({{{"name", "rover body"},
-                             {"min", {-0.6, -0.5, -0.6}},
-                             {"max", {0.45, 0.5, 0.1}}}})}}},
-            {"motion", {{"poll_ms", 10}, {"settle_ms", 20}, {"idle_poll_ms", 200}}}};
-  }
-
+  json Config() const { return harness_->Config(); }
   void StartRoverd(const json& config) {
-    {
-      std::ofstream out(dir_ / "rover.json");
-      out << config.dump(2);
-    }
-    ASSERT_TRUE(roverd_.Start({VGM_ROVERD_BINARY, (dir_ / "rover.json").string()},
-                              (dir_ / "roverd.log").string()));
-    const auto line = roverd_.ReadLine(20000);
-    ASSERT_TRUE(line.has_value()) << roverd_.Log();
-    rover_stub_ = v1::RoverService::NewStub(
-        grpc::CreateChannel(Field(*line, "grpc"), grpc::InsecureChannelCredentials()));
+    const std::string error = harness_->StartRoverd(config);
+    ASSERT_TRUE(error.empty()) << error;
   }
-
   void StartAll(const TestbedOptions& options = {}) {
     ASSERT_NO_FATAL_FAILURE(StartTestbed(options));
     ASSERT_NO_FATAL_FAILURE(StartRoverd(Config()));
   }
 
-  v1::TestbedTruth Truth() {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    v1::TestbedTruth truth;
-    EXPECT_TRUE(testbed_stub_->GetTruth(&context, v1::TruthRequest(), &truth).ok());
-    return truth;
-  }
-
+  v1::TestbedTruth Truth() { return harness_->Truth(); }
   v1::RoverStatus GetStatus() {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    v1::RoverStatus status;
-    const grpc::Status result = rover_stub_->GetStatus(&context, v1::StatusRequest(), &status);
-    EXPECT_TRUE(result.ok()) << result.error_message();
+    std::string error;
+    v1::RoverStatus status = harness_->GetStatus(&error);
+    EXPECT_TRUE(error.empty()) << error;
     return status;
   }
-
   void AdvanceSol() {
-    grpc::ClientContext context;
-    v1::AdvanceSolRequest request;
-    request.set_sols(1);
-    v1::RoverStatus status;
-    ASSERT_TRUE(rover_stub_->AdvanceSol(&context, request, &status).ok());
+    const grpc::Status status = harness_->AdvanceSol();
+    ASSERT_TRUE(status.ok()) << status.error_message();
   }
-
-  v1::PlanBody Body(uint64_t sequence, int64_t sol) const {
-    v1::PlanBody body;
-    body.set_sequence(sequence);
-    body.set_sol(sol);
-    body.set_expires_unix_ms(NowMs() + 3600 * 1000);
-    body.set_plan_id("test-" + std::to_string(sequence));
-    body.set_approved_by("test planner");
-    return body;
+  static v1::PlanBody Body(uint64_t sequence, int64_t sol) {
+    return RoverHarness::Body(sequence, sol);
   }
   static v1::PlanBody WithMove(v1::PlanBody body, const Eigen::VectorXd& q, bool capture) {
-    for (int i = 0; i < q.size(); ++i) body.mutable_move()->mutable_target()->add_q_rad(q[i]);
-    body.mutable_move()->set_capture(capture);
-    return body;
+    return RoverHarness::WithMove(std::move(body), q, capture);
   }
   static v1::PlanBody WithSweep(v1::PlanBody body, const std::vector<Eigen::VectorXd>& poses) {
-    for (const Eigen::VectorXd& q : poses) {
-      v1::JointVector* pose = body.mutable_sweep()->add_poses();
-      for (int i = 0; i < q.size(); ++i) pose->add_q_rad(q[i]);
-    }
-    return body;
+    return RoverHarness::WithSweep(std::move(body), poses);
   }
-
-  v1::PlanRecord Uplink(const v1::SignedPlan& plan) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    v1::UplinkReply reply;
-    EXPECT_TRUE(rover_stub_->UplinkPlan(&context, plan, &reply).ok());
-    return reply.plan();
-  }
-  v1::PlanRecord Uplink(const v1::PlanBody& body) { return Uplink(SignPlan(body, keys_.secret_key)); }
-
-  // Polls the daemon until the plan is in a final state (or timeout_ms passes).
+  v1::PlanRecord Uplink(const v1::SignedPlan& plan) { return harness_->Uplink(plan); }
+  v1::PlanRecord Uplink(const v1::PlanBody& body) { return harness_->Uplink(body); }
   v1::PlanRecord WaitFinal(uint64_t sequence, int timeout_ms) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    v1::PlanRecord last;
-    while (std::chrono::steady_clock::now() < deadline) {
-      const v1::RoverStatus status = GetStatus();
-      for (const v1::PlanRecord& plan : status.plans()) {
-        if (plan.sequence() != sequence) continue;
-        last = plan;
-        if (plan.state() == v1::PLAN_STATE_EXECUTED || plan.state() == v1::PLAN_STATE_REJECTED ||
-            plan.state() == v1::PLAN_STATE_ABORTED) {
-          return plan;
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return last;
+    return harness_->WaitFinal(sequence, timeout_ms);
   }
-
   Downlinked Downlink(uint64_t after_cursor = 0) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-    v1::DownlinkRequest request;
-    request.set_after_cursor(after_cursor);
-    request.set_chunk_bytes(16 * 1024);
-    auto reader = rover_stub_->Downlink(&context, request);
-    Downlinked out;
-    v1::DownlinkRecord record;
-    std::map<uint64_t, std::string> partial;
-    while (reader->Read(&record)) {
-      EXPECT_GT(record.cursor(), out.last_cursor == 0 ? after_cursor : out.last_cursor - 1);
-      if (record.has_outcome()) out.outcomes[record.outcome().sequence()].push_back(record.outcome());
-      if (record.has_reading()) out.readings.push_back(record.reading());
-      if (record.has_image()) {
-        const v1::ImageChunk& chunk = record.image();
-        std::string& data = partial[record.cursor()];
-        EXPECT_EQ(chunk.offset(), data.size());
-        data += chunk.data();
-        if (data.size() == chunk.total_bytes()) {
-          out.images[{chunk.plan_sequence(), chunk.pose_index(), chunk.camera()}] = data;
-        }
-      }
-      out.last_cursor = record.cursor();
-    }
-    EXPECT_TRUE(reader->Finish().ok());
-    return out;
+    Downlinked down = harness_->Downlink(after_cursor);
+    EXPECT_TRUE(down.error.empty()) << down.error;
+    return down;
   }
 
   // Joint angles that present the plate to the cameras at a grid-like target, from stow.
@@ -243,13 +109,9 @@ class RoverDaemonTest : public ::testing::Test {
   }
 
   std::filesystem::path dir_;
+  std::unique_ptr<RoverHarness> harness_;
   NominalSystem nominal_;
   KeyPair keys_;
-  ChildProcess testbed_, roverd_;
-  int modbus_port_ = 0;
-  std::string testbed_address_;
-  std::unique_ptr<v1::TestbedService::Stub> testbed_stub_;
-  std::unique_ptr<v1::RoverService::Stub> rover_stub_;
 };
 
 // The fiducial in the downlinked images lies where the true cameras see the true arm.
@@ -459,7 +321,7 @@ TEST_F(RoverDaemonTest, LinkDropMidMoveStopsAndReports) {
     v1::DropLinkRequest request;
     request.set_duration_ms(3000);
     v1::DropLinkReply reply;
-    ASSERT_TRUE(testbed_stub_->DropLink(&context, request, &reply).ok());
+    ASSERT_TRUE(harness_->testbed_stub().DropLink(&context, request, &reply).ok());
   }
   const v1::PlanRecord record = WaitFinal(1, 10000);
   EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
@@ -505,7 +367,7 @@ TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ASSERT_GE(done, 2);
-  roverd_.Kill(SIGKILL);
+  harness_->roverd().Kill(SIGKILL);
   const uint64_t moves_at_kill = Truth().moves_started();
 
   ASSERT_NO_FATAL_FAILURE(StartRoverd(Config()));
@@ -548,7 +410,7 @@ TEST_F(RoverDaemonTest, AdvanceSolRefusedOnAutomaticClock) {
   v1::AdvanceSolRequest request;
   request.set_sols(1);
   v1::RoverStatus status;
-  const grpc::Status result = rover_stub_->AdvanceSol(&context, request, &status);
+  const grpc::Status result = harness_->rover_stub().AdvanceSol(&context, request, &status);
   EXPECT_EQ(result.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_EQ(GetStatus().sol(), 0);
 }
@@ -557,17 +419,15 @@ TEST_F(RoverDaemonTest, BadConfigurationNamesTheField) {
   ASSERT_NO_FATAL_FAILURE(StartTestbed());
   json config = Config();
   config["modbus"]["port"] = 70000;
-  {
-    std::ofstream out(dir_ / "rover.json");
-    out << config.dump(2);
-  }
-  ASSERT_TRUE(roverd_.Start({VGM_ROVERD_BINARY, (dir_ / "rover.json").string()},
-                            (dir_ / "roverd.log").string()));
-  const auto status = roverd_.Wait(10000);
+  harness_->WriteConfig(config);
+  ChildProcess& roverd = harness_->roverd();
+  ASSERT_TRUE(roverd.Start({VGM_ROVERD_BINARY, (dir_ / "rover.json").string()},
+                           (dir_ / "roverd.log").string()));
+  const auto status = roverd.Wait(10000);
   ASSERT_TRUE(status.has_value());
   EXPECT_EQ(WEXITSTATUS(*status), 2);
-  EXPECT_NE(roverd_.Log().find("modbus.port: 70000 is outside [1, 65535]"), std::string::npos)
-      << roverd_.Log();
+  EXPECT_NE(roverd.Log().find("modbus.port: 70000 is outside [1, 65535]"), std::string::npos)
+      << roverd.Log();
 }
 
 // vgm-roverd drives any controller that implements §7, here one written independently in Python
@@ -579,8 +439,8 @@ TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
                                (dir_ / "controller.log").string()));
   const auto line = controller.ReadLine(20000);
   ASSERT_TRUE(line.has_value()) << controller.Log();
-  modbus_port_ = std::stoi(Field(*line, "port"));
-  testbed_address_ = "127.0.0.1:1";  // no cameras: the move does not capture
+  harness_->set_controller(std::stoi(Field(*line, "port")),
+                           "127.0.0.1:1");  // no cameras: the move does not capture
   json config = Config();
   config["fault_protection"].erase("keep_out");
   config["fault_protection"].erase("ground_z");

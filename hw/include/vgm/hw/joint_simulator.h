@@ -39,6 +39,7 @@ class JointSimulator {
   ControllerStatus Status();
   Execution Truth();  // the true state now (link angles, tool position)
   uint64_t moves_started();
+  int64_t last_move_start_unix_us();  // 0 before the first motion
 
  private:
   void AdvanceLocked(Clock::time_point now);
@@ -53,6 +54,7 @@ class JointSimulator {
   Clock::time_point move_start_;
   double move_duration_s_ = 0;
   uint64_t moves_started_ = 0;
+  int64_t last_move_start_unix_us_ = 0;
 };
 
 // The in-process twin of a controller: the ArmController interface straight onto a simulator.
