@@ -16,4 +16,7 @@ vgm_add_warnings(vgm_rover)
 add_executable(vgm-roverd src/main.cc)
 target_include_directories(vgm-roverd PRIVATE src)
 target_link_libraries(vgm-roverd PRIVATE vgm::rover CLI11::CLI11)
+target_compile_definitions(vgm-roverd PRIVATE
+                           VGM_VIDEO_CAPTURE_MODULE="$<TARGET_FILE:vgm_video_capture>")
+add_dependencies(vgm-roverd vgm_video_capture)
 vgm_add_warnings(vgm-roverd)

@@ -121,6 +121,7 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(camera.Number("timeout_ms", &c->camera.timeout_ms, 1, 600000));
   VGM_RETURN_IF_ERROR(camera.String("left", &c->camera.left));
   VGM_RETURN_IF_ERROR(camera.String("right", &c->camera.right));
+  VGM_RETURN_IF_ERROR(camera.String("module", &c->camera.module));
   if (!top.Has("camera")) return InvalidInput(top.Name("camera") + ": required");
   VGM_RETURN_IF_ERROR(camera.Check());
   if (c->camera.kind == "testbed") {

@@ -45,7 +45,10 @@ int main(int argc, char** argv) {
   if (config->camera.kind == "testbed") {
     camera = vgm::MakeTestbedStereoCamera(config->camera.address, config->camera.timeout_ms);
   } else {
-    auto opened = vgm::OpenVideoCaptureStereoCamera(config->camera.left, config->camera.right);
+    const std::string module =
+        config->camera.module.empty() ? VGM_VIDEO_CAPTURE_MODULE : config->camera.module;
+    auto opened =
+        vgm::LoadVideoCaptureStereoCamera(module, config->camera.left, config->camera.right);
     if (!opened.ok()) return Fail(opened.status());
     camera = std::move(*opened);
   }

@@ -16,3 +16,15 @@ target_link_libraries(imaging_bench PRIVATE vgm::core benchmark::benchmark)
 target_compile_definitions(imaging_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(imaging_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 vgm_add_warnings(imaging_bench)
+
+# The rover daemon's footprint and speed on the real processes (not Google Benchmark: it
+# measures whole processes over sols).
+add_executable(rover_bench rover_bench.cc)
+target_link_libraries(rover_bench PRIVATE vgm::rover vgm::plan vgm::proto vgm::core
+                      nlohmann_json::nlohmann_json)
+target_include_directories(rover_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(rover_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           VGM_TESTBED_BINARY="$<TARGET_FILE:vgm-testbed>"
+                           VGM_ROVERD_BINARY="$<TARGET_FILE:vgm-roverd>")
+add_dependencies(rover_bench vgm-testbed vgm-roverd)
+vgm_add_warnings(rover_bench)

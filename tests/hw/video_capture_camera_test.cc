@@ -25,7 +25,8 @@ TEST(VideoCaptureStereoCamera, ReadsFramesInOrderAsGreyPngs) {
       ASSERT_TRUE(WritePng((dir / name).string(), image).ok());
     }
   }
-  auto camera = OpenVideoCaptureStereoCamera((dir / "left_%03d.png").string(),
+  auto camera = LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE,
+                                             (dir / "left_%03d.png").string(),
                                              (dir / "right_%03d.png").string());
   ASSERT_TRUE(camera.ok()) << camera.status().message();
   for (int frame = 0; frame < 2; ++frame) {
@@ -42,9 +43,18 @@ TEST(VideoCaptureStereoCamera, ReadsFramesInOrderAsGreyPngs) {
 }
 
 TEST(VideoCaptureStereoCamera, RefusesASourceItCannotOpen) {
-  auto camera = OpenVideoCaptureStereoCamera("/nonexistent/left_%03d.png", "/nonexistent/r.png");
+  auto camera = LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE, "/nonexistent/left_%03d.png",
+                                             "/nonexistent/r.png");
   ASSERT_FALSE(camera.ok());
   EXPECT_NE(camera.status().message().find("/nonexistent/left_%03d.png"), std::string::npos);
+}
+
+TEST(VideoCaptureStereoCamera, NamesAModuleItCannotLoad) {
+  auto camera = LoadVideoCaptureStereoCamera("/nonexistent/libvgm_video_capture.so", "a", "b");
+  ASSERT_FALSE(camera.ok());
+  EXPECT_NE(camera.status().message().find("cannot load the VideoCapture camera module "
+                                           "/nonexistent/libvgm_video_capture.so"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -103,6 +103,7 @@ class ChildProcess {
     return text.str();
   }
   bool running() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
 
  private:
   pid_t pid_ = -1;

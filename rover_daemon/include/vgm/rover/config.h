@@ -16,6 +16,7 @@ struct CameraConfig {
   std::string address;           // testbed: host:port of TestbedService
   int timeout_ms = 10000;
   std::string left, right;  // video_capture: device, URL or image sequence
+  std::string module;       // video_capture: the module's path; empty: the one built with vgm
 };
 
 struct SolConfig {
