@@ -81,7 +81,8 @@ class ModbusArmController final : public ArmController {
     std::vector<uint16_t> targets(2 * size_t(num_joints_));
     for (int i = 0; i < num_joints_; ++i) {
       const auto micro = map::ToMicroRad(q_target[i]);
-      if (!micro) return InvalidInput("joint " + std::to_string(i) + " target does not fit 32 bits");
+      if (!micro)
+        return InvalidInput("joint " + std::to_string(i) + " target does not fit 32 bits");
       map::EncodeMicroRad(*micro, &targets[2 * i]);
     }
     // Targets first, then the command: the controller acts on the command write.
@@ -117,7 +118,8 @@ class ModbusArmController final : public ArmController {
     std::string reason;
     for (int attempt = 0; attempt <= options_.retries; ++attempt) {
       if (ctx_ == nullptr || attempt > 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(attempt > 0 ? options_.reconnect_delay_ms : 0));
+        std::this_thread::sleep_for(
+            std::chrono::milliseconds(attempt > 0 ? options_.reconnect_delay_ms : 0));
         const Status connected = Connect();
         if (!connected.ok()) {
           reason = connected.message();
@@ -130,8 +132,8 @@ class ModbusArmController final : public ArmController {
       if (errno > MODBUS_ENOBASE && errno < MODBUS_ENOBASE + 20) break;
     }
     Disconnect();
-    return Internal(Where() + ": cannot " + what + " after " + std::to_string(options_.retries + 1) +
-                    " attempts: " + reason);
+    return Internal(Where() + ": cannot " + what + " after " +
+                    std::to_string(options_.retries + 1) + " attempts: " + reason);
   }
 
   void Disconnect() {
@@ -155,7 +157,8 @@ StatusOr<std::unique_ptr<ArmController>> ConnectModbusArmController(const Modbus
                         std::to_string(map::kMaxJoints));
   }
   if (options.response_timeout_ms < 1 || options.retries < 0 || options.reconnect_delay_ms < 0) {
-    return InvalidInput("modbus: response_timeout_ms must be >= 1, retries and reconnect_delay_ms >= 0");
+    return InvalidInput(
+        "modbus: response_timeout_ms must be >= 1, retries and reconnect_delay_ms >= 0");
   }
   auto controller = std::make_unique<ModbusArmController>(options, num_joints);
   VGM_RETURN_IF_ERROR(controller->Connect());

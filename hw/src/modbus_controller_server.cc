@@ -86,9 +86,7 @@ class Server final : public ModbusControllerServer {
     return counters_;
   }
 
-  void DropLink(int duration_ms) override {
-    drop_until_ms_ = NowMs() + duration_ms;
-  }
+  void DropLink(int duration_ms) override { drop_until_ms_ = NowMs() + duration_ms; }
 
  private:
   static int64_t NowMs() {

@@ -19,8 +19,7 @@ class TestbedStereoCamera final : public StereoCamera {
 
   StatusOr<StereoFrame> Capture() override {
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() +
-                         std::chrono::milliseconds(timeout_ms_));
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms_));
     v1::StereoFrame reply;
     const grpc::Status status = stub_->Capture(&context, v1::CaptureRequest(), &reply);
     if (!status.ok()) {
@@ -41,8 +40,7 @@ class TestbedStereoCamera final : public StereoCamera {
 
 }  // namespace
 
-std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address,
-                                                      int timeout_ms) {
+std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address, int timeout_ms) {
   return std::make_unique<TestbedStereoCamera>(address, timeout_ms);
 }
 

@@ -70,8 +70,8 @@ StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(const std::
 }  // namespace vgm
 
 // The module's entry point for LoadVideoCaptureStereoCamera (C linkage, found by dlsym).
-extern "C" __attribute__((visibility("default"))) vgm::StereoCamera* VgmOpenVideoCaptureStereoCamera(
-    const char* left, const char* right, std::string* error) {
+extern "C" __attribute__((visibility("default"))) vgm::StereoCamera*
+VgmOpenVideoCaptureStereoCamera(const char* left, const char* right, std::string* error) {
   auto camera = vgm::OpenVideoCaptureStereoCamera(left, right);
   if (!camera.ok()) {
     *error = camera.status().message();

@@ -17,7 +17,8 @@ StatusOr<std::unique_ptr<StereoCamera>> LoadVideoCaptureStereoCamera(const std::
   using Open = StereoCamera* (*)(const char*, const char*, std::string*);
   auto open = reinterpret_cast<Open>(dlsym(module, "VgmOpenVideoCaptureStereoCamera"));
   if (open == nullptr) {
-    return InvalidInput(module_path + ": not a vgm camera module (no VgmOpenVideoCaptureStereoCamera)");
+    return InvalidInput(module_path +
+                        ": not a vgm camera module (no VgmOpenVideoCaptureStereoCamera)");
   }
   std::string error;
   StereoCamera* camera = open(left.c_str(), right.c_str(), &error);

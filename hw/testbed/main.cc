@@ -149,7 +149,8 @@ int main(int argc, char** argv) {
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || bound_port == 0) {
-    return Fail(vgm::Internal("cannot listen for gRPC on " + host + ":" + std::to_string(grpc_port)));
+    return Fail(
+        vgm::Internal("cannot listen for gRPC on " + host + ":" + std::to_string(grpc_port)));
   }
   std::cout << "vgm-testbed ready modbus=" << host << ":" << (*modbus)->port() << " grpc=" << host
             << ":" << bound_port << " joints=" << sim->NumJoints() << std::endl;

@@ -102,11 +102,11 @@ StatusOr<v1::PlanBody> VerifyPlan(const v1::SignedPlan& plan, const PublicKey& k
                         " bytes, Ed25519 has " + std::to_string(kSignatureBytes));
   }
   const std::string message = SignedBytes(plan.body());
-  if (crypto_sign_verify_detached(
-          reinterpret_cast<const unsigned char*>(plan.signature().data()),
-          reinterpret_cast<const unsigned char*>(message.data()), message.size(),
-          key.data()) != 0) {
-    return InvalidInput("bad signature: the plan was not signed by the ground's key or was altered");
+  if (crypto_sign_verify_detached(reinterpret_cast<const unsigned char*>(plan.signature().data()),
+                                  reinterpret_cast<const unsigned char*>(message.data()),
+                                  message.size(), key.data()) != 0) {
+    return InvalidInput(
+        "bad signature: the plan was not signed by the ground's key or was altered");
   }
   v1::PlanBody body;
   if (!body.ParseFromString(plan.body())) {

@@ -102,14 +102,16 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(top.Number("downlink_chunk_bytes", &c->downlink_chunk_bytes, 1024, 4 << 20));
   if (c->arm_model.empty()) return InvalidInput(top.Name("arm_model") + ": required");
   if (c->ground_public_key.empty()) {
-    return InvalidInput(top.Name("ground_public_key") + ": required (the rover executes only signed plans)");
+    return InvalidInput(top.Name("ground_public_key") +
+                        ": required (the rover executes only signed plans)");
   }
 
   Fields modbus(top.Child("modbus"), top.Name("modbus"));
   VGM_RETURN_IF_ERROR(modbus.String("host", &c->modbus.host));
   VGM_RETURN_IF_ERROR(modbus.Number("port", &c->modbus.port, 1, 65535));
   VGM_RETURN_IF_ERROR(modbus.Number("unit_id", &c->modbus.unit_id, 0, 255));
-  VGM_RETURN_IF_ERROR(modbus.Number("response_timeout_ms", &c->modbus.response_timeout_ms, 1, 60000));
+  VGM_RETURN_IF_ERROR(
+      modbus.Number("response_timeout_ms", &c->modbus.response_timeout_ms, 1, 60000));
   VGM_RETURN_IF_ERROR(modbus.Number("retries", &c->modbus.retries, 0, 10));
   VGM_RETURN_IF_ERROR(modbus.Number("reconnect_delay_ms", &c->modbus.reconnect_delay_ms, 0, 60000));
   if (!top.Has("modbus")) return InvalidInput(top.Name("modbus") + ": required");
@@ -125,7 +127,8 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   if (!top.Has("camera")) return InvalidInput(top.Name("camera") + ": required");
   VGM_RETURN_IF_ERROR(camera.Check());
   if (c->camera.kind == "testbed") {
-    if (c->camera.address.empty()) return InvalidInput(camera.Name("address") + ": required for kind testbed");
+    if (c->camera.address.empty())
+      return InvalidInput(camera.Name("address") + ": required for kind testbed");
   } else if (c->camera.kind == "video_capture") {
     if (c->camera.left.empty() || c->camera.right.empty()) {
       return InvalidInput(camera.Name("left") + ", right: required for kind video_capture");

@@ -28,13 +28,14 @@ Status FaultProtection::CheckPose(const Eigen::VectorXd& q, const std::string& w
   for (size_t k = 2; k < points.size(); ++k) {
     const Eigen::Vector3d& a = points[k - 1];
     const Eigen::Vector3d& b = points[k];
-    const int samples = 1 + static_cast<int>(std::ceil((b - a).norm() / options_.segment_spacing_m));
+    const int samples =
+        1 + static_cast<int>(std::ceil((b - a).norm() / options_.segment_spacing_m));
     for (int s = 0; s <= samples; ++s) {
       const Eigen::Vector3d p = a + (b - a) * (double(s) / samples);
       if (options_.has_ground && p.z() + r > options_.ground_z_Rover) {
-        return InvalidInput(where + ": the arm comes within " + Mm(options_.ground_z_Rover - p.z()) +
-                            " of the ground plane (z " + Mm(options_.ground_z_Rover) +
-                            "; link radius " + Mm(r) + ")");
+        return InvalidInput(where + ": the arm comes within " +
+                            Mm(options_.ground_z_Rover - p.z()) + " of the ground plane (z " +
+                            Mm(options_.ground_z_Rover) + "; link radius " + Mm(r) + ")");
       }
       for (const KeepOutBox& box : options_.keep_out) {
         if ((p.array() > (box.min_Rover.array() - r)).all() &&
@@ -75,8 +76,8 @@ Status FaultProtection::CheckPath(const Eigen::VectorXd& q_start,
     const double largest = step.cwiseAbs().maxCoeff(&joint);
     if (largest > options_.max_joint_step_rad) {
       std::ostringstream out;
-      out << where << ": joint " << joint + 1 << " (" << arm.joints[joint].name << ") steps " << largest
-          << " rad, more than the " << options_.max_joint_step_rad << " rad limit";
+      out << where << ": joint " << joint + 1 << " (" << arm.joints[joint].name << ") steps "
+          << largest << " rad, more than the " << options_.max_joint_step_rad << " rad limit";
       return InvalidInput(out.str());
     }
     const int samples =

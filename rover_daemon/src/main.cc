@@ -72,8 +72,8 @@ int main(int argc, char** argv) {
     return Fail(vgm::Internal("cannot listen for gRPC on " + config->listen));
   }
   const std::string host = config->listen.substr(0, config->listen.rfind(':'));
-  std::cout << "vgm-roverd ready grpc=" << host << ":" << port
-            << " sol=" << rover.GetStatus().sol() << std::endl;
+  std::cout << "vgm-roverd ready grpc=" << host << ":" << port << " sol=" << rover.GetStatus().sol()
+            << std::endl;
 
   std::signal(SIGTERM, [](int) { g_stop = true; });
   std::signal(SIGINT, [](int) { g_stop = true; });

@@ -162,8 +162,9 @@ v1::PlanRecord Rover::Uplink(const v1::SignedPlan& signed_plan) {
   StatusOr<std::optional<StoredPlan>> existing = store_->FindPlan(sequence);
   StatusOr<uint64_t> highest = store_->HighestSequence();
   if (!existing.ok() || !highest.ok()) {
-    return Reject(nullptr, sequence,
-                  "rover database: " + (existing.ok() ? highest.status() : existing.status()).message());
+    return Reject(
+        nullptr, sequence,
+        "rover database: " + (existing.ok() ? highest.status() : existing.status()).message());
   }
   if (existing->has_value()) {
     return Reject(nullptr, sequence,
@@ -271,8 +272,9 @@ void Rover::Step() {
   }
   const StoredPlan* ran = nullptr;
   for (const StoredPlan& plan : *plans) {
-    if (plan.sol == sol && (plan.state == PlanState::kExecuted ||
-                            plan.state == PlanState::kAborted || plan.state == PlanState::kExecuting)) {
+    if (plan.sol == sol &&
+        (plan.state == PlanState::kExecuted || plan.state == PlanState::kAborted ||
+         plan.state == PlanState::kExecuting)) {
       ran = &plan;
     }
   }
@@ -321,9 +323,10 @@ StatusOr<ControllerStatus> Rover::ReadController() {
     update("unreachable", status.status().message(), nullptr);
     return status.status();
   }
-  update(ToString(status->state),
-         status->fault == ControllerFault::kNone ? "" : "controller fault: " + ToString(status->fault),
-         &status->q_measured);
+  update(
+      ToString(status->state),
+      status->fault == ControllerFault::kNone ? "" : "controller fault: " + ToString(status->fault),
+      &status->q_measured);
   return status;
 }
 
@@ -390,9 +393,10 @@ Status Rover::Finish(StoredPlan* plan, PlanState state, const std::string& reaso
 void Rover::Execute(StoredPlan plan) {
   v1::SignedPlan signed_plan;
   // Verified again from the stored bytes: what runs is exactly what was signed.
-  StatusOr<v1::PlanBody> body = signed_plan.ParseFromString(plan.signed_plan)
-                                    ? VerifyPlan(signed_plan, ground_key_)
-                                    : StatusOr<v1::PlanBody>(InvalidInput("unreadable stored plan"));
+  StatusOr<v1::PlanBody> body =
+      signed_plan.ParseFromString(plan.signed_plan)
+          ? VerifyPlan(signed_plan, ground_key_)
+          : StatusOr<v1::PlanBody>(InvalidInput("unreadable stored plan"));
   if (!body.ok()) {
     (void)Finish(&plan, PlanState::kRejected, "stored plan: " + body.status().message());
     return;
@@ -409,10 +413,10 @@ void Rover::Execute(StoredPlan plan) {
     return;
   }
   if (status->state == ControllerState::kFault || status->state == ControllerState::kMoving) {
-    (void)Finish(&plan, PlanState::kRejected,
-                 "the controller is " + ToString(status->state) +
-                     (status->state == ControllerState::kFault ? " (" + ToString(status->fault) + ")"
-                                                               : ""));
+    (void)Finish(
+        &plan, PlanState::kRejected,
+        "the controller is " + ToString(status->state) +
+            (status->state == ControllerState::kFault ? " (" + ToString(status->fault) + ")" : ""));
     return;
   }
   const std::vector<Eigen::VectorXd> poses = Poses(*body);
@@ -455,7 +459,8 @@ void Rover::Execute(StoredPlan plan) {
                      std::move(records));
         return;
       }
-      for (auto [camera, png] : {std::pair{"left", &frame->left_png}, {"right", &frame->right_png}}) {
+      for (auto [camera, png] :
+           {std::pair{"left", &frame->left_png}, {"right", &frame->right_png}}) {
         records.push_back({.kind = "image",
                            .plan_sequence = plan.sequence,
                            .pose_index = static_cast<int>(i),

@@ -31,7 +31,8 @@ grpc::Status RoverServiceImpl::GetStatus(grpc::ServerContext*, const v1::StatusR
   return grpc::Status::OK;
 }
 
-grpc::Status RoverServiceImpl::AdvanceSol(grpc::ServerContext*, const v1::AdvanceSolRequest* request,
+grpc::Status RoverServiceImpl::AdvanceSol(grpc::ServerContext*,
+                                          const v1::AdvanceSolRequest* request,
                                           v1::RoverStatus* reply) {
   StatusOr<v1::RoverStatus> status = rover_->AdvanceSol(request->sols());
   if (!status.ok()) {
@@ -48,7 +49,8 @@ grpc::Status RoverServiceImpl::AdvanceSol(grpc::ServerContext*, const v1::Advanc
 grpc::Status RoverServiceImpl::Downlink(grpc::ServerContext* context,
                                         const v1::DownlinkRequest* request,
                                         grpc::ServerWriter<v1::DownlinkRecord>* writer) {
-  const uint32_t chunk = request->chunk_bytes() != 0 ? request->chunk_bytes() : rover_->chunk_bytes();
+  const uint32_t chunk =
+      request->chunk_bytes() != 0 ? request->chunk_bytes() : rover_->chunk_bytes();
   if (chunk < 1024 || chunk > (4u << 20)) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
             "chunk_bytes: " + std::to_string(chunk) + " is outside [1024, 4194304]"};

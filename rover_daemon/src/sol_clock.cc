@@ -28,8 +28,8 @@ int64_t SolClock::CurrentSol() const {
   if (manual_) return manual_sol_;
   const int64_t elapsed = now_unix_ms_() - epoch_unix_ms_;
   // Floor division: before the epoch is an earlier sol, not sol 0.
-  const int64_t sols = elapsed >= 0 ? elapsed / sol_length_ms_
-                                    : -((-elapsed + sol_length_ms_ - 1) / sol_length_ms_);
+  const int64_t sols =
+      elapsed >= 0 ? elapsed / sol_length_ms_ : -((-elapsed + sol_length_ms_ - 1) / sol_length_ms_);
   return first_sol_ + sols;
 }
 

@@ -104,8 +104,8 @@ class SqliteRoverStore final : public RoverStore {
   Status UpdatePlan(const StoredPlan& plan, const std::vector<OutboxRecord>& records) override {
     std::lock_guard lock(mutex_);
     return db_.Transaction([&]() -> Status {
-      VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(
-                                       "UPDATE plans SET state=?, reason=?, poses_done=?, "
+      VGM_ASSIGN_OR_RETURN(auto s,
+                           db_.Prepare("UPDATE plans SET state=?, reason=?, poses_done=?, "
                                        "started_unix_ms=?, finished_unix_ms=? WHERE sequence=?"));
       s.Bind(1, static_cast<int64_t>(plan.state));
       s.Bind(2, plan.reason);
@@ -138,9 +138,9 @@ class SqliteRoverStore final : public RoverStore {
 
   StatusOr<std::vector<StoredPlan>> Plans(std::optional<PlanState> state) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(
-        auto s, db_.Prepare(std::string("SELECT ") + kPlanColumns + " FROM plans" +
-                            (state ? " WHERE state=?" : "") + " ORDER BY sequence"));
+    VGM_ASSIGN_OR_RETURN(auto s,
+                         db_.Prepare(std::string("SELECT ") + kPlanColumns + " FROM plans" +
+                                     (state ? " WHERE state=?" : "") + " ORDER BY sequence"));
     if (state) s.Bind(1, static_cast<int64_t>(*state));
     std::vector<StoredPlan> plans;
     while (true) {
@@ -161,9 +161,9 @@ class SqliteRoverStore final : public RoverStore {
 
   StatusOr<std::vector<OutboxRecord>> OutboxAfter(uint64_t cursor, uint32_t limit) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(
-                                     "SELECT cursor, kind, plan_sequence, pose_index, camera, "
-                                     "payload FROM outbox WHERE cursor > ? ORDER BY cursor LIMIT ?"));
+    VGM_ASSIGN_OR_RETURN(
+        auto s, db_.Prepare("SELECT cursor, kind, plan_sequence, pose_index, camera, "
+                            "payload FROM outbox WHERE cursor > ? ORDER BY cursor LIMIT ?"));
     s.Bind(1, static_cast<int64_t>(cursor));
     s.Bind(2, limit == 0 ? int64_t{-1} : int64_t{limit});
     std::vector<OutboxRecord> records;
@@ -201,8 +201,9 @@ class SqliteRoverStore final : public RoverStore {
 
   Status SetValue(const std::string& key, int64_t value) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO meta (key, value) VALUES (?, ?) "
-                                             "ON CONFLICT(key) DO UPDATE SET value=excluded.value"));
+    VGM_ASSIGN_OR_RETURN(auto s,
+                         db_.Prepare("INSERT INTO meta (key, value) VALUES (?, ?) "
+                                     "ON CONFLICT(key) DO UPDATE SET value=excluded.value"));
     s.Bind(1, key);
     s.Bind(2, value);
     return s.Run();

@@ -12,7 +12,8 @@ namespace vgm::sqlite {
 
 class Statement {
  public:
-  Statement(sqlite3* db, sqlite3_stmt* stmt, std::string sql) : db_(db), stmt_(stmt), sql_(std::move(sql)) {}
+  Statement(sqlite3* db, sqlite3_stmt* stmt, std::string sql)
+      : db_(db), stmt_(stmt), sql_(std::move(sql)) {}
   Statement(Statement&& other) noexcept
       : db_(other.db_), stmt_(std::exchange(other.stmt_, nullptr)), sql_(std::move(other.sql_)) {}
   Statement(const Statement&) = delete;
@@ -21,7 +22,9 @@ class Statement {
   ~Statement() { sqlite3_finalize(stmt_); }
 
   // Binding can only fail on a programming error (index, type), so it is checked, not returned.
-  void Bind(int index, int64_t value) { VGM_CHECK(sqlite3_bind_int64(stmt_, index, value) == SQLITE_OK); }
+  void Bind(int index, int64_t value) {
+    VGM_CHECK(sqlite3_bind_int64(stmt_, index, value) == SQLITE_OK);
+  }
   void Bind(int index, const std::string& value) {
     VGM_CHECK(sqlite3_bind_text(stmt_, index, value.data(), static_cast<int>(value.size()),
                                 SQLITE_TRANSIENT) == SQLITE_OK);
@@ -70,16 +73,17 @@ class Database {
   // cut; a busy timeout covers a second process (a reader) briefly holding the lock.
   static StatusOr<Database> Open(const std::string& path) {
     sqlite3* db = nullptr;
-    const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
-                                   nullptr);
+    const int rc =
+        sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
     Database database(db, path);
     if (rc != SQLITE_OK) {
-      return InvalidInput(path + ": cannot open the database: " +
-                          (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
+      return InvalidInput(
+          path + ": cannot open the database: " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
     }
     sqlite3_busy_timeout(db, 5000);
-    VGM_RETURN_IF_ERROR(database.Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL; "
-                                      "PRAGMA foreign_keys=ON;")
+    VGM_RETURN_IF_ERROR(database
+                            .Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL; "
+                                  "PRAGMA foreign_keys=ON;")
                             .WithContext(path));
     return database;
   }

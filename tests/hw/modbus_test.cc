@@ -42,8 +42,12 @@ class RawModbusClient {
   // The response PDU (function code first) to a request PDU.
   std::vector<uint8_t> Request(const std::vector<uint8_t>& pdu) {
     const uint16_t id = ++transaction_;
-    std::vector<uint8_t> adu = {uint8_t(id >> 8), uint8_t(id & 0xFF), 0, 0,
-                                uint8_t((pdu.size() + 1) >> 8), uint8_t((pdu.size() + 1) & 0xFF),
+    std::vector<uint8_t> adu = {uint8_t(id >> 8),
+                                uint8_t(id & 0xFF),
+                                0,
+                                0,
+                                uint8_t((pdu.size() + 1) >> 8),
+                                uint8_t((pdu.size() + 1) & 0xFF),
                                 1};
     adu.insert(adu.end(), pdu.begin(), pdu.end());
     EXPECT_EQ(send(fd_, adu.data(), adu.size(), 0), static_cast<ssize_t>(adu.size()));
@@ -64,8 +68,8 @@ class RawModbusClient {
     return values;
   }
   std::vector<uint8_t> WriteRegisters(int address, const std::vector<uint16_t>& values) {
-    std::vector<uint8_t> pdu = {0x10, uint8_t(address >> 8), uint8_t(address), 0,
-                                uint8_t(values.size()), uint8_t(2 * values.size())};
+    std::vector<uint8_t> pdu = {0x10, uint8_t(address >> 8),  uint8_t(address),
+                                0,    uint8_t(values.size()), uint8_t(2 * values.size())};
     for (uint16_t v : values) {
       pdu.push_back(uint8_t(v >> 8));
       pdu.push_back(uint8_t(v & 0xFF));
@@ -248,10 +252,12 @@ TEST_F(ControllerServerTest, DriverRefusesAWrongJointCount) {
 
 TEST_F(ControllerServerTest, DriverFailsBoundedWhenTheLinkDropsAndRecoversAfter) {
   ASSERT_NO_FATAL_FAILURE(Start("none", 1.0));
-  auto controller = ConnectModbusArmController(
-      {.host = "127.0.0.1", .port = server_->port(), .response_timeout_ms = 200, .retries = 2,
-       .reconnect_delay_ms = 50},
-      5);
+  auto controller = ConnectModbusArmController({.host = "127.0.0.1",
+                                                .port = server_->port(),
+                                                .response_timeout_ms = 200,
+                                                .retries = 2,
+                                                .reconnect_delay_ms = 50},
+                                               5);
   ASSERT_TRUE(controller.ok());
   server_->DropLink(1500);
   const auto start = std::chrono::steady_clock::now();

@@ -17,7 +17,8 @@ TEST(VideoCaptureStereoCamera, ReadsFramesInOrderAsGreyPngs) {
       GrayImage image(32, 24, 8);
       for (int v = 0; v < 24; ++v) {
         for (int u = 0; u < 32; ++u) {
-          image.at(u, v) = static_cast<uint16_t>((u * 7 + v * 3 + frame * 50 + (side[0] == 'r') * 20) % 256);
+          image.at(u, v) =
+              static_cast<uint16_t>((u * 7 + v * 3 + frame * 50 + (side[0] == 'r') * 20) % 256);
         }
       }
       char name[64];
@@ -25,9 +26,9 @@ TEST(VideoCaptureStereoCamera, ReadsFramesInOrderAsGreyPngs) {
       ASSERT_TRUE(WritePng((dir / name).string(), image).ok());
     }
   }
-  auto camera = LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE,
-                                             (dir / "left_%03d.png").string(),
-                                             (dir / "right_%03d.png").string());
+  auto camera =
+      LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE, (dir / "left_%03d.png").string(),
+                                   (dir / "right_%03d.png").string());
   ASSERT_TRUE(camera.ok()) << camera.status().message();
   for (int frame = 0; frame < 2; ++frame) {
     auto captured = (*camera)->Capture();

@@ -66,7 +66,10 @@ TEST(PlanKeys, FilesRoundTripAndBadFilesNameTheProblem) {
   EXPECT_EQ(*ReadPublicKey((dir / "k.pub").string()), keys.public_key);
   EXPECT_EQ(*ReadSecretKey((dir / "k.key").string()), keys.secret_key);
   // A secret key where a public one is expected, and a short key.
-  EXPECT_NE(ReadPublicKey((dir / "k.key").string()).status().message().find(":1: expected 'ed25519-public HEX'"),
+  EXPECT_NE(ReadPublicKey((dir / "k.key").string())
+                .status()
+                .message()
+                .find(":1: expected 'ed25519-public HEX'"),
             std::string::npos);
   std::ofstream(dir / "short.pub") << "ed25519-public abcd\n";
   EXPECT_NE(ReadPublicKey((dir / "short.pub").string()).status().message().find("64 hex digits"),

@@ -13,7 +13,8 @@ target_link_libraries(rover_daemon_tests PRIVATE vgm::rover vgm::plan vgm::proto
 target_include_directories(rover_daemon_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(rover_daemon_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            VGM_TESTBED_BINARY="$<TARGET_FILE:vgm-testbed>"
-                           VGM_ROVERD_BINARY="$<TARGET_FILE:vgm-roverd>")
-add_dependencies(rover_daemon_tests vgm-testbed vgm-roverd)
+                           VGM_ROVERD_BINARY="$<TARGET_FILE:vgm-roverd>"
+                           VGM_BINARY="$<TARGET_FILE:vgm>")
+add_dependencies(rover_daemon_tests vgm-testbed vgm-roverd vgm)
 vgm_add_warnings(rover_daemon_tests)
 gtest_discover_tests(rover_daemon_tests PROPERTIES LABELS rover TIMEOUT 180 DISCOVERY_TIMEOUT 60)

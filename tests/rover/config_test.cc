@@ -53,5 +53,13 @@ TEST_F(RoverConfigTest, RefusesUnknownFieldsWrongTypesAndRanges) {
       << key.status().message();
 }
 
+TEST(RoverConfig, TheDeployedExampleIsValid) {
+  auto config = ReadRoverConfig(std::string(VGM_SOURCE_DIR) + "/deploy/rover.json");
+  ASSERT_TRUE(config.ok()) << config.status().message();
+  EXPECT_TRUE(config->fault_protection.has_ground);
+  ASSERT_EQ(config->fault_protection.keep_out.size(), 1u);
+  EXPECT_EQ(config->fault_protection.keep_out[0].name, "rover body");
+}
+
 }  // namespace
 }  // namespace vgm

@@ -62,8 +62,8 @@ TEST(FaultProtectionCheckPath, FindsAKeepOutBetweenClearEnds) {
   a[0] = -0.6;
   b[0] = 0.6;
   const Eigen::Vector3d p_mid = chain.ToolPosition(mid);
-  options.keep_out.push_back({"rock", p_mid - Eigen::Vector3d::Constant(0.02),
-                              p_mid + Eigen::Vector3d::Constant(0.02)});
+  options.keep_out.push_back(
+      {"rock", p_mid - Eigen::Vector3d::Constant(0.02), p_mid + Eigen::Vector3d::Constant(0.02)});
   const FaultProtection protection(chain, options);
   EXPECT_TRUE(protection.CheckPath(a, {a}).ok());
   EXPECT_TRUE(protection.CheckPath(b, {b}).ok());

@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 
 #include "support/rover_harness.h"
 #include "vgm/algorithms/dataset.h"
@@ -48,7 +49,8 @@ class RoverDaemonTest : public ::testing::Test {
 
   void TearDown() override {
     if (HasFailure()) {
-      std::cerr << "--- vgm-roverd log\n" << harness_->roverd().Log() << "--- vgm-testbed log\n"
+      std::cerr << "--- vgm-roverd log\n"
+                << harness_->roverd().Log() << "--- vgm-testbed log\n"
                 << harness_->testbed().Log();
     }
     harness_.reset();
@@ -134,8 +136,9 @@ TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
   ASSERT_NO_FATAL_FAILURE(StartAll());
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal_, *ErrorSources::Parse("all"), kSeed);
   std::vector<Eigen::VectorXd> sweep;
-  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.81, -0.16, 0.01), Eigen::Vector3d(0.87, -0.10, 0.01),
-                                   Eigen::Vector3d(0.93, -0.04, 0.07), Eigen::Vector3d(0.87, -0.16, 0.07)}) {
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.81, -0.16, 0.01), Eigen::Vector3d(0.87, -0.10, 0.01),
+        Eigen::Vector3d(0.93, -0.04, 0.07), Eigen::Vector3d(0.87, -0.16, 0.07)}) {
     sweep.push_back(Presenting(p));
   }
   const v1::PlanRecord queued = Uplink(WithSweep(Body(1, 1), sweep));
@@ -434,9 +437,9 @@ TEST_F(RoverDaemonTest, BadConfigurationNamesTheField) {
 // from the specification alone.
 TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
   ChildProcess controller;
-  ASSERT_TRUE(controller.Start({"/usr/bin/python3", std::string(VGM_SOURCE_DIR) +
-                                                        "/tests/rover/independent_controller.py"},
-                               (dir_ / "controller.log").string()));
+  ASSERT_TRUE(controller.Start(
+      {"/usr/bin/python3", std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"},
+      (dir_ / "controller.log").string()));
   const auto line = controller.ReadLine(20000);
   ASSERT_TRUE(line.has_value()) << controller.Log();
   harness_->set_controller(std::stoi(Field(*line, "port")),
@@ -453,6 +456,110 @@ TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
   const Downlinked down = Downlink();
   ASSERT_EQ(down.readings.size(), 1u);
   for (int j = 0; j < 5; ++j) EXPECT_NEAR(down.readings[0].q_measured().q_rad(j), target[j], 1e-6);
+  controller.Kill(SIGTERM);
+}
+
+TEST_F(RoverDaemonTest, DownlinkResumesAfterACutShortPass) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  std::vector<Eigen::VectorXd> sweep = {Presenting({0.87, -0.10, 0.04}),
+                                        Presenting({0.87, -0.16, 0.04})};
+  ASSERT_EQ(Uplink(WithSweep(Body(1, 1), sweep)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_EQ(WaitFinal(1, 30000).state(), v1::PLAN_STATE_EXECUTED);
+  const Downlinked whole = Downlink();
+  ASSERT_EQ(whole.images.size(), 4u);
+
+  // A pass that ends after the first chunk of the first image: the ground keeps the cursor of
+  // the last whole record and asks again from there.
+  uint64_t last_whole = 0;
+  {
+    grpc::ClientContext context;
+    v1::DownlinkRequest request;
+    request.set_chunk_bytes(4096);
+    auto reader = harness_->rover_stub().Downlink(&context, request);
+    v1::DownlinkRecord record;
+    while (reader->Read(&record)) {
+      if (record.has_image()) break;
+      last_whole = record.cursor();
+    }
+    context.TryCancel();
+    (void)reader->Finish();
+  }
+  ASSERT_GT(last_whole, 0u);
+  const Downlinked rest = Downlink(last_whole);
+  EXPECT_EQ(rest.images, whole.images);
+  EXPECT_EQ(rest.last_cursor, whole.last_cursor);
+  // max_records pages the same records.
+  grpc::ClientContext context;
+  v1::DownlinkRequest request;
+  request.set_max_records(1);
+  auto reader = harness_->rover_stub().Downlink(&context, request);
+  v1::DownlinkRecord record;
+  std::set<uint64_t> cursors;
+  while (reader->Read(&record)) cursors.insert(record.cursor());
+  EXPECT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(cursors.size(), 1u);
+}
+
+TEST_F(RoverDaemonTest, TestbedTakesTheTruthOfADataSet) {
+  const std::string dataset = (dir_ / "ds").string();
+  ASSERT_EQ(std::system((std::string(VGM_BINARY) + " simulate " + VGM_SOURCE_DIR +
+                         "/data/testbed --out " + dataset + " --seed 9 > /dev/null 2>&1")
+                            .c_str()),
+            0);
+  auto truth = SimulatedTruth::Read(dataset);
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  ChildProcess& testbed = harness_->testbed();
+  ASSERT_TRUE(testbed.Start(
+      {VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed", "--truth", dataset},
+      (dir_ / "testbed.log").string()));
+  const auto line = testbed.ReadLine(20000);
+  ASSERT_TRUE(line.has_value()) << testbed.Log();
+  auto stub = v1::TestbedService::NewStub(
+      grpc::CreateChannel(Field(*line, "grpc"), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  v1::TestbedTruth reply;
+  ASSERT_TRUE(stub->GetTruth(&context, v1::TruthRequest(), &reply).ok());
+  const Execution at_stow =
+      truth->Settle(truth->stow(), Eigen::VectorXd::Zero(truth->stow().size()));
+  EXPECT_NEAR(reply.tool_x(), at_stow.p_Rover.x(), 1e-12);
+  EXPECT_NEAR(reply.tool_y(), at_stow.p_Rover.y(), 1e-12);
+  EXPECT_NEAR(reply.tool_z(), at_stow.p_Rover.z(), 1e-12);
+}
+
+// camera.kind video_capture end to end: the images downlinked are the frames the source gave.
+TEST_F(RoverDaemonTest, VideoCaptureCamerasFromConfiguration) {
+  for (const char* side : {"left", "right"}) {
+    GrayImage image(64, 48, 8);
+    for (size_t i = 0; i < image.pixels.size(); ++i)
+      image.pixels[i] = uint16_t((i * (side[0] == 'l' ? 3 : 5)) % 256);
+    ASSERT_TRUE(WritePng((dir_ / (std::string(side) + "_000.png")).string(), image).ok());
+  }
+  ChildProcess controller;
+  ASSERT_TRUE(controller.Start(
+      {"/usr/bin/python3", std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"},
+      (dir_ / "controller.log").string()));
+  const auto line = controller.ReadLine(20000);
+  ASSERT_TRUE(line.has_value()) << controller.Log();
+  harness_->set_controller(std::stoi(Field(*line, "port")), "");
+  json config = Config();
+  config["camera"] = {{"kind", "video_capture"},
+                      {"left", (dir_ / "left_%03d.png").string()},
+                      {"right", (dir_ / "right_%03d.png").string()}};
+  config["fault_protection"].erase("keep_out");
+  config["fault_protection"].erase("ground_z");
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
+  Eigen::VectorXd target(5);
+  target << 0.2, -0.3, 0.4, -0.1, 0.1;
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, true)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord record = WaitFinal(1, 20000);
+  ASSERT_EQ(record.state(), v1::PLAN_STATE_EXECUTED) << record.reason();
+  const Downlinked down = Downlink();
+  for (const char* side : {"left", "right"}) {
+    auto sent = DecodePng(down.images.at({1, 0, side}), side);
+    auto source = ReadPng((dir_ / (std::string(side) + "_000.png")).string());
+    ASSERT_TRUE(sent.ok() && source.ok());
+    EXPECT_EQ(sent->pixels, source->pixels) << side;
+  }
   controller.Kill(SIGTERM);
 }
 

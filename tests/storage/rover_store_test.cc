@@ -12,7 +12,8 @@ class RoverStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     path_ = (std::filesystem::path(::testing::TempDir()) /
-             ("rover_store_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".db"))
+             ("rover_store_" +
+              std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".db"))
                 .string();
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
   }
@@ -38,10 +39,16 @@ TEST_F(RoverStoreTest, PlansAndOutboxPersistAcrossReopen) {
     plan.poses_done = 1;
     const std::string png(100000, '\x89');
     ASSERT_TRUE((*store)
-                    ->UpdatePlan(plan, {{.kind = "reading", .plan_sequence = 3, .pose_index = 0,
-                                         .camera = "", .payload = "r0"},
-                                        {.kind = "image", .plan_sequence = 3, .pose_index = 0,
-                                         .camera = "left", .payload = png}})
+                    ->UpdatePlan(plan, {{.kind = "reading",
+                                         .plan_sequence = 3,
+                                         .pose_index = 0,
+                                         .camera = "",
+                                         .payload = "r0"},
+                                        {.kind = "image",
+                                         .plan_sequence = 3,
+                                         .pose_index = 0,
+                                         .camera = "left",
+                                         .payload = png}})
                     .ok());
     ASSERT_TRUE((*store)->SetValue("manual_sol", 4).ok());
     ASSERT_TRUE((*store)->SetValue("manual_sol", 5).ok());
@@ -71,12 +78,14 @@ TEST_F(RoverStoreTest, AFailedChangeLeavesNothingBehind) {
   ASSERT_TRUE((*store)->InsertPlan(Plan(1), {}).ok());
   // The same sequence again, with a record: refused, and the record is not appended either.
   const Status duplicate = (*store)->InsertPlan(
-      Plan(1), {{.kind = "outcome", .plan_sequence = 1, .pose_index = -1, .camera = "", .payload = "x"}});
+      Plan(1),
+      {{.kind = "outcome", .plan_sequence = 1, .pose_index = -1, .camera = "", .payload = "x"}});
   EXPECT_FALSE(duplicate.ok());
   EXPECT_EQ(*(*store)->LastCursor(), 0u);
   // An update of a plan that does not exist, likewise.
   const Status missing = (*store)->UpdatePlan(
-      Plan(9), {{.kind = "reading", .plan_sequence = 9, .pose_index = 0, .camera = "", .payload = "x"}});
+      Plan(9),
+      {{.kind = "reading", .plan_sequence = 9, .pose_index = 0, .camera = "", .payload = "x"}});
   EXPECT_NE(missing.message().find("plan 9 is not in the rover database"), std::string::npos);
   EXPECT_EQ(*(*store)->LastCursor(), 0u);
 }

@@ -29,20 +29,23 @@ class ChildProcess {
   // Starts argv[0] with stdout on a pipe (for the ready line) and stderr appended to log_path.
   bool Start(const std::vector<std::string>& argv, const std::string& log_path) {
     int out[2];
-    if (pipe(out) != 0) return false;
+    if (pipe2(out, O_CLOEXEC) != 0) return false;
     log_path_ = log_path;
+    // Everything the child needs is made before fork: between fork and exec a child of a
+    // threaded process may only make async-signal-safe calls (no malloc).
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    const int log = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     pid_ = fork();
     if (pid_ == 0) {
-      const int log = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       dup2(out[1], STDOUT_FILENO);
       if (log >= 0) dup2(log, STDERR_FILENO);
       close(out[0]);
-      std::vector<char*> args;
-      for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
       execv(args[0], args.data());
       _exit(127);
     }
+    if (log >= 0) close(log);
     close(out[1]);
     stdout_fd_ = out[0];
     return pid_ > 0;

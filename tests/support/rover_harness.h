@@ -69,11 +69,11 @@ class RoverHarness {
 
   // Empty on success, else what went wrong (with the process's log).
   std::string StartTestbed(const TestbedOptions& options = {}) {
-    if (!testbed_.Start({VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed",
-                         "--seed", std::to_string(options.seed), "--joint-speed",
-                         std::to_string(options.joint_speed), "--watchdog-ms",
-                         std::to_string(options.watchdog_ms)},
-                        (dir_ / "testbed.log").string())) {
+    if (!testbed_.Start(
+            {VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed", "--seed",
+             std::to_string(options.seed), "--joint-speed", std::to_string(options.joint_speed),
+             "--watchdog-ms", std::to_string(options.watchdog_ms)},
+            (dir_ / "testbed.log").string())) {
       return "cannot start vgm-testbed";
     }
     const auto line = testbed_.ReadLine(20000);
@@ -104,10 +104,9 @@ class RoverHarness {
              {{"max_joint_step_rad", 2.5},
               {"link_radius_m", 0.02},
               {"ground_z", 0.35},
-              {"keep_out",
-               json::array({{{"name", "rover body"},
-                             {"min", {-0.6, -0.5, -0.6}},
-                             {"max", {0.45, 0.5, 0.1}}}})}}},
+              {"keep_out", json::array({{{"name", "rover body"},
+                                         {"min", {-0.6, -0.5, -0.6}},
+                                         {"max", {0.45, 0.5, 0.1}}}})}}},
             {"motion", {{"poll_ms", 10}, {"settle_ms", 20}, {"idle_poll_ms", 200}}}};
   }
 
@@ -185,7 +184,9 @@ class RoverHarness {
     if (!status.ok()) reply.mutable_plan()->set_reason("rpc failed: " + status.error_message());
     return reply.plan();
   }
-  v1::PlanRecord Uplink(const v1::PlanBody& body) { return Uplink(SignPlan(body, keys_.secret_key)); }
+  v1::PlanRecord Uplink(const v1::PlanBody& body) {
+    return Uplink(SignPlan(body, keys_.secret_key));
+  }
 
   // Polls the daemon until the plan is in a final state or timeout_ms passes; the latest
   // record either way.
@@ -225,12 +226,14 @@ class RoverHarness {
         out.error = "cursor " + std::to_string(record.cursor()) + " after " +
                     std::to_string(out.last_cursor);
       }
-      if (record.has_outcome()) out.outcomes[record.outcome().sequence()].push_back(record.outcome());
+      if (record.has_outcome())
+        out.outcomes[record.outcome().sequence()].push_back(record.outcome());
       if (record.has_reading()) out.readings.push_back(record.reading());
       if (record.has_image()) {
         const v1::ImageChunk& chunk = record.image();
         std::string& data = partial[record.cursor()];
-        if (chunk.offset() != data.size() && out.error.empty()) out.error = "image chunk out of order";
+        if (chunk.offset() != data.size() && out.error.empty())
+          out.error = "image chunk out of order";
         data += chunk.data();
         if (data.size() == chunk.total_bytes()) {
           out.images[{chunk.plan_sequence(), chunk.pose_index(), chunk.camera()}] = data;

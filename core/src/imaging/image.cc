@@ -101,8 +101,7 @@ StatusOr<GrayImage> DecodePng(const std::string& bytes, const std::string& name)
   }
   cv::Mat mat;
   try {
-    const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U,
-                      const_cast<char*>(bytes.data()));
+    const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
     mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
     return InvalidInput(name + ": cannot decode the PNG: " + e.what());

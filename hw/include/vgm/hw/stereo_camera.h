@@ -22,8 +22,7 @@ class StereoCamera {
 };
 
 // vgm-testbed's rendered cameras, reached over its gRPC TestbedService at host:port.
-std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address,
-                                                      int timeout_ms);
+std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address, int timeout_ms);
 
 // Two real cameras through OpenCV VideoCapture: a device path (/dev/video0), a stream URL or an
 // image sequence (frames/left_%03d.png); frames are converted to grey and encoded as PNG.

@@ -28,10 +28,10 @@ struct SolConfig {
 };
 
 struct MotionConfig {
-  int poll_ms = 20;               // controller status poll while moving
-  int settle_ms = 100;            // after arrival, before the reading and the images
-  int move_timeout_ms = 120000;   // a move not arrived by then is stopped and the plan aborted
-  int idle_poll_ms = 1000;        // status (and link) check while idle
+  int poll_ms = 20;              // controller status poll while moving
+  int settle_ms = 100;           // after arrival, before the reading and the images
+  int move_timeout_ms = 120000;  // a move not arrived by then is stopped and the plan aborted
+  int idle_poll_ms = 1000;       // status (and link) check while idle
 };
 
 struct RoverConfig {
