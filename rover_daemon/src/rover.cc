@@ -265,6 +265,12 @@ void Rover::ExecutorLoop() {
 
 void Rover::Step() {
   const int64_t sol = CurrentSol();
+  // The common case, nothing queued, costs one indexed query.
+  StatusOr<std::vector<StoredPlan>> pending = store_->Plans(PlanState::kPending);
+  if (pending.ok() && pending->empty()) {
+    (void)ReadController();  // keeps the status (and the link) fresh
+    return;
+  }
   StatusOr<std::vector<StoredPlan>> plans = store_->Plans(std::nullopt);
   if (!plans.ok()) {
     std::cerr << "vgm-roverd: " << plans.status().message() << std::endl;

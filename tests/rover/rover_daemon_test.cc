@@ -101,6 +101,25 @@ class RoverDaemonTest : public ::testing::Test {
     return down;
   }
 
+  // tests/rover/independent_controller.py in place of vgm-testbed's controller.
+  void StartIndependentController(const std::string& camera_address) {
+    ASSERT_TRUE(
+        controller_.Start({"/usr/bin/python3",
+                           std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"},
+                          (dir_ / "controller.log").string()));
+    const auto line = controller_.ReadLine(20000);
+    ASSERT_TRUE(line.has_value()) << controller_.Log();
+    harness_->set_controller(std::stoi(Field(*line, "port")), camera_address);
+  }
+  // The made-up poses of the independent-controller tests are not placed clear of the testbed's
+  // rover body and ground.
+  json ConfigWithoutVolumes() const {
+    json config = Config();
+    config["fault_protection"].erase("keep_out");
+    config["fault_protection"].erase("ground_z");
+    return config;
+  }
+
   // Joint angles that present the plate to the cameras at a grid-like target, from stow.
   Eigen::VectorXd Presenting(const Eigen::Vector3d& p_Rover) const {
     const DhChain chain(nominal_.arm);
@@ -112,6 +131,7 @@ class RoverDaemonTest : public ::testing::Test {
 
   std::filesystem::path dir_;
   std::unique_ptr<RoverHarness> harness_;
+  ChildProcess controller_;
   NominalSystem nominal_;
   KeyPair keys_;
 };
@@ -436,17 +456,9 @@ TEST_F(RoverDaemonTest, BadConfigurationNamesTheField) {
 // vgm-roverd drives any controller that implements §7, here one written independently in Python
 // from the specification alone.
 TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
-  ChildProcess controller;
-  ASSERT_TRUE(controller.Start(
-      {"/usr/bin/python3", std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"},
-      (dir_ / "controller.log").string()));
-  const auto line = controller.ReadLine(20000);
-  ASSERT_TRUE(line.has_value()) << controller.Log();
-  harness_->set_controller(std::stoi(Field(*line, "port")),
-                           "127.0.0.1:1");  // no cameras: the move does not capture
-  json config = Config();
-  config["fault_protection"].erase("keep_out");
-  config["fault_protection"].erase("ground_z");
+  // No cameras: the move does not capture.
+  ASSERT_NO_FATAL_FAILURE(StartIndependentController("127.0.0.1:1"));
+  json config = ConfigWithoutVolumes();
   ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
   Eigen::VectorXd target(5);
   target << 0.3, -0.4, 0.5, -0.2, 0.1;
@@ -456,7 +468,6 @@ TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
   const Downlinked down = Downlink();
   ASSERT_EQ(down.readings.size(), 1u);
   for (int j = 0; j < 5; ++j) EXPECT_NEAR(down.readings[0].q_measured().q_rad(j), target[j], 1e-6);
-  controller.Kill(SIGTERM);
 }
 
 TEST_F(RoverDaemonTest, DownlinkResumesAfterACutShortPass) {
@@ -534,19 +545,11 @@ TEST_F(RoverDaemonTest, VideoCaptureCamerasFromConfiguration) {
       image.pixels[i] = uint16_t((i * (side[0] == 'l' ? 3 : 5)) % 256);
     ASSERT_TRUE(WritePng((dir_ / (std::string(side) + "_000.png")).string(), image).ok());
   }
-  ChildProcess controller;
-  ASSERT_TRUE(controller.Start(
-      {"/usr/bin/python3", std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"},
-      (dir_ / "controller.log").string()));
-  const auto line = controller.ReadLine(20000);
-  ASSERT_TRUE(line.has_value()) << controller.Log();
-  harness_->set_controller(std::stoi(Field(*line, "port")), "");
-  json config = Config();
+  ASSERT_NO_FATAL_FAILURE(StartIndependentController(""));
+  json config = ConfigWithoutVolumes();
   config["camera"] = {{"kind", "video_capture"},
                       {"left", (dir_ / "left_%03d.png").string()},
                       {"right", (dir_ / "right_%03d.png").string()}};
-  config["fault_protection"].erase("keep_out");
-  config["fault_protection"].erase("ground_z");
   ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
   Eigen::VectorXd target(5);
   target << 0.2, -0.3, 0.4, -0.1, 0.1;
@@ -560,7 +563,6 @@ TEST_F(RoverDaemonTest, VideoCaptureCamerasFromConfiguration) {
     ASSERT_TRUE(sent.ok() && source.ok());
     EXPECT_EQ(sent->pixels, source->pixels) << side;
   }
-  controller.Kill(SIGTERM);
 }
 
 }  // namespace
