@@ -145,6 +145,7 @@ v1::PlanRecord Rover::Reject(const StoredPlan* plan, uint64_t sequence, const st
 }
 
 Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const {
+  if (body.has_clear_fault()) return Status::Ok();
   if (!body.has_move() && !body.has_sweep()) return InvalidInput("the plan has no command");
   if (body.has_move() && !body.move().has_target()) return InvalidInput("the move has no target");
   *poses = Poses(body);
@@ -276,9 +277,10 @@ void Rover::Step() {
     std::cerr << "vgm-roverd: " << plans.status().message() << std::endl;
     return;
   }
+  // The sol's one plan is the one that moved the arm (a clear-fault plan has no poses).
   const StoredPlan* ran = nullptr;
   for (const StoredPlan& plan : *plans) {
-    if (plan.sol == sol &&
+    if (plan.sol == sol && plan.poses_total > 0 &&
         (plan.state == PlanState::kExecuted || plan.state == PlanState::kAborted ||
          plan.state == PlanState::kExecuting)) {
       ran = &plan;
@@ -291,7 +293,7 @@ void Rover::Step() {
     if (plan.sol < sol) {
       (void)Finish(&plan, PlanState::kRejected,
                    "expired: sol " + std::to_string(plan.sol) + " ended before the plan ran");
-    } else if (plan.sol == sol && ran_sequence != 0) {
+    } else if (plan.sol == sol && ran_sequence != 0 && plan.poses_total > 0) {
       (void)Finish(&plan, PlanState::kRejected,
                    "sol " + std::to_string(sol) + " already ran plan " +
                        std::to_string(ran_sequence) + ": at most one plan per sol");
@@ -299,7 +301,8 @@ void Rover::Step() {
       Execute(plan);
       executed_now = true;
       StatusOr<std::optional<StoredPlan>> after = store_->FindPlan(plan.sequence);
-      if (after.ok() && after->has_value() && (*after)->state != PlanState::kRejected) {
+      if (after.ok() && after->has_value() && (*after)->state != PlanState::kRejected &&
+          (*after)->poses_total > 0) {
         ran_sequence = plan.sequence;  // it moved the arm: the sol is used
       }
     }
@@ -418,6 +421,10 @@ void Rover::Execute(StoredPlan plan) {
     (void)Finish(&plan, PlanState::kRejected, "controller: " + status.status().message());
     return;
   }
+  if (body->has_clear_fault()) {
+    ClearControllerFault(&plan, *status);
+    return;
+  }
   if (status->state == ControllerState::kFault || status->state == ControllerState::kMoving) {
     (void)Finish(
         &plan, PlanState::kRejected,
@@ -483,6 +490,27 @@ void Rover::Execute(StoredPlan plan) {
       (void)Finish(&plan, PlanState::kAborted, at + ": the rover database refused the results");
       return;
     }
+  }
+}
+
+void Rover::ClearControllerFault(StoredPlan* plan, const ControllerStatus& status) {
+  if (status.state != ControllerState::kFault) {
+    (void)Finish(plan, PlanState::kExecuted,
+                 "no fault to clear: the controller is " + ToString(status.state));
+    return;
+  }
+  const std::string fault = ToString(status.fault);
+  StatusOr<uint16_t> sequence = NextCommandSequence();
+  const Status cleared = sequence.ok() ? controller_->ClearFault(*sequence) : sequence.status();
+  StatusOr<ControllerStatus> after =
+      cleared.ok() ? ReadController() : StatusOr<ControllerStatus>(cleared);
+  if (!after.ok()) {
+    (void)Finish(plan, PlanState::kAborted, "clearing the fault: " + after.status().message());
+  } else if (after->state == ControllerState::kFault) {
+    (void)Finish(plan, PlanState::kAborted,
+                 "the controller still reports " + ToString(after->fault));
+  } else {
+    (void)Finish(plan, PlanState::kExecuted, "cleared: " + fault);
   }
 }
 

@@ -63,6 +63,7 @@ class Rover {
   StatusOr<uint16_t> NextCommandSequence();
   StatusOr<ControllerStatus> ReadController();
   void StopArm();
+  void ClearControllerFault(StoredPlan* plan, const ControllerStatus& status);
 
   const RoverConfig config_;
   const DhChain chain_;

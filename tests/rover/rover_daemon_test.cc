@@ -369,6 +369,20 @@ TEST_F(RoverDaemonTest, LinkDropMidMoveStopsAndReports) {
   const Downlinked down = Downlink();
   EXPECT_TRUE(down.images.empty());
   EXPECT_EQ(down.outcomes.at(1).size(), 1u);
+
+  // Recovery: the ground clears the fault (which moves nothing and does not use the sol), and
+  // the next sol's move runs.
+  v1::PlanBody clear = Body(2, 1);
+  clear.mutable_clear_fault();
+  ASSERT_EQ(Uplink(clear).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord cleared = WaitFinal(2, 10000);
+  EXPECT_EQ(cleared.state(), v1::PLAN_STATE_EXECUTED) << cleared.reason();
+  EXPECT_NE(cleared.reason().find("cleared: estop"), std::string::npos) << cleared.reason();
+  EXPECT_EQ(Truth().state(), 0u);
+  EXPECT_EQ(Truth().moves_started(), 1u);
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  ASSERT_EQ(Uplink(WithMove(Body(3, 2), target, false)).state(), v1::PLAN_STATE_PENDING);
+  EXPECT_EQ(WaitFinal(3, 30000).state(), v1::PLAN_STATE_EXECUTED);
 }
 
 TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
