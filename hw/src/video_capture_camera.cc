@@ -1,5 +1,6 @@
 // StereoCamera onto two OpenCV VideoCapture sources.
 #include <chrono>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -11,13 +12,24 @@ namespace {
 
 class VideoCaptureStereoCamera final : public StereoCamera {
  public:
-  VideoCaptureStereoCamera(std::string left, std::string right)
-      : names_{std::move(left), std::move(right)} {}
+  explicit VideoCaptureStereoCamera(const VideoCaptureSources& sources)
+      : names_{sources.left, sources.right}, backend_(sources.backend) {}
 
   Status Open() {
+    static const std::map<std::string, int> kBackends = {{"any", cv::CAP_ANY},
+                                                         {"v4l2", cv::CAP_V4L2},
+                                                         {"ffmpeg", cv::CAP_FFMPEG},
+                                                         {"gstreamer", cv::CAP_GSTREAMER},
+                                                         {"images", cv::CAP_IMAGES}};
+    const auto backend = kBackends.find(backend_);
+    if (backend == kBackends.end()) {
+      return InvalidInput("camera backend '" + backend_ +
+                          "' is not any, v4l2, ffmpeg, gstreamer or images");
+    }
     for (int k = 0; k < 2; ++k) {
-      if (!captures_[k].open(names_[k])) {
-        return InvalidInput("camera " + names_[k] + ": VideoCapture cannot open it");
+      if (!captures_[k].open(names_[k], backend->second)) {
+        return InvalidInput("camera " + names_[k] + ": VideoCapture cannot open it (backend " +
+                            backend_ + ")");
       }
     }
     return Status::Ok();
@@ -55,14 +67,15 @@ class VideoCaptureStereoCamera final : public StereoCamera {
 
  private:
   std::string names_[2];
+  std::string backend_;
   cv::VideoCapture captures_[2];
 };
 
 }  // namespace
 
-StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(const std::string& left,
-                                                                     const std::string& right) {
-  auto camera = std::make_unique<VideoCaptureStereoCamera>(left, right);
+StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(
+    const VideoCaptureSources& sources) {
+  auto camera = std::make_unique<VideoCaptureStereoCamera>(sources);
   VGM_RETURN_IF_ERROR(camera->Open());
   return std::unique_ptr<StereoCamera>(std::move(camera));
 }
@@ -71,8 +84,8 @@ StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(const std::
 
 // The module's entry point for LoadVideoCaptureStereoCamera (C linkage, found by dlsym).
 extern "C" __attribute__((visibility("default"))) vgm::StereoCamera*
-VgmOpenVideoCaptureStereoCamera(const char* left, const char* right, std::string* error) {
-  auto camera = vgm::OpenVideoCaptureStereoCamera(left, right);
+VgmOpenVideoCaptureStereoCamera(const vgm::VideoCaptureSources* sources, std::string* error) {
+  auto camera = vgm::OpenVideoCaptureStereoCamera(*sources);
   if (!camera.ok()) {
     *error = camera.status().message();
     return nullptr;

@@ -5,23 +5,22 @@
 
 namespace vgm {
 
-StatusOr<std::unique_ptr<StereoCamera>> LoadVideoCaptureStereoCamera(const std::string& module_path,
-                                                                     const std::string& left,
-                                                                     const std::string& right) {
+StatusOr<std::unique_ptr<StereoCamera>> LoadVideoCaptureStereoCamera(
+    const std::string& module_path, const VideoCaptureSources& sources) {
   // Never unloaded: the camera's code lives there for the life of the process.
   void* module = dlopen(module_path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (module == nullptr) {
     return InvalidInput("cannot load the VideoCapture camera module " + module_path + ": " +
                         dlerror());
   }
-  using Open = StereoCamera* (*)(const char*, const char*, std::string*);
+  using Open = StereoCamera* (*)(const VideoCaptureSources*, std::string*);
   auto open = reinterpret_cast<Open>(dlsym(module, "VgmOpenVideoCaptureStereoCamera"));
   if (open == nullptr) {
     return InvalidInput(module_path +
                         ": not a vgm camera module (no VgmOpenVideoCaptureStereoCamera)");
   }
   std::string error;
-  StereoCamera* camera = open(left.c_str(), right.c_str(), &error);
+  StereoCamera* camera = open(&sources, &error);
   if (camera == nullptr) return InvalidInput(error);
   return std::unique_ptr<StereoCamera>(camera);
 }

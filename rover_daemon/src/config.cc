@@ -124,6 +124,7 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(camera.String("left", &c->camera.left));
   VGM_RETURN_IF_ERROR(camera.String("right", &c->camera.right));
   VGM_RETURN_IF_ERROR(camera.String("module", &c->camera.module));
+  VGM_RETURN_IF_ERROR(camera.String("backend", &c->camera.backend));
   if (!top.Has("camera")) return InvalidInput(top.Name("camera") + ": required");
   VGM_RETURN_IF_ERROR(camera.Check());
   if (c->camera.kind == "testbed") {

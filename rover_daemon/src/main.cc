@@ -47,8 +47,8 @@ int main(int argc, char** argv) {
   } else {
     const std::string module =
         config->camera.module.empty() ? VGM_VIDEO_CAPTURE_MODULE : config->camera.module;
-    auto opened =
-        vgm::LoadVideoCaptureStereoCamera(module, config->camera.left, config->camera.right);
+    auto opened = vgm::LoadVideoCaptureStereoCamera(
+        module, {config->camera.left, config->camera.right, config->camera.backend});
     if (!opened.ok()) return Fail(opened.status());
     camera = std::move(*opened);
   }

@@ -26,9 +26,9 @@ TEST(VideoCaptureStereoCamera, ReadsFramesInOrderAsGreyPngs) {
       ASSERT_TRUE(WritePng((dir / name).string(), image).ok());
     }
   }
-  auto camera =
-      LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE, (dir / "left_%03d.png").string(),
-                                   (dir / "right_%03d.png").string());
+  auto camera = LoadVideoCaptureStereoCamera(
+      VGM_VIDEO_CAPTURE_MODULE,
+      {(dir / "left_%03d.png").string(), (dir / "right_%03d.png").string(), "images"});
   ASSERT_TRUE(camera.ok()) << camera.status().message();
   for (int frame = 0; frame < 2; ++frame) {
     auto captured = (*camera)->Capture();
@@ -44,14 +44,21 @@ TEST(VideoCaptureStereoCamera, ReadsFramesInOrderAsGreyPngs) {
 }
 
 TEST(VideoCaptureStereoCamera, RefusesASourceItCannotOpen) {
-  auto camera = LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE, "/nonexistent/left_%03d.png",
-                                             "/nonexistent/r.png");
+  auto camera = LoadVideoCaptureStereoCamera(
+      VGM_VIDEO_CAPTURE_MODULE, {"/nonexistent/left_%03d.png", "/nonexistent/r.png", "images"});
   ASSERT_FALSE(camera.ok());
   EXPECT_NE(camera.status().message().find("/nonexistent/left_%03d.png"), std::string::npos);
 }
 
+TEST(VideoCaptureStereoCamera, RefusesAnUnknownBackend) {
+  auto camera = LoadVideoCaptureStereoCamera(VGM_VIDEO_CAPTURE_MODULE, {"a", "b", "dshow"});
+  ASSERT_FALSE(camera.ok());
+  EXPECT_NE(camera.status().message().find("camera backend 'dshow'"), std::string::npos);
+}
+
 TEST(VideoCaptureStereoCamera, NamesAModuleItCannotLoad) {
-  auto camera = LoadVideoCaptureStereoCamera("/nonexistent/libvgm_video_capture.so", "a", "b");
+  auto camera =
+      LoadVideoCaptureStereoCamera("/nonexistent/libvgm_video_capture.so", {"a", "b", "any"});
   ASSERT_FALSE(camera.ok());
   EXPECT_NE(camera.status().message().find("cannot load the VideoCapture camera module "
                                            "/nonexistent/libvgm_video_capture.so"),

@@ -563,7 +563,8 @@ TEST_F(RoverDaemonTest, VideoCaptureCamerasFromConfiguration) {
   json config = ConfigWithoutVolumes();
   config["camera"] = {{"kind", "video_capture"},
                       {"left", (dir_ / "left_%03d.png").string()},
-                      {"right", (dir_ / "right_%03d.png").string()}};
+                      {"right", (dir_ / "right_%03d.png").string()},
+                      {"backend", "images"}};
   ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
   Eigen::VectorXd target(5);
   target << 0.2, -0.3, 0.4, -0.1, 0.1;

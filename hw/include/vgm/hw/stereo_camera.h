@@ -26,16 +26,22 @@ std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address
 
 // Two real cameras through OpenCV VideoCapture: a device path (/dev/video0), a stream URL or an
 // image sequence (frames/left_%03d.png); frames are converted to grey and encoded as PNG.
+struct VideoCaptureSources {
+  std::string left, right;
+  // OpenCV's backend: "any" (OpenCV probes them all), "v4l2", "ffmpeg", "gstreamer" or
+  // "images". Naming it makes opening predictable and quick.
+  std::string backend = "any";
+};
+
 // Defined in the vgm_video_capture module, which only a process that uses it loads: OpenCV's
 // video I/O brings some 280 shared libraries (FFmpeg, GStreamer) that a daemon with simulated
 // or networked cameras should not carry in memory.
-StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(const std::string& left,
-                                                                     const std::string& right);
+StatusOr<std::unique_ptr<StereoCamera>> OpenVideoCaptureStereoCamera(
+    const VideoCaptureSources& sources);
 
 // Loads the module at module_path (dlopen) and opens the cameras through it; kInvalidInput
-// naming the module when it cannot be loaded.
-StatusOr<std::unique_ptr<StereoCamera>> LoadVideoCaptureStereoCamera(const std::string& module_path,
-                                                                     const std::string& left,
-                                                                     const std::string& right);
+// naming the module when it cannot be loaded, the source when it cannot be opened.
+StatusOr<std::unique_ptr<StereoCamera>> LoadVideoCaptureStereoCamera(
+    const std::string& module_path, const VideoCaptureSources& sources);
 
 }  // namespace vgm

@@ -15,8 +15,9 @@ struct CameraConfig {
   std::string kind = "testbed";  // "testbed" or "video_capture"
   std::string address;           // testbed: host:port of TestbedService
   int timeout_ms = 10000;
-  std::string left, right;  // video_capture: device, URL or image sequence
-  std::string module;       // video_capture: the module's path; empty: the one built with vgm
+  std::string left, right;      // video_capture: device, URL or image sequence
+  std::string backend = "any";  // video_capture: any, v4l2, ffmpeg, gstreamer, images
+  std::string module;           // video_capture: the module's path; empty: the one built with vgm
 };
 
 struct SolConfig {
