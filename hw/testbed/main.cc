@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <pthread.h>
+
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -22,8 +24,6 @@
 #include "vgm/v1/testbed.grpc.pb.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
 
 int64_t UnixMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -100,6 +100,13 @@ int Fail(const vgm::Status& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // SIGTERM and SIGINT are taken by sigwait at the end; blocked here, before any thread
+  // exists, so that every thread inherits the mask and none is interrupted by them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   CLI::App app{"vgm-testbed: simulated joints (Modbus TCP, INTERFACES.md §7) and stereo cameras"};
   std::string nominal_dir, truth_dir, host = "127.0.0.1", errors = "all";
   int modbus_port = 0, grpc_port = 0, watchdog_ms = 1000;
@@ -155,9 +162,8 @@ int main(int argc, char** argv) {
   std::cout << "vgm-testbed ready modbus=" << host << ":" << (*modbus)->port() << " grpc=" << host
             << ":" << bound_port << " joints=" << sim->NumJoints() << std::endl;
 
-  std::signal(SIGTERM, [](int) { g_stop = true; });
-  std::signal(SIGINT, [](int) { g_stop = true; });
-  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  int received = 0;
+  sigwait(&stop_signals, &received);  // sleeps without a timer: no CPU while idle
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   return 0;
 }

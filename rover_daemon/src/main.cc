@@ -5,17 +5,15 @@
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
-#include <atomic>
+#include <pthread.h>
+
 #include <csignal>
 #include <iostream>
-#include <thread>
 
 #include "rover.h"
 #include "rover_service.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
 
 int Fail(const vgm::Status& status) {
   std::cerr << "vgm-roverd: " << status.message() << "\n";
@@ -25,6 +23,13 @@ int Fail(const vgm::Status& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // SIGTERM and SIGINT are taken by sigwait at the end; blocked here, before any thread
+  // exists, so that every thread inherits the mask and none is interrupted by them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   CLI::App app{"vgm-roverd: the rover daemon (docs/rover.md)"};
   std::string config_path;
   app.add_option("config", config_path, "the daemon's configuration (JSON)")->required();
@@ -75,9 +80,8 @@ int main(int argc, char** argv) {
   std::cout << "vgm-roverd ready grpc=" << host << ":" << port << " sol=" << rover.GetStatus().sol()
             << std::endl;
 
-  std::signal(SIGTERM, [](int) { g_stop = true; });
-  std::signal(SIGINT, [](int) { g_stop = true; });
-  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  int received = 0;
+  sigwait(&stop_signals, &received);  // sleeps without a timer: no CPU while idle
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   rover.Shutdown();
   return 0;

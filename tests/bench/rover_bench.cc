@@ -15,18 +15,17 @@ namespace {
 
 using vgm::testing::RoverHarness;
 
-// utime + stime of a process, seconds.
+// CPU time of every thread of a process, seconds, to the nanosecond (schedstat), not the
+// 10 ms ticks of /proc/PID/stat.
 double CpuSeconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string text((std::istreambuf_iterator<char>(in)), {});
-  std::istringstream fields(text.substr(text.rfind(')') + 2));
-  std::string field;
-  long utime = 0, stime = 0;
-  for (int i = 3; i <= 15 && fields >> field; ++i) {
-    if (i == 14) utime = std::stol(field);
-    if (i == 15) stime = std::stol(field);
+  double total = 0;
+  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks)) {
+    std::ifstream in(task.path() / "schedstat");
+    double on_cpu_ns = 0;
+    if (in >> on_cpu_ns) total += on_cpu_ns * 1e-9;
   }
-  return double(utime + stime) / double(sysconf(_SC_CLK_TCK));
+  return total;
 }
 
 // A /proc/PID/status field in kB (VmRSS, VmHWM).
