@@ -106,12 +106,16 @@ Status Rover::Start() {
 
 void Rover::Shutdown() {
   stop_ = true;
+  Wake();
+  if (executor_.joinable()) executor_.join();
+}
+
+void Rover::Wake() {
   {
     std::lock_guard lock(wake_mutex_);
     woken_ = true;
   }
   wake_.notify_all();
-  if (executor_.joinable()) executor_.join();
 }
 
 int64_t Rover::CurrentSol() {
@@ -132,14 +136,15 @@ v1::PlanRecord Rover::Reject(const StoredPlan* plan, uint64_t sequence, const st
     if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
     return record;
   }
-  // Not a plan the rover can attribute (unverified, or a sequence already taken): the reply and
-  // the outbox say so, the queue is untouched.
-  record.set_sequence(sequence);
+  // Not a plan the rover can attribute (unverified, or a sequence already taken): the queue is
+  // untouched; the outbox keeps the refusal under sequence 0, so every plan's own outcome stays
+  // the only record with its sequence. The reply names the sequence.
   record.set_state(v1::PLAN_STATE_REJECTED);
   record.set_reason(reason);
   record.set_received_unix_ms(UnixMs());
   record.set_finished_unix_ms(record.received_unix_ms());
   const Status stored = store_->Append({OutcomeRecord(record)});
+  record.set_sequence(sequence);
   if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
   return record;
 }
@@ -202,11 +207,7 @@ v1::PlanRecord Rover::Uplink(const v1::SignedPlan& signed_plan) {
 
   const Status stored = store_->InsertPlan(plan, {});
   if (!stored.ok()) return Reject(nullptr, sequence, "rover database: " + stored.message());
-  {
-    std::lock_guard wake_lock(wake_mutex_);
-    woken_ = true;
-  }
-  wake_.notify_all();
+  Wake();
   return ToRecord(plan);
 }
 
@@ -242,11 +243,7 @@ StatusOr<v1::RoverStatus> Rover::AdvanceSol(int64_t sols) {
     clock_.Advance(sols);
     VGM_RETURN_IF_ERROR(store_->SetValue("manual_sol", clock_.CurrentSol()));
   }
-  {
-    std::lock_guard lock(wake_mutex_);
-    woken_ = true;
-  }
-  wake_.notify_all();
+  Wake();
   return GetStatus();
 }
 

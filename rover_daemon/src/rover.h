@@ -50,6 +50,7 @@ class Rover {
   };
 
   int64_t CurrentSol();
+  void Wake();  // the executor, now
   v1::PlanRecord Reject(const StoredPlan* plan, uint64_t sequence, const std::string& reason);
   Status CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const;
 

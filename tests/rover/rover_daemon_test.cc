@@ -315,6 +315,13 @@ TEST_F(RoverDaemonTest, ReplayedPlanDoesNotMoveAgain) {
   EXPECT_EQ(Truth().modbus_writes(), writes);
   EXPECT_EQ(Truth().moves_started(), 1u);
   EXPECT_EQ(WaitFinal(1, 1000).state(), v1::PLAN_STATE_EXECUTED);  // the original is untouched
+  // The plan's one outcome is still the only record under its sequence; the refusal is kept
+  // under sequence 0.
+  const Downlinked down = Downlink();
+  ASSERT_EQ(down.outcomes.at(1).size(), 1u);
+  EXPECT_EQ(down.outcomes.at(1)[0].state(), v1::PLAN_STATE_EXECUTED);
+  ASSERT_EQ(down.outcomes.at(0).size(), 1u);
+  EXPECT_NE(down.outcomes.at(0)[0].reason().find("replay: sequence 1"), std::string::npos);
 }
 
 TEST_F(RoverDaemonTest, SecondPlanInOneSolWaitsNotRuns) {
