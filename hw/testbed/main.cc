@@ -7,14 +7,11 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <pthread.h>
-
-#include <csignal>
 #include <iostream>
-#include <thread>
 
 #include "vgm/algorithms/dataset.h"
 #include "vgm/arm/dh_chain.h"
+#include "vgm/common/stop_signals.h"
 #include "vgm/hw/joint_simulator.h"
 #include "vgm/hw/modbus_controller_server.h"
 #include "vgm/imaging/fiducial.h"
@@ -100,13 +97,7 @@ int Fail(const vgm::Status& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // SIGTERM and SIGINT are taken by sigwait at the end; blocked here, before any thread
-  // exists, so that every thread inherits the mask and none is interrupted by them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGTERM);
-  sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  vgm::StopSignals stop_signals;  // before any thread exists
   CLI::App app{"vgm-testbed: simulated joints (Modbus TCP, INTERFACES.md §7) and stereo cameras"};
   std::string nominal_dir, truth_dir, host = "127.0.0.1", errors = "all";
   int modbus_port = 0, grpc_port = 0, watchdog_ms = 1000;
@@ -162,8 +153,7 @@ int main(int argc, char** argv) {
   std::cout << "vgm-testbed ready modbus=" << host << ":" << (*modbus)->port() << " grpc=" << host
             << ":" << bound_port << " joints=" << sim->NumJoints() << std::endl;
 
-  int received = 0;
-  sigwait(&stop_signals, &received);  // sleeps without a timer: no CPU while idle
+  stop_signals.Wait();
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   return 0;
 }

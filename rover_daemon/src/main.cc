@@ -5,13 +5,11 @@
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
-#include <pthread.h>
-
-#include <csignal>
 #include <iostream>
 
 #include "rover.h"
 #include "rover_service.h"
+#include "vgm/common/stop_signals.h"
 
 namespace {
 
@@ -23,13 +21,7 @@ int Fail(const vgm::Status& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // SIGTERM and SIGINT are taken by sigwait at the end; blocked here, before any thread
-  // exists, so that every thread inherits the mask and none is interrupted by them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGTERM);
-  sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  vgm::StopSignals stop_signals;  // before any thread exists
   CLI::App app{"vgm-roverd: the rover daemon (docs/rover.md)"};
   std::string config_path;
   app.add_option("config", config_path, "the daemon's configuration (JSON)")->required();
@@ -80,8 +72,7 @@ int main(int argc, char** argv) {
   std::cout << "vgm-roverd ready grpc=" << host << ":" << port << " sol=" << rover.GetStatus().sol()
             << std::endl;
 
-  int received = 0;
-  sigwait(&stop_signals, &received);  // sleeps without a timer: no CPU while idle
+  stop_signals.Wait();
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   rover.Shutdown();
   return 0;
