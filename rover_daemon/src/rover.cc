@@ -238,7 +238,7 @@ StatusOr<v1::RoverStatus> Rover::AdvanceSol(int64_t sols) {
   {
     std::lock_guard lock(clock_mutex_);
     if (!clock_.manual()) {
-      return InvalidInput("the sol clock is automatic (sol.manual is false in the configuration)");
+      return NoSolution("the sol clock is automatic (sol.manual is false in the configuration)");
     }
     clock_.Advance(sols);
     VGM_RETURN_IF_ERROR(store_->SetValue("manual_sol", clock_.CurrentSol()));
@@ -398,9 +398,13 @@ Status Rover::Finish(StoredPlan* plan, PlanState state, const std::string& reaso
 
 void Rover::Execute(StoredPlan plan) {
   v1::SignedPlan signed_plan;
-  // Verified again from the stored bytes: what runs is exactly what was signed.
+  // Verified again from the stored bytes: what runs is exactly what was signed. (Plans()
+  // lists rows without them.)
+  StatusOr<std::optional<StoredPlan>> stored = store_->FindPlan(plan.sequence);
+  const std::string bytes =
+      stored.ok() && stored->has_value() ? (*stored)->signed_plan : std::string();
   StatusOr<v1::PlanBody> body =
-      signed_plan.ParseFromString(plan.signed_plan)
+      signed_plan.ParseFromString(bytes) && !bytes.empty()
           ? VerifyPlan(signed_plan, ground_key_)
           : StatusOr<v1::PlanBody>(InvalidInput("unreadable stored plan"));
   if (!body.ok()) {

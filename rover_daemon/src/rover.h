@@ -37,7 +37,7 @@ class Rover {
 
   v1::PlanRecord Uplink(const v1::SignedPlan& plan);
   v1::RoverStatus GetStatus();
-  // kInvalidInput when the clock is not manual or sols < 1.
+  // kInvalidInput when sols < 1; kNoSolution when the clock is not manual.
   StatusOr<v1::RoverStatus> AdvanceSol(int64_t sols);
   StatusOr<std::vector<OutboxRecord>> OutboxAfter(uint64_t cursor, uint32_t limit);
   uint32_t chunk_bytes() const { return config_.downlink_chunk_bytes; }

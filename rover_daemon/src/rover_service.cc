@@ -35,13 +35,7 @@ grpc::Status RoverServiceImpl::AdvanceSol(grpc::ServerContext*,
                                           const v1::AdvanceSolRequest* request,
                                           v1::RoverStatus* reply) {
   StatusOr<v1::RoverStatus> status = rover_->AdvanceSol(request->sols());
-  if (!status.ok()) {
-    if (status.status().code() == StatusCode::kInvalidInput &&
-        status.status().message().find("automatic") != std::string::npos) {
-      return {grpc::StatusCode::FAILED_PRECONDITION, status.status().message()};
-    }
-    return ToGrpc(status.status());
-  }
+  if (!status.ok()) return ToGrpc(status.status());
   *reply = std::move(*status);
   return grpc::Status::OK;
 }

@@ -57,6 +57,10 @@ CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value INTEGER NOT NULL);
 constexpr char kPlanColumns[] =
     "sequence, sol, plan_id, state, reason, poses_done, poses_total, received_unix_ms, "
     "started_unix_ms, finished_unix_ms, signed_plan";
+// The same row without the signed bytes, for listings (status is asked for often).
+constexpr char kListColumns[] =
+    "sequence, sol, plan_id, state, reason, poses_done, poses_total, received_unix_ms, "
+    "started_unix_ms, finished_unix_ms, X''";
 
 StoredPlan ReadPlan(sqlite::Statement& s) {
   StoredPlan p;
@@ -139,7 +143,7 @@ class SqliteRoverStore final : public RoverStore {
   StatusOr<std::vector<StoredPlan>> Plans(std::optional<PlanState> state) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s,
-                         db_.Prepare(std::string("SELECT ") + kPlanColumns + " FROM plans" +
+                         db_.Prepare(std::string("SELECT ") + kListColumns + " FROM plans" +
                                      (state ? " WHERE state=?" : "") + " ORDER BY sequence"));
     if (state) s.Bind(1, static_cast<int64_t>(*state));
     std::vector<StoredPlan> plans;

@@ -55,7 +55,8 @@ class RoverStore {
   virtual Status Append(const std::vector<OutboxRecord>& records) = 0;
 
   virtual StatusOr<std::optional<StoredPlan>> FindPlan(uint64_t sequence) = 0;
-  // Plans in sequence order; with a state, only those in it.
+  // Plans in sequence order, without their signed bytes (FindPlan has them); with a state, only
+  // those in it.
   virtual StatusOr<std::vector<StoredPlan>> Plans(std::optional<PlanState> state) = 0;
   virtual StatusOr<uint64_t> HighestSequence() = 0;
 
