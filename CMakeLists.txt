@@ -55,6 +55,8 @@ add_subdirectory(proto)
 add_subdirectory(storage)
 add_subdirectory(hw)
 add_subdirectory(rover_daemon)
+add_subdirectory(server)
+add_subdirectory(ground_client)
 add_subdirectory(tools/vgm)
 
 if(VGM_BUILD_TESTS)

@@ -7,6 +7,7 @@ add_library(vgm_core
   src/camera/projection.cc
   src/camera/projection_jacobians.cc
   src/stereo/triangulate.cc
+  src/stereo/epipolar_match.cc
   src/arm/dh_chain.cc
   src/arm/arm_io.cc
   src/arm/dh_template.cc

@@ -1,17 +1,9 @@
 #!/usr/bin/env bash
-# The main job on its embedded defaults: installs what is missing, builds, then on the simulated
-# testbed (data/testbed) runs the geometry demo and the paper's comparison: a data set from a
-# simulated truth, Table 1 / Fig. 6 (static) and Figs. 7-8 (online).
+# The main job on its embedded defaults: installs what is missing, builds, then runs the whole
+# operations stack on one machine (simulated testbed, vgm-roverd, vgm-groundd with SQLite) and
+# prints the sol-by-sol story. deploy/paper.sh runs the paper's comparison instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
 bash deploy/build.sh
-vgm=./build/tools/vgm/vgm
-$vgm demo data/testbed
-echo
-rm -rf build/main_dataset
-$vgm simulate data/testbed --out build/main_dataset --seed 1
-echo
-$vgm evaluate build/main_dataset --algorithms flight,hips,epec,dhtune,epec-interp,joint
-echo
-$vgm evaluate build/main_dataset --online --sizes 1,10,50
+bash deploy/stack.sh

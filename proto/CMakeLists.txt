@@ -1,5 +1,5 @@
 # vgm_proto: the vgm.v1 messages and services, one generated library.
-set(VGM_PROTOS vgm/v1/rover.proto vgm/v1/testbed.proto)
+set(VGM_PROTOS vgm/v1/rover.proto vgm/v1/testbed.proto vgm/v1/ground.proto)
 set(VGM_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${VGM_PROTO_OUT})
 set(VGM_PROTO_SRCS)

@@ -115,4 +115,15 @@ StatusOr<v1::PlanBody> VerifyPlan(const v1::SignedPlan& plan, const PublicKey& k
   return body;
 }
 
+std::string Sha256Hex(const std::string& bytes) {
+  InitSodium();
+  std::array<uint8_t, crypto_hash_sha256_BYTES> digest{};
+  crypto_hash_sha256(digest.data(), reinterpret_cast<const unsigned char*>(bytes.data()),
+                     bytes.size());
+  std::string hex(2 * digest.size() + 1, '\0');
+  sodium_bin2hex(hex.data(), hex.size(), digest.data(), digest.size());
+  hex.pop_back();
+  return hex;
+}
+
 }  // namespace vgm

@@ -1,24 +1,9 @@
 #include "rover_service.h"
 
+#include "vgm/plan/plan_signing.h"
+#include "vgm/rpc/grpc_status.h"
+
 namespace vgm {
-namespace {
-
-grpc::Status ToGrpc(const Status& status) {
-  switch (status.code()) {
-    case StatusCode::kOk:
-      return grpc::Status::OK;
-    case StatusCode::kInvalidInput:
-      return {grpc::StatusCode::INVALID_ARGUMENT, status.message()};
-    case StatusCode::kNoSolution:
-      return {grpc::StatusCode::FAILED_PRECONDITION, status.message()};
-    case StatusCode::kInternal:
-      return {grpc::StatusCode::INTERNAL, status.message()};
-  }
-  return {grpc::StatusCode::UNKNOWN, status.message()};
-}
-
-}  // namespace
-
 grpc::Status RoverServiceImpl::UplinkPlan(grpc::ServerContext*, const v1::SignedPlan* request,
                                           v1::UplinkReply* reply) {
   *reply->mutable_plan() = rover_->Uplink(*request);
@@ -67,6 +52,7 @@ grpc::Status RoverServiceImpl::Downlink(grpc::ServerContext* context,
         image->set_pose_index(record.pose_index);
         image->set_camera(record.camera);
         image->set_total_bytes(record.payload.size());
+        image->set_sha256(Sha256Hex(record.payload));
         for (size_t offset = 0; offset < record.payload.size() || offset == 0; offset += chunk) {
           image->set_offset(offset);
           image->set_data(record.payload.substr(offset, chunk));

@@ -29,6 +29,9 @@ class Statement {
     VGM_CHECK(sqlite3_bind_text(stmt_, index, value.data(), static_cast<int>(value.size()),
                                 SQLITE_TRANSIENT) == SQLITE_OK);
   }
+  void BindDouble(int index, double value) {
+    VGM_CHECK(sqlite3_bind_double(stmt_, index, value) == SQLITE_OK);
+  }
   void BindBlob(int index, const std::string& value) {
     VGM_CHECK(sqlite3_bind_blob64(stmt_, index, value.data(), value.size(), SQLITE_TRANSIENT) ==
               SQLITE_OK);
@@ -48,6 +51,7 @@ class Statement {
   }
 
   int64_t Int(int column) { return sqlite3_column_int64(stmt_, column); }
+  double Double(int column) { return sqlite3_column_double(stmt_, column); }
   std::string Text(int column) {
     const auto* text = sqlite3_column_text(stmt_, column);
     return text == nullptr ? std::string()

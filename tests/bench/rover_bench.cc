@@ -6,6 +6,7 @@
 #include <iostream>
 #include <numeric>
 
+#include "support/proc_stats.h"
 #include "support/rover_harness.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/imaging/fiducial.h"
@@ -13,30 +14,9 @@
 
 namespace {
 
+using vgm::testing::CpuSeconds;
 using vgm::testing::RoverHarness;
-
-// CPU time of every thread of a process, seconds, to the nanosecond (schedstat), not the
-// 10 ms ticks of /proc/PID/stat.
-double CpuSeconds(pid_t pid) {
-  double total = 0;
-  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
-  for (const auto& task : std::filesystem::directory_iterator(tasks)) {
-    std::ifstream in(task.path() / "schedstat");
-    double on_cpu_ns = 0;
-    if (in >> on_cpu_ns) total += on_cpu_ns * 1e-9;
-  }
-  return total;
-}
-
-// A /proc/PID/status field in kB (VmRSS, VmHWM).
-long StatusKb(pid_t pid, const std::string& key) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(key + ":", 0) == 0) return std::stol(line.substr(key.size() + 1));
-  }
-  return -1;
-}
+using vgm::testing::StatusKb;
 
 int64_t NowUs() {
   return std::chrono::duration_cast<std::chrono::microseconds>(

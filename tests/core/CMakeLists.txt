@@ -3,6 +3,7 @@ add_executable(core_tests
   projection_test.cc
   model_io_test.cc
   triangulate_test.cc
+  epipolar_match_test.cc
   csv_test.cc
   dh_chain_test.cc
   linearize_test.cc

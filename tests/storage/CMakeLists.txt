@@ -1,5 +1,5 @@
 include(GoogleTest)
-add_executable(storage_tests rover_store_test.cc)
-target_link_libraries(storage_tests PRIVATE vgm::storage GTest::gtest_main)
+add_executable(storage_tests rover_store_test.cc ground_store_test.cc)
+target_link_libraries(storage_tests PRIVATE vgm::storage GTest::gtest_main PkgConfig::SQLITE3)
 vgm_add_warnings(storage_tests)
 gtest_discover_tests(storage_tests PROPERTIES LABELS storage DISCOVERY_TIMEOUT 60)

@@ -61,6 +61,7 @@ class RoverHarness {
   ChildProcess& testbed() { return testbed_; }
   ChildProcess& roverd() { return roverd_; }
   v1::TestbedService::Stub& testbed_stub() { return *testbed_stub_; }
+  const std::string& rover_address() const { return rover_address_; }
   v1::RoverService::Stub& rover_stub() { return *rover_stub_; }
   void set_controller(int modbus_port, std::string camera_address) {
     modbus_port_ = modbus_port;
@@ -122,8 +123,9 @@ class RoverHarness {
     }
     const auto line = roverd_.ReadLine(20000);
     if (!line) return "vgm-roverd never became ready:\n" + roverd_.Log();
+    rover_address_ = Field(*line, "grpc");
     rover_stub_ = v1::RoverService::NewStub(
-        grpc::CreateChannel(Field(*line, "grpc"), grpc::InsecureChannelCredentials()));
+        grpc::CreateChannel(rover_address_, grpc::InsecureChannelCredentials()));
     return "";
   }
 
@@ -255,6 +257,7 @@ class RoverHarness {
   std::string testbed_address_;
   std::unique_ptr<v1::TestbedService::Stub> testbed_stub_;
   std::unique_ptr<v1::RoverService::Stub> rover_stub_;
+  std::string rover_address_;
 };
 
 }  // namespace vgm::testing

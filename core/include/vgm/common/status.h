@@ -18,6 +18,9 @@ enum class StatusCode {
   kInvalidInput,  // malformed file, bad value, violated limit: exit code 2
   kNoSolution,    // well-formed request without an answer (out of reach or view): exit code 3
   kInternal,      // a bug or an environment failure: exit code 1
+  // A well-formed request the current state refuses (a stale proposal, a sol already taken, a
+  // decision already made): exit code 4. Only the ground server and vgmctl produce it.
+  kConflict,
 };
 
 class [[nodiscard]] Status {
@@ -48,6 +51,7 @@ inline Status NoSolution(std::string message) {
   return {StatusCode::kNoSolution, std::move(message)};
 }
 inline Status Internal(std::string message) { return {StatusCode::kInternal, std::move(message)}; }
+inline Status Conflict(std::string message) { return {StatusCode::kConflict, std::move(message)}; }
 
 // Process exit code for a status, as INTERFACES.md §5 fixes them.
 inline int ExitCode(const Status& status) {
@@ -60,6 +64,8 @@ inline int ExitCode(const Status& status) {
       return 3;
     case StatusCode::kInternal:
       return 1;
+    case StatusCode::kConflict:
+      return 4;
   }
   return 1;
 }

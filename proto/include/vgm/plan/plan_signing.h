@@ -39,4 +39,7 @@ v1::SignedPlan SignPlan(const v1::PlanBody& body, const SecretKey& key);
 // ("unsigned", "bad signature", "malformed body") otherwise.
 StatusOr<v1::PlanBody> VerifyPlan(const v1::SignedPlan& plan, const PublicKey& key);
 
+// Lowercase hex SHA-256 of bytes: the downlinked images' checksum and the users' token hashes.
+std::string Sha256Hex(const std::string& bytes);
+
 }  // namespace vgm

@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# The whole operations stack on one machine, on its embedded defaults: the simulated testbed
+# (data/testbed with a drawn truth), vgm-roverd (manual sol clock) and vgm-groundd (SQLite), then
+# the sol-by-sol story through vgmctl: sol 1 calibration sweep, a designated rock, proposals
+# from every algorithm, sol 2 the approved HIPS move, sol 3 its online refinement.
+# Expects a build in BUILD_DIR (default build/); deploy/run.sh builds first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${BUILD_DIR:-build}
+work=${STACK_DIR:-$build/stack}
+vgm=$build/tools/vgm/vgm
+rm -rf "$work"
+mkdir -p "$work"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+trap cleanup EXIT
+
+# Waits for a process's ready line in its log; prints the line.
+ready() {
+  for _ in $(seq 1 600); do
+    if grep -q " ready " "$1" 2>/dev/null; then grep -m1 " ready " "$1"; return 0; fi
+    sleep 0.1
+  done
+  echo "stack: $1 never became ready:" >&2; cat "$1" >&2; return 1
+}
+field() { sed -n "s/.*$1=\([^ ]*\).*/\1/p" <<<"$2"; }
+
+echo "== the simulated world: a truth drawn from data/testbed (seed 5) =="
+$vgm simulate data/testbed --out "$work/world" --seed 5 | head -1
+$build/hw/testbed/vgm-testbed data/testbed --truth "$work/world" --seed 5 --joint-speed 3 \
+  >"$work/testbed.log" 2>&1 &
+pids+=($!)
+line=$(ready "$work/testbed.log")
+modbus_port=$(field modbus "$line" | sed 's/.*://')
+camera=$(field grpc "$line")
+
+# Tokens are random per run; the ground keeps only their hashes.
+token() { head -c 16 /dev/urandom | od -An -tx1 | tr -d ' \n'; }
+sha() { printf '%s' "$1" | sha256sum | cut -d' ' -f1; }
+science=$(token); planner=$(token); viewer=$(token)
+cat >"$work/ground.json" <<JSON
+{
+  "listen": "127.0.0.1:0",
+  "database": "ground.db",
+  "nominal": "$PWD/data/testbed",
+  "rover": "ROVER",
+  "users": [
+    {"name": "sci", "role": "science", "token_sha256": "$(sha "$science")"},
+    {"name": "rp", "role": "planner", "token_sha256": "$(sha "$planner")"},
+    {"name": "obs", "role": "viewer", "token_sha256": "$(sha "$viewer")"}
+  ],
+  "calibration": {"grid": "$PWD/data/testbed/grid.json"},
+  "downlink": {"poll_ms": 500}
+}
+JSON
+$build/server/vgm-groundd "$work/ground.json" --keygen >/dev/null
+
+sed -e "s|\"port\": 5020|\"port\": $modbus_port|" -e "s|127.0.0.1:50062|$camera|" \
+    -e 's|"listen": "127.0.0.1:50061"|"listen": "127.0.0.1:0"|' \
+    -e 's|"manual": false, "first_sol": 0|"manual": true, "first_sol": 1|' \
+    -e "s|\"../data/testbed/arm.json\"|\"$PWD/data/testbed/arm.json\"|" deploy/rover.json \
+    >"$work/rover.json"
+$build/rover_daemon/vgm-roverd "$work/rover.json" >"$work/roverd.log" 2>&1 &
+pids+=($!)
+rover=$(field grpc "$(ready "$work/roverd.log")")
+sed -i "s|\"ROVER\"|\"$rover\"|" "$work/ground.json"
+$build/server/vgm-groundd "$work/ground.json" >"$work/groundd.log" 2>&1 &
+pids+=($!)
+export VGM_SERVER
+VGM_SERVER=$(field grpc "$(ready "$work/groundd.log")")
+ctl=$build/ground_client/vgmctl
+as() { local t=$1; shift; VGM_TOKEN=$t $ctl "$@"; }
+echo "testbed modbus :$modbus_port, cameras $camera; vgm-roverd $rover; vgm-groundd $VGM_SERVER"
+
+# Syncs until plan SEQ is final on the ground and observed; prints its timeline row.
+await() {
+  for _ in $(seq 1 900); do
+    state=$(as "$viewer" --json timeline | python3 -c "
+import json, sys
+for p in json.load(sys.stdin).get('plans', []):
+    if int(p.get('sequence', 0)) == $1:
+        done = p.get('state') in ('executed', 'rejected', 'aborted')
+        seen = p.get('kind') != 'move' or p.get('achieved_px', -1) >= 0 or p.get('state') != 'executed'
+        print(p.get('state') if done and seen else 'waiting')")
+    case $state in executed | rejected | aborted) return 0 ;; esac
+    as "$viewer" sync >/dev/null
+    sleep 0.5
+  done
+  echo "stack: plan $1 did not finish" >&2
+  return 1
+}
+sequence() { python3 -c "import json,sys; print(json.load(sys.stdin)['plan']['sequence'])"; }
+proposal_of() { # proposals JSON on stdin, algorithm $1: the proposal's id
+  python3 -c "
+import json, sys
+print([p['id'] for p in json.load(sys.stdin)['proposals'] if p['algorithm'] == '$1'][0])"
+}
+
+echo
+echo "== sol 1: the calibration sweep (every grid point, imaged) =="
+seq1=$(as "$planner" --json calibrate --sol 1 --reason "post-landing calibration" | sequence)
+await "$seq1"
+as "$viewer" sync
+
+echo
+echo "== the science team designates a rock (its pixels as the cameras see it) =="
+left=$(printf 'x,y,z\n0.84,-0.13,0.04\n' | $vgm camera project "$work/world/truth/left.cahvore" | tail -1)
+right=$(printf 'x,y,z\n0.84,-0.13,0.04\n' | $vgm camera project "$work/world/truth/right.cahvore" | tail -1)
+as "$science" designate "rock 1" --left "$left" --right "$right"
+target=$(as "$viewer" --json targets | python3 -c "import json,sys; print(json.load(sys.stdin)['targets'][-1]['id'])")
+echo
+echo "== proposals, one per algorithm, with predicted residuals =="
+proposals=$(as "$science" --json propose "$target")
+as "$viewer" proposals "$target"
+hips=$(proposal_of hips <<<"$proposals")
+
+echo
+echo "== sol 2: the rover planner approves HIPS; the rover executes; the downlink shows it =="
+$ctl sim-advance-sol --rover "$rover" 1
+seq2=$(as "$planner" --json approve "$hips" --sol 2 --reason "lowest predicted residual" | sequence)
+await "$seq2"
+
+echo
+echo "== sol 3: online HIPS, with the executed pose as one more observation =="
+proposals=$(as "$science" --json propose "$target")
+as "$viewer" proposals "$target"
+online=$(python3 -c "
+import json, sys
+print([p['id'] for p in json.loads(sys.argv[1])['proposals'] if p['algorithm'] == 'hips'][0])" "$proposals")
+$ctl sim-advance-sol --rover "$rover" 1
+seq3=$(as "$planner" --json approve "$online" --sol 3 --reason "online refinement" | sequence)
+await "$seq3"
+
+echo
+echo "== the sol timeline =="
+as "$viewer" timeline
+echo
+echo "== the target's history =="
+as "$viewer" history "$target"
+echo
+echo "stack: databases and logs in $work (ground.db, rover.db, *.log)"

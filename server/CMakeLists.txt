@@ -1,0 +1,17 @@
+# vgm_server: the ground server's components (configuration, the engine and its gRPC adapter);
+# vgm-groundd wires them together.
+add_library(vgm_server
+  src/config.cc
+  src/ground.cc
+  src/ground_service.cc
+)
+add_library(vgm::server ALIAS vgm_server)
+target_include_directories(vgm_server PUBLIC include PRIVATE src)
+target_link_libraries(vgm_server PUBLIC vgm::core vgm::storage vgm::plan vgm::proto
+                      PRIVATE nlohmann_json::nlohmann_json)
+vgm_add_warnings(vgm_server)
+
+add_executable(vgm-groundd src/main.cc)
+target_include_directories(vgm-groundd PRIVATE src)
+target_link_libraries(vgm-groundd PRIVATE vgm::server CLI11::CLI11)
+vgm_add_warnings(vgm-groundd)

@@ -1,0 +1,55 @@
+// vgm-groundd's configuration (one JSON file; docs/ground.md has every field). Relative paths
+// are relative to the file. Unknown fields and out-of-range values are refused by name.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+enum class Role { kViewer, kScience, kPlanner };
+std::string ToString(Role role);
+
+struct GroundUser {
+  std::string name;
+  Role role = Role::kViewer;
+  std::string token_sha256;  // hex SHA-256 of the user's bearer token; the token is not stored
+};
+
+struct GroundConfig {
+  std::string listen = "127.0.0.1:0";
+  std::string database = "ground.db";
+  std::string nominal;  // directory with left.cahvore, right.cahvore, arm.json
+  std::string rover;    // the rover daemon's gRPC address
+  std::string secret_key = "ground.key";
+  std::string public_key = "ground.pub";
+  std::vector<GroundUser> users;
+  std::vector<std::string> algorithms = {"flight", "hips", "epec", "dhtune"};
+  struct Calibration {
+    std::string grid;  // grid.json: the workspace points the calibration sweep visits
+  } calibration;
+  struct Detector {
+    double radius_px = 40;  // around the kinematic prediction
+  } detector;
+  struct StereoMatch {
+    double range_min_m = 0.2;
+    double range_max_m = 5.0;
+    int half_window_px = 7;
+    double min_score = 0.8;
+    double min_margin = 0.1;
+  } stereo_match;
+  struct Downlink {
+    int poll_ms = 1000;  // how often the rover is asked for new records
+    int chunk_bytes = 64 * 1024;
+    int timeout_ms = 30000;
+  } downlink;
+  int rpc_timeout_ms = 10000;           // uplink and status calls to the rover
+  int64_t plan_lifetime_s = 2 * 88775;  // a signed plan expires this long after approval
+};
+
+// kInvalidInput naming the file and field.
+StatusOr<GroundConfig> ReadGroundConfig(const std::string& path);
+
+}  // namespace vgm

@@ -1,0 +1,318 @@
+#include "ground_service.h"
+
+#include <algorithm>
+
+#include "vgm/rpc/grpc_status.h"
+
+namespace vgm {
+namespace {
+
+v1::Pixel ToPixel(const Eigen::Vector2d& uv) {
+  v1::Pixel p;
+  p.set_u(uv.x());
+  p.set_v(uv.y());
+  return p;
+}
+
+v1::Target ToProto(const GroundTarget& t) {
+  v1::Target out;
+  out.set_id(t.id);
+  out.set_name(t.name);
+  *out.mutable_left() = ToPixel(t.uv_left);
+  *out.mutable_right() = ToPixel(t.uv_right);
+  out.set_correlation_score(t.correlation_score);
+  out.set_designated_by(t.designated_by);
+  out.set_created_unix_ms(t.created_unix_ms);
+  for (int k = 0; k < 3; ++k) out.add_p_rover(t.p_Rover[k]);
+  out.set_image_plan(t.image_plan);
+  out.set_image_pose(t.image_pose);
+  return out;
+}
+
+v1::Proposal ToProto(const StoredProposal& p, const std::vector<StoredModel>& current,
+                     int current_online) {
+  v1::Proposal out;
+  out.set_id(p.id);
+  out.set_target_id(p.target_id);
+  out.set_algorithm(p.algorithm);
+  out.set_model_id(p.model_id);
+  out.set_online_samples(p.online_samples);
+  for (int i = 0; i < p.q.size(); ++i) out.add_q_rad(p.q[i]);
+  out.set_predicted_residual_mm(p.predicted_residual_mm);
+  std::string status = p.status;
+  if (status == "open") {
+    const auto model = std::find_if(current.begin(), current.end(), [&](const StoredModel& m) {
+      return m.algorithm == p.algorithm;
+    });
+    if ((model != current.end() && model->id != p.model_id) || p.online_samples != current_online) {
+      status = "stale";
+    }
+  }
+  out.set_status(status);
+  out.set_created_unix_ms(p.created_unix_ms);
+  out.set_note(p.note);
+  return out;
+}
+
+v1::Plan ToProto(const PlanView& view) {
+  const GroundPlan& p = view.plan;
+  v1::Plan out;
+  out.set_sequence(p.sequence);
+  out.set_sol(p.sol);
+  out.set_plan_id(p.plan_id);
+  out.set_kind(p.kind);
+  out.set_proposal_id(p.proposal_id);
+  out.set_target_id(p.target_id);
+  out.set_algorithm(view.algorithm);
+  out.set_approved_by(p.approved_by);
+  out.set_reason(p.reason);
+  out.set_state(p.state);
+  out.set_rover_reason(p.rover_reason);
+  out.set_poses(p.poses);
+  out.set_created_unix_ms(p.created_unix_ms);
+  out.set_achieved_px(view.achieved_px);
+  out.set_achieved_mm(view.achieved_mm);
+  out.set_predicted_residual_mm(view.predicted_residual_mm);
+  return out;
+}
+
+}  // namespace
+
+StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
+                                               std::initializer_list<Role> roles,
+                                               const std::string& action, grpc::Status* refusal) {
+  const auto& metadata = context->client_metadata();
+  const auto it = metadata.find("authorization");
+  std::string token;
+  if (it != metadata.end()) {
+    const std::string value(it->second.data(), it->second.size());
+    if (value.rfind("Bearer ", 0) == 0) token = value.substr(7);
+  }
+  const std::optional<GroundUser> user = ground_->Authenticate(token);
+  if (!user) {
+    *refusal = {grpc::StatusCode::UNAUTHENTICATED,
+                token.empty() ? "no token: send 'authorization: Bearer TOKEN'" : "unknown token"};
+    return InvalidInput("unauthenticated");
+  }
+  if (roles.size() != 0 && std::find(roles.begin(), roles.end(), user->role) == roles.end()) {
+    std::string allowed;
+    for (Role r : roles) allowed += (allowed.empty() ? "" : " or ") + ToString(r);
+    const std::string message = "user '" + user->name + "' (" + ToString(user->role) +
+                                ") may not " + action + ": " + allowed + " only";
+    (void)ground_->store().Audit(user->name, "denied", message);
+    *refusal = {grpc::StatusCode::PERMISSION_DENIED, message};
+    return InvalidInput(message);
+  }
+  return *user;
+}
+
+grpc::Status GroundServiceImpl::Designate(grpc::ServerContext* context,
+                                          const v1::DesignateRequest* request, v1::Target* reply) {
+  grpc::Status refusal;
+  auto user = Caller(context, {Role::kScience}, "designate targets", &refusal);
+  if (!user.ok()) return refusal;
+  DesignateArgs args;
+  args.name = request->name();
+  args.uv_left = {request->left().u(), request->left().v()};
+  if (request->has_right())
+    args.uv_right = Eigen::Vector2d(request->right().u(), request->right().v());
+  args.image_plan = request->image_plan();
+  args.image_pose = request->image_pose();
+  auto target = ground_->Designate(*user, args);
+  if (!target.ok()) return ToGrpc(target.status());
+  *reply = ToProto(*target);
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::ListTargets(grpc::ServerContext* context,
+                                            const v1::ListTargetsRequest*, v1::TargetList* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto targets = ground_->store().Targets();
+  if (!targets.ok()) return ToGrpc(targets.status());
+  for (const GroundTarget& t : *targets) *reply->add_targets() = ToProto(t);
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::Propose(grpc::ServerContext* context,
+                                        const v1::ProposeRequest* request,
+                                        v1::ProposalList* reply) {
+  grpc::Status refusal;
+  auto user = Caller(context, {Role::kScience, Role::kPlanner}, "request proposals", &refusal);
+  if (!user.ok()) return refusal;
+  auto proposals = ground_->Propose(*user, request->target_id());
+  if (!proposals.ok()) return ToGrpc(proposals.status());
+  const std::vector<StoredModel> models = ground_->models();
+  for (const StoredProposal& p : *proposals) {
+    *reply->add_proposals() = ToProto(p, models, p.online_samples);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::ListProposals(grpc::ServerContext* context,
+                                              const v1::ListProposalsRequest* request,
+                                              v1::ProposalList* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto proposals = ground_->store().Proposals(request->target_id());
+  if (!proposals.ok()) return ToGrpc(proposals.status());
+  const std::vector<StoredModel> models = ground_->models();
+  std::map<int64_t, int> online;
+  for (const StoredProposal& p : *proposals) {
+    if (!online.count(p.target_id)) {
+      auto samples = ground_->store().Samples(p.target_id);
+      if (!samples.ok()) return ToGrpc(samples.status());
+      online[p.target_id] = static_cast<int>(samples->size());
+    }
+    *reply->add_proposals() = ToProto(p, models, online[p.target_id]);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::Decide(grpc::ServerContext* context,
+                                       const v1::DecideRequest* request, v1::DecideReply* reply) {
+  grpc::Status refusal;
+  auto user = Caller(context, {Role::kPlanner},
+                     request->approve() ? "approve proposals" : "reject proposals", &refusal);
+  if (!user.ok()) return refusal;
+  if (request->approve()) {
+    auto plan = ground_->Approve(*user, request->proposal_id(), request->sol(), request->reason());
+    if (!plan.ok()) return ToGrpc(plan.status());
+    auto view = ground_->View(*plan);
+    if (!view.ok()) return ToGrpc(view.status());
+    *reply->mutable_plan() = ToProto(*view);
+  } else {
+    const Status rejected = ground_->Reject(*user, request->proposal_id(), request->reason());
+    if (!rejected.ok()) return ToGrpc(rejected);
+  }
+  auto proposal = ground_->store().FindProposal(request->proposal_id());
+  if (proposal.ok() && proposal->has_value()) {
+    *reply->mutable_proposal() =
+        ToProto(**proposal, ground_->models(), (*proposal)->online_samples);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::PlanCalibration(grpc::ServerContext* context,
+                                                const v1::CalibrationRequest* request,
+                                                v1::DecideReply* reply) {
+  grpc::Status refusal;
+  auto user = Caller(context, {Role::kPlanner}, "approve a calibration sweep", &refusal);
+  if (!user.ok()) return refusal;
+  auto plan = ground_->ApproveCalibration(*user, request->sol(), request->reason());
+  if (!plan.ok()) return ToGrpc(plan.status());
+  auto view = ground_->View(*plan);
+  if (!view.ok()) return ToGrpc(view.status());
+  *reply->mutable_plan() = ToProto(*view);
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::GetTimeline(grpc::ServerContext* context,
+                                            const v1::TimelineRequest*, v1::Timeline* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto views = ground_->Timeline();
+  if (!views.ok()) return ToGrpc(views.status());
+  for (const PlanView& view : *views) *reply->add_plans() = ToProto(view);
+  reply->set_rover_sol(ground_->rover().sol);
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
+                                                 const v1::TargetRequest* request,
+                                                 v1::TargetHistory* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  GroundStore& store = ground_->store();
+  auto target = store.FindTarget(request->target_id());
+  if (!target.ok()) return ToGrpc(target.status());
+  if (!target->has_value()) {
+    return {grpc::StatusCode::NOT_FOUND, "no target " + std::to_string(request->target_id())};
+  }
+  *reply->mutable_target() = ToProto(**target);
+  auto proposals = store.Proposals(request->target_id());
+  auto decisions = store.Decisions(request->target_id());
+  auto samples = store.Samples(request->target_id());
+  auto views = ground_->Timeline();
+  if (!proposals.ok() || !decisions.ok() || !samples.ok() || !views.ok()) {
+    return {grpc::StatusCode::INTERNAL, "ground database: cannot read the target's history"};
+  }
+  const std::vector<StoredModel> models = ground_->models();
+  for (const StoredProposal& p : *proposals) {
+    *reply->add_proposals() = ToProto(p, models, static_cast<int>(samples->size()));
+  }
+  for (const StoredDecision& d : *decisions) {
+    v1::Decision* out = reply->add_decisions();
+    out->set_proposal_id(d.proposal_id);
+    out->set_user(d.user);
+    out->set_approve(d.approve);
+    out->set_reason(d.reason);
+    out->set_unix_ms(d.unix_ms);
+  }
+  for (const PlanView& view : *views) {
+    if (view.plan.target_id == request->target_id()) *reply->add_plans() = ToProto(view);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::FillStatus(v1::GroundStatus* reply) {
+  const RoverView rover = ground_->rover();
+  reply->set_rover_sol(rover.sol);
+  reply->set_rover_reachable(rover.reachable);
+  reply->set_last_error(rover.last_error);
+  auto cursor = ground_->store().DownlinkCursor();
+  auto counts = ground_->store().Counts();
+  if (!cursor.ok()) return ToGrpc(cursor.status());
+  if (!counts.ok()) return ToGrpc(counts.status());
+  reply->set_downlink_cursor(*cursor);
+  reply->set_images(counts->images);
+  reply->set_images_refused(counts->images_refused);
+  reply->set_samples(counts->samples);
+  reply->set_detections_refused(counts->detections_refused);
+  for (const StoredModel& m : ground_->models()) {
+    v1::Model* out = reply->add_models();
+    out->set_id(m.id);
+    out->set_algorithm(m.algorithm);
+    out->set_sample_count(m.sample_count);
+    out->set_residual_before(m.residual_before);
+    out->set_residual_after(m.residual_after);
+    out->set_residual_unit(m.residual_unit);
+    out->set_created_unix_ms(m.created_unix_ms);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::Sync(grpc::ServerContext* context, const v1::SyncRequest*,
+                                     v1::GroundStatus* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto report = ground_->Sync();
+  if (!report.ok()) return ToGrpc(report.status());
+  return FillStatus(reply);
+}
+
+grpc::Status GroundServiceImpl::GetStatus(grpc::ServerContext* context, const v1::SyncRequest*,
+                                          v1::GroundStatus* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  return FillStatus(reply);
+}
+
+grpc::Status GroundServiceImpl::GetAudit(grpc::ServerContext* context,
+                                         const v1::AuditRequest* request, v1::AuditLog* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto records = ground_->store().AuditAfter(request->after_id());
+  if (!records.ok()) return ToGrpc(records.status());
+  for (const AuditRecord& r : *records) {
+    v1::AuditEntry* out = reply->add_entries();
+    out->set_id(r.id);
+    out->set_unix_ms(r.unix_ms);
+    out->set_user(r.user);
+    out->set_action(r.action);
+    out->set_detail(r.detail);
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace vgm

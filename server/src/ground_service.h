@@ -1,0 +1,48 @@
+// GroundService over gRPC: who is calling (a bearer token naming a user), whether their role
+// may do what they ask (science designates, planners decide, everyone reads), and the
+// conversion between the wire messages and the engine's types.
+#pragma once
+
+#include "ground.h"
+#include "vgm/v1/ground.grpc.pb.h"
+
+namespace vgm {
+
+class GroundServiceImpl final : public v1::GroundService::Service {
+ public:
+  explicit GroundServiceImpl(Ground* ground) : ground_(ground) {}
+
+  grpc::Status Designate(grpc::ServerContext* context, const v1::DesignateRequest* request,
+                         v1::Target* reply) override;
+  grpc::Status ListTargets(grpc::ServerContext* context, const v1::ListTargetsRequest* request,
+                           v1::TargetList* reply) override;
+  grpc::Status Propose(grpc::ServerContext* context, const v1::ProposeRequest* request,
+                       v1::ProposalList* reply) override;
+  grpc::Status ListProposals(grpc::ServerContext* context, const v1::ListProposalsRequest* request,
+                             v1::ProposalList* reply) override;
+  grpc::Status Decide(grpc::ServerContext* context, const v1::DecideRequest* request,
+                      v1::DecideReply* reply) override;
+  grpc::Status PlanCalibration(grpc::ServerContext* context, const v1::CalibrationRequest* request,
+                               v1::DecideReply* reply) override;
+  grpc::Status GetTimeline(grpc::ServerContext* context, const v1::TimelineRequest* request,
+                           v1::Timeline* reply) override;
+  grpc::Status GetTargetHistory(grpc::ServerContext* context, const v1::TargetRequest* request,
+                                v1::TargetHistory* reply) override;
+  grpc::Status Sync(grpc::ServerContext* context, const v1::SyncRequest* request,
+                    v1::GroundStatus* reply) override;
+  grpc::Status GetStatus(grpc::ServerContext* context, const v1::SyncRequest* request,
+                         v1::GroundStatus* reply) override;
+  grpc::Status GetAudit(grpc::ServerContext* context, const v1::AuditRequest* request,
+                        v1::AuditLog* reply) override;
+
+ private:
+  // The caller, if their token is known and their role is among `roles` (empty: any role);
+  // otherwise the status to return (refusals of a known user are audited).
+  StatusOr<GroundUser> Caller(grpc::ServerContext* context, std::initializer_list<Role> roles,
+                              const std::string& action, grpc::Status* refusal);
+  grpc::Status FillStatus(v1::GroundStatus* reply);
+
+  Ground* ground_;
+};
+
+}  // namespace vgm

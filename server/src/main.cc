@@ -1,0 +1,106 @@
+// vgm-groundd: the ground server. Stores the downlink in ground.db, detects, fits, proposes,
+// and signs and uplinks what rover planners approve; serves vgm.v1.GroundService.
+//
+// `vgm-groundd CONFIG --keygen` creates the ground's Ed25519 key pair (the public half goes to
+// the rover's configuration) and exits. Otherwise it prints one line when ready:
+// "vgm-groundd ready grpc=HOST:PORT".
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+
+#include "ground.h"
+#include "ground_service.h"
+#include "vgm/common/stop_signals.h"
+#include "vgm/imaging/fiducial.h"
+#include "vgm/sim/grid.h"
+
+namespace {
+
+int Fail(const vgm::Status& status) {
+  std::cerr << "vgm-groundd: " << status.message() << "\n";
+  return vgm::ExitCode(status);
+}
+
+vgm::Status KeyGen(const vgm::GroundConfig& config) {
+  namespace fs = std::filesystem;
+  for (const std::string& path : {config.secret_key, config.public_key}) {
+    if (fs::exists(path)) return vgm::InvalidInput(path + ": exists; not overwriting a key");
+  }
+  const vgm::KeyPair keys = vgm::GenerateKeyPair();
+  VGM_RETURN_IF_ERROR(vgm::WriteSecretKey(config.secret_key, keys.secret_key));
+  fs::permissions(config.secret_key, fs::perms::owner_read | fs::perms::owner_write,
+                  fs::perm_options::replace);
+  return vgm::WritePublicKey(config.public_key, keys.public_key);
+}
+
+// The calibration sweep: each grid point with the plate turned toward the cameras, from the
+// middle of the joint ranges (the paper's Section 3.1.1).
+vgm::StatusOr<std::vector<Eigen::VectorXd>> CalibrationPoses(const vgm::GroundConfig& config,
+                                                             const vgm::NominalSystem& nominal) {
+  VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
+                       vgm::ReadGrid(config.calibration.grid));
+  const vgm::DhChain chain(nominal.arm);
+  const Eigen::Vector3d p_cameras_Rover = 0.5 * (nominal.left.c + nominal.right.c);
+  std::vector<Eigen::VectorXd> poses;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    auto q = vgm::SolvePresenting(chain, grid[i], p_cameras_Rover, chain.MidRange());
+    if (!q.ok()) {
+      return q.status().WithContext(config.calibration.grid + ": point " + std::to_string(i + 1));
+    }
+    poses.push_back(*q);
+  }
+  return poses;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  vgm::StopSignals stop_signals;  // before any thread exists
+  CLI::App app{"vgm-groundd: the ground server (docs/ground.md)"};
+  std::string config_path;
+  bool keygen = false;
+  app.add_option("config", config_path, "the server's configuration (JSON)")->required();
+  app.add_flag("--keygen", keygen, "create the signing key pair named in the configuration, exit");
+  CLI11_PARSE(app, argc, argv);
+
+  auto config = vgm::ReadGroundConfig(config_path);
+  if (!config.ok()) return Fail(config.status());
+  if (keygen) {
+    if (auto made = KeyGen(*config); !made.ok()) return Fail(made);
+    std::cout << "vgm-groundd: wrote " << config->secret_key << " and " << config->public_key
+              << std::endl;
+    return 0;
+  }
+  auto nominal = vgm::ReadNominalSystem(config->nominal);
+  if (!nominal.ok()) return Fail(nominal.status());
+  auto key = vgm::ReadSecretKey(config->secret_key);
+  if (!key.ok()) {
+    return Fail(key.status().WithContext("the signing key (create it with --keygen)"));
+  }
+  auto poses = CalibrationPoses(*config, *nominal);
+  if (!poses.ok()) return Fail(poses.status());
+  auto store = vgm::GroundStore::Open(config->database);
+  if (!store.ok()) return Fail(store.status());
+
+  vgm::Ground ground(*config, std::move(*nominal), std::move(*poses), std::move(*store), *key);
+  if (auto started = ground.Start(); !started.ok()) return Fail(started);
+
+  vgm::GroundServiceImpl service(&ground);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config->listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    return Fail(vgm::Internal("cannot listen for gRPC on " + config->listen));
+  }
+  const std::string host = config->listen.substr(0, config->listen.rfind(':'));
+  std::cout << "vgm-groundd ready grpc=" << host << ":" << port << std::endl;
+
+  stop_signals.Wait();
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  ground.Shutdown();
+  return 0;
+}

@@ -1,0 +1,247 @@
+// The ground's database (ground.db): everything downlinked (images with their checksums, joint
+// readings, plan outcomes), what the ground made of it (detections, samples, correction
+// vectors, fitted models with their fit reports), what people did (targets, proposals with
+// predicted residuals, approvals and rejections with who and why, signed plans) and an
+// append-only audit log. Each downlink batch commits with its cursor in one transaction, so a
+// server killed at any instant restarts where the last commit left off with nothing lost and
+// nothing twice; every write is one BEGIN IMMEDIATE transaction of prepared statements.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vgm/algorithms/dataset.h"
+#include "vgm/common/status.h"
+
+namespace vgm {
+
+struct GroundImage {
+  int64_t id = 0;  // assigned by the store
+  uint64_t plan_sequence = 0;
+  int pose_index = 0;
+  std::string camera;  // "left" or "right"
+  uint64_t cursor = 0;
+  std::string sha256;  // as the rover stated it
+  std::string png;
+  bool ok = true;  // false: kept, but refused (checksum, size or decoding); reason says why
+  std::string reason;
+  int64_t received_unix_ms = 0;
+};
+
+struct GroundReading {
+  uint64_t plan_sequence = 0;
+  int pose_index = 0;
+  Eigen::VectorXd q_commanded, q_measured;
+  int64_t unix_ms = 0;
+};
+
+struct GroundOutcome {
+  uint64_t cursor = 0;
+  uint64_t plan_sequence = 0;
+  std::string state;  // pending, executing, executed, rejected, aborted
+  std::string reason;
+  int poses_done = 0;
+  int poses_total = 0;
+  int64_t unix_ms = 0;
+};
+
+// What one pull brought, up to and including `cursor`.
+struct DownlinkBatch {
+  uint64_t cursor = 0;
+  std::vector<GroundImage> images;
+  std::vector<GroundReading> readings;
+  std::vector<GroundOutcome> outcomes;
+};
+
+struct DetectionRecord {
+  int64_t image_id = 0;
+  bool found = false;
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+  double confidence = 0;
+  std::string reason;  // why not found
+};
+
+// A downlinked pose whose two images have not been through the detector yet.
+struct PoseToObserve {
+  uint64_t plan_sequence = 0;
+  int pose_index = 0;
+  int64_t target_id = 0;  // of the plan; 0 for calibration
+  std::string plan_kind;  // calibration, move, or empty for a plan the ground did not make
+  GroundReading reading;
+  GroundImage left, right;
+};
+
+struct StoredSample {
+  int64_t id = 0;
+  uint64_t plan_sequence = 0;
+  int pose_index = 0;
+  int64_t target_id = 0;  // 0: calibration (trains the models); else that target's online pose
+  Sample sample;
+};
+
+// The workspace correction vector of a sample (EPEC's raw data): P_kin - P_vis at P_vis.
+struct CorrectionVector {
+  Eigen::Vector3d p_vis_Rover = Eigen::Vector3d::Zero();
+  Eigen::Vector3d d_Rover = Eigen::Vector3d::Zero();
+};
+
+struct Observation {
+  uint64_t plan_sequence = 0;
+  int pose_index = 0;
+  DetectionRecord left, right;
+  std::optional<StoredSample> sample;  // when both were found
+  std::optional<CorrectionVector> correction;
+};
+
+struct StoredModel {
+  int64_t id = 0;
+  std::string algorithm;
+  int sample_count = 0;
+  int64_t last_sample_id = 0;                // trained on the calibration samples with id <= this
+  std::map<std::string, std::string> files;  // the standard files (INTERFACES.md §5)
+  std::string report_json;                   // fit.json
+  double residual_before = 0, residual_after = 0;
+  std::string residual_unit;
+  int64_t created_unix_ms = 0;
+};
+
+struct GroundTarget {
+  int64_t id = 0;
+  std::string name;
+  Eigen::Vector2d uv_left = Eigen::Vector2d::Zero(), uv_right = Eigen::Vector2d::Zero();
+  double correlation_score = 0;  // 0 when both pixels were designated
+  std::string designated_by;
+  uint64_t image_plan = 0;
+  int image_pose = 0;
+  Eigen::Vector3d p_Rover = Eigen::Vector3d::Zero();  // flight triangulation
+  int64_t created_unix_ms = 0;
+};
+
+struct StoredProposal {
+  int64_t id = 0;
+  int64_t target_id = 0;
+  std::string algorithm;
+  int64_t model_id = 0;
+  int online_samples = 0;
+  Eigen::VectorXd q;  // empty when there is no joint command (note says why)
+  double predicted_residual_mm = 0;
+  std::string status = "open";  // open, approved, rejected
+  std::string note;
+  int64_t created_unix_ms = 0;
+};
+
+struct StoredDecision {
+  int64_t proposal_id = 0;
+  std::string user;
+  bool approve = false;
+  std::string reason;
+  int64_t unix_ms = 0;
+};
+
+struct GroundPlan {
+  uint64_t sequence = 0;
+  int64_t sol = 0;
+  std::string plan_id;
+  std::string kind;  // calibration, move
+  int64_t proposal_id = 0;
+  int64_t target_id = 0;
+  std::string approved_by;
+  std::string reason;
+  std::string signed_plan;  // the bytes uplinked
+  std::string state;        // signed (not yet acknowledged), then the rover's states
+  std::string rover_reason;
+  int poses = 0;
+  int64_t created_unix_ms = 0;
+};
+
+struct AuditRecord {
+  int64_t id = 0;
+  int64_t unix_ms = 0;
+  std::string user;
+  std::string action;
+  std::string detail;
+};
+
+struct GroundCounts {
+  int images = 0, images_refused = 0, samples = 0, detections_refused = 0;
+};
+
+// An approval: a proposal (or a calibration sweep, proposal_id 0) for a sol.
+struct ApprovalRequest {
+  int64_t proposal_id = 0;
+  std::string user;
+  std::string reason;
+  int64_t sol = 0;
+  std::string kind;  // calibration, move
+  int poses = 1;
+  uint64_t min_sequence = 1;  // above what the rover has already received
+};
+
+// Signs the plan once the store has assigned its sequence and id: the signed bytes.
+using PlanSigner = std::function<StatusOr<std::string>(uint64_t sequence, const std::string& id)>;
+
+class GroundStore {
+ public:
+  // Opens (creating and migrating to the current schema) the database at path; kInvalidInput
+  // naming the file when it cannot be opened or has a schema newer than this build knows.
+  static StatusOr<std::unique_ptr<GroundStore>> Open(const std::string& path);
+  static int SchemaVersion();
+  virtual ~GroundStore() = default;
+
+  // Downlink: the records and the new cursor in one transaction; records already stored
+  // (same plan, pose and camera) are ignored, outcomes update their plan's state.
+  virtual Status StoreDownlink(const DownlinkBatch& batch) = 0;
+  virtual StatusOr<uint64_t> DownlinkCursor() = 0;
+  virtual StatusOr<std::vector<PoseToObserve>> PosesToObserve() = 0;
+  virtual Status StoreObservation(const Observation& observation) = 0;
+  virtual StatusOr<std::optional<GroundImage>> FindImage(uint64_t plan_sequence, int pose_index,
+                                                         const std::string& camera) = 0;
+  // The newest pose with both images accepted.
+  virtual StatusOr<std::optional<std::pair<uint64_t, int>>> NewestPair() = 0;
+
+  virtual StatusOr<std::vector<StoredSample>> Samples(int64_t target_id) = 0;
+  virtual StatusOr<std::optional<StoredSample>> SampleOf(uint64_t plan_sequence,
+                                                         int pose_index) = 0;
+  virtual StatusOr<int> CorrectionVectorCount() = 0;
+
+  virtual StatusOr<int64_t> InsertModel(const StoredModel& model, const std::string& user) = 0;
+  // The newest model of each algorithm.
+  virtual StatusOr<std::map<std::string, StoredModel>> CurrentModels() = 0;
+
+  // kConflict when the name is taken.
+  virtual StatusOr<int64_t> InsertTarget(const GroundTarget& target) = 0;
+  virtual StatusOr<std::vector<GroundTarget>> Targets() = 0;
+  virtual StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id) = 0;
+
+  virtual StatusOr<std::vector<int64_t>> InsertProposals(
+      const std::vector<StoredProposal>& proposals, const std::string& user) = 0;
+  virtual StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id) = 0;  // 0: all
+  virtual StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) = 0;
+  virtual StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id) = 0;
+
+  // A rejection with its reason; kConflict when the proposal was already decided.
+  virtual Status Reject(int64_t proposal_id, const std::string& user,
+                        const std::string& reason) = 0;
+  // In one transaction: checks that the proposal is open and still current (its algorithm's
+  // model and the target's online samples unchanged since it was made), that no other live
+  // plan holds the sol, assigns the next sequence, signs, stores the plan and the decision and
+  // audits it. kConflict naming what stood in the way.
+  virtual StatusOr<GroundPlan> Approve(const ApprovalRequest& request, const PlanSigner& sign) = 0;
+  virtual Status UpdatePlanState(uint64_t sequence, const std::string& state,
+                                 const std::string& rover_reason) = 0;
+  virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;  // by sol
+  virtual StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) = 0;
+
+  virtual Status Audit(const std::string& user, const std::string& action,
+                       const std::string& detail) = 0;
+  virtual StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id) = 0;
+  virtual StatusOr<GroundCounts> Counts() = 0;
+};
+
+}  // namespace vgm

@@ -1,0 +1,172 @@
+// ground_bench: the ground server measured on the real processes (vgm-testbed, vgm-roverd and
+// vgm-groundd on loopback): downlink ingest rate including detection, proposal latency through
+// gRPC, the server's memory and the database's size per sol. Prints a Markdown table; asserts
+// nothing. Arguments: [proposals (200)] [grid points per axis (the testbed grid if 0)].
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+
+#include "support/ground_harness.h"
+#include "support/proc_stats.h"
+#include "support/rover_harness.h"
+#include "vgm/camera/projection.h"
+
+namespace {
+
+using vgm::testing::GroundHarness;
+using vgm::testing::RoverHarness;
+
+int Fail(const std::string& what) {
+  std::cerr << "ground_bench: " << what << "\n";
+  return 1;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+double DatabaseBytes(const std::filesystem::path& db) {
+  double total = 0;
+  for (const char* suffix : {"", "-wal"}) {
+    std::error_code error;
+    const uintmax_t size = std::filesystem::file_size(db.string() + suffix, error);
+    if (!error) total += static_cast<double>(size);
+  }
+  return total;
+}
+
+// Syncs until the plan is final on the ground and its poses observed.
+bool AwaitPlan(GroundHarness& ground, uint64_t sequence, int timeout_s) {
+  const auto start = std::chrono::steady_clock::now();
+  while (Seconds(start) < timeout_s) {
+    ground.Sync();
+    vgm::v1::Timeline timeline;
+    (void)ground.stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline);
+    for (const auto& plan : timeline.plans()) {
+      if (plan.sequence() == sequence && plan.state() == "executed" &&
+          (plan.kind() != "move" || plan.achieved_px() >= 0)) {
+        return true;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int proposals = argc > 1 ? std::atoi(argv[1]) : 200;
+  RoverHarness rover(std::filesystem::temp_directory_path() /
+                     ("vgm_ground_bench_" + std::to_string(getpid())));
+  if (auto e = rover.StartTestbed({.joint_speed = 4.0}); !e.empty()) return Fail(e);
+  if (auto e = rover.StartRoverd(rover.Config()); !e.empty()) return Fail(e);
+  auto ground = std::make_unique<GroundHarness>(rover.dir(), rover.keys());
+  std::filesystem::copy_file(std::string(VGM_SOURCE_DIR) + "/data/testbed/grid.json",
+                             rover.dir() / "grid.json");
+  const nlohmann::json config = ground->Config(rover.rover_address());
+  if (auto e = ground->Start(config); !e.empty()) return Fail(e);
+  const auto db = rover.dir() / "ground.db";
+  const double empty_bytes = DatabaseBytes(db);
+
+  // Sol 1: the calibration sweep of the testbed grid.
+  vgm::v1::CalibrationRequest calibrate;
+  calibrate.set_sol(1);
+  calibrate.set_reason("bench");
+  vgm::v1::DecideReply reply;
+  if (!ground->stub().PlanCalibration(GroundHarness::As("pat").get(), calibrate, &reply).ok())
+    return Fail("calibration not approved");
+  const int poses = reply.plan().poses();
+  if (!AwaitPlan(*ground, reply.plan().sequence(), 900)) return Fail("the sweep did not finish");
+  const double sol1_bytes = DatabaseBytes(db);
+  const long rss_kb = vgm::testing::StatusKb(ground->process().pid(), "VmRSS");
+  const long hwm_kb = vgm::testing::StatusKb(ground->process().pid(), "VmHWM");
+
+  // Ingest from scratch: a second server with an empty database pulls the whole sol.
+  GroundHarness fresh(rover.dir() / "fresh", rover.keys());
+  std::filesystem::copy_file(rover.dir() / "grid.json", rover.dir() / "fresh" / "grid.json");
+  if (auto e = fresh.Start(fresh.Config(rover.rover_address())); !e.empty()) return Fail(e);
+  // Its start-up fit and first pull run in the background; time one whole pull from empty.
+  fresh.process().Kill(SIGKILL);
+  for (const char* suffix : {"", "-wal", "-shm"})
+    std::filesystem::remove((rover.dir() / "fresh" / "ground.db").string() + suffix);
+  nlohmann::json manual = fresh.Config(rover.rover_address());
+  manual["downlink"]["poll_ms"] = 3600000;
+  if (auto e = fresh.Start(manual); !e.empty()) return Fail(e);
+  const double fresh_cpu_before = vgm::testing::CpuSeconds(fresh.process().pid());
+  const auto ingest_start = std::chrono::steady_clock::now();
+  vgm::v1::GroundStatus status = fresh.Sync();  // waits for the start-up pull, then pulls more
+  const double ingest_s = Seconds(ingest_start);
+  const double ingest_cpu = vgm::testing::CpuSeconds(fresh.process().pid()) - fresh_cpu_before;
+  const int images = status.images();
+
+  // Proposal latency through gRPC on the calibrated server.
+  const vgm::NominalSystem& nominal = rover.nominal();
+  const Eigen::Vector3d p(0.84, -0.13, 0.04);
+  vgm::v1::DesignateRequest designate;
+  designate.set_name("bench rock");
+  designate.mutable_left()->set_u(vgm::ProjectToPixel(nominal.left, p)->x());
+  designate.mutable_left()->set_v(vgm::ProjectToPixel(nominal.left, p)->y());
+  designate.mutable_right()->set_u(vgm::ProjectToPixel(nominal.right, p)->x());
+  designate.mutable_right()->set_v(vgm::ProjectToPixel(nominal.right, p)->y());
+  vgm::v1::Target target;
+  if (!ground->stub().Designate(GroundHarness::As("sam").get(), designate, &target).ok())
+    return Fail("designation refused");
+  std::vector<double> latency_ms;
+  vgm::v1::ProposeRequest propose;
+  propose.set_target_id(target.id());
+  vgm::v1::ProposalList list;
+  for (int i = 0; i < proposals; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!ground->stub().Propose(GroundHarness::As("sam").get(), propose, &list).ok())
+      return Fail("propose failed");
+    latency_ms.push_back(1000 * Seconds(start));
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  auto percentile = [&](double q) {
+    return latency_ms[std::min(latency_ms.size() - 1,
+                               static_cast<size_t>(q * static_cast<double>(latency_ms.size())))];
+  };
+
+  // Sol 2: one approved move; the database grows by its plan, images and proposals.
+  const double before_move = DatabaseBytes(db);
+  if (!rover.AdvanceSol().ok()) return Fail("advance sol");
+  if (!ground->stub()
+           .Decide(
+               GroundHarness::As("pat").get(),
+               [&] {
+                 vgm::v1::DecideRequest r;
+                 r.set_proposal_id(list.proposals(1).id());
+                 r.set_approve(true);
+                 r.set_sol(2);
+                 r.set_reason("bench");
+                 return r;
+               }(),
+               &reply)
+           .ok())
+    return Fail("approval refused");
+  if (!AwaitPlan(*ground, reply.plan().sequence(), 120)) return Fail("the move did not finish");
+  const double after_move = DatabaseBytes(db);
+
+  std::printf("| measure | value |\n|---|---|\n");
+  std::printf("| calibration sweep (sol 1) | %d poses, %d images downlinked |\n", poses, images);
+  std::printf(
+      "| ingest from an empty database, incl. detection | %.1f images/s (%d images in "
+      "%.2f s wall, %.2f s CPU) |\n",
+      images / ingest_s, images, ingest_s, ingest_cpu);
+  std::printf(
+      "| proposal latency through gRPC (4 algorithms, stored) | p50 %.2f ms, p99 %.2f ms, "
+      "max %.2f ms (%d calls) |\n",
+      percentile(0.5), percentile(0.99), latency_ms.back(), proposals);
+  std::printf("| vgm-groundd resident memory after sol 1 | %.1f MB (peak %.1f MB) |\n",
+              static_cast<double>(rss_kb) / 1024.0, static_cast<double>(hwm_kb) / 1024.0);
+  std::printf("| ground.db: empty / after the calibration sol | %.2f MB / %.2f MB |\n",
+              empty_bytes / 1e6, sol1_bytes / 1e6);
+  std::printf("| ground.db growth for a one-move sol (incl. %d proposal rounds) | %.3f MB |\n",
+              proposals, (after_move - before_move) / 1e6);
+  fresh.process().Signal(SIGTERM);
+  (void)fresh.process().Wait(10000);
+  ground->process().Signal(SIGTERM);
+  (void)ground->process().Wait(10000);
+  return 0;
+}

@@ -1,0 +1,214 @@
+// The whole sol cycle on loopback: vgm-testbed, vgm-roverd and vgm-groundd as real processes,
+// driven through GroundService as the science team and the rover planners would.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "support/ground_harness.h"
+#include "support/rover_harness.h"
+#include "vgm/camera/projection.h"
+#include "vgm/sim/simulated_truth.h"
+
+namespace vgm {
+namespace {
+
+using testing::GroundHarness;
+using testing::RoverHarness;
+
+constexpr uint64_t kSeed = 5;  // the testbed's truth
+
+class GroundEndToEnd : public ::testing::Test {
+ protected:
+  void StartAll() {
+    rover_ = std::make_unique<RoverHarness>(std::filesystem::path(::testing::TempDir()) /
+                                            ("vgm_ground_e2e_" + std::to_string(::getpid())));
+    ASSERT_EQ(rover_->StartTestbed({.joint_speed = 4.0, .seed = kSeed}), "");
+    ASSERT_EQ(rover_->StartRoverd(rover_->Config()), "");
+    ground_ = std::make_unique<GroundHarness>(rover_->dir(), rover_->keys());
+    ground_->WriteGrid({0.75, 0.87, 0.99}, {-0.22, -0.10, 0.02}, {-0.05, 0.07, 0.13});
+    ASSERT_EQ(ground_->Start(ground_->Config(rover_->rover_address())), "");
+  }
+  void TearDown() override {
+    if (ground_) {
+      ground_->process().Signal(SIGTERM);
+      EXPECT_EQ(ground_->process().Wait(10000), 0) << ground_->process().Log();
+    }
+  }
+
+  // Syncs until the plan's state is final on the ground and its poses are observed.
+  v1::Plan WaitObserved(uint64_t sequence, int timeout_ms) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    v1::Plan last;
+    while (std::chrono::steady_clock::now() < deadline) {
+      ground_->Sync();
+      v1::Timeline timeline;
+      EXPECT_TRUE(ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok());
+      for (const v1::Plan& plan : timeline.plans()) {
+        if (plan.sequence() != sequence) continue;
+        last = plan;
+        const bool final =
+            plan.state() == "executed" || plan.state() == "rejected" || plan.state() == "aborted";
+        if (final &&
+            (plan.kind() != "move" || plan.achieved_px() >= 0 || plan.state() != "executed")) {
+          return plan;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    return last;
+  }
+
+  v1::ProposalList Propose(int64_t target_id) {
+    v1::ProposeRequest request;
+    request.set_target_id(target_id);
+    v1::ProposalList reply;
+    const grpc::Status status =
+        ground_->stub().Propose(GroundHarness::As("sam").get(), request, &reply);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    return reply;
+  }
+  static const v1::Proposal* Find(const v1::ProposalList& list, const std::string& algorithm) {
+    for (const v1::Proposal& p : list.proposals()) {
+      if (p.algorithm() == algorithm) return &p;
+    }
+    return nullptr;
+  }
+  grpc::Status Approve(const std::string& user, int64_t proposal, int64_t sol,
+                       v1::DecideReply* reply) {
+    v1::DecideRequest request;
+    request.set_proposal_id(proposal);
+    request.set_approve(true);
+    request.set_sol(sol);
+    request.set_reason("e2e: best predicted residual");
+    return ground_->stub().Decide(GroundHarness::As(user).get(), request, reply);
+  }
+  Eigen::Vector3d TrueTool() {
+    const v1::TestbedTruth truth = rover_->Truth();
+    return {truth.tool_x(), truth.tool_y(), truth.tool_z()};
+  }
+
+  std::unique_ptr<RoverHarness> rover_;
+  std::unique_ptr<GroundHarness> ground_;
+};
+
+TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  const NominalSystem& nominal = rover_->nominal();
+  const SimulatedTruth truth = SimulatedTruth::Draw(nominal, *ErrorSources::Parse("all"), kSeed);
+
+  // Sol 1: the calibration sweep.
+  v1::CalibrationRequest calibrate;
+  calibrate.set_sol(1);
+  calibrate.set_reason("first calibration");
+  v1::DecideReply approved;
+  grpc::Status status =
+      ground_->stub().PlanCalibration(GroundHarness::As("pat").get(), calibrate, &approved);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(approved.plan().poses(), 27);
+  EXPECT_EQ(approved.plan().state(), "pending");
+  const v1::Plan swept = WaitObserved(approved.plan().sequence(), 240000);
+  ASSERT_EQ(swept.state(), "executed") << swept.rover_reason() << "\n" << ground_->process().Log();
+  const v1::GroundStatus after_sweep = ground_->Sync();
+  EXPECT_EQ(after_sweep.images(), 54);
+  EXPECT_EQ(after_sweep.images_refused(), 0);
+  // The detector may refuse a few images (shadows); never most of them.
+  EXPECT_GE(after_sweep.samples(), 20);
+  for (const v1::Model& model : after_sweep.models()) {
+    EXPECT_EQ(model.sample_count(), after_sweep.samples()) << model.algorithm();
+    if (model.algorithm() == "hips") {
+      EXPECT_LT(model.residual_after(), model.residual_before());
+    }
+  }
+
+  // Designation by stereo correlation on the last calibration pair: the right pixel found along
+  // the epipolar curve is where the detector saw the fiducial.
+  {
+    auto truth_now = rover_->Truth();
+    const Eigen::Vector3d p(truth_now.tool_x(), truth_now.tool_y(), truth_now.tool_z());
+    const Eigen::Vector2d uv_left = *ProjectToPixel(truth.truth().left, p);
+    const Eigen::Vector2d uv_right = *ProjectToPixel(truth.truth().right, p);
+    v1::DesignateRequest request;
+    request.set_name("plate on the last calibration pose");
+    request.mutable_left()->set_u(uv_left.x());
+    request.mutable_left()->set_v(uv_left.y());
+    v1::Target matched;
+    status = ground_->stub().Designate(GroundHarness::As("sam").get(), request, &matched);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_LT((Eigen::Vector2d(matched.right().u(), matched.right().v()) - uv_right).norm(), 1.0);
+    EXPECT_GT(matched.correlation_score(), 0.8);
+    EXPECT_EQ(matched.image_plan(), approved.plan().sequence());
+  }
+
+  // The science team designates a rock: its pixels in the (true) cameras' images.
+  const Eigen::Vector3d p_rock_Rover(0.84, -0.13, 0.04);
+  const Eigen::Vector2d uv_left = *ProjectToPixel(truth.truth().left, p_rock_Rover);
+  const Eigen::Vector2d uv_right = *ProjectToPixel(truth.truth().right, p_rock_Rover);
+  v1::DesignateRequest designate;
+  designate.set_name("rock 1");
+  designate.mutable_left()->set_u(uv_left.x());
+  designate.mutable_left()->set_v(uv_left.y());
+  designate.mutable_right()->set_u(uv_right.x());
+  designate.mutable_right()->set_v(uv_right.y());
+  v1::Target rock;
+  status = ground_->stub().Designate(GroundHarness::As("sam").get(), designate, &rock);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+
+  const v1::ProposalList first = Propose(rock.id());
+  ASSERT_EQ(first.proposals_size(), 4);
+  const v1::Proposal* flight = Find(first, "flight");
+  const v1::Proposal* hips = Find(first, "hips");
+  ASSERT_TRUE(flight && hips);
+  ASSERT_EQ(flight->q_rad_size(), 5) << flight->note();
+  ASSERT_EQ(hips->q_rad_size(), 5) << hips->note();
+  EXPECT_EQ(hips->online_samples(), 0);
+  const Eigen::Map<const Eigen::VectorXd> q_flight(flight->q_rad().data(), 5);
+  // Where the flight command would put the fiducial (the truth without trajectory errors).
+  const double flight_true_mm = 1000 * (truth.Settle(q_flight).p_Rover - p_rock_Rover).norm();
+
+  // Sol 2: HIPS.
+  ASSERT_TRUE(rover_->AdvanceSol().ok());
+  status = Approve("pat", hips->id(), 2, &approved);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const v1::Plan moved = WaitObserved(approved.plan().sequence(), 60000);
+  ASSERT_EQ(moved.state(), "executed") << moved.rover_reason();
+  const double hips_true_mm = 1000 * (TrueTool() - p_rock_Rover).norm();
+  ASSERT_GE(moved.achieved_px(), 0) << "the executed pose was not observed";
+  std::cout << "flight " << flight_true_mm << " mm (predicted " << flight->predicted_residual_mm()
+            << "), hips " << hips_true_mm << " mm (predicted " << hips->predicted_residual_mm()
+            << ", seen " << moved.achieved_px() << " px)\n";
+  EXPECT_LT(hips_true_mm, 0.5 * flight_true_mm);
+
+  // Sol 3: the online form, with the executed pose as its one observation.
+  const v1::ProposalList second = Propose(rock.id());
+  const v1::Proposal* online = Find(second, "hips");
+  ASSERT_TRUE(online != nullptr);
+  EXPECT_EQ(online->online_samples(), 1);
+  ASSERT_TRUE(rover_->AdvanceSol().ok());
+  status = Approve("pat", online->id(), 3, &approved);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const v1::Plan refined = WaitObserved(approved.plan().sequence(), 60000);
+  ASSERT_EQ(refined.state(), "executed") << refined.rover_reason();
+  const double online_true_mm = 1000 * (TrueTool() - p_rock_Rover).norm();
+  std::cout << "hips online " << online_true_mm << " mm (seen " << refined.achieved_px()
+            << " px)\n";
+  EXPECT_LT(online_true_mm, hips_true_mm);
+  EXPECT_LT(refined.achieved_px(), moved.achieved_px());
+
+  // The history holds both proposals' decisions and the two plans; the audit log all of it.
+  v1::TargetRequest request;
+  request.set_target_id(rock.id());
+  v1::TargetHistory history;
+  ASSERT_TRUE(
+      ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &history).ok());
+  EXPECT_EQ(history.decisions_size(), 2);
+  EXPECT_EQ(history.plans_size(), 2);
+  EXPECT_EQ(history.proposals_size(), 8);
+  v1::AuditLog audit;
+  ASSERT_TRUE(ground_->stub().GetAudit(GroundHarness::As("val").get(), {}, &audit).ok());
+  int approvals = 0;
+  for (const auto& e : audit.entries()) approvals += e.action() == "approve";
+  EXPECT_EQ(approvals, 3);
+}
+
+}  // namespace
+}  // namespace vgm

@@ -1,0 +1,439 @@
+// Off-nominal ground operations: roles, races, stale and impossible proposals, damaged
+// downlinks and a killed server. A scripted rover (a real RoverService on loopback) serves
+// exactly the downlink each test needs; the stale-proposal test uses the real rover side.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <atomic>
+#include <barrier>
+#include <random>
+#include <thread>
+
+#include "support/ground_harness.h"
+#include "support/rover_harness.h"
+#include "vgm/algorithms/dataset.h"
+#include "vgm/arm/dh_chain.h"
+#include "vgm/camera/projection.h"
+#include "vgm/imaging/image.h"
+
+namespace vgm {
+namespace {
+
+using testing::GroundHarness;
+
+// A rover that serves a scripted downlink and accepts every uplink.
+class ScriptedRover final : public v1::RoverService::Service {
+ public:
+  ScriptedRover() {
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
+    builder.RegisterService(this);
+    server_ = builder.BuildAndStart();
+    VGM_CHECK(server_ != nullptr && port_ != 0);
+  }
+  ~ScriptedRover() override { server_->Shutdown(std::chrono::system_clock::now()); }
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+
+  // One pose: its joint reading and both images, as the daemon would record them.
+  void AddPose(uint64_t plan, int pose, const std::string& left_png, const std::string& right_png) {
+    std::lock_guard lock(mutex_);
+    v1::DownlinkRecord reading;
+    reading.set_cursor(++cursor_);
+    reading.mutable_reading()->set_plan_sequence(plan);
+    reading.mutable_reading()->set_pose_index(pose);
+    for (int j = 0; j < 5; ++j) reading.mutable_reading()->mutable_q_measured()->add_q_rad(0.1);
+    records_.push_back({reading});
+    for (const auto& [camera, png] : {std::pair{"left", left_png}, std::pair{"right", right_png}}) {
+      std::vector<v1::DownlinkRecord> chunks;
+      ++cursor_;
+      for (size_t offset = 0; offset < png.size(); offset += 1024) {
+        v1::DownlinkRecord record;
+        record.set_cursor(cursor_);
+        v1::ImageChunk* chunk = record.mutable_image();
+        chunk->set_plan_sequence(plan);
+        chunk->set_pose_index(pose);
+        chunk->set_camera(camera);
+        chunk->set_total_bytes(png.size());
+        chunk->set_offset(offset);
+        chunk->set_data(png.substr(offset, 1024));
+        chunk->set_sha256(Sha256Hex(png));
+        chunks.push_back(record);
+      }
+      records_.push_back(chunks);
+    }
+  }
+  uint64_t last_cursor() const { return cursor_; }
+  // Every time it is sent, one byte of this record's image is flipped in transit.
+  void CorruptInTransit(uint64_t cursor) { corrupt_ = cursor; }
+  // The first downlink that reaches this record stops after its first chunk.
+  void CutOnceInside(uint64_t cursor) { cut_ = cursor; }
+  void set_delay_ms(int ms) { delay_ms_ = ms; }
+  int downlinks() const { return downlinks_; }
+  int uplinks() const { return uplinks_; }
+
+  grpc::Status GetStatus(grpc::ServerContext*, const v1::StatusRequest*,
+                         v1::RoverStatus* reply) override {
+    reply->set_sol(1);
+    reply->set_manual_sol_clock(true);
+    return grpc::Status::OK;
+  }
+  grpc::Status UplinkPlan(grpc::ServerContext*, const v1::SignedPlan* plan,
+                          v1::UplinkReply* reply) override {
+    ++uplinks_;
+    v1::PlanBody body;
+    body.ParseFromString(plan->body());
+    reply->mutable_plan()->set_sequence(body.sequence());
+    reply->mutable_plan()->set_state(v1::PLAN_STATE_PENDING);
+    return grpc::Status::OK;
+  }
+  grpc::Status Downlink(grpc::ServerContext* context, const v1::DownlinkRequest* request,
+                        grpc::ServerWriter<v1::DownlinkRecord>* writer) override {
+    ++downlinks_;
+    std::vector<std::vector<v1::DownlinkRecord>> records;
+    {
+      std::lock_guard lock(mutex_);
+      records = records_;
+    }
+    for (const auto& group : records) {
+      if (group.front().cursor() <= request->after_cursor()) continue;
+      for (v1::DownlinkRecord record : group) {
+        if (context->IsCancelled()) return grpc::Status::CANCELLED;
+        if (record.cursor() == corrupt_ && record.image().offset() == 0) {
+          (*record.mutable_image()->mutable_data())[100] ^= 0x55;
+        }
+        if (delay_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_));
+        if (!writer->Write(record)) return grpc::Status::CANCELLED;
+        if (record.cursor() == cut_) {
+          cut_ = 0;
+          return grpc::Status::OK;  // a pass that ended mid-image
+        }
+      }
+    }
+    return grpc::Status::OK;
+  }
+
+ private:
+  int port_ = 0;
+  std::unique_ptr<grpc::Server> server_;
+  std::mutex mutex_;
+  std::vector<std::vector<v1::DownlinkRecord>> records_;  // each record with all its chunks
+  uint64_t cursor_ = 0;
+  std::atomic<uint64_t> corrupt_{0}, cut_{0};
+  std::atomic<int> delay_ms_{0}, downlinks_{0}, uplinks_{0};
+};
+
+// A PNG of noise, big enough for several chunks.
+std::string NoisePng(uint64_t seed) {
+  GrayImage image(64, 48, 8);
+  std::mt19937_64 rng(seed);
+  for (auto& p : image.pixels) p = static_cast<uint16_t>(rng() % 256);
+  return EncodePng(image);
+}
+
+class GroundOffNominal : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::path(::testing::TempDir()) /
+           ("vgm_ground_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    nominal_ = *ReadNominalSystem(std::string(VGM_SOURCE_DIR) + "/data/testbed");
+    keys_ = GenerateKeyPair();
+    ground_ = std::make_unique<GroundHarness>(dir_, keys_);
+    ground_->WriteGrid({0.87}, {-0.10}, {0.04});
+  }
+  void StartGround(int poll_ms = 3600000) {
+    nlohmann::json config = ground_->Config(rover_.address());
+    config["downlink"]["poll_ms"] = poll_ms;
+    ASSERT_EQ(ground_->Start(config), "");
+  }
+  // The pixels where the nominal cameras see p_Rover.
+  v1::DesignateRequest Pixels(const std::string& name, const Eigen::Vector3d& p_Rover) const {
+    const Eigen::Vector2d l = *ProjectToPixel(nominal_.left, p_Rover);
+    const Eigen::Vector2d r = *ProjectToPixel(nominal_.right, p_Rover);
+    v1::DesignateRequest request;
+    request.set_name(name);
+    request.mutable_left()->set_u(l.x());
+    request.mutable_left()->set_v(l.y());
+    request.mutable_right()->set_u(r.x());
+    request.mutable_right()->set_v(r.y());
+    return request;
+  }
+  grpc::Status Designate(const std::string& user, const v1::DesignateRequest& request,
+                         v1::Target* target) {
+    return ground_->stub().Designate(GroundHarness::As(user).get(), request, target);
+  }
+  v1::ProposalList Propose(int64_t target_id) {
+    v1::ProposeRequest request;
+    request.set_target_id(target_id);
+    v1::ProposalList reply;
+    const grpc::Status status =
+        ground_->stub().Propose(GroundHarness::As("sam").get(), request, &reply);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    return reply;
+  }
+  grpc::Status Approve(const std::string& user, int64_t proposal, int64_t sol) {
+    v1::DecideRequest request;
+    request.set_proposal_id(proposal);
+    request.set_approve(true);
+    request.set_sol(sol);
+    request.set_reason("test");
+    v1::DecideReply reply;
+    return ground_->stub().Decide(GroundHarness::As(user).get(), request, &reply);
+  }
+  // Runs vgmctl; its exit code, stdout in *out.
+  int Vgmctl(const std::string& args, std::string* out) {
+    const std::string command = std::string(VGMCTL_BINARY) + " --server " + ground_->address() +
+                                " " + args + " 2>/dev/null";
+    FILE* pipe = popen(command.c_str(), "r");
+    char buffer[4096];
+    size_t n = 0;
+    out->clear();
+    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out->append(buffer, n);
+    const int status = pclose(pipe);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  std::filesystem::path dir_;
+  NominalSystem nominal_;
+  KeyPair keys_;
+  ScriptedRover rover_;
+  std::unique_ptr<GroundHarness> ground_;
+};
+
+TEST_F(GroundOffNominal, EachRoleDoesOnlyItsPart) {
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  const v1::DesignateRequest rock = Pixels("rock", {0.87, -0.10, 0.04});
+  v1::Target target;
+  EXPECT_EQ(Designate("pat", rock, &target).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(Designate("val", rock, &target).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(Designate("not-a-token", rock, &target).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  ASSERT_TRUE(Designate("sam", rock, &target).ok());
+  const v1::ProposalList proposals = Propose(target.id());
+  ASSERT_EQ(proposals.proposals_size(), 4);
+  const grpc::Status science = Approve("sam", proposals.proposals(1).id(), 2);
+  EXPECT_EQ(science.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_NE(science.error_message().find("planner only"), std::string::npos)
+      << science.error_message();
+  EXPECT_EQ(rover_.uplinks(), 0);
+
+  // Through vgmctl: the exit code for a refused role, and JSON a tool can read.
+  std::string out;
+  EXPECT_EQ(Vgmctl("--token token-sam-science approve " +
+                       std::to_string(proposals.proposals(1).id()) + " --sol 2 --reason x",
+                   &out),
+            5);
+  ASSERT_EQ(
+      Vgmctl("--token token-val-viewer --json proposals " + std::to_string(target.id()), &out), 0);
+  const auto listed = nlohmann::json::parse(out);
+  EXPECT_EQ(listed.at("proposals").size(), 4u);
+  EXPECT_EQ(listed["proposals"][0]["status"], "open");
+  ASSERT_EQ(Vgmctl("--token token-val-viewer proposals " + std::to_string(target.id()), &out), 0);
+  EXPECT_NE(out.find("hips"), std::string::npos);
+
+  v1::AuditLog audit;
+  ASSERT_TRUE(ground_->stub().GetAudit(GroundHarness::As("val").get(), {}, &audit).ok());
+  int denied = 0;
+  for (const auto& e : audit.entries()) denied += e.action() == "denied";
+  EXPECT_EQ(denied, 4);  // pat and val designating, sam approving twice
+}
+
+TEST_F(GroundOffNominal, TwoPlannersApprovingTheSameSolExactlyOneWins) {
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  v1::Target target;
+  ASSERT_TRUE(Designate("sam", Pixels("rock", {0.87, -0.10, 0.04}), &target).ok());
+  for (int round = 0; round < 4; ++round) {
+    const v1::ProposalList proposals = Propose(target.id());
+    const int64_t sol = 10 + round;
+    grpc::Status results[2];
+    std::barrier start(2);
+    std::thread pat([&] {
+      start.arrive_and_wait();
+      results[0] = Approve("pat", proposals.proposals(1).id(), sol);
+    });
+    std::thread quinn([&] {
+      start.arrive_and_wait();
+      results[1] = Approve("quinn", proposals.proposals(3).id(), sol);
+    });
+    pat.join();
+    quinn.join();
+    EXPECT_NE(results[0].ok(), results[1].ok()) << "round " << round;
+    const grpc::Status& lost = results[0].ok() ? results[1] : results[0];
+    EXPECT_EQ(lost.error_code(), grpc::StatusCode::ABORTED);
+    EXPECT_NE(lost.error_message().find("sol " + std::to_string(sol) + " already has plan"),
+              std::string::npos)
+        << lost.error_message();
+  }
+  EXPECT_EQ(rover_.uplinks(), 4);
+  v1::Timeline timeline;
+  ASSERT_TRUE(ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok());
+  EXPECT_EQ(timeline.plans_size(), 4);
+}
+
+TEST_F(GroundOffNominal, TargetsOutOfViewOrReachAreRefusedClearly) {
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  v1::DesignateRequest outside = Pixels("off the image", {0.87, -0.10, 0.04});
+  outside.mutable_left()->set_u(-5);
+  v1::Target target;
+  grpc::Status status = Designate("sam", outside, &target);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(status.error_message().find("outside the left image"), std::string::npos);
+
+  v1::DesignateRequest unmatched = outside;
+  unmatched.mutable_left()->set_u(500);
+  unmatched.clear_right();
+  status = Designate("sam", unmatched, &target);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(status.error_message().find("no downlinked stereo pair"), std::string::npos);
+
+  // In view, three metres out: no algorithm can reach it, and it cannot be approved.
+  const Eigen::Vector3d c = 0.5 * (nominal_.left.c + nominal_.right.c);
+  const Eigen::Vector3d far = c + 3.0 * (nominal_.left.a + nominal_.right.a).normalized();
+  ASSERT_TRUE(Designate("sam", Pixels("far rock", far), &target).ok());
+  const v1::ProposalList proposals = Propose(target.id());
+  ASSERT_EQ(proposals.proposals_size(), 4);
+  for (const v1::Proposal& p : proposals.proposals()) {
+    EXPECT_EQ(p.q_rad_size(), 0) << p.algorithm();
+    EXPECT_NE(p.note().find("reach"), std::string::npos) << p.algorithm() << ": " << p.note();
+  }
+  status = Approve("pat", proposals.proposals(1).id(), 3);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::ABORTED);
+  EXPECT_NE(status.error_message().find("no joint command"), std::string::npos);
+  EXPECT_EQ(rover_.uplinks(), 0);
+}
+
+TEST_F(GroundOffNominal, DamagedImagesAreRefetchedThenRefusedAndNothingElseIsLost) {
+  // Cursors: pose k's reading is 3k + 1, its left image 3k + 2, its right 3k + 3.
+  for (int pose = 0; pose < 4; ++pose) {
+    // pose 2's left image arrives whole (its checksum matches) but is no PNG.
+    rover_.AddPose(7, pose, pose == 2 ? std::string(3000, 'x') : NoisePng(2 * pose),
+                   NoisePng(2 * pose + 1));
+  }
+  rover_.CutOnceInside(5);      // the first pass ends inside pose 1's left image
+  rover_.CorruptInTransit(12);  // pose 3's right image, damaged on every pass
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  v1::GroundStatus status;
+  for (int i = 0; i < 10 && status.downlink_cursor() != rover_.last_cursor(); ++i) {
+    status = ground_->Sync();
+  }
+  EXPECT_EQ(status.downlink_cursor(), rover_.last_cursor());
+  EXPECT_EQ(status.images(), 8);
+  EXPECT_EQ(status.images_refused(), 2);
+  EXPECT_GE(rover_.downlinks(), 4);  // the cut pass, then three tries of the damaged image
+  v1::AuditLog audit;
+  ASSERT_TRUE(ground_->stub().GetAudit(GroundHarness::As("val").get(), {}, &audit).ok());
+  std::string refused;
+  for (const auto& e : audit.entries()) {
+    if (e.action() == "image refused") refused += e.detail() + "\n";
+  }
+  EXPECT_NE(refused.find("plan 7 pose 3 right: checksum mismatch"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("plan 7 pose 2 left: "), std::string::npos) << refused;
+  EXPECT_EQ(refused.find("pose 1"), std::string::npos) << refused;  // the cut image came again
+}
+
+TEST_F(GroundOffNominal, KilledDuringIngestLosesNothingAndDuplicatesNothing) {
+  constexpr int kPoses = 60;
+  for (int pose = 0; pose < kPoses; ++pose)
+    rover_.AddPose(9, pose, NoisePng(pose), NoisePng(pose + 1000));
+  rover_.set_delay_ms(15);
+  ASSERT_NO_FATAL_FAILURE(StartGround(100));
+  v1::GroundStatus status;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (status.images() < 20 && std::chrono::steady_clock::now() < deadline) {
+    ground_->stub().GetStatus(GroundHarness::As("val").get(), {}, &status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_GE(status.images(), 20);
+  ASSERT_LT(status.images(), 2 * kPoses) << "ingest finished before the kill";
+  ground_->process().Kill(SIGKILL);
+
+  rover_.set_delay_ms(0);
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  for (int i = 0; i < 5 && status.downlink_cursor() != rover_.last_cursor(); ++i) {
+    status = ground_->Sync();
+  }
+  EXPECT_EQ(status.downlink_cursor(), rover_.last_cursor());
+  EXPECT_EQ(status.images(), 2 * kPoses);
+  EXPECT_EQ(status.images_refused(), 0);
+  ground_->process().Signal(SIGTERM);
+  ASSERT_EQ(ground_->process().Wait(10000), 0);
+
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "ground.db").c_str(), &db), SQLITE_OK);
+  auto count = [&](const char* sql) {
+    sqlite3_stmt* s = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK);
+    EXPECT_EQ(sqlite3_step(s), SQLITE_ROW);
+    const int n = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+    return n;
+  };
+  EXPECT_EQ(count("SELECT COUNT(*) FROM images"), 2 * kPoses);
+  EXPECT_EQ(count("SELECT COUNT(DISTINCT sha256) FROM images"), 2 * kPoses);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM readings"), kPoses);
+  // Every downlinked pose went through the detector exactly once.
+  EXPECT_EQ(count("SELECT COUNT(*) FROM detections"), 2 * kPoses);
+  sqlite3_close(db);
+}
+
+// A refit between proposing and approving makes the proposal stale. The real rover side runs a
+// four-pose calibration sweep in between.
+TEST(GroundStale, ApprovalAfterARefitIsRefused) {
+  testing::RoverHarness rover(std::filesystem::path(::testing::TempDir()) /
+                              ("vgm_ground_stale_" + std::to_string(::getpid())));
+  ASSERT_EQ(rover.StartTestbed({.joint_speed = 4.0}), "");
+  ASSERT_EQ(rover.StartRoverd(rover.Config()), "");
+  GroundHarness ground(rover.dir(), rover.keys());
+  ground.WriteGrid({0.81, 0.93}, {-0.16, -0.04}, {0.04});
+  ASSERT_EQ(ground.Start(ground.Config(rover.rover_address())), "");
+
+  const NominalSystem& nominal = rover.nominal();
+  const Eigen::Vector3d p(0.87, -0.10, 0.04);
+  v1::DesignateRequest designate;
+  designate.set_name("rock");
+  designate.mutable_left()->set_u(ProjectToPixel(nominal.left, p)->x());
+  designate.mutable_left()->set_v(ProjectToPixel(nominal.left, p)->y());
+  designate.mutable_right()->set_u(ProjectToPixel(nominal.right, p)->x());
+  designate.mutable_right()->set_v(ProjectToPixel(nominal.right, p)->y());
+  v1::Target target;
+  ASSERT_TRUE(ground.stub().Designate(GroundHarness::As("sam").get(), designate, &target).ok());
+  v1::ProposeRequest propose;
+  propose.set_target_id(target.id());
+  v1::ProposalList before;
+  ASSERT_TRUE(ground.stub().Propose(GroundHarness::As("sam").get(), propose, &before).ok());
+
+  v1::CalibrationRequest calibrate;
+  calibrate.set_sol(1);
+  calibrate.set_reason("refit");
+  v1::DecideReply reply;
+  ASSERT_TRUE(
+      ground.stub().PlanCalibration(GroundHarness::As("pat").get(), calibrate, &reply).ok());
+  v1::GroundStatus status;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < deadline &&
+         (status.models_size() == 0 || status.models(1).sample_count() == 0)) {
+    status = ground.Sync();
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ASSERT_GT(status.models(1).sample_count(), 0) << ground.process().Log();
+
+  v1::DecideRequest approve;
+  approve.set_proposal_id(before.proposals(1).id());
+  approve.set_approve(true);
+  approve.set_sol(2);
+  approve.set_reason("predicted best");
+  const grpc::Status stale = ground.stub().Decide(GroundHarness::As("pat").get(), approve, &reply);
+  EXPECT_EQ(stale.error_code(), grpc::StatusCode::ABORTED);
+  EXPECT_NE(stale.error_message().find("stale"), std::string::npos) << stale.error_message();
+  v1::ListProposalsRequest list;
+  list.set_target_id(target.id());
+  v1::ProposalList listed;
+  ASSERT_TRUE(ground.stub().ListProposals(GroundHarness::As("val").get(), list, &listed).ok());
+  EXPECT_EQ(listed.proposals(1).status(), "stale");
+}
+
+}  // namespace
+}  // namespace vgm

@@ -1,0 +1,194 @@
+#include "vgm/storage/ground_store.h"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <filesystem>
+
+namespace vgm {
+namespace {
+
+class GroundStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = (std::filesystem::path(::testing::TempDir()) /
+             ("ground_store_" +
+              std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".db"))
+                .string();
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+    auto store = GroundStore::Open(path_);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    store_ = std::move(*store);
+  }
+  // Raw SQL on the file, as another tool (or an attacker) would.
+  int Sql(const std::string& sql) {
+    sqlite3* db = nullptr;
+    EXPECT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+    return rc;
+  }
+  static GroundImage Image(uint64_t plan, int pose, const std::string& camera, uint64_t cursor) {
+    GroundImage image;
+    image.plan_sequence = plan;
+    image.pose_index = pose;
+    image.camera = camera;
+    image.cursor = cursor;
+    image.sha256 = "00";
+    image.png = std::string("\x89PNG\0data", 9);
+    return image;
+  }
+  int64_t Model(const std::string& algorithm) {
+    StoredModel m;
+    m.algorithm = algorithm;
+    m.files["arm.json"] = "{}";
+    m.report_json = "{}";
+    auto id = store_->InsertModel(m, "test");
+    EXPECT_TRUE(id.ok());
+    return *id;
+  }
+  int64_t Target(const std::string& name) {
+    GroundTarget t;
+    t.name = name;
+    t.designated_by = "sam";
+    auto id = store_->InsertTarget(t);
+    EXPECT_TRUE(id.ok()) << id.status().message();
+    return *id;
+  }
+  int64_t Proposal(int64_t target, int64_t model, const std::string& algorithm = "hips") {
+    StoredProposal p;
+    p.target_id = target;
+    p.algorithm = algorithm;
+    p.model_id = model;
+    p.q = Eigen::VectorXd::Constant(5, 0.25);
+    p.predicted_residual_mm = 0.5;
+    auto ids = store_->InsertProposals({p}, "sam");
+    EXPECT_TRUE(ids.ok());
+    return ids->front();
+  }
+  ApprovalRequest Request(int64_t proposal, int64_t sol) const {
+    ApprovalRequest r;
+    r.proposal_id = proposal;
+    r.user = "pat";
+    r.reason = "test";
+    r.sol = sol;
+    r.kind = "move";
+    return r;
+  }
+  static StatusOr<std::string> Sign(uint64_t sequence, const std::string& id) {
+    return "signed " + std::to_string(sequence) + " " + id;
+  }
+  std::string path_;
+  std::unique_ptr<GroundStore> store_;
+};
+
+TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
+  DownlinkBatch batch;
+  batch.cursor = 3;
+  batch.images = {Image(1, 0, "left", 2), Image(1, 0, "right", 3)};
+  batch.readings = {{1, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.1), 7}};
+  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
+  ASSERT_TRUE(store_->StoreDownlink(batch).ok());  // a replayed pull
+  batch.cursor = 1;
+  batch.images.clear();
+  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
+  EXPECT_EQ(*store_->DownlinkCursor(), 3u);
+  EXPECT_EQ(store_->Counts()->images, 2);
+  const auto poses = store_->PosesToObserve();
+  ASSERT_TRUE(poses.ok());
+  ASSERT_EQ(poses->size(), 1u);
+  EXPECT_EQ((*poses)[0].left.png, Image(1, 0, "left", 2).png);
+  EXPECT_NEAR((*poses)[0].reading.q_measured[4], 0.1, 1e-15);
+
+  Observation o;
+  o.plan_sequence = 1;
+  o.left = {(*poses)[0].left.id, true, {10.5, 20.25}, 0.9, ""};
+  o.right = {(*poses)[0].right.id, false, {0, 0}, 0, "fiducial not found: no candidate"};
+  ASSERT_TRUE(store_->StoreObservation(o).ok());
+  EXPECT_TRUE(store_->PosesToObserve()->empty());
+  EXPECT_EQ(store_->Counts()->detections_refused, 1);
+}
+
+TEST_F(GroundStoreTest, OneLivePlanPerSolAndRejectedPlansFreeTheirSol) {
+  const int64_t hips = Model("hips");
+  const int64_t target = Target("rock");
+  const int64_t a = Proposal(target, hips);
+  const int64_t b = Proposal(target, hips);
+  auto first = store_->Approve(Request(a, 4), Sign);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  EXPECT_EQ(first->sequence, 1u);
+  EXPECT_EQ(first->signed_plan, "signed 1 " + first->plan_id);
+  auto second = store_->Approve(Request(b, 4), Sign);
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.status().code(), StatusCode::kConflict);
+  EXPECT_NE(second.status().message().find("sol 4 already has plan"), std::string::npos);
+  EXPECT_EQ((*store_->FindProposal(b))->status, "open");  // nothing of the loser was kept
+  ASSERT_TRUE(store_->UpdatePlanState(first->sequence, "rejected", "fault protection").ok());
+  auto third = store_->Approve(Request(b, 4), Sign);
+  ASSERT_TRUE(third.ok()) << third.status().message();
+  EXPECT_EQ(third->sequence, 2u);
+  // The sequence stays above what the rover has seen.
+  auto calibration = Request(0, 5);
+  calibration.kind = "calibration";
+  calibration.min_sequence = 10;
+  EXPECT_EQ(store_->Approve(calibration, Sign)->sequence, 10u);
+}
+
+TEST_F(GroundStoreTest, ApprovalOfAStaleOrDecidedProposalIsAConflict) {
+  const int64_t old_model = Model("hips");
+  const int64_t target = Target("rock");
+  const int64_t stale = Proposal(target, old_model);
+  (void)Model("hips");  // refit
+  auto approved = store_->Approve(Request(stale, 2), Sign);
+  ASSERT_FALSE(approved.ok());
+  EXPECT_EQ(approved.status().code(), StatusCode::kConflict);
+  EXPECT_NE(approved.status().message().find("stale"), std::string::npos);
+
+  const int64_t current = Proposal(target, store_->CurrentModels()->at("hips").id);
+  ASSERT_TRUE(store_->Reject(current, "pat", "too close to the wheel").ok());
+  const Status again = store_->Reject(current, "quinn", "no");
+  EXPECT_EQ(again.code(), StatusCode::kConflict);
+  EXPECT_EQ(store_->Approve(Request(current, 2), Sign).status().code(), StatusCode::kConflict);
+  const auto decisions = store_->Decisions(target);
+  ASSERT_EQ(decisions->size(), 1u);
+  EXPECT_EQ((*decisions)[0].reason, "too close to the wheel");
+}
+
+TEST_F(GroundStoreTest, TargetNamesAreUnique) {
+  (void)Target("rock");
+  GroundTarget again;
+  again.name = "rock";
+  EXPECT_EQ(store_->InsertTarget(again).status().code(), StatusCode::kConflict);
+}
+
+TEST_F(GroundStoreTest, AuditLogIsAppendOnly) {
+  ASSERT_TRUE(store_->Audit("pat", "note", "first").ok());
+  store_.reset();
+  EXPECT_NE(Sql("UPDATE audit SET detail = 'forged'"), SQLITE_OK);
+  EXPECT_NE(Sql("DELETE FROM audit"), SQLITE_OK);
+  store_ = GroundStore::Open(path_).value();
+  const auto entries = store_->AuditAfter(0);
+  ASSERT_EQ(entries->size(), 1u);
+  EXPECT_EQ((*entries)[0].detail, "first");
+}
+
+TEST_F(GroundStoreTest, RefusesADatabaseFromANewerServer) {
+  store_.reset();
+  ASSERT_EQ(Sql("PRAGMA user_version = " + std::to_string(GroundStore::SchemaVersion() + 1)),
+            SQLITE_OK);
+  auto reopened = GroundStore::Open(path_);
+  ASSERT_FALSE(reopened.ok());
+  EXPECT_NE(reopened.status().message().find("newer than this server"), std::string::npos);
+  EXPECT_NE(reopened.status().message().find(path_), std::string::npos);
+}
+
+TEST_F(GroundStoreTest, ReopeningKeepsTheSchemaAndData) {
+  (void)Target("rock");
+  store_.reset();
+  auto reopened = GroundStore::Open(path_);
+  ASSERT_TRUE(reopened.ok()) << reopened.status().message();
+  EXPECT_EQ((*reopened)->Targets()->size(), 1u);
+}
+
+}  // namespace
+}  // namespace vgm
