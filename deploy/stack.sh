@@ -15,10 +15,12 @@ pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
 trap cleanup EXIT
 
-# Waits for a process's ready line in its log; prints the line.
+# Waits for the last started process's ready line in its log; prints the line.
 ready() {
+  local pid=${pids[-1]}
   for _ in $(seq 1 600); do
     if grep -q " ready " "$1" 2>/dev/null; then grep -m1 " ready " "$1"; return 0; fi
+    kill -0 "$pid" 2>/dev/null || break
     sleep 0.1
   done
   echo "stack: $1 never became ready:" >&2; cat "$1" >&2; return 1
@@ -27,7 +29,7 @@ field() { sed -n "s/.*$1=\([^ ]*\).*/\1/p" <<<"$2"; }
 
 echo "== the simulated world: a truth drawn from data/testbed (seed 5) =="
 $vgm simulate data/testbed --out "$work/world" --seed 5 | head -1
-$build/hw/testbed/vgm-testbed data/testbed --truth "$work/world" --seed 5 --joint-speed 3 \
+$build/hw/vgm-testbed data/testbed --truth "$work/world" --seed 5 --joint-speed 3 \
   >"$work/testbed.log" 2>&1 &
 pids+=($!)
 line=$(ready "$work/testbed.log")
@@ -58,7 +60,8 @@ $build/server/vgm-groundd "$work/ground.json" --keygen >/dev/null
 sed -e "s|\"port\": 5020|\"port\": $modbus_port|" -e "s|127.0.0.1:50062|$camera|" \
     -e 's|"listen": "127.0.0.1:50061"|"listen": "127.0.0.1:0"|' \
     -e 's|"manual": false, "first_sol": 0|"manual": true, "first_sol": 1|' \
-    -e "s|\"../data/testbed/arm.json\"|\"$PWD/data/testbed/arm.json\"|" deploy/rover.json \
+    -e "s|\"../data/testbed/arm.json\"|\"$PWD/data/testbed/arm.json\"|" \
+    -e 's|"max_joint_step_rad": 1.5|"max_joint_step_rad": 2.5|' deploy/rover.json \
     >"$work/rover.json"
 $build/rover_daemon/vgm-roverd "$work/rover.json" >"$work/roverd.log" 2>&1 &
 pids+=($!)
@@ -72,7 +75,7 @@ ctl=$build/ground_client/vgmctl
 as() { local t=$1; shift; VGM_TOKEN=$t $ctl "$@"; }
 echo "testbed modbus :$modbus_port, cameras $camera; vgm-roverd $rover; vgm-groundd $VGM_SERVER"
 
-# Syncs until plan SEQ is final on the ground and observed; prints its timeline row.
+# Syncs until plan SEQ has executed and been observed; fails if the rover refused it.
 await() {
   for _ in $(seq 1 900); do
     state=$(as "$viewer" --json timeline | python3 -c "
@@ -82,7 +85,13 @@ for p in json.load(sys.stdin).get('plans', []):
         done = p.get('state') in ('executed', 'rejected', 'aborted')
         seen = p.get('kind') != 'move' or p.get('achieved_px', -1) >= 0 or p.get('state') != 'executed'
         print(p.get('state') if done and seen else 'waiting')")
-    case $state in executed | rejected | aborted) return 0 ;; esac
+    case $state in
+      executed) return 0 ;;
+      rejected | aborted)
+        as "$viewer" timeline
+        echo "stack: plan $1 was $state (see the rover's reason above)" >&2
+        return 1 ;;
+    esac
     as "$viewer" sync >/dev/null
     sleep 0.5
   done

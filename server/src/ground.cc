@@ -394,6 +394,22 @@ StatusOr<std::shared_ptr<const Ground::Fitted>> Ground::Fit(
 }
 
 Status Ground::RefitIfNeeded(bool* refit) {
+  // A sweep still running or still downlinking: refit once, when its last pose is in, rather
+  // than after every pull (each refit is a model row and seconds of CPU).
+  bool have_all = true;
+  {
+    std::lock_guard lock(models_mutex_);
+    for (const std::string& name : config_.algorithms) have_all = have_all && models_.count(name);
+  }
+  if (have_all) {
+    VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
+    for (const GroundPlan& plan : plans) {
+      if (plan.kind == "calibration" && plan.state != "executed" && plan.state != "rejected" &&
+          plan.state != "aborted") {
+        return Status::Ok();
+      }
+    }
+  }
   VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(0));
   const int64_t last = samples.empty() ? 0 : samples.back().id;
   for (const std::string& name : config_.algorithms) {
