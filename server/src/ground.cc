@@ -110,7 +110,14 @@ void Ground::Shutdown() {
 
 void Ground::Loop() {
   while (true) {
-    (void)Sync();
+    const StatusOr<SyncReport> report = Sync();
+    if (!report.ok()) {
+      std::cerr << "vgm-groundd: sync: " << report.status().message() << std::endl;
+    } else if (report->records > 0 || report->refit) {
+      std::cerr << "vgm-groundd: pulled " << report->records << " records (" << report->images
+                << " images), observed " << report->poses_observed << " poses"
+                << (report->refit ? ", refit the models" : "") << std::endl;
+    }
     std::unique_lock lock(loop_mutex_);
     if (loop_wake_.wait_for(lock, std::chrono::milliseconds(config_.downlink.poll_ms),
                             [this] { return stop_; })) {
@@ -220,6 +227,7 @@ Status Ground::Pull(SyncReport* report) {
     refused.ok = false;
     refused.reason = reason + " (after " + std::to_string(kMaxImageAttempts) + " downlinks)";
     refused.received_unix_ms = NowMs();
+    corrupt_attempts_.erase(image.cursor);
     batch.images.push_back(std::move(refused));
     batch.cursor = image.cursor;
     ++pending;

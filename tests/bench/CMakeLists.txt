@@ -30,7 +30,8 @@ add_dependencies(rover_bench vgm-testbed vgm-roverd)
 vgm_add_warnings(rover_bench)
 
 add_executable(ground_bench ground_bench.cc)
-target_link_libraries(ground_bench PRIVATE vgm::plan vgm::proto vgm::core nlohmann_json::nlohmann_json)
+target_link_libraries(ground_bench PRIVATE vgm::plan vgm::proto vgm::core nlohmann_json::nlohmann_json
+                      PkgConfig::SQLITE3)
 target_include_directories(ground_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(ground_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            VGM_TESTBED_BINARY="$<TARGET_FILE:vgm-testbed>"

@@ -2,6 +2,8 @@
 // vgm-groundd on loopback): downlink ingest rate including detection, proposal latency through
 // gRPC, the server's memory and the database's size per sol. Prints a Markdown table; asserts
 // nothing. Arguments: [proposals (200)] [grid points per axis (the testbed grid if 0)].
+#include <sqlite3.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -25,14 +27,24 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// The database's logical size: its used pages, WAL included (the files' sizes are not: the WAL
+// is reused in place).
 double DatabaseBytes(const std::filesystem::path& db) {
-  double total = 0;
-  for (const char* suffix : {"", "-wal"}) {
-    std::error_code error;
-    const uintmax_t size = std::filesystem::file_size(db.string() + suffix, error);
-    if (!error) total += static_cast<double>(size);
-  }
-  return total;
+  sqlite3* handle = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return -1;
+  auto pragma = [&](const char* sql) {
+    sqlite3_stmt* s = nullptr;
+    double value = -1;
+    if (sqlite3_prepare_v2(handle, sql, -1, &s, nullptr) == SQLITE_OK &&
+        sqlite3_step(s) == SQLITE_ROW)
+      value = sqlite3_column_double(s, 0);
+    sqlite3_finalize(s);
+    return value;
+  };
+  const double bytes =
+      (pragma("PRAGMA page_count") - pragma("PRAGMA freelist_count")) * pragma("PRAGMA page_size");
+  sqlite3_close(handle);
+  return bytes;
 }
 
 // Syncs until the plan is final on the ground and its poses observed.
@@ -82,22 +94,18 @@ int main(int argc, char** argv) {
   const long rss_kb = vgm::testing::StatusKb(ground->process().pid(), "VmRSS");
   const long hwm_kb = vgm::testing::StatusKb(ground->process().pid(), "VmHWM");
 
-  // Ingest from scratch: a second server with an empty database pulls the whole sol.
+  // Ingest from scratch: a second server with an empty database pulls the whole sol when it
+  // starts (its images are of another server's plan: detected, not fitted).
+  std::filesystem::create_directories(rover.dir() / "fresh");
   GroundHarness fresh(rover.dir() / "fresh", rover.keys());
   std::filesystem::copy_file(rover.dir() / "grid.json", rover.dir() / "fresh" / "grid.json");
-  if (auto e = fresh.Start(fresh.Config(rover.rover_address())); !e.empty()) return Fail(e);
-  // Its start-up fit and first pull run in the background; time one whole pull from empty.
-  fresh.process().Kill(SIGKILL);
-  for (const char* suffix : {"", "-wal", "-shm"})
-    std::filesystem::remove((rover.dir() / "fresh" / "ground.db").string() + suffix);
   nlohmann::json manual = fresh.Config(rover.rover_address());
   manual["downlink"]["poll_ms"] = 3600000;
-  if (auto e = fresh.Start(manual); !e.empty()) return Fail(e);
-  const double fresh_cpu_before = vgm::testing::CpuSeconds(fresh.process().pid());
   const auto ingest_start = std::chrono::steady_clock::now();
-  vgm::v1::GroundStatus status = fresh.Sync();  // waits for the start-up pull, then pulls more
+  if (auto e = fresh.Start(manual); !e.empty()) return Fail(e);
+  const vgm::v1::GroundStatus status = fresh.Sync();  // waits for the start-up pull
   const double ingest_s = Seconds(ingest_start);
-  const double ingest_cpu = vgm::testing::CpuSeconds(fresh.process().pid()) - fresh_cpu_before;
+  const double ingest_cpu = vgm::testing::CpuSeconds(fresh.process().pid());
   const int images = status.images();
 
   // Proposal latency through gRPC on the calibrated server.
@@ -148,16 +156,30 @@ int main(int argc, char** argv) {
   if (!AwaitPlan(*ground, reply.plan().sequence(), 120)) return Fail("the move did not finish");
   const double after_move = DatabaseBytes(db);
 
+  // Online proposals refit with the executed pose re-weighted toward the target.
+  std::vector<double> online_ms;
+  for (int i = 0; i < 20; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!ground->stub().Propose(GroundHarness::As("sam").get(), propose, &list).ok())
+      return Fail("online propose failed");
+    online_ms.push_back(1000 * Seconds(start));
+  }
+  std::sort(online_ms.begin(), online_ms.end());
+
   std::printf("| measure | value |\n|---|---|\n");
   std::printf("| calibration sweep (sol 1) | %d poses, %d images downlinked |\n", poses, images);
   std::printf(
       "| ingest from an empty database, incl. detection | %.1f images/s (%d images in "
-      "%.2f s wall, %.2f s CPU) |\n",
+      "%.2f s wall from start, %.2f s CPU) |\n",
       images / ingest_s, images, ingest_s, ingest_cpu);
   std::printf(
       "| proposal latency through gRPC (4 algorithms, stored) | p50 %.2f ms, p99 %.2f ms, "
       "max %.2f ms (%d calls) |\n",
       percentile(0.5), percentile(0.99), latency_ms.back(), proposals);
+  std::printf(
+      "| online proposals (1 observation, HIPS and DHTune refit) | p50 %.1f ms, max %.1f "
+      "ms (20 calls) |\n",
+      online_ms[online_ms.size() / 2], online_ms.back());
   std::printf("| vgm-groundd resident memory after sol 1 | %.1f MB (peak %.1f MB) |\n",
               static_cast<double>(rss_kb) / 1024.0, static_cast<double>(hwm_kb) / 1024.0);
   std::printf("| ground.db: empty / after the calibration sol | %.2f MB / %.2f MB |\n",
