@@ -42,6 +42,16 @@ TEST_F(GroundConfigTest, ReadsAValidConfigurationWithPathsRelativeToIt) {
   EXPECT_EQ(config->algorithms.size(), 4u);
 }
 
+// The example shipped in deploy/ (its tokens are "change-me-science", ... : replace them).
+TEST_F(GroundConfigTest, TheDeployExampleIsValid) {
+  auto config = ReadGroundConfig(std::string(VGM_SOURCE_DIR) + "/deploy/ground.json");
+  ASSERT_TRUE(config.ok()) << config.status().message();
+  EXPECT_EQ(config->users.size(), 3u);
+  EXPECT_EQ(config->users[2].role, Role::kViewer);
+  EXPECT_EQ(config->downlink.poll_ms, 1000);
+  EXPECT_EQ(config->plan_lifetime_s, 177550);
+}
+
 TEST_F(GroundConfigTest, RefusesBadFieldsByName) {
   nlohmann::json c = Valid();
   c["detector"]["radius_px"] = -1;

@@ -233,6 +233,9 @@ TEST_F(GroundOffNominal, EachRoleDoesOnlyItsPart) {
   EXPECT_EQ(listed["proposals"][0]["status"], "open");
   ASSERT_EQ(Vgmctl("--token token-val-viewer proposals " + std::to_string(target.id()), &out), 0);
   EXPECT_NE(out.find("hips"), std::string::npos);
+  EXPECT_EQ(Vgmctl("--token token-sam-science designate x --left '3;4'", &out), 2);
+  EXPECT_EQ(Vgmctl("--token token-sam-science designate x --left 3,4 --image 0:1", &out), 2);
+  EXPECT_EQ(Vgmctl("--token token-sam-science designate x --left -40,4 --right 3,4", &out), 3);
 
   v1::AuditLog audit;
   ASSERT_TRUE(ground_->stub().GetAudit(GroundHarness::As("val").get(), {}, &audit).ok());
