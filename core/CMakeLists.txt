@@ -34,5 +34,5 @@ add_library(vgm_core
 add_library(vgm::core ALIAS vgm_core)
 target_include_directories(vgm_core PUBLIC include PRIVATE src)
 target_link_libraries(vgm_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres nlohmann_json::nlohmann_json
-                      ${OpenCV_LIBS})
+                      ${OpenCV_LIBS} PkgConfig::PNG)
 vgm_add_warnings(vgm_core)
