@@ -112,22 +112,10 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
 }  // namespace
 
 StatusOr<RoverConfig> ReadRoverConfig(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return InvalidInput("cannot read the configuration " + path);
-  json root;
-  try {
-    root = json::parse(in);
-  } catch (const json::parse_error& e) {
-    return InvalidInput(path + ": not JSON: " + e.what());
-  }
+  VGM_ASSIGN_OR_RETURN(const json root, ReadJsonFile(path));
   RoverConfig config;
   VGM_RETURN_IF_ERROR(ReadConfig(root, path, &config));
-  const std::filesystem::path base = std::filesystem::path(path).parent_path();
-  for (std::string* file : {&config.database, &config.arm_model, &config.ground_public_key}) {
-    if (!file->empty() && std::filesystem::path(*file).is_relative()) {
-      *file = (base / *file).string();
-    }
-  }
+  ResolveRelativeTo(path, {&config.database, &config.arm_model, &config.ground_public_key});
   return config;
 }
 

@@ -10,6 +10,7 @@
 #include "rover.h"
 #include "rover_service.h"
 #include "vgm/common/stop_signals.h"
+#include "vgm/rpc/serve.h"
 
 namespace {
 
@@ -60,20 +61,13 @@ int main(int argc, char** argv) {
   if (auto started = rover.Start(); !started.ok()) return Fail(started);
 
   vgm::RoverServiceImpl service(&rover);
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(config->listen, grpc::InsecureServerCredentials(), &port);
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    return Fail(vgm::Internal("cannot listen for gRPC on " + config->listen));
-  }
-  const std::string host = config->listen.substr(0, config->listen.rfind(':'));
-  std::cout << "vgm-roverd ready grpc=" << host << ":" << port << " sol=" << rover.GetStatus().sol()
+  auto serving = vgm::Serve(config->listen, &service);
+  if (!serving.ok()) return Fail(serving.status());
+  std::cout << "vgm-roverd ready grpc=" << serving->address << " sol=" << rover.GetStatus().sol()
             << std::endl;
 
   stop_signals.Wait();
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  serving->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   rover.Shutdown();
   return 0;
 }

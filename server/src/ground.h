@@ -92,6 +92,7 @@ class Ground {
 
   Status Pull(SyncReport* report);
   Status Observe(SyncReport* report);
+  Status ObservePose(const DhChain& chain, const PoseToObserve& pose);
   Status RefitIfNeeded(bool* refit);
   StatusOr<std::shared_ptr<const Fitted>> Fit(const std::string& name,
                                               const std::vector<StoredSample>& samples);

@@ -14,6 +14,7 @@
 #include "ground_service.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/imaging/fiducial.h"
+#include "vgm/rpc/serve.h"
 #include "vgm/sim/grid.h"
 
 namespace {
@@ -88,19 +89,12 @@ int main(int argc, char** argv) {
   if (auto started = ground.Start(); !started.ok()) return Fail(started);
 
   vgm::GroundServiceImpl service(&ground);
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(config->listen, grpc::InsecureServerCredentials(), &port);
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    return Fail(vgm::Internal("cannot listen for gRPC on " + config->listen));
-  }
-  const std::string host = config->listen.substr(0, config->listen.rfind(':'));
-  std::cout << "vgm-groundd ready grpc=" << host << ":" << port << std::endl;
+  auto serving = vgm::Serve(config->listen, &service);
+  if (!serving.ok()) return Fail(serving.status());
+  std::cout << "vgm-groundd ready grpc=" << serving->address << std::endl;
 
   stop_signals.Wait();
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  serving->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   ground.Shutdown();
   return 0;
 }

@@ -387,9 +387,8 @@ class SqliteGroundStore final : public GroundStore {
     return row ? static_cast<uint64_t>(s.Int(0)) : uint64_t{0};
   }
 
-  StatusOr<std::vector<PoseToObserve>> PosesToObserve() override {
+  StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) override {
     std::lock_guard lock(mutex_);
-    const std::string image_l = std::string(kImageColumns);
     VGM_ASSIGN_OR_RETURN(
         auto s, db_.Prepare("SELECT r.plan_sequence, r.pose_index, r.q_commanded, r.q_measured, "
                             "r.unix_ms, COALESCE(p.target_id, 0), COALESCE(p.kind, ''), "
@@ -400,7 +399,8 @@ class SqliteGroundStore final : public GroundStore {
                             "r2.pose_index = r.pose_index AND r2.camera = 'right' "
                             "LEFT JOIN plans p ON p.sequence = r.plan_sequence "
                             "WHERE NOT EXISTS (SELECT 1 FROM detections d WHERE d.image_id = l.id) "
-                            "ORDER BY r.plan_sequence, r.pose_index"));
+                            "ORDER BY r.plan_sequence, r.pose_index LIMIT ?"));
+    s.Bind(1, int64_t{limit});
     std::vector<PoseToObserve> poses;
     std::vector<std::pair<int64_t, int64_t>> ids;
     while (true) {
@@ -499,13 +499,7 @@ class SqliteGroundStore final : public GroundStore {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kSampleColumns +
                                              " FROM samples WHERE target_id = ? ORDER BY id"));
     s.Bind(1, target_id);
-    std::vector<StoredSample> samples;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      samples.push_back(ReadSample(s));
-    }
-    return samples;
+    return sqlite::Rows(s, ReadSample);
   }
 
   StatusOr<std::optional<StoredSample>> SampleOf(uint64_t plan_sequence, int pose_index) override {
@@ -607,13 +601,7 @@ class SqliteGroundStore final : public GroundStore {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(
         auto s, db_.Prepare(std::string("SELECT ") + kTargetColumns + " FROM targets ORDER BY id"));
-    std::vector<GroundTarget> targets;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      targets.push_back(ReadTarget(s));
-    }
-    return targets;
+    return sqlite::Rows(s, ReadTarget);
   }
 
   StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id) override {
@@ -668,13 +656,7 @@ class SqliteGroundStore final : public GroundStore {
                                              "ORDER BY id"));
     s.Bind(1, target_id);
     s.Bind(2, target_id);
-    std::vector<StoredProposal> proposals;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      proposals.push_back(ReadProposal(s));
-    }
-    return proposals;
+    return sqlite::Rows(s, ReadProposal);
   }
 
   StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) override {
@@ -687,13 +669,9 @@ class SqliteGroundStore final : public GroundStore {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT proposal_id, user, approve, reason, unix_ms "
                                              "FROM decisions WHERE target_id = ? ORDER BY id"));
     s.Bind(1, target_id);
-    std::vector<StoredDecision> decisions;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      decisions.push_back({s.Int(0), s.Text(1), s.Int(2) != 0, s.Text(3), s.Int(4)});
-    }
-    return decisions;
+    return sqlite::Rows(s, [](sqlite::Statement& r) {
+      return StoredDecision{r.Int(0), r.Text(1), r.Int(2) != 0, r.Text(3), r.Int(4)};
+    });
   }
 
   Status Reject(int64_t proposal_id, const std::string& user, const std::string& reason) override {
@@ -809,13 +787,7 @@ class SqliteGroundStore final : public GroundStore {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kPlanColumns +
                                              " FROM plans ORDER BY sol, sequence"));
-    std::vector<GroundPlan> plans;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      plans.push_back(ReadPlan(s));
-    }
-    return plans;
+    return sqlite::Rows(s, ReadPlan);
   }
 
   StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) override {
@@ -839,13 +811,9 @@ class SqliteGroundStore final : public GroundStore {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT id, unix_ms, user, action, detail FROM "
                                              "audit WHERE id > ? ORDER BY id"));
     s.Bind(1, after_id);
-    std::vector<AuditRecord> records;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      records.push_back({s.Int(0), s.Int(1), s.Text(2), s.Text(3), s.Text(4)});
-    }
-    return records;
+    return sqlite::Rows(s, [](sqlite::Statement& r) {
+      return AuditRecord{r.Int(0), r.Int(1), r.Text(2), r.Text(3), r.Text(4)};
+    });
   }
 
   StatusOr<GroundCounts> Counts() override {

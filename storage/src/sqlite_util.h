@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "vgm/common/status.h"
 
@@ -70,6 +71,18 @@ class Statement {
   sqlite3_stmt* stmt_;
   std::string sql_;
 };
+
+// Every remaining row of s, each turned into a value by read(s).
+template <typename Read>
+auto Rows(Statement& s, Read read) -> StatusOr<std::vector<decltype(read(s))>> {
+  std::vector<decltype(read(s))> rows;
+  while (true) {
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    if (!row) break;
+    rows.push_back(read(s));
+  }
+  return rows;
+}
 
 class Database {
  public:

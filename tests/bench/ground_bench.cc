@@ -110,13 +110,8 @@ int main(int argc, char** argv) {
 
   // Proposal latency through gRPC on the calibrated server.
   const vgm::NominalSystem& nominal = rover.nominal();
-  const Eigen::Vector3d p(0.84, -0.13, 0.04);
-  vgm::v1::DesignateRequest designate;
-  designate.set_name("bench rock");
-  designate.mutable_left()->set_u(vgm::ProjectToPixel(nominal.left, p)->x());
-  designate.mutable_left()->set_v(vgm::ProjectToPixel(nominal.left, p)->y());
-  designate.mutable_right()->set_u(vgm::ProjectToPixel(nominal.right, p)->x());
-  designate.mutable_right()->set_v(vgm::ProjectToPixel(nominal.right, p)->y());
+  const vgm::v1::DesignateRequest designate =
+      GroundHarness::PixelsOf("bench rock", nominal.left, nominal.right, {0.84, -0.13, 0.04});
   vgm::v1::Target target;
   if (!ground->stub().Designate(GroundHarness::As("sam").get(), designate, &target).ok())
     return Fail("designation refused");
@@ -139,20 +134,7 @@ int main(int argc, char** argv) {
   // Sol 2: one approved move; the database grows by its plan, images and proposals.
   const double before_move = DatabaseBytes(db);
   if (!rover.AdvanceSol().ok()) return Fail("advance sol");
-  if (!ground->stub()
-           .Decide(
-               GroundHarness::As("pat").get(),
-               [&] {
-                 vgm::v1::DecideRequest r;
-                 r.set_proposal_id(list.proposals(1).id());
-                 r.set_approve(true);
-                 r.set_sol(2);
-                 r.set_reason("bench");
-                 return r;
-               }(),
-               &reply)
-           .ok())
-    return Fail("approval refused");
+  if (!ground->Approve("pat", list.proposals(1).id(), 2, &reply).ok()) return Fail("not approved");
   if (!AwaitPlan(*ground, reply.plan().sequence(), 120)) return Fail("the move did not finish");
   const double after_move = DatabaseBytes(db);
 

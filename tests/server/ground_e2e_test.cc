@@ -59,11 +59,8 @@ class GroundEndToEnd : public ::testing::Test {
   }
 
   v1::ProposalList Propose(int64_t target_id) {
-    v1::ProposeRequest request;
-    request.set_target_id(target_id);
-    v1::ProposalList reply;
-    const grpc::Status status =
-        ground_->stub().Propose(GroundHarness::As("sam").get(), request, &reply);
+    grpc::Status status;
+    v1::ProposalList reply = ground_->Propose(target_id, &status);
     EXPECT_TRUE(status.ok()) << status.error_message();
     return reply;
   }
@@ -72,15 +69,6 @@ class GroundEndToEnd : public ::testing::Test {
       if (p.algorithm() == algorithm) return &p;
     }
     return nullptr;
-  }
-  grpc::Status Approve(const std::string& user, int64_t proposal, int64_t sol,
-                       v1::DecideReply* reply) {
-    v1::DecideRequest request;
-    request.set_proposal_id(proposal);
-    request.set_approve(true);
-    request.set_sol(sol);
-    request.set_reason("e2e: best predicted residual");
-    return ground_->stub().Decide(GroundHarness::As(user).get(), request, reply);
   }
   Eigen::Vector3d TrueTool() {
     const v1::TestbedTruth truth = rover_->Truth();
@@ -141,14 +129,8 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
 
   // The science team designates a rock: its pixels in the (true) cameras' images.
   const Eigen::Vector3d p_rock_Rover(0.84, -0.13, 0.04);
-  const Eigen::Vector2d uv_left = *ProjectToPixel(truth.truth().left, p_rock_Rover);
-  const Eigen::Vector2d uv_right = *ProjectToPixel(truth.truth().right, p_rock_Rover);
-  v1::DesignateRequest designate;
-  designate.set_name("rock 1");
-  designate.mutable_left()->set_u(uv_left.x());
-  designate.mutable_left()->set_v(uv_left.y());
-  designate.mutable_right()->set_u(uv_right.x());
-  designate.mutable_right()->set_v(uv_right.y());
+  const v1::DesignateRequest designate =
+      GroundHarness::PixelsOf("rock 1", truth.truth().left, truth.truth().right, p_rock_Rover);
   v1::Target rock;
   status = ground_->stub().Designate(GroundHarness::As("sam").get(), designate, &rock);
   ASSERT_TRUE(status.ok()) << status.error_message();
@@ -167,7 +149,7 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
 
   // Sol 2: HIPS.
   ASSERT_TRUE(rover_->AdvanceSol().ok());
-  status = Approve("pat", hips->id(), 2, &approved);
+  status = ground_->Approve("pat", hips->id(), 2, &approved);
   ASSERT_TRUE(status.ok()) << status.error_message();
   const v1::Plan moved = WaitObserved(approved.plan().sequence(), 60000);
   ASSERT_EQ(moved.state(), "executed") << moved.rover_reason();
@@ -184,7 +166,7 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
   ASSERT_TRUE(online != nullptr);
   EXPECT_EQ(online->online_samples(), 1);
   ASSERT_TRUE(rover_->AdvanceSol().ok());
-  status = Approve("pat", online->id(), 3, &approved);
+  status = ground_->Approve("pat", online->id(), 3, &approved);
   ASSERT_TRUE(status.ok()) << status.error_message();
   const v1::Plan refined = WaitObserved(approved.plan().sequence(), 60000);
   ASSERT_EQ(refined.state(), "executed") << refined.rover_reason();

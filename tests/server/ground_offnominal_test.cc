@@ -149,39 +149,21 @@ class GroundOffNominal : public ::testing::Test {
     config["downlink"]["poll_ms"] = poll_ms;
     ASSERT_EQ(ground_->Start(config), "");
   }
-  // The pixels where the nominal cameras see p_Rover.
   v1::DesignateRequest Pixels(const std::string& name, const Eigen::Vector3d& p_Rover) const {
-    const Eigen::Vector2d l = *ProjectToPixel(nominal_.left, p_Rover);
-    const Eigen::Vector2d r = *ProjectToPixel(nominal_.right, p_Rover);
-    v1::DesignateRequest request;
-    request.set_name(name);
-    request.mutable_left()->set_u(l.x());
-    request.mutable_left()->set_v(l.y());
-    request.mutable_right()->set_u(r.x());
-    request.mutable_right()->set_v(r.y());
-    return request;
+    return GroundHarness::PixelsOf(name, nominal_.left, nominal_.right, p_Rover);
   }
   grpc::Status Designate(const std::string& user, const v1::DesignateRequest& request,
                          v1::Target* target) {
     return ground_->stub().Designate(GroundHarness::As(user).get(), request, target);
   }
   v1::ProposalList Propose(int64_t target_id) {
-    v1::ProposeRequest request;
-    request.set_target_id(target_id);
-    v1::ProposalList reply;
-    const grpc::Status status =
-        ground_->stub().Propose(GroundHarness::As("sam").get(), request, &reply);
+    grpc::Status status;
+    v1::ProposalList reply = ground_->Propose(target_id, &status);
     EXPECT_TRUE(status.ok()) << status.error_message();
     return reply;
   }
   grpc::Status Approve(const std::string& user, int64_t proposal, int64_t sol) {
-    v1::DecideRequest request;
-    request.set_proposal_id(proposal);
-    request.set_approve(true);
-    request.set_sol(sol);
-    request.set_reason("test");
-    v1::DecideReply reply;
-    return ground_->stub().Decide(GroundHarness::As(user).get(), request, &reply);
+    return ground_->Approve(user, proposal, sol);
   }
   // Runs vgmctl; its exit code, stdout in *out.
   int Vgmctl(const std::string& args, std::string* out) {
@@ -394,19 +376,13 @@ TEST(GroundStale, ApprovalAfterARefitIsRefused) {
   ASSERT_EQ(ground.Start(ground.Config(rover.rover_address())), "");
 
   const NominalSystem& nominal = rover.nominal();
-  const Eigen::Vector3d p(0.87, -0.10, 0.04);
-  v1::DesignateRequest designate;
-  designate.set_name("rock");
-  designate.mutable_left()->set_u(ProjectToPixel(nominal.left, p)->x());
-  designate.mutable_left()->set_v(ProjectToPixel(nominal.left, p)->y());
-  designate.mutable_right()->set_u(ProjectToPixel(nominal.right, p)->x());
-  designate.mutable_right()->set_v(ProjectToPixel(nominal.right, p)->y());
+  const v1::DesignateRequest designate =
+      GroundHarness::PixelsOf("rock", nominal.left, nominal.right, {0.87, -0.10, 0.04});
   v1::Target target;
   ASSERT_TRUE(ground.stub().Designate(GroundHarness::As("sam").get(), designate, &target).ok());
-  v1::ProposeRequest propose;
-  propose.set_target_id(target.id());
-  v1::ProposalList before;
-  ASSERT_TRUE(ground.stub().Propose(GroundHarness::As("sam").get(), propose, &before).ok());
+  grpc::Status proposed;
+  const v1::ProposalList before = ground.Propose(target.id(), &proposed);
+  ASSERT_TRUE(proposed.ok()) << proposed.error_message();
 
   v1::CalibrationRequest calibrate;
   calibrate.set_sol(1);
@@ -423,12 +399,7 @@ TEST(GroundStale, ApprovalAfterARefitIsRefused) {
   }
   ASSERT_GT(status.models(1).sample_count(), 0) << ground.process().Log();
 
-  v1::DecideRequest approve;
-  approve.set_proposal_id(before.proposals(1).id());
-  approve.set_approve(true);
-  approve.set_sol(2);
-  approve.set_reason("predicted best");
-  const grpc::Status stale = ground.stub().Decide(GroundHarness::As("pat").get(), approve, &reply);
+  const grpc::Status stale = ground.Approve("pat", before.proposals(1).id(), 2);
   EXPECT_EQ(stale.error_code(), grpc::StatusCode::ABORTED);
   EXPECT_NE(stale.error_message().find("stale"), std::string::npos) << stale.error_message();
   v1::ListProposalsRequest list;

@@ -94,7 +94,7 @@ TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
   ASSERT_TRUE(store_->StoreDownlink(batch).ok());
   EXPECT_EQ(*store_->DownlinkCursor(), 3u);
   EXPECT_EQ(store_->Counts()->images, 2);
-  const auto poses = store_->PosesToObserve();
+  const auto poses = store_->PosesToObserve(10);
   ASSERT_TRUE(poses.ok());
   ASSERT_EQ(poses->size(), 1u);
   EXPECT_EQ((*poses)[0].left.png, Image(1, 0, "left", 2).png);
@@ -105,7 +105,7 @@ TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
   o.left = {(*poses)[0].left.id, true, {10.5, 20.25}, 0.9, ""};
   o.right = {(*poses)[0].right.id, false, {0, 0}, 0, "fiducial not found: no candidate"};
   ASSERT_TRUE(store_->StoreObservation(o).ok());
-  EXPECT_TRUE(store_->PosesToObserve()->empty());
+  EXPECT_TRUE(store_->PosesToObserve(10)->empty());
   EXPECT_EQ(store_->Counts()->detections_refused, 1);
 }
 

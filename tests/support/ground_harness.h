@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support/process.h"
+#include "vgm/camera/projection.h"
 #include "vgm/plan/plan_signing.h"
 #include "vgm/v1/ground.grpc.pb.h"
 
@@ -89,6 +90,41 @@ class GroundHarness {
     return context;
   }
   v1::GroundService::Stub& stub() { return *stub_; }
+
+  // A designation of p_Rover by the pixels where these cameras see it.
+  static v1::DesignateRequest PixelsOf(const std::string& name, const CameraModel& left,
+                                       const CameraModel& right, const Eigen::Vector3d& p_Rover) {
+    const Eigen::Vector2d l = ProjectToPixel(left, p_Rover).value();
+    const Eigen::Vector2d r = ProjectToPixel(right, p_Rover).value();
+    v1::DesignateRequest request;
+    request.set_name(name);
+    request.mutable_left()->set_u(l.x());
+    request.mutable_left()->set_v(l.y());
+    request.mutable_right()->set_u(r.x());
+    request.mutable_right()->set_v(r.y());
+    return request;
+  }
+
+  // Proposals for a target, asked for by the science user.
+  v1::ProposalList Propose(int64_t target_id, grpc::Status* status = nullptr) {
+    v1::ProposeRequest request;
+    request.set_target_id(target_id);
+    v1::ProposalList reply;
+    const grpc::Status result = stub_->Propose(As("sam").get(), request, &reply);
+    if (status != nullptr) *status = result;
+    return reply;
+  }
+
+  grpc::Status Approve(const std::string& user, int64_t proposal, int64_t sol,
+                       v1::DecideReply* reply = nullptr) {
+    v1::DecideRequest request;
+    request.set_proposal_id(proposal);
+    request.set_approve(true);
+    request.set_sol(sol);
+    request.set_reason("test: " + user + " approves");
+    v1::DecideReply ignored;
+    return stub_->Decide(As(user).get(), request, reply != nullptr ? reply : &ignored);
+  }
 
   v1::GroundStatus Sync(grpc::Status* status = nullptr) {
     v1::GroundStatus reply;

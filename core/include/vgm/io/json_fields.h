@@ -4,6 +4,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -93,5 +96,26 @@ class JsonFields {
   std::string where_;
   std::set<std::string> known_;
 };
+
+// The JSON document in a file; kInvalidInput naming the file when it cannot be read or parsed.
+inline StatusOr<nlohmann::json> ReadJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return InvalidInput("cannot read the configuration " + path);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    return InvalidInput(path + ": not JSON: " + e.what());
+  }
+}
+
+// Makes each non-empty relative path relative to the directory of `file` instead.
+inline void ResolveRelativeTo(const std::string& file, std::initializer_list<std::string*> paths) {
+  const std::filesystem::path base = std::filesystem::path(file).parent_path();
+  for (std::string* path : paths) {
+    if (!path->empty() && std::filesystem::path(*path).is_relative()) {
+      *path = (base / *path).string();
+    }
+  }
+}
 
 }  // namespace vgm

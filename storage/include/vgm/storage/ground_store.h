@@ -198,7 +198,8 @@ class GroundStore {
   // (same plan, pose and camera) are ignored, outcomes update their plan's state.
   virtual Status StoreDownlink(const DownlinkBatch& batch) = 0;
   virtual StatusOr<uint64_t> DownlinkCursor() = 0;
-  virtual StatusOr<std::vector<PoseToObserve>> PosesToObserve() = 0;
+  // The oldest `limit` of them, with their images (a page: a backlog is not held at once).
+  virtual StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) = 0;
   virtual Status StoreObservation(const Observation& observation) = 0;
   virtual StatusOr<std::optional<GroundImage>> FindImage(uint64_t plan_sequence, int pose_index,
                                                          const std::string& camera) = 0;
