@@ -93,7 +93,9 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
       ground_->stub().PlanCalibration(GroundHarness::As("pat").get(), calibrate, &approved);
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(approved.plan().poses(), 27);
-  EXPECT_EQ(approved.plan().state(), "pending");
+  // As the rover acknowledged it (the downlink may already say it started).
+  EXPECT_TRUE(approved.plan().state() == "pending" || approved.plan().state() == "executing")
+      << approved.plan().state();
   const v1::Plan swept = WaitObserved(approved.plan().sequence(), 240000);
   ASSERT_EQ(swept.state(), "executed") << swept.rover_reason() << "\n" << ground_->process().Log();
   const v1::GroundStatus after_sweep = ground_->Sync();
