@@ -99,6 +99,15 @@ for p in json.load(sys.stdin).get('plans', []):
   return 1
 }
 sequence() { python3 -c "import json,sys; print(json.load(sys.stdin)['plan']['sequence'])"; }
+rock=0.84,-0.13,0.04  # where the rock is (rover frame, m): known only to the simulation
+# The simulation's verdict: how far the fiducial truly is from the rock.
+true_miss() {
+  $ctl sim-truth --testbed "$camera" | tail -1 | python3 -c "
+import sys
+t = [float(x) for x in sys.stdin.read().split(',')]
+r = [float(x) for x in '$rock'.split(',')]
+print('the simulation says: the fiducial is %.3f mm from the rock' % (1000 * sum((a - b) ** 2 for a, b in zip(t, r)) ** 0.5))"
+}
 proposal_of() { # proposals JSON on stdin, algorithm $1: the proposal's id
   python3 -c "
 import json, sys
@@ -113,8 +122,8 @@ as "$viewer" sync
 
 echo
 echo "== the science team designates a rock (its pixels as the cameras see it) =="
-left=$(printf 'x,y,z\n0.84,-0.13,0.04\n' | $vgm camera project "$work/world/truth/left.cahvore" | tail -1)
-right=$(printf 'x,y,z\n0.84,-0.13,0.04\n' | $vgm camera project "$work/world/truth/right.cahvore" | tail -1)
+left=$(printf 'x,y,z\n%s\n' "$rock" | $vgm camera project "$work/world/truth/left.cahvore" | tail -1)
+right=$(printf 'x,y,z\n%s\n' "$rock" | $vgm camera project "$work/world/truth/right.cahvore" | tail -1)
 as "$science" designate "rock 1" --left "$left" --right "$right"
 target=$(as "$viewer" --json targets | python3 -c "import json,sys; print(json.load(sys.stdin)['targets'][-1]['id'])")
 echo
@@ -128,6 +137,8 @@ echo "== sol 2: the rover planner approves HIPS; the rover executes; the downlin
 $ctl sim-advance-sol --rover "$rover" 1
 seq2=$(as "$planner" --json approve "$hips" --sol 2 --reason "lowest predicted residual" | sequence)
 await "$seq2"
+as "$viewer" timeline | tail -1
+true_miss
 
 echo
 echo "== sol 3: online HIPS, with the executed pose as one more observation =="
@@ -139,6 +150,8 @@ print([p['id'] for p in json.loads(sys.argv[1])['proposals'] if p['algorithm'] =
 $ctl sim-advance-sol --rover "$rover" 1
 seq3=$(as "$planner" --json approve "$online" --sol 3 --reason "online refinement" | sequence)
 await "$seq3"
+as "$viewer" timeline | tail -1
+true_miss
 
 echo
 echo "== the sol timeline =="

@@ -14,6 +14,7 @@
 #include "vgm/rpc/grpc_status.h"
 #include "vgm/v1/ground.grpc.pb.h"
 #include "vgm/v1/rover.grpc.pb.h"
+#include "vgm/v1/testbed.grpc.pb.h"
 
 namespace {
 
@@ -173,6 +174,10 @@ int main(int argc, char** argv) {
                                      "simulation only: advance a manual-clock rover daemon's sol");
   advance->add_option("--rover", rover, "vgm-roverd's address")->required();
   advance->add_option("sols", sols)->check(CLI::Range(1, 1000));
+  std::string testbed;
+  auto* truth = app.add_subcommand(
+      "sim-truth", "simulation only: the testbed's true tool point (x,y,z in the rover frame, m)");
+  truth->add_option("--testbed", testbed, "vgm-testbed's gRPC address")->required();
   CLI11_PARSE(app, argc, argv);
 
   auto channel = grpc::CreateChannel(o.server, grpc::InsecureChannelCredentials());
@@ -192,6 +197,22 @@ int main(int argc, char** argv) {
     const grpc::Status result = rover_stub->AdvanceSol(&rover_context, request, &reply);
     if (result.ok()) std::printf("rover sol %lld\n", L(reply.sol()));
     return Report(result);
+  }
+  if (truth->parsed()) {
+    auto testbed_stub = vgm::v1::TestbedService::NewStub(
+        grpc::CreateChannel(testbed, grpc::InsecureChannelCredentials()));
+    vgm::v1::TestbedTruth reply;
+    grpc::ClientContext testbed_context;
+    testbed_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    const grpc::Status result =
+        testbed_stub->GetTruth(&testbed_context, vgm::v1::TruthRequest(), &reply);
+    if (!result.ok()) return Report(result);
+    if (o.json) {
+      PrintJson(reply);
+    } else {
+      std::printf("x,y,z\n%.9g,%.9g,%.9g\n", reply.tool_x(), reply.tool_y(), reply.tool_z());
+    }
+    return 0;
   }
   if (status->parsed() || sync->parsed()) {
     vgm::v1::GroundStatus reply;
