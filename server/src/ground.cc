@@ -603,6 +603,11 @@ Status Ground::Reject(const GroundUser& user, int64_t proposal_id, const std::st
 }
 
 void Ground::Uplink(const GroundPlan& plan) {
+  // The approving call and the background sync may both try a fresh plan: one uplinks it, the
+  // other finds it no longer "signed" (a second uplink would come back as a replay).
+  std::lock_guard uplink_lock(uplink_mutex_);
+  const auto current = store_->FindPlan(plan.sequence);
+  if (!current.ok() || !current->has_value() || (*current)->state != "signed") return;
   v1::SignedPlan signed_plan;
   VGM_CHECK(signed_plan.ParseFromString(plan.signed_plan));  // the ground's own bytes
   grpc::ClientContext context;

@@ -117,6 +117,7 @@ class Ground {
   RoverView rover_;
 
   std::mutex sync_mutex_;                     // one pull at a time
+  std::mutex uplink_mutex_;                   // one uplink at a time
   std::map<uint64_t, int> corrupt_attempts_;  // by cursor: checksum mismatches seen
 
   std::mutex loop_mutex_;
