@@ -127,31 +127,26 @@ right=$(printf 'x,y,z\n%s\n' "$rock" | $vgm camera project "$work/world/truth/ri
 as "$science" designate "rock 1" --left "$left" --right "$right"
 target=$(as "$viewer" --json targets | python3 -c "import json,sys; print(json.load(sys.stdin)['targets'][-1]['id'])")
 echo
-echo "== proposals, one per algorithm, with predicted residuals =="
-proposals=$(as "$science" --json propose "$target")
-as "$viewer" proposals "$target"
-hips=$(proposal_of hips <<<"$proposals")
+# One sol: propose, the planner approves the HIPS proposal, the rover executes, the downlink
+# shows where the fiducial went.
+hips_sol() {
+  local sol=$1 reason=$2 proposals hips sequence_no
+  proposals=$(as "$science" --json propose "$target")
+  as "$viewer" proposals "$target"
+  hips=$(proposal_of hips <<<"$proposals")
+  $ctl sim-advance-sol --rover "$rover" 1
+  sequence_no=$(as "$planner" --json approve "$hips" --sol "$sol" --reason "$reason" | sequence)
+  await "$sequence_no"
+  as "$viewer" timeline | tail -1
+  true_miss
+}
 
-echo
-echo "== sol 2: the rover planner approves HIPS; the rover executes; the downlink shows it =="
-$ctl sim-advance-sol --rover "$rover" 1
-seq2=$(as "$planner" --json approve "$hips" --sol 2 --reason "lowest predicted residual" | sequence)
-await "$seq2"
-as "$viewer" timeline | tail -1
-true_miss
-
+echo "== sol 2: proposals, one per algorithm with its predicted residual; the rover planner"
+echo "   approves HIPS; the rover executes; the downlink shows where the fiducial went =="
+hips_sol 2 "lowest predicted residual"
 echo
 echo "== sol 3: online HIPS, with the executed pose as one more observation =="
-proposals=$(as "$science" --json propose "$target")
-as "$viewer" proposals "$target"
-online=$(python3 -c "
-import json, sys
-print([p['id'] for p in json.loads(sys.argv[1])['proposals'] if p['algorithm'] == 'hips'][0])" "$proposals")
-$ctl sim-advance-sol --rover "$rover" 1
-seq3=$(as "$planner" --json approve "$online" --sol 3 --reason "online refinement" | sequence)
-await "$seq3"
-as "$viewer" timeline | tail -1
-true_miss
+hips_sol 3 "online refinement"
 
 echo
 echo "== the sol timeline =="
