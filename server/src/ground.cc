@@ -454,6 +454,16 @@ StatusOr<GroundTarget> Ground::Designate(const GroundUser& user, const Designate
   }
   if (args.uv_right) {
     target.uv_right = *args.uv_right;
+    // The pair it was read from, when named, goes into the target's history; it must exist.
+    if (args.image_plan != 0) {
+      VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(args.image_plan, args.image_pose, "left"));
+      if (!image) {
+        return InvalidInput("image: plan " + std::to_string(args.image_plan) + " pose " +
+                            std::to_string(args.image_pose) + " has no downlinked image");
+      }
+      target.image_plan = args.image_plan;
+      target.image_pose = args.image_pose;
+    }
   } else {
     std::pair<uint64_t, int> pair{args.image_plan, args.image_pose};
     if (args.image_plan == 0) {

@@ -274,6 +274,14 @@ TEST_F(GroundOffNominal, TargetsOutOfViewOrReachAreRefusedClearly) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(status.error_message().find("no downlinked stereo pair"), std::string::npos);
 
+  v1::DesignateRequest on_missing_pair = Pixels("on a pair never downlinked", {0.87, -0.10, 0.04});
+  on_missing_pair.set_image_plan(99);
+  status = Designate("sam", on_missing_pair, &target);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(status.error_message().find("plan 99 pose 0 has no downlinked image"),
+            std::string::npos)
+      << status.error_message();
+
   // In view, three metres out: no algorithm can reach it, and it cannot be approved.
   const Eigen::Vector3d c = 0.5 * (nominal_.left.c + nominal_.right.c);
   const Eigen::Vector3d far = c + 3.0 * (nominal_.left.a + nominal_.right.a).normalized();
