@@ -2,7 +2,8 @@
 # The whole operations stack on one machine, on its embedded defaults: the simulated testbed
 # (data/testbed with a drawn truth), vgm-roverd (manual sol clock) and vgm-groundd (SQLite), then
 # the sol-by-sol story through vgmctl: sol 1 calibration sweep, a designated rock, proposals
-# from every algorithm, sol 2 the approved HIPS move, sol 3 its online refinement.
+# from every algorithm, sol 2 the move with the lowest predicted residual, sol 3 the same
+# algorithm's online refinement.
 # Expects a build in BUILD_DIR (default build/); deploy/run.sh builds first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -108,10 +109,16 @@ t = [float(x) for x in sys.stdin.read().split(',')]
 r = [float(x) for x in '$rock'.split(',')]
 print('the simulation says: the fiducial is %.3f mm from the rock' % (1000 * sum((a - b) ** 2 for a, b in zip(t, r)) ** 0.5))"
 }
-proposal_of() { # proposals JSON on stdin, algorithm $1: the proposal's id
+# Proposals JSON on stdin; algorithm $1, or "best": the proposal with a joint command and the
+# lowest predicted residual. Prints "id algorithm predicted_mm".
+proposal_of() {
   python3 -c "
 import json, sys
-print([p['id'] for p in json.load(sys.stdin)['proposals'] if p['algorithm'] == '$1'][0])"
+ps = [p for p in json.load(sys.stdin)['proposals'] if p.get('q_rad')]
+if '$1' != 'best': ps = [p for p in ps if p['algorithm'] == '$1']
+if not ps: sys.exit('stack: no proposal with a joint command')
+p = min(ps, key=lambda p: p.get('predicted_residual_mm', 0))
+print(p['id'], p['algorithm'], '%.3f' % p.get('predicted_residual_mm', 0))"
 }
 
 echo
@@ -127,26 +134,28 @@ right=$(printf 'x,y,z\n%s\n' "$rock" | $vgm camera project "$work/world/truth/ri
 as "$science" designate "rock 1" --left "$left" --right "$right"
 target=$(as "$viewer" --json targets | python3 -c "import json,sys; print(json.load(sys.stdin)['targets'][-1]['id'])")
 echo
-# One sol: propose, the planner approves the HIPS proposal, the rover executes, the downlink
-# shows where the fiducial went.
-hips_sol() {
-  local sol=$1 reason=$2 proposals hips sequence_no
+# One sol: propose, the planner approves the proposal of algorithm $3 ("best": the lowest
+# predicted residual), the rover executes, the downlink shows where the fiducial went.
+move_sol() {
+  local sol=$1 reason=$2 proposals chosen id sequence_no
   proposals=$(as "$science" --json propose "$target")
   as "$viewer" proposals "$target"
-  hips=$(proposal_of hips <<<"$proposals")
+  chosen=$(proposal_of "$3" <<<"$proposals")
+  read -r id algorithm predicted <<<"$chosen"
+  echo "planner approves proposal $id: $algorithm, predicted residual $predicted mm ($reason)"
   $ctl sim-advance-sol --rover "$rover" 1
-  sequence_no=$(as "$planner" --json approve "$hips" --sol "$sol" --reason "$reason" | sequence)
+  sequence_no=$(as "$planner" --json approve "$id" --sol "$sol" --reason "$reason" | sequence)
   await "$sequence_no"
   as "$viewer" timeline | tail -1
-  true_miss
+  echo "predicted $predicted mm; $(true_miss)"
 }
 
 echo "== sol 2: proposals, one per algorithm with its predicted residual; the rover planner"
-echo "   approves HIPS; the rover executes; the downlink shows where the fiducial went =="
-hips_sol 2 "lowest predicted residual"
+echo "   approves the lowest; the rover executes; the downlink shows where the fiducial went =="
+move_sol 2 "lowest predicted residual" best
 echo
-echo "== sol 3: online HIPS, with the executed pose as one more observation =="
-hips_sol 3 "online refinement"
+echo "== sol 3: online $algorithm, with the executed pose as one more observation =="
+move_sol 3 "online refinement" "$algorithm"
 
 echo
 echo "== the sol timeline =="

@@ -184,7 +184,9 @@ TEST(PredictedResidual, IsFiniteAndShrinksWithTrainingData) {
     for (int n : {5, 50}) {
       std::vector<Sample> subset(data.dataset.train.begin(), data.dataset.train.begin() + n);
       auto algorithm = MakeAlgorithm(name).value();
-      ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, subset, {}).ok());
+      FitOptions first_order;  // the covariance part, before cross-validation scales it
+      first_order.prediction_folds = 0;
+      ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, subset, first_order).ok());
       double sum = 0;
       for (const Sample& t : data.dataset.test) {
         const Proposal p = algorithm->Propose(t.uv_left, t.uv_right).value();
@@ -231,6 +233,121 @@ TEST(PredictedResidual, JointIsCalibratedWhereItsModelHoldsTheErrors) {
   const double ratio = std::sqrt(predicted / achieved);
   EXPECT_GT(ratio, 0.5);
   EXPECT_LT(ratio, 2.0);
+}
+
+}  // namespace
+}  // namespace vgm
+
+namespace vgm {
+namespace {
+
+TEST(RobustScale, ComesFromTheResidualsNotTheStatedDetectorSigma) {
+  // Arm errors alone: for HIPS (nominal arm) every residual carries them. They are what the
+  // model cannot hold, not outliers: the loss must not discount the samples for it.
+  const auto data = testing::Simulate("joint_offsets,link_lengths,droop,backlash,detection", 24);
+  for (const char* name : {"dhtune", "hips", "joint"}) {
+    SCOPED_TRACE(name);
+    auto algorithm = MakeAlgorithm(name).value();
+    ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+    const FitReport& r = algorithm->report();
+    EXPECT_LE(r.downweighted.size(), 5u);  // at most 10 % of 50 rows with no outlier among them
+    EXPECT_GE(r.downweighted_reasons.size(), r.downweighted.size());
+    EXPECT_GE(r.robust_scale_px, 0.1);  // never below the stated sigma
+    EXPECT_FALSE(r.robust_scale_source.empty());
+  }
+  auto hips = MakeAlgorithm("hips").value();
+  ASSERT_TRUE(hips->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  // The arm's errors are well above the detector's 0.1 px: the scale follows them.
+  EXPECT_GT(hips->report().robust_scale_px, 0.2);
+  EXPECT_NE(hips->report().robust_scale_source.find("spread"), std::string::npos);
+  // With the stated sigma as the scale (as before), most rows would have been discounted.
+  FitOptions stated;
+  stated.robust_scale_px = 0.1;
+  ASSERT_TRUE(hips->Fit(data.dataset.nominal, data.dataset.train, stated).ok());
+  EXPECT_GT(hips->report().downweighted.size(), 10u);
+}
+
+TEST(RobustScale, OneDetectionOff20PxMovesNoMethodMoreThan10Percent) {
+  const auto data = testing::Simulate("all", 25);
+  auto corrupted = data;
+  corrupted.dataset.train[11].uv_right += Eigen::Vector2d(12.0, -16.0);  // 20 px
+  for (const std::string& name : CandidateAlgorithms()) {
+    if (name == "flight") continue;  // learns nothing
+    SCOPED_TRACE(name);
+    const double clean = Mean(EvaluateOn(data, {name}), name, true);
+    const double dirty = Mean(EvaluateOn(corrupted, {name}), name, true);
+    EXPECT_LE(std::abs(dirty - clean), 0.10 * clean) << clean << " -> " << dirty;
+    auto algorithm = MakeAlgorithm(name).value();
+    ASSERT_TRUE(algorithm->Fit(corrupted.dataset.nominal, corrupted.dataset.train, {}).ok());
+    const auto& down = algorithm->report().downweighted;
+    EXPECT_NE(std::find(down.begin(), down.end(), 11), down.end());
+  }
+}
+
+TEST(Fits, RefuseASolveThatDidNotConverge) {
+  const auto data = testing::Simulate("all", 26);
+  FitOptions options;
+  options.max_iterations = 1;  // far from the minimum after one step
+  for (const char* name : {"hips", "dhtune", "joint"}) {
+    SCOPED_TRACE(name);
+    auto algorithm = MakeAlgorithm(name).value();
+    const Status status = algorithm->Fit(data.dataset.nominal, data.dataset.train, options);
+    ASSERT_FALSE(status.ok());
+    EXPECT_EQ(status.code(), StatusCode::kNoSolution);
+    EXPECT_NE(status.message().find("did not converge"), std::string::npos) << status.message();
+    // The same fit with the default iteration budget converges.
+    EXPECT_TRUE(algorithm->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  }
+}
+
+TEST(PredictedResidual, CalibratedByCrossValidationForEveryAlgorithm) {
+  const auto data = testing::Simulate("all", 27);
+  for (const std::string& name : CandidateAlgorithms()) {
+    SCOPED_TRACE(name);
+    auto algorithm = MakeAlgorithm(name).value();
+    ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+    EXPECT_NE(algorithm->report().prediction_scale_source.find("cross-validation"),
+              std::string::npos);
+    double predicted = 0, achieved = 0;
+    for (size_t i = 0; i < data.dataset.test.size(); ++i) {
+      const Sample& t = data.dataset.test[i];
+      const Proposal p = algorithm->Propose(t.uv_left, t.uv_right).value();
+      predicted += p.predicted_residual_mm * p.predicted_residual_mm;
+      const double miss =
+          1000 * (data.truth.Settle(p.q).p_Rover - data.dataset_truth.p_test_Rover[i]).norm();
+      achieved += miss * miss;
+    }
+    const double ratio = std::sqrt(predicted / achieved);
+    EXPECT_GT(ratio, 0.67);
+    EXPECT_LT(ratio, 1.5);
+  }
+}
+
+TEST(OnlineForms, NeverGetWorseStepAfterStep) {
+  const auto data = testing::Simulate("all", 28);
+  OnlineOptions options;
+  options.sizes = {50};
+  options.targets = 20;  // the mean of 20 misses: steps compare within its noise
+  options.algorithms = {"hips", "epec", "dhtune", "epec-interp", "joint"};
+  const OnlineEvaluation online = EvaluateOnline(data.dataset, data.dataset_truth, options).value();
+  for (const std::string& name : options.algorithms) {
+    SCOPED_TRACE(name);
+    const OnlineTrace& trace = online.traces.at(name)[0];
+    const std::vector<double> steps = trace.MeanPerIteration();
+    ASSERT_EQ(steps.size(), 4u);
+    for (size_t k = 1; k < steps.size(); ++k) {
+      // The standard error of the mean change between two steps over the targets.
+      double mean = 0, ss = 0;
+      const size_t n = trace.true_mm[k].size();
+      for (size_t t = 0; t < n; ++t) mean += (trace.true_mm[k][t] - trace.true_mm[k - 1][t]) / n;
+      for (size_t t = 0; t < n; ++t) {
+        const double d = trace.true_mm[k][t] - trace.true_mm[k - 1][t] - mean;
+        ss += d * d;
+      }
+      const double se = std::sqrt(ss / (n - 1) / n);
+      EXPECT_LE(steps[k], steps[k - 1] + 2 * se) << "step " << k + 1;
+    }
+  }
 }
 
 }  // namespace

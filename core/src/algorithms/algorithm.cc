@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -59,6 +60,74 @@ Eigen::VectorXd ReferencePose(const std::vector<Eigen::Vector3d>& positions_Rove
   return sum / total;
 }
 
+Status VgmAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+                         const FitOptions& options) {
+  prediction_scale_ = 1;
+  VGM_RETURN_IF_ERROR(FitModel(nominal, train, options));
+  if (!CalibratesPrediction()) return Status::Ok();
+  return CalibratePrediction(nominal, train, options);
+}
+
+Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
+                                         const std::vector<Sample>& train,
+                                         const FitOptions& options) {
+  prediction_scale_ = 1;
+  report_.prediction_scale = 1;
+  constexpr size_t kLeastRows = 5;  // fewer cannot tell a miss from the noise of its estimate
+  if (options.prediction_folds < 2 || train.size() < kLeastRows) {
+    report_.prediction_scale_source =
+        options.prediction_folds < 2
+            ? "not calibrated (no cross-validation asked for)"
+            : "not calibrated (" + std::to_string(train.size()) + " training rows, fewer than " +
+                  std::to_string(kLeastRows) + ")";
+    return Status::Ok();
+  }
+  const size_t folds = std::min<size_t>(static_cast<size_t>(options.prediction_folds), train.size());
+  const DhChain chain(nominal.arm);
+  double miss_sq = 0, predicted_sq = 0;
+  int rows = 0;
+  for (size_t fold = 0; fold < folds; ++fold) {
+    // Rows fold, fold + folds, ... are held out: the order interleaves any sweep's structure.
+    std::vector<Sample> rest, held;
+    FitOptions rest_options = options;
+    rest_options.weights.clear();
+    rest_options.prediction_folds = 0;
+    // Folds differ from the full fit by a fifth of the rows: they start at its solution and use
+    // its residual scale.
+    rest_options.initial = &models_;
+    rest_options.robust_scale_px = report_.robust_scale_px;
+    for (size_t i = 0; i < train.size(); ++i) {
+      if (i % folds == fold) {
+        held.push_back(train[i]);
+        continue;
+      }
+      rest.push_back(train[i]);
+      if (i < options.weights.size()) rest_options.weights.push_back(options.weights[i]);
+    }
+    VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> model, MakeAlgorithm(Name()));
+    VGM_RETURN_IF_ERROR(model->Fit(nominal, rest, rest_options)
+                            .WithContext("cross-validation fold " + std::to_string(fold + 1)));
+    for (const Sample& s : held) {
+      const auto proposal = model->Propose(s.uv_left, s.uv_right);
+      if (!proposal.ok()) continue;  // unreachable from the fold's model: no miss to measure
+      const double miss_mm = 1000 * (chain.ToolPosition(proposal->q) - chain.ToolPosition(s.q)).norm();
+      miss_sq += miss_mm * miss_mm;
+      predicted_sq += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
+      ++rows;
+    }
+  }
+  if (rows < static_cast<int>(kLeastRows) || predicted_sq <= 0) {
+    report_.prediction_scale_source = "not calibrated (" + std::to_string(rows) +
+                                      " held-out rows could be proposed)";
+    return Status::Ok();
+  }
+  prediction_scale_ = std::sqrt(miss_sq / predicted_sq);
+  report_.prediction_scale = prediction_scale_;
+  report_.prediction_scale_source = std::to_string(folds) + "-fold cross-validation over " +
+                                    std::to_string(rows) + " training rows";
+  return Status::Ok();
+}
+
 StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
                                          const Eigen::Vector2d& uv_right) const {
   Proposal out;
@@ -73,7 +142,8 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
       ReferencePose(pose_positions_Rover_, poses_, out.p_command_Rover, chain.MidRange());
   VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
   const Eigen::Matrix3d covariance = point.covariance + ModelCovariance(out);
-  out.predicted_residual_mm = 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
+  out.predicted_residual_mm =
+      prediction_scale_ * 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
   return out;
 }
 
@@ -120,8 +190,11 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
     samples.push_back(s);
     options.weights.push_back(online_weight);
   }
+  // The local fit keeps the static fit's calibration: its few online rows cannot measure one.
+  options.prediction_folds = 0;
   VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> local, MakeAlgorithm(Name()));
   VGM_RETURN_IF_ERROR(local->Fit(nominal_, samples, options));
+  local->prediction_scale_ = prediction_scale_;
   return local->Propose(uv_left, uv_right);
 }
 
@@ -133,6 +206,13 @@ Status VgmAlgorithm::SaveReport(const std::string& dir) const {
   j["residual_before"] = report_.residual_before;
   j["residual_after"] = report_.residual_after;
   j["downweighted_samples"] = report_.downweighted;
+  j["downweighted_reasons"] = report_.downweighted_reasons;
+  if (report_.robust_scale_px > 0) {
+    j["robust_scale_px"] = report_.robust_scale_px;
+    j["robust_scale_source"] = report_.robust_scale_source;
+  }
+  j["prediction_scale"] = report_.prediction_scale;
+  j["prediction_scale_source"] = report_.prediction_scale_source;
   if (!report_.selected_by.empty()) {
     j["selected_by"] = report_.selected_by;
     j["cross_validated_mm"] = report_.cross_validated_mm;
@@ -157,18 +237,33 @@ double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vec
   return count ? std::sqrt(sum / count) : 0.0;
 }
 
-std::vector<int> DownweightedSamples(const NominalSystem& system,
-                                     const std::vector<Eigen::Vector3d>& points,
-                                     const std::vector<Sample>& samples,
-                                     const FitOptions& options) {
-  std::vector<int> out;
-  for (size_t i = 0; i < samples.size(); ++i) {
-    if (RmsReprojection(system, {points[i]}, {samples[i]}) >
-        options.robust_sigmas * options.sigma_px) {
-      out.push_back(static_cast<int>(i));
+double StereoResidualNorm(const NominalSystem& system, const Eigen::Vector3d& p_Rover,
+                          const Sample& sample) {
+  return std::sqrt(2.0) * RmsReprojection(system, {p_Rover}, {sample});
+}
+
+std::string FormatPx(double px) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3f px", px);
+  return text;
+}
+
+void ReportDownweighted(const std::vector<double>& per_sample_px, double robust_sigmas,
+                        double sigma_px, const std::string& label, FitReport* report) {
+  report->robust_scale_px = sigma_px;
+  const double limit = robust_sigmas * sigma_px;
+  for (size_t i = 0; i < per_sample_px.size(); ++i) {
+    if (per_sample_px[i] <= limit) continue;
+    const int row = static_cast<int>(i);
+    auto& rows = report->downweighted;
+    if (std::find(rows.begin(), rows.end(), row) == rows.end()) {
+      rows.insert(std::upper_bound(rows.begin(), rows.end(), row), row);
     }
+    char text[160];
+    std::snprintf(text, sizeof(text), "row %zu: %sresidual %.3f px > %g x the residual scale %.3f px",
+                  i, label.c_str(), per_sample_px[i], robust_sigmas, sigma_px);
+    report->downweighted_reasons.push_back(text);
   }
-  return out;
 }
 
 const std::vector<std::string>& PaperAlgorithms() {

@@ -4,7 +4,7 @@
 
 namespace vgm {
 
-Status AutoAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status AutoAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                           const FitOptions& options) {
   SetTrainingPoses(nominal, train, options);
   const DhChain chain(nominal.arm);
@@ -17,6 +17,7 @@ Status AutoAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
         std::vector<Sample> rest;
         FitOptions rest_options = options;
         rest_options.weights.clear();
+        rest_options.prediction_folds = 0;  // only the chosen one's predictions are used
         for (size_t k = 0; k < train.size(); ++k) {
           if (k == i) continue;
           rest.push_back(train[k]);

@@ -3,6 +3,11 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
 #include "vgm/algorithms/algorithm.h"
 #include "vgm/arm/dh_template.h"
 
@@ -34,10 +39,10 @@ inline Eigen::VectorXd ArmPriorSigma(int num_joints) {
   return sigma;
 }
 
-inline ceres::Solver::Options SolverOptions() {
+inline ceres::Solver::Options SolverOptions(const FitOptions& options) {
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
-  solver.max_num_iterations = 100;
+  solver.max_num_iterations = options.max_iterations;
   solver.function_tolerance = 1e-12;
   solver.gradient_tolerance = 1e-14;
   solver.parameter_tolerance = 1e-12;
@@ -80,6 +85,82 @@ inline Eigen::MatrixXd ParameterCovariance(ceres::Problem* problem,
   Eigen::MatrixXd out(size, size);
   if (!covariance.GetCovarianceMatrix(blocks, out.data())) return {};
   return out * ReducedChiSquare(summary);
+}
+
+}  // namespace vgm::internal
+
+namespace vgm::internal {
+
+// A solve that did not reach a usable minimum is refused, not reported as a fit: a model from a
+// solver that gave up would be proposed as if it were one.
+inline Status CheckConverged(const ceres::Solver::Summary& summary, const std::string& what) {
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) {
+    return NoSolution(what + ": the solver found no usable solution (" + summary.message + ")");
+  }
+  if (summary.termination_type == ceres::NO_CONVERGENCE) {
+    return NoSolution(what + ": the solver did not converge in " +
+                      std::to_string(summary.iterations.size() - 1) + " iterations (" +
+                      summary.message + ")");
+  }
+  return Status::Ok();
+}
+
+// 1.4826 x the median absolute residual component: the standard deviation of Gaussian
+// residuals, unmoved by a few gross ones.
+inline double MadSigma(std::vector<double> components) {
+  if (components.empty()) return 0;
+  for (double& c : components) c = std::abs(c);
+  const auto middle = components.begin() + static_cast<long>(components.size() / 2);
+  std::nth_element(components.begin(), middle, components.end());
+  return 1.4826 * *middle;
+}
+
+// What SolveWithRobustScale settled on.
+struct RobustSolve {
+  double sigma_px = 0;  // the residual scale that whitened the data and set the robust loss
+  std::string source;   // why that scale
+  int iterations = 0;   // solves made
+  ceres::Solver::Summary summary;  // of the last solve
+};
+
+// A fit's residuals hold the detector's noise and whatever the model cannot represent (for
+// DHTune, the cameras' errors; for HIPS, the arm's). Whitening them by the detector's stated
+// sigma would make every sample look like an outlier to the robust loss and overweight the data
+// against the priors, so the scale is the residuals' own robust spread (MadSigma, never below
+// the stated sigma), re-estimated after each solve until it settles.
+//   solve(sigma_px): builds the problem whitened by sigma_px and solves it, warm-starting from
+//                    the current parameters;
+//   residuals():     every residual component at the current parameters (px).
+template <typename SolveFn, typename ResidualFn>
+StatusOr<RobustSolve> SolveWithRobustScale(const FitOptions& options, const std::string& what,
+                                           SolveFn&& solve, ResidualFn&& residuals) {
+  RobustSolve out;
+  if (options.robust_scale_px > 0) {
+    out.sigma_px = options.robust_scale_px;
+    out.source = "given";
+    out.summary = solve(out.sigma_px);
+    out.iterations = 1;
+    VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what));
+    return out;
+  }
+  auto estimate = [&] { return std::max(options.sigma_px, MadSigma(residuals())); };
+  double sigma = estimate();  // at the nominal model: the solve starts cautious
+  constexpr int kMaxSolves = 6;
+  for (int i = 0; i < kMaxSolves; ++i) {
+    out.summary = solve(sigma);
+    out.iterations = i + 1;
+    VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what));
+    const double next = estimate();
+    const bool settled = std::abs(next - sigma) <= 0.05 * sigma;
+    out.sigma_px = sigma;
+    if (settled) break;
+    sigma = next;
+  }
+  out.source = out.sigma_px > options.sigma_px
+                   ? "the residuals' robust spread (1.4826 x median |r|), above the stated " +
+                         FormatPx(options.sigma_px)
+                   : "the detector's stated sigma (the residuals' robust spread is below it)";
+  return out;
 }
 
 }  // namespace vgm::internal

@@ -7,6 +7,7 @@
 #include <ceres/normal_prior.h>
 
 #include <filesystem>
+#include <memory>
 
 #include "algorithms/ceres_fit.h"
 #include "algorithms/sensitivity.h"
@@ -69,26 +70,49 @@ struct DhTuneReprojection {
 
 }  // namespace
 
-Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status DhTuneAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                             const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   const int n = nominal.arm.NumJoints();
-  std::vector<double> params = ArmToParams(nominal.arm);
-  const Eigen::VectorXd prior = Eigen::Map<const Eigen::VectorXd>(params.data(), params.size());
+  const std::vector<double> nominal_params = ArmToParams(nominal.arm);
+  const Eigen::VectorXd prior =
+      Eigen::Map<const Eigen::VectorXd>(nominal_params.data(), nominal_params.size());
+  std::vector<double> params = ArmToParams(options.initial ? options.initial->arm : nominal.arm);
 
-  ceres::Problem problem;
-  for (size_t i = 0; i < train.size(); ++i) {
-    problem.AddResidualBlock(DhTuneReprojection::Create(nominal, train[i], options.sigma_px),
-                             internal::SampleLoss(options, i), params.data());
-  }
   const Eigen::MatrixXd information = internal::ArmPriorSigma(n).cwiseInverse().asDiagonal();
-  problem.AddResidualBlock(new ceres::NormalPrior(information, prior), nullptr, params.data());
-  ceres::Solver::Summary summary;
-  ceres::Solve(internal::SolverOptions(), &problem, &summary);
+  std::unique_ptr<ceres::Problem> problem;
+  auto solve = [&](double sigma_px) {
+    problem = std::make_unique<ceres::Problem>();
+    for (size_t i = 0; i < train.size(); ++i) {
+      problem->AddResidualBlock(DhTuneReprojection::Create(nominal, train[i], sigma_px),
+                                internal::SampleLoss(options, i), params.data());
+    }
+    problem->AddResidualBlock(new ceres::NormalPrior(information, prior), nullptr, params.data());
+    ceres::Solver::Summary summary;
+    ceres::Solve(internal::SolverOptions(options), problem.get(), &summary);
+    return summary;
+  };
+  auto residuals = [&] {
+    const DhChain chain(ArmFromParams(nominal.arm, params.data()));
+    std::vector<double> out;
+    for (const Sample& s : train) {
+      const Eigen::Vector3d p = chain.ToolPosition(s.q);
+      for (const auto& [camera, uv] :
+           {std::pair{&nominal.left, s.uv_left}, std::pair{&nominal.right, s.uv_right}}) {
+        const auto projected = ProjectToPixel(*camera, p);
+        if (!projected.ok()) continue;
+        out.push_back(projected->x() - uv.x());
+        out.push_back(projected->y() - uv.y());
+      }
+    }
+    return out;
+  };
+  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
+                       internal::SolveWithRobustScale(options, "DHTune", solve, residuals));
   models_.arm = ArmFromParams(nominal.arm, params.data());
-  covariance_ = internal::ParameterCovariance(&problem, {params.data()}, summary);
-  detection_sigma_px_ = options.sigma_px * std::sqrt(internal::ReducedChiSquare(summary));
+  covariance_ = internal::ParameterCovariance(problem.get(), {params.data()}, solved.summary);
+  detection_sigma_px_ = solved.sigma_px * std::sqrt(internal::ReducedChiSquare(solved.summary));
 
   const DhChain before(nominal.arm), after(models_.arm);
   std::vector<Eigen::Vector3d> p_before, p_after;
@@ -102,7 +126,12 @@ Status DhTuneAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Samp
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(nominal, p_after, train);
-  report_.downweighted = DownweightedSamples(nominal, p_after, train, options);
+  std::vector<double> per_sample;
+  for (size_t i = 0; i < train.size(); ++i) {
+    per_sample.push_back(StereoResidualNorm(nominal, p_after[i], train[i]));
+  }
+  ReportDownweighted(per_sample, options.robust_sigmas, solved.sigma_px, "", &report_);
+  report_.robust_scale_source = solved.source;
   return Status::Ok();
 }
 

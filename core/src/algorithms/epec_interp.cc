@@ -22,9 +22,9 @@ Eigen::MatrixXd Kernel(const std::vector<CorrectionVector>& table, double length
 
 }  // namespace
 
-Status EpecInterpAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status EpecInterpAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                                 const FitOptions& options) {
-  VGM_RETURN_IF_ERROR(EpecAlgorithm::Fit(nominal, train, options));
+  VGM_RETURN_IF_ERROR(EpecAlgorithm::FitModel(nominal, train, options));
   report_.algorithm = Name();
   const std::vector<CorrectionVector>& t = table();
   const int n = static_cast<int>(t.size());

@@ -1,6 +1,7 @@
 // The two algorithms that fit nothing by least squares: flight and EPEC.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 
@@ -24,7 +25,7 @@ std::vector<Eigen::Vector3d> NominalFk(const NominalSystem& nominal,
 
 }  // namespace
 
-Status FlightAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status FlightAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                             const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
@@ -58,7 +59,7 @@ Status FlightAlgorithm::Save(const std::string& dir) const {
   return SaveReport(dir);
 }
 
-Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                           const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
@@ -74,12 +75,14 @@ Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
     sigma_m.push_back(std::sqrt(point->covariance.trace()));
   }
   // A grossly wrong detection shows as a vector far from its neighbours' median (the field is
-  // smooth): beyond robust_sigmas times its detection noise, it is left out and reported.
+  // smooth). How far is far: robust_sigmas times the larger of the vector's detection noise and
+  // the typical distance from the neighbours' median across the table (how much the field
+  // itself varies between samples); such a vector is left out and reported.
   report_ = FitReport{};
   constexpr size_t kNeighbours = 4;
-  for (size_t i = 0; i < all.size(); ++i) {
-    bool outlier = false;
-    if (all.size() > kNeighbours) {
+  std::vector<double> deviation_m(all.size(), 0.0);
+  if (all.size() > kNeighbours) {
+    for (size_t i = 0; i < all.size(); ++i) {
       std::vector<std::pair<double, size_t>> near;
       for (size_t k = 0; k < all.size(); ++k) {
         if (k != i) near.emplace_back((all[k].p_vis_Rover - all[i].p_vis_Rover).norm(), k);
@@ -93,10 +96,24 @@ Status EpecAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
         std::sort(values.begin(), values.end());
         median[axis] = 0.5 * (values[1] + values[2]);
       }
-      outlier = (all[i].cv_Rover - median).norm() > options.robust_sigmas * sigma_m[i];
+      deviation_m[i] = (all[i].cv_Rover - median).norm();
     }
-    if (outlier) {
+  }
+  // The RMS length of a 3-D Gaussian deviation is 1.126 times its median length.
+  std::vector<double> sorted = deviation_m;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                   sorted.end());
+  const double field_m = sorted.empty() ? 0.0 : 1.126 * sorted[sorted.size() / 2];
+  for (size_t i = 0; i < all.size(); ++i) {
+    const double scale_m = std::max(sigma_m[i], field_m);
+    if (deviation_m[i] > options.robust_sigmas * scale_m) {
       report_.downweighted.push_back(static_cast<int>(i));
+      char text[160];
+      std::snprintf(text, sizeof(text),
+                    "row %zu: %.3f mm from its %zu neighbours' median > %g x %.3f mm (%s)", i,
+                    1000 * deviation_m[i], kNeighbours, options.robust_sigmas, 1000 * scale_m,
+                    scale_m > sigma_m[i] ? "the table's typical deviation" : "its detection noise");
+      report_.downweighted_reasons.push_back(text);
     } else {
       table_.push_back(all[i]);
     }
@@ -130,17 +147,40 @@ StatusOr<Proposal> EpecAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
                                                 const Eigen::Vector2d& uv_right,
                                                 const std::vector<Sample>& online) const {
   if (online.empty()) return Propose(uv_left, uv_right);
-  const Sample& newest = online.back();
-  VGM_ASSIGN_OR_RETURN(const StereoPoint seen, Triangulate(nominal_.left, nominal_.right,
-                                                           newest.uv_left, newest.uv_right, 0.0));
-  VGM_ASSIGN_OR_RETURN(const StereoPoint noise,
-                       Triangulate(nominal_.left, nominal_.right, newest.uv_left, newest.uv_right,
-                                   options_.sigma_px));
-  // A copy whose correction is the online vector (for epec-interp too: the vector measured at
-  // the target replaces any interpolation).
+  // The static correction at the target (the table's, with its leave-one-out uncertainty) is
+  // the prior; every online vector, measured at (nearly) the target, is one more measurement
+  // of the same correction with its detection noise. Their information-weighted combination
+  // (a Kalman update) is never worse than the static correction in expectation, and unlike the
+  // newest vector alone it does not carry one execution's errors (backlash from the side the
+  // last move came from, a trajectory error) into the next command, nor alternate between two.
+  VGM_ASSIGN_OR_RETURN(const StereoPoint target, Triangulate(models_.left, models_.right, uv_left,
+                                                             uv_right, options_.sigma_px));
+  Proposal at_target;
+  at_target.p_target_Rover = target.p_Rover;
+  const Eigen::Matrix3d prior_covariance = ModelCovariance(at_target);
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  // With fewer than two vectors the table's leave-one-out residual is unknown: no prior.
+  if (table_.size() >= 2 && prior_covariance.determinant() > 0) {
+    information = prior_covariance.inverse();
+    weighted = information * Correction(target.p_Rover);
+  }
+  const DhChain chain(nominal_.arm);
+  Eigen::Vector3d p_vis = Eigen::Vector3d::Zero();
+  for (const Sample& s : online) {
+    VGM_ASSIGN_OR_RETURN(const StereoPoint seen, Triangulate(nominal_.left, nominal_.right,
+                                                             s.uv_left, s.uv_right,
+                                                             options_.sigma_px));
+    const Eigen::Matrix3d w = seen.covariance.inverse();
+    information += w;
+    weighted += w * (chain.ToolPosition(s.q) - seen.p_Rover);
+    p_vis += seen.p_Rover / static_cast<double>(online.size());
+  }
+  const Eigen::Matrix3d covariance = information.inverse();
+  // A copy whose correction is the combined one (for epec-interp too).
   EpecAlgorithm local = *this;
-  local.online_cv_ = CorrectionVector{
-      seen.p_Rover, DhChain(nominal_.arm).ToolPosition(newest.q) - seen.p_Rover, noise.covariance};
+  local.online_cv_ = CorrectionVector{p_vis, covariance * weighted, covariance};
+  local.prediction_scale_ = 1;  // calibrated for the table, not for vectors at the target
   return local.Propose(uv_left, uv_right);
 }
 

@@ -5,6 +5,8 @@
 #include <ceres/normal_prior.h>
 
 #include <filesystem>
+#include <limits>
+#include <memory>
 
 #include "algorithms/ceres_fit.h"
 #include "algorithms/sensitivity.h"
@@ -56,58 +58,87 @@ struct HipsReprojection {
   double sigma_px_;
 };
 
-// Fits one camera; returns the samples whose residual the robust loss discounted, and the
-// covariance of its parameters.
-std::vector<int> FitCamera(const std::vector<Eigen::Vector3d>& points,
-                           const std::vector<Eigen::Vector2d>& pixels, const FitOptions& options,
-                           CameraModel* camera, Eigen::MatrixXd* covariance, double* chi2) {
-  double params[kMaxCameraParams];
-  camera->ToParams(params);
+// What fitting one camera gave.
+struct CameraFit {
+  Eigen::MatrixXd covariance;  // of the camera's NumParams()
+  double chi2 = 1;             // reduced chi-square at the residual scale
+  double sigma_px = 0;         // the residual scale
+  std::string scale_source;
+  std::vector<double> residual_px;  // per sample
+};
+
+// Fits one camera to the fiducial's pixels at the given points.
+// `camera` holds the nominal model (the prior) on entry, the fit on return; the solve starts at
+// `start`.
+StatusOr<CameraFit> FitCamera(const std::vector<Eigen::Vector3d>& points,
+                              const std::vector<Eigen::Vector2d>& pixels, const FitOptions& options,
+                              const std::string& what, const CameraModel& start,
+                              CameraModel* camera) {
   double nominal[kMaxCameraParams];
-  std::copy(params, params + kMaxCameraParams, nominal);
-  ceres::Problem problem;
+  camera->ToParams(nominal);
+  double params[kMaxCameraParams];
+  start.ToParams(params);
   double* blocks[kBlocks];
   for (int b = 0; b < kBlocks; ++b) blocks[b] = params + 3 * b;
-  for (size_t i = 0; i < points.size(); ++i) {
-    problem.AddResidualBlock(HipsReprojection::Create(camera->kind, camera->linearity, points[i],
-                                                      pixels[i], options.sigma_px),
-                             internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2],
-                             blocks[3], blocks[4], blocks[5], blocks[6]);
-  }
   const int used_blocks = camera->kind == CameraModelKind::kCahv     ? 4
                           : camera->kind == CameraModelKind::kCahvor ? 6
                                                                      : 7;
-  for (int b = 0; b < kBlocks; ++b) {
-    if (b >= used_blocks) {
-      if (!points.empty()) problem.SetParameterBlockConstant(blocks[b]);
-      continue;
+  std::unique_ptr<ceres::Problem> problem;
+  auto solve = [&](double sigma_px) {
+    problem = std::make_unique<ceres::Problem>();
+    for (size_t i = 0; i < points.size(); ++i) {
+      problem->AddResidualBlock(HipsReprojection::Create(camera->kind, camera->linearity,
+                                                         points[i], pixels[i], sigma_px),
+                                internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2],
+                                blocks[3], blocks[4], blocks[5], blocks[6]);
     }
-    const Eigen::Matrix3d information =
-        Eigen::Matrix3d::Identity() / internal::kCameraPriorSigma[b];
-    problem.AddResidualBlock(
-        new ceres::NormalPrior(information, Eigen::Map<const Eigen::Vector3d>(nominal + 3 * b)),
-        nullptr, blocks[b]);
-    if (b == 1 || b == 4) problem.SetManifold(blocks[b], new ceres::SphereManifold<3>());
-  }
-  ceres::Solver::Summary summary;
-  ceres::Solve(internal::SolverOptions(), &problem, &summary);
+    for (int b = 0; b < kBlocks; ++b) {
+      if (b >= used_blocks) {
+        if (!points.empty()) problem->SetParameterBlockConstant(blocks[b]);
+        continue;
+      }
+      const Eigen::Matrix3d information =
+          Eigen::Matrix3d::Identity() / internal::kCameraPriorSigma[b];
+      problem->AddResidualBlock(
+          new ceres::NormalPrior(information, Eigen::Map<const Eigen::Vector3d>(nominal + 3 * b)),
+          nullptr, blocks[b]);
+      if (b == 1 || b == 4) problem->SetManifold(blocks[b], new ceres::SphereManifold<3>());
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(internal::SolverOptions(options), problem.get(), &summary);
+    return summary;
+  };
+  auto residuals = [&] {
+    CameraModel current = *camera;
+    current.SetParams(params);
+    std::vector<double> out;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const auto uv = ProjectToPixel(current, points[i]);
+      if (!uv.ok()) continue;
+      out.push_back(uv->x() - pixels[i].x());
+      out.push_back(uv->y() - pixels[i].y());
+    }
+    return out;
+  };
+  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
+                       internal::SolveWithRobustScale(options, what, solve, residuals));
   camera->SetParams(params);
-  *chi2 = internal::ReducedChiSquare(summary);
+  CameraFit out;
+  out.chi2 = internal::ReducedChiSquare(solved.summary);
+  out.sigma_px = solved.sigma_px;
+  out.scale_source = solved.source;
   // The covariance of the used blocks; a general CAHVORE's linearity is not fit (zero).
   const std::vector<const double*> used(blocks, blocks + used_blocks);
-  Eigen::MatrixXd fitted = internal::ParameterCovariance(&problem, used, summary);
-  covariance->setZero(camera->NumParams(), camera->NumParams());
+  Eigen::MatrixXd fitted = internal::ParameterCovariance(problem.get(), used, solved.summary);
+  out.covariance.setZero(camera->NumParams(), camera->NumParams());
   if (fitted.rows() == 3 * used_blocks)
-    covariance->topLeftCorner(3 * used_blocks, 3 * used_blocks) = fitted;
-
-  std::vector<int> downweighted;
+    out.covariance.topLeftCorner(3 * used_blocks, 3 * used_blocks) = fitted;
   for (size_t i = 0; i < points.size(); ++i) {
     const auto uv = ProjectToPixel(*camera, points[i]);
-    if (!uv.ok() || (*uv - pixels[i]).norm() > options.robust_sigmas * options.sigma_px) {
-      downweighted.push_back(static_cast<int>(i));
-    }
+    out.residual_px.push_back(uv.ok() ? (*uv - pixels[i]).norm()
+                                      : std::numeric_limits<double>::infinity());
   }
-  return downweighted;
+  return out;
 }
 
 // The workspace covariance the two cameras' parameter covariances give the point triangulated
@@ -127,7 +158,7 @@ Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const Came
 
 }  // namespace
 
-Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status HipsAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                           const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
@@ -144,18 +175,24 @@ Status HipsAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample
   report_.sample_count = static_cast<int>(train.size());
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, points, train);
-  double chi2_left = 1, chi2_right = 1;
-  const std::vector<int> out_left =
-      FitCamera(points, left_px, options, &models_.left, &covariance_left_, &chi2_left);
-  const std::vector<int> out_right =
-      FitCamera(points, right_px, options, &models_.right, &covariance_right_, &chi2_right);
-  detection_sigma_px_ = options.sigma_px * std::sqrt(0.5 * (chi2_left + chi2_right));
-  std::vector<int> merged = out_left;
-  for (int i : out_right) {
-    if (std::find(merged.begin(), merged.end(), i) == merged.end()) merged.push_back(i);
-  }
-  std::sort(merged.begin(), merged.end());
-  report_.downweighted = merged;
+  const NominalSystem& start = options.initial ? *options.initial : nominal;
+  VGM_ASSIGN_OR_RETURN(const CameraFit left, FitCamera(points, left_px, options, "HIPS left camera",
+                                                       start.left, &models_.left));
+  VGM_ASSIGN_OR_RETURN(const CameraFit right,
+                       FitCamera(points, right_px, options, "HIPS right camera", start.right,
+                                 &models_.right));
+  covariance_left_ = left.covariance;
+  covariance_right_ = right.covariance;
+  detection_sigma_px_ = std::sqrt(0.5 * (left.chi2 * left.sigma_px * left.sigma_px +
+                                         right.chi2 * right.sigma_px * right.sigma_px));
+  // A row is discounted when either camera's residual was.
+  ReportDownweighted(left.residual_px, options.robust_sigmas, left.sigma_px, "left camera ",
+                     &report_);
+  ReportDownweighted(right.residual_px, options.robust_sigmas, right.sigma_px, "right camera ",
+                     &report_);
+  report_.robust_scale_px = std::max(left.sigma_px, right.sigma_px);
+  report_.robust_scale_source = "left " + FormatPx(left.sigma_px) + ", right " +
+                                FormatPx(right.sigma_px) + ": " + left.scale_source;
   report_.residual_after = RmsReprojection(models_, points, train);
   return Status::Ok();
 }

@@ -5,6 +5,7 @@
 #include <ceres/normal_prior.h>
 
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "algorithms/ceres_fit.h"
@@ -83,51 +84,74 @@ Eigen::VectorXd CameraPriorSigmaVector() {
 
 }  // namespace
 
-Status JointAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                            const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   const int n = nominal.arm.NumJoints();
+  double camera_prior[2][kMaxCameraParams];
+  nominal.left.ToParams(camera_prior[0]);
+  nominal.right.ToParams(camera_prior[1]);
+  const std::vector<double> nominal_arm = ArmToParams(nominal.arm);
+  const Eigen::VectorXd arm_prior =
+      Eigen::Map<const Eigen::VectorXd>(nominal_arm.data(), nominal_arm.size());
+  const NominalSystem& start = options.initial ? *options.initial : nominal;
   double left[kMaxCameraParams], right[kMaxCameraParams];
-  nominal.left.ToParams(left);
-  nominal.right.ToParams(right);
-  std::vector<double> arm = ArmToParams(nominal.arm);
+  start.left.ToParams(left);
+  start.right.ToParams(right);
+  std::vector<double> arm = ArmToParams(start.arm);
   compliance_.assign(static_cast<size_t>(n), 0.0);
-
-  ceres::Problem problem;
-  for (size_t i = 0; i < train.size(); ++i) {
-    problem.AddResidualBlock(JointReprojection::Create(nominal, train[i], options.sigma_px),
-                             internal::SampleLoss(options, i), left, right, arm.data(),
-                             compliance_.data());
-  }
   const Eigen::VectorXd camera_information = CameraPriorSigmaVector().cwiseInverse();
-  for (double* camera : {left, right}) {
-    const Eigen::VectorXd prior = Eigen::Map<const Eigen::VectorXd>(camera, kCameraBlock);
-    problem.AddResidualBlock(
-        new ceres::NormalPrior(Eigen::MatrixXd(camera_information.asDiagonal()), prior), nullptr,
-        camera);
-    problem.SetManifold(camera, CameraManifold());
-  }
-  const Eigen::VectorXd arm_prior = Eigen::Map<const Eigen::VectorXd>(arm.data(), arm.size());
-  problem.AddResidualBlock(
-      new ceres::NormalPrior(
-          Eigen::MatrixXd(internal::ArmPriorSigma(n).cwiseInverse().asDiagonal()), arm_prior),
-      nullptr, arm.data());
-  // The gauge: the arm base stays where the nominal model puts it.
-  problem.SetManifold(arm.data(),
-                      new ceres::SubsetManifold(static_cast<int>(arm.size()), {0, 1, 2, 3, 4, 5}));
-  problem.AddResidualBlock(
-      new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kCompliancePriorSigma,
-                             Eigen::VectorXd::Zero(n)),
-      nullptr, compliance_.data());
-  ceres::Solver::Summary summary;
-  ceres::Solve(internal::SolverOptions(), &problem, &summary);
+  std::unique_ptr<ceres::Problem> problem;
+  auto solve = [&](double sigma_px) {
+    problem = std::make_unique<ceres::Problem>();
+    for (size_t i = 0; i < train.size(); ++i) {
+      problem->AddResidualBlock(JointReprojection::Create(nominal, train[i], sigma_px),
+                                internal::SampleLoss(options, i), left, right, arm.data(),
+                                compliance_.data());
+    }
+    for (int k = 0; k < 2; ++k) {
+      double* camera = k == 0 ? left : right;
+      problem->AddResidualBlock(
+          new ceres::NormalPrior(Eigen::MatrixXd(camera_information.asDiagonal()),
+                                 Eigen::Map<const Eigen::VectorXd>(camera_prior[k], kCameraBlock)),
+          nullptr, camera);
+      problem->SetManifold(camera, CameraManifold());
+    }
+    problem->AddResidualBlock(
+        new ceres::NormalPrior(
+            Eigen::MatrixXd(internal::ArmPriorSigma(n).cwiseInverse().asDiagonal()), arm_prior),
+        nullptr, arm.data());
+    // The gauge: the arm base stays where the nominal model puts it.
+    problem->SetManifold(
+        arm.data(), new ceres::SubsetManifold(static_cast<int>(arm.size()), {0, 1, 2, 3, 4, 5}));
+    problem->AddResidualBlock(
+        new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kCompliancePriorSigma,
+                               Eigen::VectorXd::Zero(n)),
+        nullptr, compliance_.data());
+    ceres::Solver::Summary summary;
+    ceres::Solve(internal::SolverOptions(options), problem.get(), &summary);
+    return summary;
+  };
+  auto residuals = [&] {
+    std::vector<double> out;
+    for (const Sample& s : train) {
+      JointReprojection cost(nominal, s, 1.0);
+      const double* blocks[4] = {left, right, arm.data(), compliance_.data()};
+      double r[4];
+      if (!cost(blocks, r)) continue;
+      out.insert(out.end(), r, r + 4);
+    }
+    return out;
+  };
+  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
+                       internal::SolveWithRobustScale(options, "joint", solve, residuals));
   covariance_ = internal::ParameterCovariance(
-      &problem, {left, right, arm.data(), compliance_.data()}, summary);
+      problem.get(), {left, right, arm.data(), compliance_.data()}, solved.summary);
   models_.left.SetParams(left);
-  detection_sigma_px_ = options.sigma_px * std::sqrt(internal::ReducedChiSquare(summary));
   models_.right.SetParams(right);
   models_.arm = ArmFromParams(nominal.arm, arm.data());
+  detection_sigma_px_ = solved.sigma_px * std::sqrt(internal::ReducedChiSquare(solved.summary));
 
   std::vector<Eigen::Vector3d> p_before, p_after;
   const DhChain before(nominal.arm);
@@ -141,7 +165,12 @@ Status JointAlgorithm::Fit(const NominalSystem& nominal, const std::vector<Sampl
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(models_, p_after, train);
-  report_.downweighted = DownweightedSamples(models_, p_after, train, options);
+  std::vector<double> per_sample;
+  for (size_t i = 0; i < train.size(); ++i) {
+    per_sample.push_back(StereoResidualNorm(models_, p_after[i], train[i]));
+  }
+  ReportDownweighted(per_sample, options.robust_sigmas, solved.sigma_px, "", &report_);
+  report_.robust_scale_source = solved.source;
   return Status::Ok();
 }
 

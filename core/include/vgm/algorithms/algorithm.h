@@ -38,6 +38,15 @@ struct FitReport {
   double residual_after = 0;
   std::string residual_unit;
   std::vector<int> downweighted;  // training rows (0-based) the robust loss discounted
+  std::vector<std::string> downweighted_reasons;  // one per downweighted row: its residual
+  // The residual scale (px per component) that whitened the samples and set the robust loss,
+  // and why (the least-squares fits estimate it from their residuals).
+  double robust_scale_px = 0;
+  std::string robust_scale_source;
+  // The factor the predicted residuals carry, from cross-validation (CalibratePrediction), and
+  // what it was measured on.
+  double prediction_scale = 1;
+  std::string prediction_scale_source;
   // auto only: each candidate's leave-one-out residual (mm, the paper's metric on the held-out
   // training sample), so planners know which prediction to trust.
   std::map<std::string, double> cross_validated_mm;
@@ -46,20 +55,30 @@ struct FitReport {
 };
 
 struct FitOptions {
-  double sigma_px = 0.1;  // the detector's stated 1-sigma accuracy
-  // Residuals beyond this many sigma are down-weighted (Cauchy loss) and reported.
+  double sigma_px = 0.1;  // the detector's stated 1-sigma accuracy: the least residual scale
+  // Residuals beyond this many times the fit's residual scale are down-weighted (Cauchy loss)
+  // and reported.
   double robust_sigmas = 5.0;
+  // The residual scale (px) of the least-squares fits; 0: estimated from the residuals.
+  double robust_scale_px = 0;
   // Per-sample weights of the least-squares fits (empty: all 1); the online forms use them.
   std::vector<double> weights;
+  int max_iterations = 100;  // per solve; a solve that needs more is refused as unconverged
+  // Where the least-squares fits start (nullptr: the nominal models, which the priors pull
+  // toward either way). Cross-validation starts its folds at the full fit.
+  const NominalSystem* initial = nullptr;
+  // Cross-validation folds that calibrate the predicted residual (0: leave it uncalibrated).
+  int prediction_folds = 5;
 };
 
 class VgmAlgorithm {
  public:
   virtual ~VgmAlgorithm() = default;
   virtual std::string Name() const = 0;
-  // Learns from `train` (any size from 0 upward) on top of the nominal models.
-  virtual Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-                     const FitOptions& options) = 0;
+  // Learns from `train` (any size from 0 upward) on top of the nominal models (FitModel),
+  // then calibrates the predicted residual by cross-validation (CalibratePrediction).
+  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
+             const FitOptions& options);
   // The joint command for a stereo pixel target.
   virtual StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left,
                                      const Eigen::Vector2d& uv_right) const;
@@ -74,6 +93,18 @@ class VgmAlgorithm {
   const FitReport& report() const { return report_; }
 
  protected:
+  virtual Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                          const FitOptions& options) = 0;
+  // Whether Fit calibrates this algorithm's predictions (auto's come from the one it chose).
+  virtual bool CalibratesPrediction() const { return true; }
+  // The first-order prediction (detection noise and parameter covariance) holds neither what
+  // the model cannot represent nor how far the fit's own noise estimate is off; both show when
+  // the fit is asked to predict samples it did not see. k-fold cross-validation over the
+  // training rows: each held-out row's miss (the paper's metric, ||FK_nom(q_proposed) -
+  // FK_nom(q_row)||) against the fold model's first-order prediction there; the predictions are
+  // scaled by sqrt(sum miss^2 / sum predicted^2).
+  Status CalibratePrediction(const NominalSystem& nominal, const std::vector<Sample>& train,
+                             const FitOptions& options);
   // The pipeline's parts, set by Fit.
   NominalSystem models_;  // cameras for T1, arm for T3
   virtual Eigen::Vector3d Correction(const Eigen::Vector3d& /*p_target_Rover*/) const {
@@ -99,6 +130,7 @@ class VgmAlgorithm {
   double detection_sigma_px_ = 0.1;
   Status SaveReport(const std::string& dir) const;
   FitReport report_;
+  double prediction_scale_ = 1;  // CalibratePrediction's factor on the first-order prediction
 
  private:
   std::vector<Eigen::Vector3d> pose_positions_Rover_;  // nominal FK of each training pose
@@ -119,11 +151,19 @@ Eigen::VectorXd ReferencePose(const std::vector<Eigen::Vector3d>& positions_Rove
                               const std::vector<Eigen::VectorXd>& poses,
                               const Eigen::Vector3d& p_Rover, const Eigen::VectorXd& fallback);
 
-// The training rows whose reprojection error (both cameras, px) exceeds options.robust_sigmas
-// times options.sigma_px: the ones a fit's robust loss discounted.
-std::vector<int> DownweightedSamples(const NominalSystem& system,
-                                     const std::vector<Eigen::Vector3d>& points,
-                                     const std::vector<Sample>& samples, const FitOptions& options);
+// Adds to `report` the training rows whose residual (per_sample_px: the norm of each row's
+// residual block, px) exceeds robust_sigmas times the fit's residual scale sigma_px: the ones
+// its robust loss discounted, each with its reason (prefixed by `label`).
+void ReportDownweighted(const std::vector<double>& per_sample_px, double robust_sigmas,
+                        double sigma_px, const std::string& label, FitReport* report);
+
+// The norm of a sample's residual over both cameras (px) with the fiducial at p_Rover: the
+// residual block of the arm-side fits.
+double StereoResidualNorm(const NominalSystem& system, const Eigen::Vector3d& p_Rover,
+                          const Sample& sample);
+
+// "0.123 px".
+std::string FormatPx(double px);
 
 // RMS over samples of the reprojection error of p_i (px, both cameras).
 double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,

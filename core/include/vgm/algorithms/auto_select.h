@@ -14,8 +14,8 @@ namespace vgm {
 class AutoAlgorithm : public VgmAlgorithm {
  public:
   std::string Name() const override { return "auto"; }
-  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-             const FitOptions& options) override;
+  Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                  const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
   StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left,
                              const Eigen::Vector2d& uv_right) const override {
@@ -24,6 +24,9 @@ class AutoAlgorithm : public VgmAlgorithm {
   StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
                                    const std::vector<Sample>& online) const override;
   const std::string& chosen() const { return report_.algorithm; }
+
+ protected:
+  bool CalibratesPrediction() const override { return false; }  // the chosen one calibrates
 
  private:
   std::unique_ptr<VgmAlgorithm> chosen_;

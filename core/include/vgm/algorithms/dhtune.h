@@ -10,8 +10,8 @@ namespace vgm {
 class DhTuneAlgorithm : public VgmAlgorithm {
  public:
   std::string Name() const override { return "dhtune"; }
-  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-             const FitOptions& options) override;
+  Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                  const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
   const ArmModel& arm() const { return models_.arm; }
 

@@ -18,11 +18,11 @@ struct CorrectionVector {
 class EpecAlgorithm : public VgmAlgorithm {
  public:
   std::string Name() const override { return "epec"; }
-  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-             const FitOptions& options) override;
+  Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                  const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
-  // Online EPEC (the paper's Section 2.2.2): the newest correction vector, measured at the
-  // target, replaces the table lookup.
+  // Online EPEC (the paper's Section 2.2.2): the correction vectors measured at the target
+  // (combined by their detection noise) replace the table lookup.
   StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
                                    const std::vector<Sample>& online) const override;
   const std::vector<CorrectionVector>& table() const { return table_; }

@@ -12,8 +12,8 @@ namespace vgm {
 class EpecInterpAlgorithm : public EpecAlgorithm {
  public:
   std::string Name() const override { return "epec-interp"; }
-  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-             const FitOptions& options) override;
+  Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                  const FitOptions& options) override;
   double length_scale() const { return length_scale_; }
   double ridge() const { return ridge_; }
 

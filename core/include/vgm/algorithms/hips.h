@@ -9,8 +9,8 @@ namespace vgm {
 class HipsAlgorithm : public VgmAlgorithm {
  public:
   std::string Name() const override { return "hips"; }
-  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-             const FitOptions& options) override;
+  Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                  const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
   const CameraModel& left() const { return models_.left; }
   const CameraModel& right() const { return models_.right; }

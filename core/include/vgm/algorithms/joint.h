@@ -12,8 +12,8 @@ namespace vgm {
 class JointAlgorithm : public VgmAlgorithm {
  public:
   std::string Name() const override { return "joint"; }
-  Status Fit(const NominalSystem& nominal, const std::vector<Sample>& train,
-             const FitOptions& options) override;
+  Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
+                  const FitOptions& options) override;
   Status Save(const std::string& dir) const override;
   const std::vector<double>& compliance() const { return compliance_; }
   // The fitted arm's fiducial position, droop included.
