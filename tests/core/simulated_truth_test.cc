@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "science_fixtures.h"
@@ -111,6 +113,127 @@ TEST(SimulatedTruth, WritesAndReadsBack) {
   Eigen::VectorXd q(5);
   q << 0.1, 1.2, -2.0, 0.1, 1.0;
   EXPECT_LE((again->Settle(q).p_Rover - data.truth.Settle(q).p_Rover).norm(), 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ErrorForms, ParsesTheFormsAndRefusesOthersByName) {
+  EXPECT_EQ(ErrorForms::Parse("default").value().ToString(),
+            "droop=joint,backlash=deadband,scale=1");
+  const ErrorForms f =
+      ErrorForms::Parse(
+          "droop=payload, backlash=hysteresis,thermal,bar_flex,detection_bias,scale=2")
+          .value();
+  EXPECT_EQ(f.ToString(),
+            "droop=payload,backlash=hysteresis,thermal,bar_flex,detection_bias,scale=2");
+  EXPECT_EQ(ErrorForms::Parse(f.ToString()).value().ToString(), f.ToString());
+  auto refused = [](const std::string& text, const std::string& needle) {
+    const auto parsed = ErrorForms::Parse(text);
+    ASSERT_FALSE(parsed.ok()) << text;
+    EXPECT_NE(parsed.status().message().find(needle), std::string::npos)
+        << parsed.status().message();
+  };
+  refused("droop=rubber", "droop=rubber is not one of joint|payload|bending");
+  refused("scale=0", "scale=0 is not a number in (0, 4]");
+  refused("scale=5", "(0, 4]");
+  refused("scale=2x", "(0, 4]");
+  refused("gremlins", "unknown item 'gremlins'");
+  refused("thermal=1", "unknown item 'thermal=1'");
+}
+
+// The pose of the fiducial for each form of one effect, all else equal.
+Execution SettleWith(const std::string& forms, const std::string& errors, uint64_t seed,
+                     const Eigen::VectorXd& q) {
+  const auto truth = SimulatedTruth::Draw(testing::TestbedSystem(), *ErrorSources::Parse(errors),
+                                          seed, *ErrorForms::Parse(forms));
+  return truth.Settle(q);
+}
+
+TEST(ErrorForms, EachDroopFormDeflectsDifferentlyAndBendingMovesNoJoint) {
+  Eigen::VectorXd q(5);
+  q << 0.1, 1.2, -2.0, 0.1, 1.0;
+  const Execution rigid = SettleWith("default", "none", 3, q);
+  const Execution joint = SettleWith("droop=joint", "droop", 3, q);
+  const Execution payload = SettleWith("droop=payload", "droop", 3, q);
+  const Execution bending = SettleWith("droop=bending", "droop", 3, q);
+  // Each form sags the tool by a fraction of a millimetre to a few millimetres...
+  for (const Execution* e : {&joint, &payload, &bending}) {
+    const double sag_mm = 1000 * (e->p_Rover - rigid.p_Rover).norm();
+    EXPECT_GT(sag_mm, 0.01);
+    EXPECT_LT(sag_mm, 5.0);
+  }
+  // ... in different ways: bending deflects no joint, along gravity (+z) only.
+  EXPECT_EQ(bending.q_link, rigid.q_link);
+  const Eigen::Vector3d sag = bending.p_Rover - rigid.p_Rover;
+  EXPECT_GT(sag.z(), 0);
+  EXPECT_LT(sag.head<2>().norm(), 1e-12);
+  EXPECT_GT((payload.q_link - joint.q_link).norm(), 1e-5);
+}
+
+TEST(ErrorForms, HysteresisLagsMoreAfterALongerTravel) {
+  const auto truth =
+      SimulatedTruth::Draw(testing::TestbedSystem(), *ErrorSources::Parse("backlash"), 3,
+                           *ErrorForms::Parse("backlash=hysteresis"));
+  const Eigen::VectorXd stow = truth.stow();
+  Eigen::VectorXd near = stow, far = stow;
+  near[1] += 0.1;
+  far[1] += 1.0;
+  const double lag_near = near[1] - truth.Settle(near).q_link[1];
+  const double lag_far = far[1] - truth.Settle(far).q_link[1];
+  EXPECT_GT(lag_near, 0);  // the link lags on the side it was driven from
+  EXPECT_NEAR(lag_far - lag_near, 0.9 * 0.002, 1e-12);  // wind-up per radian travelled
+}
+
+TEST(ErrorForms, ThermalFlexAndScaleChangeTheTruthsGeometry) {
+  const NominalSystem nominal = testing::TestbedSystem();
+  const auto sources = *ErrorSources::Parse("link_lengths,mount");
+  const auto plain = SimulatedTruth::Draw(nominal, sources, 8);
+  const auto warm = SimulatedTruth::Draw(nominal, sources, 8, *ErrorForms::Parse("thermal"));
+  const double ratio = warm.truth().arm.joints[1].a / plain.truth().arm.joints[1].a;
+  EXPECT_GT(std::abs(ratio - 1), 2.3e-5 * 40 - 1e-9);  // 40 to 80 K of aluminium
+  EXPECT_LT(std::abs(ratio - 1), 2.3e-5 * 80 + 1e-9);
+  const auto flexed = SimulatedTruth::Draw(nominal, sources, 8, *ErrorForms::Parse("bar_flex"));
+  const double toe_rad =
+      std::acos(std::clamp(plain.truth().left.a.dot(flexed.truth().left.a), -1.0, 1.0));
+  EXPECT_GT(toe_rad, 0.05 * 3.14159265358979 / 180 - 1e-9);
+  EXPECT_LT(toe_rad, 0.15 * 3.14159265358979 / 180 + 1e-9);
+  // scale=2 doubles every perturbation: the link length changes double.
+  const auto twice = SimulatedTruth::Draw(nominal, sources, 8, *ErrorForms::Parse("scale=2"));
+  const double da = plain.truth().arm.joints[1].a - nominal.arm.joints[1].a;
+  EXPECT_NEAR(twice.truth().arm.joints[1].a - nominal.arm.joints[1].a, 2 * da, 1e-12);
+}
+
+TEST(ErrorForms, DetectionBiasIsSmallAndFollowsThePlatesTilt) {
+  const NominalSystem nominal = testing::TestbedSystem();
+  const auto plain = SimulatedTruth::Draw(nominal, *ErrorSources::Parse("detection"), 4);
+  const auto biased = SimulatedTruth::Draw(nominal, *ErrorSources::Parse("detection"), 4,
+                                           *ErrorForms::Parse("detection_bias"));
+  Eigen::VectorXd q(5);
+  q << 0.1, 1.2, -2.0, 0.1, 1.0;
+  std::mt19937_64 a(1), b(1);
+  const Sample s0 = plain.Observe(plain.Settle(q), a, 0).value();
+  const Sample s1 = biased.Observe(biased.Settle(q), b, 0).value();
+  const double shift = (s1.uv_left - s0.uv_left).norm();
+  EXPECT_LE(shift, 0.05 + 0.1 + 1e-9);  // at most the bias, and one quantum of rounding
+  EXPECT_GT((s1.uv_left - s0.uv_left).norm() + (s1.uv_right - s0.uv_right).norm(), 0.0);
+}
+
+TEST(ErrorForms, WrittenAndReadBackWithTheTruth) {
+  const NominalSystem nominal = testing::TestbedSystem();
+  const auto truth =
+      SimulatedTruth::Draw(nominal, *ErrorSources::Parse("all"), 7,
+                           *ErrorForms::Parse("droop=payload,backlash=hysteresis,detection_bias"));
+  const std::string dir = ::testing::TempDir() + "/vgm_truth_forms";
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(WriteFile(dir + "/arm.json", FormatArmModel(nominal.arm)));
+  ASSERT_TRUE(WriteCameraModel(nominal.left, dir + "/left.cahvore").ok());
+  ASSERT_TRUE(WriteCameraModel(nominal.right, dir + "/right.cahvore").ok());
+  ASSERT_TRUE(truth.Write(dir + "/truth").ok());
+  const auto again = SimulatedTruth::Read(dir);
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_EQ(again->parameters().forms.ToString(), truth.parameters().forms.ToString());
+  Eigen::VectorXd q(5);
+  q << 0.1, 1.2, -2.0, 0.1, 1.0;
+  EXPECT_LE((again->Settle(q).p_Rover - truth.Settle(q).p_Rover).norm(), 1e-12);
   std::filesystem::remove_all(dir);
 }
 

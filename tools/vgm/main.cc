@@ -104,6 +104,12 @@ int main(int argc, char** argv) {
                    "link_lengths, twists, base, droop, backlash, quantization, "
                    "trajectory, detection")
       ->capture_default_str();
+  simulate_cmd
+      ->add_option("--forms", simulate.forms,
+                   "how the effects are simulated: default, or a list of droop=joint|payload|"
+                   "bending, backlash=deadband|hysteresis, thermal, bar_flex, detection_bias, "
+                   "scale=X (perturbation sizes times X)")
+      ->capture_default_str();
   simulate_cmd->add_flag("--images", simulate.images,
                          "observe through rendered images (DATASET/images) and the fiducial "
                          "detector instead of noisy projections");

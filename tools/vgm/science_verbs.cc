@@ -33,7 +33,8 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
                        ReadGrid(options.testbed_dir + "/grid.json"));
   VGM_ASSIGN_OR_RETURN(const ErrorSources sources, ErrorSources::Parse(options.errors));
-  const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed);
+  VGM_ASSIGN_OR_RETURN(const ErrorForms forms, ErrorForms::Parse(options.forms));
+  const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed, forms);
   ImagingOptions imaging;
   imaging.image_dir = options.out_dir + "/images";
   auto collected =
@@ -57,14 +58,15 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   nlohmann::json split;
   split["seed"] = options.seed;
   split["errors"] = sources.ToString();
+  split["forms"] = forms.ToString();
   split["excluded_grid_index"] = c.excluded;
   split["grid_index_train"] = c.train_grid_index;
   split["grid_index_test"] = c.test_grid_index;
   VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/split.json", split.dump(2) + "\n"));
   out << "vgm simulate: " << c.train.size() << " training and " << c.test.size()
       << " test samples (grid target " << c.excluded + 1
-      << " excluded), errors: " << sources.ToString() << ", seed " << options.seed << " -> " << dir
-      << "\n";
+      << " excluded), errors: " << sources.ToString() << ", forms: " << forms.ToString()
+      << ", seed " << options.seed << " -> " << dir << "\n";
   if (options.images) {
     std::vector<double> e = c.detection_error_px;
     std::sort(e.begin(), e.end());

@@ -14,6 +14,7 @@ struct SimulateOptions {
   std::string out_dir;
   uint64_t seed = 1;
   std::string errors = "all";
+  std::string forms = "default";  // ErrorForms::Parse
   bool images = false;  // pixels from rendered images through the detector (DATASET/images)
 };
 Status Simulate(const SimulateOptions& options, std::ostream& out);

@@ -75,50 +75,56 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
   report_.prediction_scale = 1;
   constexpr size_t kLeastRows = 5;  // fewer cannot tell a miss from the noise of its estimate
   if (options.prediction_folds < 2 || train.size() < kLeastRows) {
-    report_.prediction_scale_source =
-        options.prediction_folds < 2
-            ? "not calibrated (no cross-validation asked for)"
-            : "not calibrated (" + std::to_string(train.size()) + " training rows, fewer than " +
-                  std::to_string(kLeastRows) + ")";
+    report_.prediction_scale_source = options.prediction_folds < 2
+                                          ? "not calibrated (no cross-validation asked for)"
+                                          : "not calibrated (" + std::to_string(train.size()) +
+                                                " training rows, fewer than " +
+                                                std::to_string(kLeastRows) + ")";
     return Status::Ok();
   }
-  const size_t folds = std::min<size_t>(static_cast<size_t>(options.prediction_folds), train.size());
-  const DhChain chain(nominal.arm);
-  double miss_sq = 0, predicted_sq = 0;
-  int rows = 0;
+  const size_t folds =
+      std::min<size_t>(static_cast<size_t>(options.prediction_folds), train.size());
+  std::vector<double> miss_mm(train.size(), -1.0);  // -1: not measured
   for (size_t fold = 0; fold < folds; ++fold) {
     // Rows fold, fold + folds, ... are held out: the order interleaves any sweep's structure.
-    std::vector<Sample> rest, held;
+    std::vector<Sample> rest;
     FitOptions rest_options = options;
     rest_options.weights.clear();
     rest_options.prediction_folds = 0;
-    // Folds differ from the full fit by a fifth of the rows: they start at its solution and use
-    // its residual scale.
+    // Folds differ from the full fit by a fifth of the rows: they start at its solution, use
+    // its residual scale, and need neither a converged polish nor a covariance.
     rest_options.initial = &models_;
     rest_options.robust_scale_px = report_.robust_scale_px;
+    rest_options.max_iterations = 3;
+    rest_options.require_convergence = false;
+    rest_options.covariance = false;
     for (size_t i = 0; i < train.size(); ++i) {
-      if (i % folds == fold) {
-        held.push_back(train[i]);
-        continue;
-      }
+      if (i % folds == fold) continue;
       rest.push_back(train[i]);
       if (i < options.weights.size()) rest_options.weights.push_back(options.weights[i]);
     }
     VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> model, MakeAlgorithm(Name()));
     VGM_RETURN_IF_ERROR(model->Fit(nominal, rest, rest_options)
                             .WithContext("cross-validation fold " + std::to_string(fold + 1)));
-    for (const Sample& s : held) {
-      const auto proposal = model->Propose(s.uv_left, s.uv_right);
-      if (!proposal.ok()) continue;  // unreachable from the fold's model: no miss to measure
-      const double miss_mm = 1000 * (chain.ToolPosition(proposal->q) - chain.ToolPosition(s.q)).norm();
-      miss_sq += miss_mm * miss_mm;
-      predicted_sq += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
-      ++rows;
+    for (size_t i = fold; i < train.size(); i += folds) {
+      const auto command = model->CommandPoint(train[i].uv_left, train[i].uv_right);
+      if (command.ok())
+        miss_mm[i] = 1000 * (*command - model->ModelToolPosition(train[i].q)).norm();
     }
   }
+  double miss_sq = 0, predicted_sq = 0;
+  int rows = 0;
+  for (size_t i = 0; i < train.size(); ++i) {
+    if (miss_mm[i] < 0) continue;
+    const auto proposal = Propose(train[i].uv_left, train[i].uv_right);
+    if (!proposal.ok()) continue;  // out of reach or view: no prediction to compare
+    miss_sq += miss_mm[i] * miss_mm[i];
+    predicted_sq += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
+    ++rows;
+  }
   if (rows < static_cast<int>(kLeastRows) || predicted_sq <= 0) {
-    report_.prediction_scale_source = "not calibrated (" + std::to_string(rows) +
-                                      " held-out rows could be proposed)";
+    report_.prediction_scale_source =
+        "not calibrated (" + std::to_string(rows) + " held-out rows could be proposed)";
     return Status::Ok();
   }
   prediction_scale_ = std::sqrt(miss_sq / predicted_sq);
@@ -126,6 +132,13 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
   report_.prediction_scale_source = std::to_string(folds) + "-fold cross-validation over " +
                                     std::to_string(rows) + " training rows";
   return Status::Ok();
+}
+
+StatusOr<Eigen::Vector3d> VgmAlgorithm::CommandPoint(const Eigen::Vector2d& uv_left,
+                                                     const Eigen::Vector2d& uv_right) const {
+  VGM_ASSIGN_OR_RETURN(const StereoPoint point,
+                       Triangulate(models_.left, models_.right, uv_left, uv_right, 0.0));
+  return Eigen::Vector3d(point.p_Rover + Correction(point.p_Rover));
 }
 
 StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
@@ -145,6 +158,10 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
   out.predicted_residual_mm =
       prediction_scale_ * 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
   return out;
+}
+
+Eigen::Vector3d VgmAlgorithm::ModelToolPosition(const Eigen::VectorXd& q) const {
+  return DhChain(models_.arm).ToolPosition(q);
 }
 
 StatusOr<Eigen::VectorXd> VgmAlgorithm::SolveArm(const Eigen::Vector3d& p_Rover,
@@ -260,8 +277,9 @@ void ReportDownweighted(const std::vector<double>& per_sample_px, double robust_
       rows.insert(std::upper_bound(rows.begin(), rows.end(), row), row);
     }
     char text[160];
-    std::snprintf(text, sizeof(text), "row %zu: %sresidual %.3f px > %g x the residual scale %.3f px",
-                  i, label.c_str(), per_sample_px[i], robust_sigmas, sigma_px);
+    std::snprintf(text, sizeof(text),
+                  "row %zu: %sresidual %.3f px > %g x the residual scale %.3f px", i, label.c_str(),
+                  per_sample_px[i], robust_sigmas, sigma_px);
     report->downweighted_reasons.push_back(text);
   }
 }

@@ -66,10 +66,12 @@ inline double ReducedChiSquare(const ceres::Solver::Summary& summary) {
 // The covariance of `blocks` (concatenated, ambient coordinates) at the solution, scaled by the
 // a posteriori variance factor: the residuals, not the stated sigma, set the noise level (model
 // inadequacy widens it, a detector better than stated narrows it). Empty when Ceres cannot
-// compute it.
+// compute it or the fit asked for none.
 inline Eigen::MatrixXd ParameterCovariance(ceres::Problem* problem,
                                            const std::vector<const double*>& blocks,
-                                           const ceres::Solver::Summary& summary) {
+                                           const ceres::Solver::Summary& summary,
+                                           const FitOptions& fit) {
+  if (!fit.covariance) return {};
   ceres::Covariance::Options options;
   options.algorithm_type = ceres::DENSE_SVD;
   options.null_space_rank = -1;  // pseudo-inverse: the priors usually make it full rank anyway
@@ -93,11 +95,12 @@ namespace vgm::internal {
 
 // A solve that did not reach a usable minimum is refused, not reported as a fit: a model from a
 // solver that gave up would be proposed as if it were one.
-inline Status CheckConverged(const ceres::Solver::Summary& summary, const std::string& what) {
+inline Status CheckConverged(const ceres::Solver::Summary& summary, const std::string& what,
+                             const FitOptions& options) {
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) {
     return NoSolution(what + ": the solver found no usable solution (" + summary.message + ")");
   }
-  if (summary.termination_type == ceres::NO_CONVERGENCE) {
+  if (summary.termination_type == ceres::NO_CONVERGENCE && options.require_convergence) {
     return NoSolution(what + ": the solver did not converge in " +
                       std::to_string(summary.iterations.size() - 1) + " iterations (" +
                       summary.message + ")");
@@ -126,39 +129,50 @@ struct RobustSolve {
 // A fit's residuals hold the detector's noise and whatever the model cannot represent (for
 // DHTune, the cameras' errors; for HIPS, the arm's). Whitening them by the detector's stated
 // sigma would make every sample look like an outlier to the robust loss and overweight the data
-// against the priors, so the scale is the residuals' own robust spread (MadSigma, never below
-// the stated sigma), re-estimated after each solve until it settles.
+// against the priors, so the scale is the residuals' own robust spread (MadSigma, corrected for
+// the degrees of freedom the fit used up, never below the stated sigma), re-estimated after each
+// solve until it settles. With fewer than kMinScaleDof residuals beyond the `num_params` fitted
+// ones, the residuals say nothing about the noise and the stated sigma is the scale.
 //   solve(sigma_px): builds the problem whitened by sigma_px and solves it, warm-starting from
 //                    the current parameters;
 //   residuals():     every residual component at the current parameters (px).
 template <typename SolveFn, typename ResidualFn>
 StatusOr<RobustSolve> SolveWithRobustScale(const FitOptions& options, const std::string& what,
-                                           SolveFn&& solve, ResidualFn&& residuals) {
+                                           int num_params, SolveFn&& solve,
+                                           ResidualFn&& residuals) {
+  constexpr int kMinScaleDof = 5;
   RobustSolve out;
-  if (options.robust_scale_px > 0) {
-    out.sigma_px = options.robust_scale_px;
-    out.source = "given";
+  const int count = static_cast<int>(residuals().size());
+  if (options.robust_scale_px > 0 || count - num_params < kMinScaleDof) {
+    out.sigma_px = options.robust_scale_px > 0 ? options.robust_scale_px : options.sigma_px;
+    out.source = options.robust_scale_px > 0
+                     ? "given"
+                     : "the detector's stated sigma (" + std::to_string(count) +
+                           " residuals are too few to estimate one for " +
+                           std::to_string(num_params) + " parameters)";
     out.summary = solve(out.sigma_px);
     out.iterations = 1;
-    VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what));
+    VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what, options));
     return out;
   }
-  auto estimate = [&] { return std::max(options.sigma_px, MadSigma(residuals())); };
-  double sigma = estimate();  // at the nominal model: the solve starts cautious
-  constexpr int kMaxSolves = 6;
+  const double dof_factor = std::sqrt(static_cast<double>(count) / (count - num_params));
+  auto estimate = [&] { return std::max(options.sigma_px, dof_factor * MadSigma(residuals())); };
+  double sigma = estimate();  // at the nominal model: the first solve starts cautious
+  constexpr int kMaxSolves = 4;
   for (int i = 0; i < kMaxSolves; ++i) {
     out.summary = solve(sigma);
     out.iterations = i + 1;
-    VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what));
+    VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what, options));
     const double next = estimate();
-    const bool settled = std::abs(next - sigma) <= 0.05 * sigma;
+    const bool settled = std::abs(next - sigma) <= 0.15 * sigma;
     out.sigma_px = sigma;
     if (settled) break;
     sigma = next;
   }
   out.source = out.sigma_px > options.sigma_px
-                   ? "the residuals' robust spread (1.4826 x median |r|), above the stated " +
-                         FormatPx(options.sigma_px)
+                   ? "the residuals' robust spread (1.4826 x median |r|, for " +
+                         std::to_string(count - num_params) +
+                         " degrees of freedom), above the stated " + FormatPx(options.sigma_px)
                    : "the detector's stated sigma (the residuals' robust spread is below it)";
   return out;
 }

@@ -71,7 +71,7 @@ struct DhTuneReprojection {
 }  // namespace
 
 Status DhTuneAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                            const FitOptions& options) {
+                                 const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   const int n = nominal.arm.NumJoints();
@@ -108,10 +108,12 @@ Status DhTuneAlgorithm::FitModel(const NominalSystem& nominal, const std::vector
     }
     return out;
   };
-  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
-                       internal::SolveWithRobustScale(options, "DHTune", solve, residuals));
+  VGM_ASSIGN_OR_RETURN(
+      const internal::RobustSolve solved,
+      internal::SolveWithRobustScale(options, "DHTune", NumArmParams(n), solve, residuals));
   models_.arm = ArmFromParams(nominal.arm, params.data());
-  covariance_ = internal::ParameterCovariance(problem.get(), {params.data()}, solved.summary);
+  covariance_ =
+      internal::ParameterCovariance(problem.get(), {params.data()}, solved.summary, options);
   detection_sigma_px_ = solved.sigma_px * std::sqrt(internal::ReducedChiSquare(solved.summary));
 
   const DhChain before(nominal.arm), after(models_.arm);

@@ -87,10 +87,10 @@ StatusOr<CameraFit> FitCamera(const std::vector<Eigen::Vector3d>& points,
   auto solve = [&](double sigma_px) {
     problem = std::make_unique<ceres::Problem>();
     for (size_t i = 0; i < points.size(); ++i) {
-      problem->AddResidualBlock(HipsReprojection::Create(camera->kind, camera->linearity,
-                                                         points[i], pixels[i], sigma_px),
-                                internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2],
-                                blocks[3], blocks[4], blocks[5], blocks[6]);
+      problem->AddResidualBlock(
+          HipsReprojection::Create(camera->kind, camera->linearity, points[i], pixels[i], sigma_px),
+          internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2], blocks[3], blocks[4],
+          blocks[5], blocks[6]);
     }
     for (int b = 0; b < kBlocks; ++b) {
       if (b >= used_blocks) {
@@ -120,8 +120,10 @@ StatusOr<CameraFit> FitCamera(const std::vector<Eigen::Vector3d>& points,
     }
     return out;
   };
-  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
-                       internal::SolveWithRobustScale(options, what, solve, residuals));
+  VGM_ASSIGN_OR_RETURN(
+      const internal::RobustSolve solved,
+      internal::SolveWithRobustScale(options, what, 3 * used_blocks - (used_blocks > 4 ? 2 : 1),
+                                     solve, residuals));
   camera->SetParams(params);
   CameraFit out;
   out.chi2 = internal::ReducedChiSquare(solved.summary);
@@ -129,7 +131,8 @@ StatusOr<CameraFit> FitCamera(const std::vector<Eigen::Vector3d>& points,
   out.scale_source = solved.source;
   // The covariance of the used blocks; a general CAHVORE's linearity is not fit (zero).
   const std::vector<const double*> used(blocks, blocks + used_blocks);
-  Eigen::MatrixXd fitted = internal::ParameterCovariance(problem.get(), used, solved.summary);
+  Eigen::MatrixXd fitted =
+      internal::ParameterCovariance(problem.get(), used, solved.summary, options);
   out.covariance.setZero(camera->NumParams(), camera->NumParams());
   if (fitted.rows() == 3 * used_blocks)
     out.covariance.topLeftCorner(3 * used_blocks, 3 * used_blocks) = fitted;
@@ -159,7 +162,7 @@ Eigen::Matrix3d TriangulationModelCovariance(const CameraModel& left, const Came
 }  // namespace
 
 Status HipsAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                          const FitOptions& options) {
+                               const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   const DhChain chain(nominal.arm);
@@ -178,9 +181,9 @@ Status HipsAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
   const NominalSystem& start = options.initial ? *options.initial : nominal;
   VGM_ASSIGN_OR_RETURN(const CameraFit left, FitCamera(points, left_px, options, "HIPS left camera",
                                                        start.left, &models_.left));
-  VGM_ASSIGN_OR_RETURN(const CameraFit right,
-                       FitCamera(points, right_px, options, "HIPS right camera", start.right,
-                                 &models_.right));
+  VGM_ASSIGN_OR_RETURN(
+      const CameraFit right,
+      FitCamera(points, right_px, options, "HIPS right camera", start.right, &models_.right));
   covariance_left_ = left.covariance;
   covariance_right_ = right.covariance;
   detection_sigma_px_ = std::sqrt(0.5 * (left.chi2 * left.sigma_px * left.sigma_px +

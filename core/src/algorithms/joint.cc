@@ -85,7 +85,7 @@ Eigen::VectorXd CameraPriorSigmaVector() {
 }  // namespace
 
 Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                           const FitOptions& options) {
+                                const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   const int n = nominal.arm.NumJoints();
@@ -144,10 +144,12 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
     }
     return out;
   };
-  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
-                       internal::SolveWithRobustScale(options, "joint", solve, residuals));
+  VGM_ASSIGN_OR_RETURN(
+      const internal::RobustSolve solved,
+      internal::SolveWithRobustScale(
+          options, "joint", 2 * (kCameraBlock - 2) + NumArmParams(n) - 6 + n, solve, residuals));
   covariance_ = internal::ParameterCovariance(
-      problem.get(), {left, right, arm.data(), compliance_.data()}, solved.summary);
+      problem.get(), {left, right, arm.data(), compliance_.data()}, solved.summary, options);
   models_.left.SetParams(left);
   models_.right.SetParams(right);
   models_.arm = ArmFromParams(nominal.arm, arm.data());
@@ -157,7 +159,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   const DhChain before(nominal.arm);
   for (const Sample& s : train) {
     p_before.push_back(before.ToolPosition(s.q));
-    p_after.push_back(ToolPosition(s.q));
+    p_after.push_back(ModelToolPosition(s.q));
   }
   report_ = FitReport{};
   report_.algorithm = Name();
@@ -174,7 +176,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   return Status::Ok();
 }
 
-Eigen::Vector3d JointAlgorithm::ToolPosition(const Eigen::VectorXd& q) const {
+Eigen::Vector3d JointAlgorithm::ModelToolPosition(const Eigen::VectorXd& q) const {
   const std::vector<double> arm = ArmToParams(models_.arm);
   Eigen::Vector3d p;
   DhToolPositionCompliant(models_.arm.NumJoints(), arm.data(), compliance_.data(), q.data(),
@@ -186,7 +188,7 @@ StatusOr<Eigen::VectorXd> JointAlgorithm::SolveArm(const Eigen::Vector3d& p_Rove
                                                    const Eigen::VectorXd& reference) const {
   return DhChain(models_.arm)
       .SolveActualPosition(p_Rover, reference,
-                           [this](const Eigen::VectorXd& q) { return ToolPosition(q); });
+                           [this](const Eigen::VectorXd& q) { return ModelToolPosition(q); });
 }
 
 Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const {

@@ -2,11 +2,13 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
+#include "vgm/imaging/fiducial.h"
 #include "vgm/io/csv.h"
 #include "vgm/io/text.h"
 
@@ -96,6 +98,57 @@ std::string ErrorSources::ToString() const {
   return out.empty() ? "none" : out;
 }
 
+StatusOr<ErrorForms> ErrorForms::Parse(const std::string& list) {
+  ErrorForms forms;
+  if (list == "default" || list.empty()) return forms;
+  for (auto token : Split(list, ',')) {
+    const std::string item(Trim(token));
+    const size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    auto expect = [&](std::initializer_list<const char*> allowed) -> Status {
+      std::string names;
+      for (const char* a : allowed) {
+        if (value == a) return Status::Ok();
+        names += (names.empty() ? "" : "|") + std::string(a);
+      }
+      return InvalidInput("--forms: " + key + "=" + value + " is not one of " + names);
+    };
+    if (key == "droop") {
+      VGM_RETURN_IF_ERROR(expect({"joint", "payload", "bending"}));
+      forms.droop = value;
+    } else if (key == "backlash") {
+      VGM_RETURN_IF_ERROR(expect({"deadband", "hysteresis"}));
+      forms.backlash = value;
+    } else if (key == "scale") {
+      char* end = nullptr;
+      const double x = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || !(x > 0) || x > 4) {
+        return InvalidInput("--forms: scale=" + value + " is not a number in (0, 4]");
+      }
+      forms.scale = x;
+    } else if ((key == "thermal" || key == "bar_flex" || key == "detection_bias") &&
+               eq == std::string::npos) {
+      (key == "thermal"    ? forms.thermal
+       : key == "bar_flex" ? forms.bar_flex
+                           : forms.detection_bias) = true;
+    } else {
+      return InvalidInput("--forms: unknown item '" + item +
+                          "' (droop=joint|payload|bending, backlash=deadband|hysteresis, "
+                          "thermal, bar_flex, detection_bias, scale=X)");
+    }
+  }
+  return forms;
+}
+
+std::string ErrorForms::ToString() const {
+  std::string out = "droop=" + droop + ",backlash=" + backlash;
+  if (thermal) out += ",thermal";
+  if (bar_flex) out += ",bar_flex";
+  if (detection_bias) out += ",detection_bias";
+  return out + ",scale=" + FormatDouble(scale);
+}
+
 SimulatedTruth::SimulatedTruth(NominalSystem nominal, NominalSystem truth,
                                TruthParameters parameters, ErrorSources sources)
     : nominal_(std::move(nominal)),
@@ -103,11 +156,17 @@ SimulatedTruth::SimulatedTruth(NominalSystem nominal, NominalSystem truth,
       parameters_(parameters),
       sources_(sources),
       true_chain_(truth_.arm),
-      stow_(DhChain(nominal_.arm).MidRange()) {}
+      stow_(DhChain(nominal_.arm).MidRange()) {
+  if (parameters_.joint_factor.empty()) {
+    parameters_.joint_factor.assign(static_cast<size_t>(truth_.arm.NumJoints()), 1.0);
+  }
+  VGM_CHECK(parameters_.joint_factor.size() == static_cast<size_t>(truth_.arm.NumJoints()));
+}
 
 SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSources& sources,
-                                    uint64_t seed) {
+                                    uint64_t seed, const ErrorForms& forms) {
   std::mt19937_64 rng(seed);
+  const double k = forms.scale;
   NominalSystem truth = nominal;
   // Draw every quantity whether or not its source is on, so that switching one source does not
   // change the others' values for the same seed.
@@ -119,9 +178,9 @@ SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSou
   const Eigen::Vector2d pp_common(Signed(rng, 1.0, 3.0), Signed(rng, 1.0, 3.0));
   if (sources.mount) {
     const Eigen::Vector3d pivot = 0.5 * (truth.left.c + truth.right.c);
-    const Eigen::Matrix3d r = Eigen::AngleAxisd(mount_angle, mount_axis).toRotationMatrix();
-    MoveCamera(r, pivot, mount_shift, &truth.left);
-    MoveCamera(r, pivot, mount_shift, &truth.right);
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(k * mount_angle, mount_axis).toRotationMatrix();
+    MoveCamera(r, pivot, k * mount_shift, &truth.left);
+    MoveCamera(r, pivot, k * mount_shift, &truth.right);
   }
   for (CameraModel* camera : {&truth.left, &truth.right}) {
     // Mostly common to the pair, with a small left/right difference.
@@ -135,11 +194,11 @@ SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSou
     const Eigen::Vector3d dr(0.0, Signed(rng, 0.0, 0.001), Signed(rng, 0.0, 0.0003));
     const Eigen::Vector3d de(std::uniform_real_distribution<double>(0.0, 0.0005)(rng), 0.0, 0.0);
     if (!sources.camera) continue;
-    ChangeIntrinsics(focal, pp, camera);
-    MoveCamera(Eigen::AngleAxisd(point_angle, point_axis).toRotationMatrix(), camera->c, c_shift,
-               camera);
-    if (camera->kind != CameraModelKind::kCahv) camera->r += dr;
-    if (camera->kind == CameraModelKind::kCahvore) camera->e += de;
+    ChangeIntrinsics(1.0 + k * (focal - 1.0), k * pp, camera);
+    MoveCamera(Eigen::AngleAxisd(k * point_angle, point_axis).toRotationMatrix(), camera->c,
+               k * c_shift, camera);
+    if (camera->kind != CameraModelKind::kCahv) camera->r += k * dr;
+    if (camera->kind == CameraModelKind::kCahvore) camera->e += k * de;
   }
 
   for (DhJoint& j : truth.arm.joints) {
@@ -147,24 +206,59 @@ SimulatedTruth SimulatedTruth::Draw(const NominalSystem& nominal, const ErrorSou
     const double da = Signed(rng, 0.002, 0.004);
     const double dd = Signed(rng, 0.002, 0.004);
     const double dalpha = std::uniform_real_distribution<double>(-0.2, 0.2)(rng) * kDeg;
-    if (sources.joint_offsets) j.theta_offset += offset;
+    if (sources.joint_offsets) j.theta_offset += k * offset;
     if (sources.link_lengths) {
-      if (j.a != 0.0) j.a += da;
-      if (j.d != 0.0) j.d += dd;
+      if (j.a != 0.0) j.a += k * da;
+      if (j.d != 0.0) j.d += k * dd;
     }
-    if (sources.twists) j.alpha += dalpha;
+    if (sources.twists) j.alpha += k * dalpha;
   }
   const Eigen::Vector3d base_shift(std::uniform_real_distribution<double>(-0.003, 0.003)(rng),
                                    std::uniform_real_distribution<double>(-0.003, 0.003)(rng),
                                    std::uniform_real_distribution<double>(-0.003, 0.003)(rng));
-  if (sources.base) truth.arm.base_xyz += base_shift;
+  if (sources.base) truth.arm.base_xyz += k * base_shift;
+
+  // The other forms draw from their own stream: the default forms' truths stay as they were.
+  std::mt19937_64 forms_rng(seed ^ 0x5bd1e9955bd1e995ULL);
+  const double delta_t = Signed(forms_rng, 40.0, 80.0);  // K from the calibration temperature
+  const double flex = Signed(forms_rng, 0.05, 0.15) * kDeg;
+  std::vector<double> joint_factor;
+  for (int i = 0; i < nominal.arm.NumJoints(); ++i) {
+    joint_factor.push_back(forms.droop == "payload"
+                               ? std::uniform_real_distribution<double>(0.3, 1.7)(forms_rng)
+                               : std::uniform_real_distribution<double>(0.5, 1.5)(forms_rng));
+  }
+  if (forms.thermal && sources.link_lengths) {
+    const double expansion = 1.0 + 2.3e-5 * k * delta_t;  // aluminium
+    for (DhJoint& j : truth.arm.joints) {
+      j.a *= expansion;
+      j.d *= expansion;
+    }
+    truth.arm.p_LastTool *= expansion;
+  }
+  if (forms.bar_flex && sources.mount) {
+    // The bar bends in the vertical plane: each camera pitches about the baseline, oppositely.
+    const Eigen::Vector3d axis = (truth.right.c - truth.left.c).normalized();
+    const Eigen::Vector3d pivot = 0.5 * (truth.left.c + truth.right.c);
+    MoveCamera(Eigen::AngleAxisd(k * flex, axis).toRotationMatrix(), pivot, Eigen::Vector3d::Zero(),
+               &truth.left);
+    MoveCamera(Eigen::AngleAxisd(-k * flex, axis).toRotationMatrix(), pivot,
+               Eigen::Vector3d::Zero(), &truth.right);
+  }
 
   TruthParameters p;
+  p.forms = forms;
+  p.joint_factor = joint_factor;
   // Up to ~1 mrad at full reach: the lever arm is at most the sum of the link lengths.
   double reach = truth.arm.p_LastTool.norm();
   for (const DhJoint& j : truth.arm.joints) reach += std::abs(j.a) + std::abs(j.d);
-  p.droop_rad_per_m = sources.droop ? 1e-3 / reach : 0.0;
-  p.backlash_rad = sources.backlash ? 0.1 * kDeg : 0.0;  // a +-0.05 deg deadband
+  p.droop_rad_per_m = sources.droop ? k * 1e-3 / reach : 0.0;
+  p.backlash_rad = sources.backlash ? k * 0.1 * kDeg : 0.0;  // a +-0.05 deg deadband
+  if (forms.droop == "payload") p.link_mass_per_m = 2.0;     // a 0.35 m link weighs 0.7 payloads
+  // ~1 mm of sag... at full reach: the joint form's ~1 mrad times the reach.
+  if (forms.droop == "bending" && sources.droop) p.bending_per_m2 = k * 1e-3 / (reach * reach);
+  if (forms.backlash == "hysteresis" && sources.backlash) p.windup = k * 0.002;
+  if (forms.detection_bias && sources.detection) p.detection_bias_px = 0.05;
   p.encoder_step_rad = sources.quantization ? 0.005 * kDeg : 0.0;
   p.trajectory_error_max_rad = sources.trajectory ? 0.3 * kDeg : 0.0;
   p.trajectory_error_probability = sources.trajectory ? 0.1 : 0.0;
@@ -188,18 +282,56 @@ Execution SimulatedTruth::Settle(const Eigen::VectorXd& q_motor,
   out.q_motor = q_motor;
   const double step = parameters_.encoder_step_rad;
   out.q_reported = step > 0 ? Eigen::VectorXd((q_motor / step).array().round() * step) : q_motor;
-  // Backlash: the links lag the servo by half the deadband on the side they were driven from.
+  // Backlash: the links lag the servo by half the deadband on the side they were driven from
+  // (hysteresis: per-joint deadbands, and a wind-up that grows with the travel from stow).
   Eigen::VectorXd q = q_motor;
-  for (int i = 0; i < q.size(); ++i) q[i] -= 0.5 * parameters_.backlash_rad * approach[i];
-  // Droop: each joint yields by its compliance times the gravity torque of a mass at the tool;
-  // J_i . g is that torque's lever arm. A fixed point: the deflection changes the pose.
+  const bool hysteresis = parameters_.forms.backlash == "hysteresis";
+  for (int i = 0; i < q.size(); ++i) {
+    const double width = parameters_.backlash_rad * (hysteresis ? parameters_.joint_factor[i] : 1);
+    q[i] -= (0.5 * width + parameters_.windup * std::abs(q_motor[i] - stow_[i])) * approach[i];
+  }
+  // Droop: each joint yields under the gravity torque; a fixed point, since the deflection
+  // changes the pose.
   Eigen::VectorXd q_link = q;
-  for (int iteration = 0; iteration < 4 && parameters_.droop_rad_per_m > 0; ++iteration) {
-    const Eigen::Matrix3Xd jacobian = true_chain_.ToolJacobian(q_link);
-    q_link = q + parameters_.droop_rad_per_m * (jacobian.transpose() * parameters_.gravity_Rover);
+  if (parameters_.droop_rad_per_m > 0 && parameters_.forms.droop != "bending") {
+    for (int iteration = 0; iteration < 4; ++iteration) q_link = q + DroopDeflection(q_link);
   }
   out.q_link = q_link;
   out.p_Rover = true_chain_.ToolPosition(q_link);
+  if (parameters_.bending_per_m2 > 0) {
+    // The links bend: the tool sags along gravity with the cube of its horizontal reach.
+    const Eigen::Vector3d g = parameters_.gravity_Rover.normalized();
+    Eigen::Vector3d reach = out.p_Rover - truth_.arm.base_xyz;
+    reach -= reach.dot(g) * g;
+    out.p_Rover += parameters_.bending_per_m2 * std::pow(reach.norm(), 3) * g;
+  }
+  return out;
+}
+
+Eigen::VectorXd SimulatedTruth::DroopDeflection(const Eigen::VectorXd& q) const {
+  // J_i . g is the lever arm of the gravity torque on joint i of a unit mass at the point.
+  Eigen::VectorXd torque = true_chain_.ToolJacobian(q).transpose() * parameters_.gravity_Rover;
+  if (parameters_.forms.droop != "payload") return parameters_.droop_rad_per_m * torque;
+  // The links' own masses, at the middle of each leg of the skeleton (central differences for
+  // the points' Jacobians: the skeleton has no analytic one).
+  const int n = static_cast<int>(q.size());
+  const std::vector<Eigen::Vector3d> points = true_chain_.SkeletonPoints(q);
+  std::vector<Eigen::Matrix3Xd> dp_dq(points.size(), Eigen::Matrix3Xd::Zero(3, n));
+  for (int j = 0; j < n; ++j) {
+    Eigen::VectorXd h = Eigen::VectorXd::Zero(n);
+    h[j] = 1e-6;
+    const auto plus = true_chain_.SkeletonPoints(q + h);
+    const auto minus = true_chain_.SkeletonPoints(q - h);
+    for (size_t k = 0; k < points.size(); ++k) dp_dq[k].col(j) = (plus[k] - minus[k]) / 2e-6;
+  }
+  for (size_t k = 0; k + 1 < points.size(); ++k) {
+    const double mass = parameters_.link_mass_per_m * (points[k + 1] - points[k]).norm();
+    torque += mass * 0.5 * (dp_dq[k] + dp_dq[k + 1]).transpose() * parameters_.gravity_Rover;
+  }
+  Eigen::VectorXd out(n);
+  for (int i = 0; i < n; ++i) {
+    out[i] = parameters_.droop_rad_per_m * parameters_.joint_factor[i] * torque[i];
+  }
   return out;
 }
 
@@ -232,6 +364,17 @@ StatusOr<Sample> SimulatedTruth::Observe(const Execution& execution, std::mt1993
       return NoSolution(std::string("the fiducial is not in the ") + (k ? "right" : "left") +
                         " image with a " + FormatDouble(margin_px) + " px margin");
     }
+    if (parameters_.detection_bias_px > 0) {
+      // Biased along the image direction of the plate's normal, growing with its tilt from the
+      // line of sight (a foreshortened pattern's saddle is found slightly off).
+      const Eigen::Vector3d normal = PlatePose(true_chain_, execution.q_link).linear().col(2);
+      const Eigen::Vector3d sight = (cameras[k]->c - execution.p_Rover).normalized();
+      const Eigen::Vector3d across = normal - normal.dot(sight) * sight;
+      const auto shifted = ProjectToPixel(*cameras[k], execution.p_Rover + 0.01 * across);
+      if (across.norm() > 1e-9 && shifted.ok() && (*shifted - uv).norm() > 0) {
+        uv += parameters_.detection_bias_px * across.norm() * (*shifted - uv).normalized();
+      }
+    }
     uv += parameters_.detection_sigma_px * n;
     const double quantum = parameters_.detection_quantum_px;
     if (quantum > 0) uv = (uv / quantum).array().round() * quantum;
@@ -263,6 +406,12 @@ Status SimulatedTruth::Write(const std::string& dir) const {
   j["detection_quantum_px"] = parameters_.detection_quantum_px;
   j["gravity_Rover"] = {parameters_.gravity_Rover.x(), parameters_.gravity_Rover.y(),
                         parameters_.gravity_Rover.z()};
+  j["forms"] = parameters_.forms.ToString();
+  j["joint_factor"] = parameters_.joint_factor;
+  j["link_mass_per_m"] = parameters_.link_mass_per_m;
+  j["bending_per_m2"] = parameters_.bending_per_m2;
+  j["windup"] = parameters_.windup;
+  j["detection_bias_px"] = parameters_.detection_bias_px;
   return WriteTextFile(dir + "/truth.json", j.dump(2) + "\n");
 }
 
@@ -286,6 +435,21 @@ StatusOr<SimulatedTruth> SimulatedTruth::Read(const std::string& dataset_dir) {
     const auto g = j.at("gravity_Rover").get<std::vector<double>>();
     if (g.size() != 3) return InvalidInput(path + ": field 'gravity_Rover': expected 3 numbers");
     p.gravity_Rover = {g[0], g[1], g[2]};
+    // Data sets written before the forms existed have the default ones.
+    if (j.contains("forms")) {
+      VGM_ASSIGN_OR_RETURN(p.forms, ErrorForms::Parse(j.at("forms").get<std::string>()));
+      p.joint_factor = j.at("joint_factor").get<std::vector<double>>();
+      p.link_mass_per_m = j.at("link_mass_per_m").get<double>();
+      p.bending_per_m2 = j.at("bending_per_m2").get<double>();
+      p.windup = j.at("windup").get<double>();
+      p.detection_bias_px = j.at("detection_bias_px").get<double>();
+    }
+    if (p.joint_factor.empty()) p.joint_factor.assign(truth.arm.joints.size(), 1.0);
+    if (p.joint_factor.size() != truth.arm.joints.size()) {
+      return InvalidInput(path +
+                          ": field 'joint_factor': " + std::to_string(p.joint_factor.size()) +
+                          " values for " + std::to_string(truth.arm.joints.size()) + " joints");
+    }
     VGM_ASSIGN_OR_RETURN(const ErrorSources sources,
                          ErrorSources::Parse(j.at("error_sources").get<std::string>()));
     return SimulatedTruth(std::move(nominal), std::move(truth), p, sources);

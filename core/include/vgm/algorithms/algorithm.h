@@ -64,6 +64,10 @@ struct FitOptions {
   // Per-sample weights of the least-squares fits (empty: all 1); the online forms use them.
   std::vector<double> weights;
   int max_iterations = 100;  // per solve; a solve that needs more is refused as unconverged
+  // Cross-validation's folds start at the full fit's solution and need only its neighbourhood:
+  // a few iterations, and a usable solution is enough.
+  bool require_convergence = true;
+  bool covariance = true;  // the parameter covariance (first-order predictions); folds skip it
   // Where the least-squares fits start (nullptr: the nominal models, which the priors pull
   // toward either way). Cross-validation starts its folds at the full fit.
   const NominalSystem* initial = nullptr;
@@ -100,9 +104,12 @@ class VgmAlgorithm {
   // The first-order prediction (detection noise and parameter covariance) holds neither what
   // the model cannot represent nor how far the fit's own noise estimate is off; both show when
   // the fit is asked to predict samples it did not see. k-fold cross-validation over the
-  // training rows: each held-out row's miss (the paper's metric, ||FK_nom(q_proposed) -
-  // FK_nom(q_row)||) against the fold model's first-order prediction there; the predictions are
-  // scaled by sqrt(sum miss^2 / sum predicted^2).
+  // training rows: each held-out row's miss is where the fold model would command the arm for
+  // the row's pixels (T1 + T2) less where its arm model puts the fiducial at the row's joints
+  // (T3) -- the same two model errors a proposal's miss holds, without comparing two redundant
+  // configurations through the nominal arm -- against this fit's first-order prediction there
+  // (a fold's own would be a little larger: it has four fifths of the rows); the predictions
+  // are scaled by sqrt(sum miss^2 / sum predicted^2).
   Status CalibratePrediction(const NominalSystem& nominal, const std::vector<Sample>& train,
                              const FitOptions& options);
   // The pipeline's parts, set by Fit.
@@ -119,6 +126,11 @@ class VgmAlgorithm {
   // target, and the online forms refit from them.
   void SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
                         const FitOptions& options);
+  // T1 + T2: where the arm is asked to put the fiducial for a stereo pixel target.
+  StatusOr<Eigen::Vector3d> CommandPoint(const Eigen::Vector2d& uv_left,
+                                         const Eigen::Vector2d& uv_right) const;
+  // T3's forward kinematics: where the arm model puts the fiducial at joint angles q.
+  virtual Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const;
   // T3: joint angles that put the fiducial at p_Rover, near `reference`.
   virtual StatusOr<Eigen::VectorXd> SolveArm(const Eigen::Vector3d& p_Rover,
                                              const Eigen::VectorXd& reference) const;

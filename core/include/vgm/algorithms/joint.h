@@ -17,7 +17,7 @@ class JointAlgorithm : public VgmAlgorithm {
   Status Save(const std::string& dir) const override;
   const std::vector<double>& compliance() const { return compliance_; }
   // The fitted arm's fiducial position, droop included.
-  Eigen::Vector3d ToolPosition(const Eigen::VectorXd& q) const;
+  Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const override;
 
  protected:
   StatusOr<Eigen::VectorXd> SolveArm(const Eigen::Vector3d& p_Rover,

@@ -36,6 +36,28 @@ struct ErrorSources {
   std::string ToString() const;
 };
 
+// How each physical effect is simulated. More than one form per effect, so that no fit is tuned
+// to one simulator's structure; the default forms are the ones above.
+struct ErrorForms {
+  // joint: every joint yields by one compliance times the gravity torque of a mass at the tool;
+  // payload: per-joint compliances (0.3-1.7 x) and the torque of the links' own masses as well;
+  // bending: the links bend, the tool sags along gravity with the cube of its horizontal reach
+  // (no joint deflection holds it).
+  std::string droop = "joint";
+  // deadband: the links lag by half a deadband on the side of the approach; hysteresis:
+  // per-joint deadbands (0.5-1.5 x) and a wind-up lag growing with the distance travelled.
+  std::string backlash = "deadband";
+  bool thermal = false;         // the links expand: a, d and the tool point scaled by alpha dT
+  bool bar_flex = false;        // the camera bar bends: each camera turns about the baseline
+  bool detection_bias = false;  // the detector is biased along the plate's tilt from the view
+  double scale = 1;             // every perturbation size (not the sensors') times this
+
+  // "default", or a comma-separated list: droop=joint|payload|bending,
+  // backlash=deadband|hysteresis, thermal, bar_flex, detection_bias, scale=X (0 < X <= 4).
+  static StatusOr<ErrorForms> Parse(const std::string& list);
+  std::string ToString() const;
+};
+
 struct TruthParameters {
   double droop_rad_per_m = 0;  // joint deflection per metre of gravity lever arm
   double backlash_rad = 0;     // full width of the deadband
@@ -45,6 +67,12 @@ struct TruthParameters {
   double detection_sigma_px = 0;
   double detection_quantum_px = 0;
   Eigen::Vector3d gravity_Rover = Eigen::Vector3d::UnitZ();  // z is down
+  ErrorForms forms;
+  std::vector<double> joint_factor;  // per joint: droop=payload's compliances, hysteresis widths
+  double link_mass_per_m = 0;        // droop=payload: link mass per metre, in tool payloads
+  double bending_per_m2 = 0;         // droop=bending: sag = this x horizontal reach^3 (m^-2)
+  double windup = 0;                 // backlash=hysteresis: lag per radian travelled
+  double detection_bias_px = 0;      // detection_bias: px at a 90 deg tilt
 };
 
 // One executed arm command.
@@ -62,7 +90,7 @@ class SimulatedTruth {
 
   // Draws a truth from the nominal models; the sizes are data/testbed/README.md's.
   static SimulatedTruth Draw(const NominalSystem& nominal, const ErrorSources& sources,
-                             uint64_t seed);
+                             uint64_t seed, const ErrorForms& forms = {});
 
   const NominalSystem& nominal() const { return nominal_; }
   const NominalSystem& truth() const { return truth_; }
@@ -98,6 +126,8 @@ class SimulatedTruth {
   ErrorSources sources_;
   DhChain true_chain_;
   Eigen::VectorXd stow_;
+  // The joints' deflection under gravity at link angles q (droop's joint and payload forms).
+  Eigen::VectorXd DroopDeflection(const Eigen::VectorXd& q) const;
 };
 
 // A data set's truth as `vgm simulate` writes it: the true system and the true fiducial position
