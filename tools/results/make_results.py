@@ -12,6 +12,8 @@ import statistics
 import subprocess
 import time
 
+import generality
+
 ALGORITHMS = ["flight", "hips", "epec", "dhtune", "epec-interp", "joint"]
 PAPER = ["flight", "hips", "epec", "dhtune"]
 SIZES = [1, 5, 10, 25, 50]
@@ -293,6 +295,11 @@ def main():
       "plain simulation adds (0.02 px noise, then rounding to 0.1 px, which alone is 0.029 px rms "
       "per axis), so the methods that can approach the floor (joint, epec-interp, DHTune) gain "
       "most.\n")
+
+    gen_started = time.time()
+    generality.section(a.vgm, os.path.dirname(os.path.abspath(a.testbed)),
+                       os.path.join(a.work, "generality"), seeds, w)
+    w(f"_The generality study took {time.time() - gen_started:.0f} s._\n")
 
     w("## Where and why vgm differs from the paper\n")
     flight_mix = mean([r["algorithms"]["flight"]["50"]["mean_mm"] for r in mix])

@@ -230,6 +230,8 @@ Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
       if (s.true_mean_mm) {
         entry["true_mean_mm"] = *s.true_mean_mm;
         entry["true_std_mm"] = *s.true_std_mm;
+        entry["predicted_mm"] = s.predicted_mm;  // per test row, with its true miss
+        entry["true_mm"] = s.each_true_mm;
       }
       json["algorithms"][name][std::to_string(s.size)] = entry;
     }

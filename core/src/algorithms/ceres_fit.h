@@ -13,12 +13,12 @@
 
 namespace vgm::internal {
 
-// Cauchy loss beyond `robust_sigmas` (residuals are whitened by sigma_px), scaled by the
-// sample's weight.
-inline ceres::LossFunction* SampleLoss(const FitOptions& options, size_t sample) {
+// A Cauchy loss beyond robust_sigmas (residuals are whitened by the fit's residual scale), or
+// none (robust = false: plain least squares), scaled by the sample's weight.
+inline ceres::LossFunction* SampleLoss(const FitOptions& options, size_t sample, bool robust) {
   const double weight = sample < options.weights.size() ? options.weights[sample] : 1.0;
-  return new ceres::ScaledLoss(new ceres::CauchyLoss(options.robust_sigmas), weight,
-                               ceres::TAKE_OWNERSHIP);
+  return new ceres::ScaledLoss(robust ? new ceres::CauchyLoss(options.robust_sigmas) : nullptr,
+                               weight, ceres::TAKE_OWNERSHIP);
 }
 
 // A nominal camera's stated 1-sigma uncertainty per parameter block (C A H V O R E):
@@ -100,7 +100,15 @@ inline Status CheckConverged(const ceres::Solver::Summary& summary, const std::s
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) {
     return NoSolution(what + ": the solver found no usable solution (" + summary.message + ")");
   }
-  if (summary.termination_type == ceres::NO_CONVERGENCE && options.require_convergence) {
+  // Out of iterations but no longer moving (the last step changed the cost by less than a
+  // millionth): a minimum for every purpose here, reached slowly (a flat valley of the gauge).
+  auto stalled = [&] {
+    if (summary.iterations.size() < 2) return false;
+    const ceres::IterationSummary& last = summary.iterations.back();
+    return std::abs(last.cost_change) <= 1e-6 * std::max(last.cost, 1e-300);
+  };
+  if (summary.termination_type == ceres::NO_CONVERGENCE && options.require_convergence &&
+      !stalled()) {
     return NoSolution(what + ": the solver did not converge in " +
                       std::to_string(summary.iterations.size() - 1) + " iterations (" +
                       summary.message + ")");
@@ -127,41 +135,40 @@ struct RobustSolve {
 };
 
 // A fit's residuals hold the detector's noise and whatever the model cannot represent (for
-// DHTune, the cameras' errors; for HIPS, the arm's). Whitening them by the detector's stated
-// sigma would make every sample look like an outlier to the robust loss and overweight the data
-// against the priors, so the scale is the residuals' own robust spread (MadSigma, corrected for
-// the degrees of freedom the fit used up, never below the stated sigma), re-estimated after each
-// solve until it settles. With fewer than kMinScaleDof residuals beyond the `num_params` fitted
-// ones, the residuals say nothing about the noise and the stated sigma is the scale.
-//   solve(sigma_px): builds the problem whitened by sigma_px and solves it, warm-starting from
-//                    the current parameters;
-//   residuals():     every residual component at the current parameters (px).
+// DHTune, the cameras' errors; for HIPS, the arm's). Whitened by the detector's stated sigma,
+// every sample would look like an outlier to the robust loss, and the data would outweigh the
+// priors as if the model held everything they show; so the residual scale is the residuals' own
+// robust spread (MadSigma, never below the stated sigma). It is measured where the model fits
+// the data as well as it can -- a plain least-squares solve first (a few gross rows do not move
+// the median) -- then robust solves at that scale, re-measured until it settles. With as few
+// residuals as parameters the fit leaves almost none and the stated sigma is the scale: the
+// rule needs no threshold on the degrees of freedom.
+//   solve(scale_px, robust): builds the problem whitened by scale_px, with the robust loss or
+//                            plain least squares, and solves it, warm-starting from the current
+//                            parameters;
+//   residuals():             every residual component at the current parameters (px).
 template <typename SolveFn, typename ResidualFn>
 StatusOr<RobustSolve> SolveWithRobustScale(const FitOptions& options, const std::string& what,
-                                           int num_params, SolveFn&& solve,
-                                           ResidualFn&& residuals) {
-  constexpr int kMinScaleDof = 5;
+                                           SolveFn&& solve, ResidualFn&& residuals) {
   RobustSolve out;
-  const int count = static_cast<int>(residuals().size());
-  if (options.robust_scale_px > 0 || count - num_params < kMinScaleDof) {
-    out.sigma_px = options.robust_scale_px > 0 ? options.robust_scale_px : options.sigma_px;
-    out.source = options.robust_scale_px > 0
-                     ? "given"
-                     : "the detector's stated sigma (" + std::to_string(count) +
-                           " residuals are too few to estimate one for " +
-                           std::to_string(num_params) + " parameters)";
-    out.summary = solve(out.sigma_px);
+  if (options.robust_scale_px > 0) {
+    out.sigma_px = options.robust_scale_px;
+    out.source = "given";
+    out.summary = solve(out.sigma_px, true);
     out.iterations = 1;
     VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what, options));
     return out;
   }
-  const double dof_factor = std::sqrt(static_cast<double>(count) / (count - num_params));
-  auto estimate = [&] { return std::max(options.sigma_px, dof_factor * MadSigma(residuals())); };
-  double sigma = estimate();  // at the nominal model: the first solve starts cautious
+  auto estimate = [&] { return std::max(options.sigma_px, MadSigma(residuals())); };
+  // Only a start for the robust solves: a usable solution is enough.
+  FitOptions start = options;
+  start.require_convergence = false;
+  VGM_RETURN_IF_ERROR(CheckConverged(solve(options.sigma_px, false), what, start));
+  double sigma = estimate();
   constexpr int kMaxSolves = 4;
   for (int i = 0; i < kMaxSolves; ++i) {
-    out.summary = solve(sigma);
-    out.iterations = i + 1;
+    out.summary = solve(sigma, true);
+    out.iterations = i + 2;
     VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what, options));
     const double next = estimate();
     const bool settled = std::abs(next - sigma) <= 0.15 * sigma;
@@ -170,9 +177,8 @@ StatusOr<RobustSolve> SolveWithRobustScale(const FitOptions& options, const std:
     sigma = next;
   }
   out.source = out.sigma_px > options.sigma_px
-                   ? "the residuals' robust spread (1.4826 x median |r|, for " +
-                         std::to_string(count - num_params) +
-                         " degrees of freedom), above the stated " + FormatPx(options.sigma_px)
+                   ? "the residuals' robust spread (1.4826 x median |r|), above the stated " +
+                         FormatPx(options.sigma_px)
                    : "the detector's stated sigma (the residuals' robust spread is below it)";
   return out;
 }

@@ -82,11 +82,11 @@ Status DhTuneAlgorithm::FitModel(const NominalSystem& nominal, const std::vector
 
   const Eigen::MatrixXd information = internal::ArmPriorSigma(n).cwiseInverse().asDiagonal();
   std::unique_ptr<ceres::Problem> problem;
-  auto solve = [&](double sigma_px) {
+  auto solve = [&](double scale_px, bool robust) {
     problem = std::make_unique<ceres::Problem>();
     for (size_t i = 0; i < train.size(); ++i) {
-      problem->AddResidualBlock(DhTuneReprojection::Create(nominal, train[i], sigma_px),
-                                internal::SampleLoss(options, i), params.data());
+      problem->AddResidualBlock(DhTuneReprojection::Create(nominal, train[i], scale_px),
+                                internal::SampleLoss(options, i, robust), params.data());
     }
     problem->AddResidualBlock(new ceres::NormalPrior(information, prior), nullptr, params.data());
     ceres::Solver::Summary summary;
@@ -108,9 +108,8 @@ Status DhTuneAlgorithm::FitModel(const NominalSystem& nominal, const std::vector
     }
     return out;
   };
-  VGM_ASSIGN_OR_RETURN(
-      const internal::RobustSolve solved,
-      internal::SolveWithRobustScale(options, "DHTune", NumArmParams(n), solve, residuals));
+  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
+                       internal::SolveWithRobustScale(options, "DHTune", solve, residuals));
   models_.arm = ArmFromParams(nominal.arm, params.data());
   covariance_ =
       internal::ParameterCovariance(problem.get(), {params.data()}, solved.summary, options);

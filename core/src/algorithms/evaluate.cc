@@ -16,6 +16,7 @@ struct Accumulator {
   std::vector<double> paper_mm, true_mm;
   double camera_px_sum = 0;
   double predicted_sq_sum = 0;
+  std::vector<double> predicted_mm;
   int failed = 0;
 
   Score Finish(int size) const {
@@ -34,6 +35,10 @@ struct Accumulator {
     s.camera_px = paper_mm.empty() ? 0 : camera_px_sum / static_cast<double>(paper_mm.size());
     s.predicted_rms_mm =
         paper_mm.empty() ? 0 : std::sqrt(predicted_sq_sum / static_cast<double>(paper_mm.size()));
+    if (true_mm.size() == predicted_mm.size()) {
+      s.predicted_mm = predicted_mm;
+      s.each_true_mm = true_mm;
+    }
     if (!true_mm.empty()) {
       double mean, stddev;
       mean_std(true_mm, &mean, &stddev);
@@ -119,6 +124,7 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
         ScoreCommand(dataset.nominal, nominal_chain, truth, test, truth ? &p_true_test[t] : nullptr,
                      proposal->q, &acc);
         acc.predicted_sq_sum += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
+        acc.predicted_mm.push_back(proposal->predicted_residual_mm);
       }
       Score score = acc.Finish(size);
       score.fit_ms = fit_ms;

@@ -84,13 +84,13 @@ StatusOr<CameraFit> FitCamera(const std::vector<Eigen::Vector3d>& points,
                           : camera->kind == CameraModelKind::kCahvor ? 6
                                                                      : 7;
   std::unique_ptr<ceres::Problem> problem;
-  auto solve = [&](double sigma_px) {
+  auto solve = [&](double scale_px, bool robust) {
     problem = std::make_unique<ceres::Problem>();
     for (size_t i = 0; i < points.size(); ++i) {
       problem->AddResidualBlock(
-          HipsReprojection::Create(camera->kind, camera->linearity, points[i], pixels[i], sigma_px),
-          internal::SampleLoss(options, i), blocks[0], blocks[1], blocks[2], blocks[3], blocks[4],
-          blocks[5], blocks[6]);
+          HipsReprojection::Create(camera->kind, camera->linearity, points[i], pixels[i], scale_px),
+          internal::SampleLoss(options, i, robust), blocks[0], blocks[1], blocks[2], blocks[3],
+          blocks[4], blocks[5], blocks[6]);
     }
     for (int b = 0; b < kBlocks; ++b) {
       if (b >= used_blocks) {
@@ -120,10 +120,8 @@ StatusOr<CameraFit> FitCamera(const std::vector<Eigen::Vector3d>& points,
     }
     return out;
   };
-  VGM_ASSIGN_OR_RETURN(
-      const internal::RobustSolve solved,
-      internal::SolveWithRobustScale(options, what, 3 * used_blocks - (used_blocks > 4 ? 2 : 1),
-                                     solve, residuals));
+  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
+                       internal::SolveWithRobustScale(options, what, solve, residuals));
   camera->SetParams(params);
   CameraFit out;
   out.chi2 = internal::ReducedChiSquare(solved.summary);

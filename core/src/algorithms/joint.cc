@@ -103,11 +103,11 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   compliance_.assign(static_cast<size_t>(n), 0.0);
   const Eigen::VectorXd camera_information = CameraPriorSigmaVector().cwiseInverse();
   std::unique_ptr<ceres::Problem> problem;
-  auto solve = [&](double sigma_px) {
+  auto solve = [&](double scale_px, bool robust) {
     problem = std::make_unique<ceres::Problem>();
     for (size_t i = 0; i < train.size(); ++i) {
-      problem->AddResidualBlock(JointReprojection::Create(nominal, train[i], sigma_px),
-                                internal::SampleLoss(options, i), left, right, arm.data(),
+      problem->AddResidualBlock(JointReprojection::Create(nominal, train[i], scale_px),
+                                internal::SampleLoss(options, i, robust), left, right, arm.data(),
                                 compliance_.data());
     }
     for (int k = 0; k < 2; ++k) {
@@ -144,10 +144,8 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
     }
     return out;
   };
-  VGM_ASSIGN_OR_RETURN(
-      const internal::RobustSolve solved,
-      internal::SolveWithRobustScale(
-          options, "joint", 2 * (kCameraBlock - 2) + NumArmParams(n) - 6 + n, solve, residuals));
+  VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
+                       internal::SolveWithRobustScale(options, "joint", solve, residuals));
   covariance_ = internal::ParameterCovariance(
       problem.get(), {left, right, arm.data(), compliance_.data()}, solved.summary, options);
   models_.left.SetParams(left);

@@ -25,6 +25,8 @@ struct Score {
   std::optional<double> true_std_mm;
   double fit_ms = 0;            // time to fit
   double predicted_rms_mm = 0;  // RMS of the proposals' predicted residuals (1 sigma)
+  // Per test row, with a truth: each proposal's predicted residual and its true miss.
+  std::vector<double> predicted_mm, each_true_mm;
 };
 
 struct EvaluateOptions {

@@ -1,0 +1,206 @@
+"""The generality study for docs/results.md: every testbed under data/ (the MER-like one and the
+ones tools/testbeds/make_testbeds.py designs), several forms of each physical effect and
+perturbation sizes x0.5 to x2, five seeds each. Every number comes from `vgm simulate` and
+`vgm evaluate` runs made here."""
+import concurrent.futures
+import json
+import math
+import os
+import statistics
+import subprocess
+
+TESTBEDS = ["testbed", "long5", "offset6", "redundant7", "wide"]
+ALGORITHMS = ["flight", "hips", "epec", "dhtune", "epec-interp", "joint"]
+SIZES = [10, 25, 50]
+ARM_SIDE = "joint_offsets,link_lengths,twists,base,quantization,detection"
+CAMERA_SIDE = "camera,mount,quantization,detection"
+# (label, --errors, --forms)
+FORMS = [
+    ("all, default forms", "all", "default"),
+    ("all, payload droop + hysteresis", "all", "droop=payload,backlash=hysteresis"),
+    ("all, bending + thermal + bar flex + detection bias", "all",
+     "droop=bending,thermal,bar_flex,detection_bias"),
+    ("all, sizes x0.5", "all", "scale=0.5"),
+    ("all, sizes x2", "all", "scale=2"),
+    ("arm-side (DH) errors only", ARM_SIDE, "default"),
+    ("camera-side errors only", CAMERA_SIDE, "default"),
+]
+
+
+def run(args):
+    return subprocess.run(args, check=True, capture_output=True, text=True).stdout
+
+
+def mean(xs):
+    return statistics.fmean(xs) if xs else float("nan")
+
+
+def one(vgm, data_root, work, testbed, errors, forms, seed, online, auto):
+    name = f"{testbed}_{errors.replace(',', '+')}_{forms.replace(',', '+').replace('=', '-')}_s{seed}"
+    ds = os.path.join(work, name)
+    if not os.path.exists(os.path.join(ds, "truth", "test_truth.csv")):
+        run([vgm, "simulate", os.path.join(data_root, testbed), "--out", ds, "--seed", str(seed),
+             "--errors", errors, "--forms", forms])
+    path = os.path.join(ds, "generality.json")
+    run([vgm, "evaluate", ds, "--algorithms", ",".join(ALGORITHMS), "--sizes",
+         ",".join(map(str, SIZES)), "--json", path])
+    with open(path) as f:
+        out = {"static": json.load(f)}
+    if online:
+        path = os.path.join(ds, "generality_online.json")
+        run([vgm, "evaluate", ds, "--algorithms", "hips,epec,dhtune,epec-interp,joint", "--sizes",
+             "50", "--online", "--json", path])
+        with open(path) as f:
+            out["online"] = json.load(f)
+    if auto:
+        fit_dir = os.path.join(ds, "auto_model")
+        run([vgm, "fit", ds, "--algorithm", "auto", "--out", fit_dir])
+        with open(os.path.join(fit_dir, "fit.json")) as f:
+            out["auto"] = json.load(f)["algorithm"]
+    return out
+
+
+def section(vgm, data_root, work, seeds, w):
+    jobs = {}
+    with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+        for t in TESTBEDS:
+            for label, errors, forms in FORMS:
+                for s in seeds:
+                    default = label == FORMS[0][0]
+                    jobs[(t, label, s)] = pool.submit(one, vgm, data_root, work, t, errors, forms,
+                                                      s, default, default)
+        r = {k: v.result() for k, v in jobs.items()}
+
+    def score(t, label, alg, size, key="true_mean_mm"):
+        return mean([r[(t, label, s)]["static"]["algorithms"][alg][str(size)][key] for s in seeds])
+
+    def floor(t, label):
+        return mean([r[(t, label, s)]["static"]["oracle"]["true_mean_mm"] for s in seeds])
+
+    w("## Generality: other arms, other cameras, other error forms\n")
+    w("Made by `tools/results/generality.py` (part of `bash deploy/results.sh`). Testbeds: "
+      "`data/testbed` (MER-like: 5-DOF IDD, 640 x 480 CAHVORE, f 602 px, 10 cm baseline), and "
+      "those `tools/testbeds/make_testbeds.py` designs: `long5` (a longer 5-DOF arm, 1024 x 1024 "
+      "CAHVORE, f 1200 px, 20 cm baseline, 40° down), `offset6` (6-DOF with a shoulder offset, an "
+      "elbow offset and a tool point off the last axis; CAHVOR, toed in), `redundant7` (7-DOF, "
+      "1280 x 960, 25 cm baseline) and `wide` (CAHVORE linearity 0 with a moving entrance pupil, "
+      "f 260 px). Each row is a simulated truth drawn with `vgm simulate --errors E --forms F`; "
+      f"true metric, 50 training points, mean over seeds {', '.join(map(str, seeds))}; in "
+      "brackets, the ratio to the floor (the oracle with the true models).\n")
+    for t in TESTBEDS:
+        w(f"### {t}\n")
+        w("| truth | floor (mm) | " + " | ".join(ALGORITHMS) + " | auto's choices |")
+        w("|---|---|" + "---|" * len(ALGORITHMS) + "---|")
+        for label, _, _ in FORMS:
+            fl = floor(t, label)
+            cells = [f"{score(t, label, a, 50):.3f} ({score(t, label, a, 50) / fl:.2f})"
+                     for a in ALGORITHMS]
+            choices = [r[(t, label, s)].get("auto") for s in seeds]
+            text = ", ".join(f"{c} ×{choices.count(c)}" for c in sorted(set(choices) - {None}))
+            w(f"| {label} | {fl:.3f} | " + " | ".join(cells) + f" | {text} |")
+        w("")
+
+    # ---- the requirements, checked over every testbed and form --------------------------------
+    w("### Checks over every testbed and form\n")
+    worse = []
+    for t in TESTBEDS:
+        for label, _, _ in FORMS:
+            for a in ALGORITHMS[1:]:
+                for n0, n1 in zip(SIZES, SIZES[1:]):
+                    rows = [r[(t, label, s)]["static"]["algorithms"][a] for s in seeds]
+                    m0 = mean([x[str(n0)]["true_mean_mm"] for x in rows])
+                    m1 = mean([x[str(n1)]["true_mean_mm"] for x in rows])
+                    # the standard error of the mean over seeds x 49 targets
+                    sd = mean([x[str(n1)]["true_std_mm"] for x in rows])
+                    se = sd / math.sqrt(len(seeds) * rows[0][str(n1)]["targets"])
+                    if m1 > m0 + se:
+                        worse.append(f"{t} / {label} / {a}: {m0:.3f} mm at n={n0}, {m1:.3f} at n={n1}")
+    w(f"- **More data never hurts**: {len(worse)} of "
+      f"{len(TESTBEDS) * len(FORMS) * (len(ALGORITHMS) - 1) * (len(SIZES) - 1)} steps "
+      "(10 → 25 → 50 training points, per testbed, form and algorithm) get worse by more than "
+      "one standard error" + (":" if worse else "."))
+    for x in worse:
+        w(f"  - {x}")
+    rep = []
+    for t in TESTBEDS:
+        rep.append((t, "dhtune", ARM_SIDE, score(t, FORMS[5][0], "dhtune", 50) / floor(t, FORMS[5][0])))
+        rep.append((t, "hips", CAMERA_SIDE, score(t, FORMS[6][0], "hips", 50) / floor(t, FORMS[6][0])))
+    w("- **On the errors each can represent** (DHTune: arm-side DH errors alone; HIPS: "
+      "camera-side alone), ratio to the floor (target ≤ 2): " +
+      ", ".join(f"{t} {a} {x:.2f}" for t, a, _, x in rep) + ".")
+    joint_all = [(t, label, score(t, label, "joint", 50) / floor(t, label))
+                 for t in TESTBEDS for label, e, _ in FORMS if e == "all"]
+    w("- **joint** with every error on, ratio to the floor (moonshot target ≤ 1.25): worst "
+      f"{max(x for _, _, x in joint_all):.2f} ({max(joint_all, key=lambda z: z[2])[0]}, "
+      f"{max(joint_all, key=lambda z: z[2])[1]}), median "
+      f"{statistics.median(x for _, _, x in joint_all):.2f}.")
+    matches, total = 0, 0
+    for t in TESTBEDS:
+        for s in seeds:
+            x = r[(t, FORMS[0][0], s)]
+            st = x["static"]["algorithms"]
+            best = min(ALGORITHMS, key=lambda a: st[a]["50"]["true_mean_mm"])
+            b = st[best]["50"]
+            se = b["true_std_mm"] / math.sqrt(b["targets"])
+            matches += st[x["auto"]]["50"]["true_mean_mm"] <= b["true_mean_mm"] + se
+            total += 1
+    w(f"- **auto** (default forms) chose an algorithm within one standard error of the test "
+      f"set's best (true metric) in {matches} of {total} data sets.")
+
+    # ---- predicted residuals --------------------------------------------------------------------
+    w("\n### Predicted residuals: calibration\n")
+    w("Per algorithm and testbed, over every form and seed (50 training points): RMS of the "
+      "predicted residual / RMS of the achieved true miss (target 0.67-1.5), and coverage: the "
+      "share of test targets whose achieved miss is within 1, 2 and 3 times its predicted "
+      "residual. The predicted residual is the expected (RMS) miss distance, so for an isotropic "
+      "Gaussian miss the shares would be 61 %, 99.3 % and 100 %.\n")
+    w("| algorithm | " + " | ".join(TESTBEDS) + " | coverage 1 / 2 / 3 σ (all) |")
+    w("|---|" + "---|" * len(TESTBEDS) + "---|")
+    for a in ALGORITHMS:
+        cells, cover = [], [0, 0, 0]
+        count = 0
+        for t in TESTBEDS:
+            p2, t2, n = 0.0, 0.0, 0
+            for label, _, _ in FORMS:
+                for s in seeds:
+                    e = r[(t, label, s)]["static"]["algorithms"][a]["50"]
+                    for p, m in zip(e["predicted_mm"], e["true_mm"]):
+                        p2 += p * p
+                        t2 += m * m
+                        n += 1
+                        for k in range(3):
+                            cover[k] += m <= (k + 1) * p
+            count += n
+            cells.append(f"{math.sqrt(p2 / t2):.2f}")
+        w(f"| {a} | " + " | ".join(cells) + " | " +
+          " / ".join(f"{100 * c / count:.0f} %" for c in cover) + " |")
+    within, total, worst = 0, 0, (0, "")
+    for t in TESTBEDS:
+        for label, _, _ in FORMS:
+            for s in seeds:
+                st = r[(t, label, s)]["static"]["algorithms"]
+                chosen = min(ALGORITHMS, key=lambda a: st[a]["50"]["predicted_rms_mm"])
+                best = min(st[a]["50"]["true_mean_mm"] for a in ALGORITHMS)
+                ratio = st[chosen]["50"]["true_mean_mm"] / best
+                within += ratio <= 1.25
+                total += 1
+                if ratio > worst[0]:
+                    worst = (ratio, f"{t}, {label}, seed {s}: {chosen}")
+    w(f"\nThe algorithm with the lowest predicted residual was truly within 1.25x of the best in "
+      f"{within} of {total} data sets (worst {worst[0]:.2f}x: {worst[1]}).\n")
+
+    # ---- online ---------------------------------------------------------------------------------
+    w("### Online, every testbed (default forms, 50 training points)\n")
+    w("Four targets per seed; true miss (mm) per step, mean over targets and seeds; in brackets "
+      "step 3 (after two online steps) over the floor.\n")
+    w("| testbed | floor | " + " | ".join(["hips", "epec", "dhtune", "epec-interp", "joint"]) + " |")
+    w("|---|---|---|---|---|---|---|")
+    for t in TESTBEDS:
+        fl = floor(t, FORMS[0][0])
+        cells = []
+        for a in ["hips", "epec", "dhtune", "epec-interp", "joint"]:
+            steps = [mean([r[(t, FORMS[0][0], s)]["online"]["online"][a]["50"]["mean_true_mm"][k]
+                           for s in seeds]) for k in range(4)]
+            cells.append(" → ".join(f"{x:.2f}" for x in steps) + f" ({steps[2] / fl:.2f})")
+        w(f"| {t} | {fl:.3f} | " + " | ".join(cells) + " |")
+    w("")
