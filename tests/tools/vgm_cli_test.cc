@@ -439,4 +439,24 @@ TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   EXPECT_NE(evaluate.out.find("hips"), std::string::npos);
 }
 
+TEST_F(VgmCli, EveryTestbedIsReachableAndSeenAndEveryFormSimulates) {
+  // Each testbed's grid: reachable by the nominal arm, seen by both cameras with 20 px to spare
+  // (simulate refuses a target that is not), with every error source and form on.
+  for (const char* testbed : {"testbed", "long5", "offset6", "redundant7", "wide"}) {
+    SCOPED_TRACE(testbed);
+    const std::string out = (dir_ / testbed).string();
+    const CliRun run =
+        Vgm("simulate " + Data(std::string("data/") + testbed) + " --out " + out +
+            " --seed 2 --forms droop=payload,backlash=hysteresis,thermal,bar_flex,detection_bias");
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find("50 training and 49 test samples"), std::string::npos) << run.out;
+    EXPECT_NE(Slurp(fs::path(out) / "truth" / "truth.json").find("droop=payload"),
+              std::string::npos);
+  }
+  const CliRun bad = Vgm("simulate " + Data("data/testbed") + " --out x --forms droop=rubber");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("droop=rubber is not one of joint|payload|bending"), std::string::npos)
+      << bad.err;
+}
+
 }  // namespace

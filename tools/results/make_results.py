@@ -116,13 +116,11 @@ def main():
           f"{true_rms:.3f} | "
           + (f"{paper[0]:.2f} ± {paper[1]:.2f}" if paper else "(vgm's own)") + " |")
     w("")
-    w("**predicted**: the RMS over the test targets of each proposal's predicted residual "
-      "(1 sigma: the designation's detection noise plus the fit's parameter covariance, both at "
-      "the fit's a posteriori noise level); **true (RMS)** is the achieved true residual's RMS, "
-      "for calibration. Flight adds its training samples' visual-kinematic mismatch, EPEC its "
-      "leave-one-out residual; the least-squares fits take the noise level from their residuals, "
-      "so where a model cannot hold an error (HIPS and arm errors) the prediction is "
-      "conservative.\n")
+    w("**predicted**: the RMS over the test targets of each proposal's predicted residual (the "
+      "expected miss: detection noise and the fit's parameter covariance to first order, scaled "
+      "by the fit's own 5-fold cross-validation, docs/science.md); **true (RMS)** is the achieved "
+      "true miss's RMS, for calibration. The calibration over every testbed and error form is in "
+      "the generality section below.\n")
     w("## Fig. 6: residual (paper metric, mm) against training size, all error sources\n")
     w("| algorithm | " + " | ".join(f"n={n}" for n in SIZES) + " |")
     w("|---|" + "---|" * len(SIZES))
@@ -328,8 +326,9 @@ def main():
     w("- **Online**, every algorithm reaches the floor's neighbourhood after one or two online "
       "steps. Later steps do not keep improving: every algorithm sees the same random stream of "
       "trajectory-generator errors (10 % of moves, up to 0.3°, as the paper's Section 3.2.1 "
-      "observed on its arm), which here put more of them in step 4, and online EPEC takes the "
-      "newest vector alone, with one observation's detection noise. HIPS and "
+      "observed on its arm), which here put more of them in step 4 (so does every testbed of "
+      "the generality study: the same stream). Online EPEC combines the table's correction with "
+      "every vector measured at the target (docs/science.md). HIPS and "
       "EPEC do not reach the paper's 0.06 and 0.23 mm: those are image-plane residuals below the "
       "0.1 px detector's own resolution, while these are true workspace residuals, which cannot "
       "go below the detection noise's floor.")
