@@ -5,9 +5,8 @@
 namespace vgm {
 
 Status AutoAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                          const FitOptions& options) {
+                               const FitOptions& options) {
   SetTrainingPoses(nominal, train, options);
-  const DhChain chain(nominal.arm);
   std::map<std::string, double> means, standard_errors;
   std::string chosen = "flight";
   if (train.size() >= 2) {
@@ -25,12 +24,15 @@ Status AutoAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
         }
         VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> candidate, MakeAlgorithm(name));
         VGM_RETURN_IF_ERROR(candidate->Fit(nominal, rest, rest_options));
-        auto proposal = candidate->Propose(train[i].uv_left, train[i].uv_right);
-        // A held-out sample the candidate cannot reach counts against it, at 1 m.
+        // The held-out miss as CalibratePrediction measures it: where the candidate would send
+        // the fiducial for the row's pixels less where its arm model puts it at the row's
+        // joints (comparing two redundant IK configurations through the nominal arm instead
+        // measured the nominal arm's error as much as the candidate's). A row the candidate
+        // cannot triangulate counts against it, at 1 m.
+        const auto command = candidate->CommandPoint(train[i].uv_left, train[i].uv_right);
         residuals.push_back(
-            proposal.ok()
-                ? 1000 * (chain.ToolPosition(proposal->q) - chain.ToolPosition(train[i].q)).norm()
-                : 1000.0);
+            command.ok() ? 1000 * (*command - candidate->ModelToolPosition(train[i].q)).norm()
+                         : 1000.0);
       }
       const double n = static_cast<double>(residuals.size());
       double mean = 0, ss = 0;

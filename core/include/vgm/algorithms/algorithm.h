@@ -95,6 +95,11 @@ class VgmAlgorithm {
   // Writes the model's standard files and fit.json into `dir` (INTERFACES.md §5).
   virtual Status Save(const std::string& dir) const = 0;
   const FitReport& report() const { return report_; }
+  // T1 + T2: where the arm is asked to put the fiducial for a stereo pixel target.
+  virtual StatusOr<Eigen::Vector3d> CommandPoint(const Eigen::Vector2d& uv_left,
+                                                 const Eigen::Vector2d& uv_right) const;
+  // T3's forward kinematics: where the arm model puts the fiducial at joint angles q.
+  virtual Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const;
 
  protected:
   virtual Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -126,11 +131,6 @@ class VgmAlgorithm {
   // target, and the online forms refit from them.
   void SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
                         const FitOptions& options);
-  // T1 + T2: where the arm is asked to put the fiducial for a stereo pixel target.
-  StatusOr<Eigen::Vector3d> CommandPoint(const Eigen::Vector2d& uv_left,
-                                         const Eigen::Vector2d& uv_right) const;
-  // T3's forward kinematics: where the arm model puts the fiducial at joint angles q.
-  virtual Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const;
   // T3: joint angles that put the fiducial at p_Rover, near `reference`.
   virtual StatusOr<Eigen::VectorXd> SolveArm(const Eigen::Vector3d& p_Rover,
                                              const Eigen::VectorXd& reference) const;

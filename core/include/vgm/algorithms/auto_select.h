@@ -24,6 +24,13 @@ class AutoAlgorithm : public VgmAlgorithm {
   StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
                                    const std::vector<Sample>& online) const override;
   const std::string& chosen() const { return report_.algorithm; }
+  StatusOr<Eigen::Vector3d> CommandPoint(const Eigen::Vector2d& uv_left,
+                                         const Eigen::Vector2d& uv_right) const override {
+    return chosen_->CommandPoint(uv_left, uv_right);
+  }
+  Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const override {
+    return chosen_->ModelToolPosition(q);
+  }
 
  protected:
   bool CalibratesPrediction() const override { return false; }  // the chosen one calibrates
