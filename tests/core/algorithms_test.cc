@@ -217,22 +217,27 @@ TEST(PredictedResidual, FlightWithoutSamplesScalesWithTheStatedDetectionNoise) {
   EXPECT_LT(pa, 3.0);
 }
 
-TEST(PredictedResidual, JointIsCalibratedWhereItsModelHoldsTheErrors) {
-  const auto data = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 23);
-  auto joint = MakeAlgorithm("joint").value();
-  ASSERT_TRUE(joint->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+// RMS of the predicted residual over RMS of the true miss, over the test rows.
+double PredictedOverAchieved(const VgmAlgorithm& algorithm, const testing::SimulatedData& data) {
   double predicted = 0, achieved = 0;
   for (size_t i = 0; i < data.dataset.test.size(); ++i) {
     const Sample& t = data.dataset.test[i];
-    const Proposal p = joint->Propose(t.uv_left, t.uv_right).value();
+    const Proposal p = algorithm.Propose(t.uv_left, t.uv_right).value();
     predicted += p.predicted_residual_mm * p.predicted_residual_mm;
     const double miss =
         1000 * (data.truth.Settle(p.q).p_Rover - data.dataset_truth.p_test_Rover[i]).norm();
     achieved += miss * miss;
   }
-  const double ratio = std::sqrt(predicted / achieved);
-  EXPECT_GT(ratio, 0.5);
-  EXPECT_LT(ratio, 2.0);
+  return std::sqrt(predicted / achieved);
+}
+
+TEST(PredictedResidual, JointIsCalibratedWhereItsModelHoldsTheErrors) {
+  const auto data = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 23);
+  auto joint = MakeAlgorithm("joint").value();
+  ASSERT_TRUE(joint->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  const double ratio = PredictedOverAchieved(*joint, data);
+  EXPECT_GT(ratio, 0.67);
+  EXPECT_LT(ratio, 1.5);
 }
 
 }  // namespace
@@ -308,16 +313,7 @@ TEST(PredictedResidual, CalibratedByCrossValidationForEveryAlgorithm) {
     ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
     EXPECT_NE(algorithm->report().prediction_scale_source.find("cross-validation"),
               std::string::npos);
-    double predicted = 0, achieved = 0;
-    for (size_t i = 0; i < data.dataset.test.size(); ++i) {
-      const Sample& t = data.dataset.test[i];
-      const Proposal p = algorithm->Propose(t.uv_left, t.uv_right).value();
-      predicted += p.predicted_residual_mm * p.predicted_residual_mm;
-      const double miss =
-          1000 * (data.truth.Settle(p.q).p_Rover - data.dataset_truth.p_test_Rover[i]).norm();
-      achieved += miss * miss;
-    }
-    const double ratio = std::sqrt(predicted / achieved);
+    const double ratio = PredictedOverAchieved(*algorithm, data);
     EXPECT_GT(ratio, 0.67);
     EXPECT_LT(ratio, 1.5);
   }
