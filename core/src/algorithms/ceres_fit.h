@@ -130,7 +130,6 @@ inline double MadSigma(std::vector<double> components) {
 struct RobustSolve {
   double sigma_px = 0;  // the residual scale that whitened the data and set the robust loss
   std::string source;   // why that scale
-  int iterations = 0;   // solves made
   ceres::Solver::Summary summary;  // of the last solve
 };
 
@@ -155,7 +154,6 @@ StatusOr<RobustSolve> SolveWithRobustScale(const FitOptions& options, const std:
     out.sigma_px = options.robust_scale_px;
     out.source = "given";
     out.summary = solve(out.sigma_px, true);
-    out.iterations = 1;
     VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what, options));
     return out;
   }
@@ -168,7 +166,6 @@ StatusOr<RobustSolve> SolveWithRobustScale(const FitOptions& options, const std:
   constexpr int kMaxSolves = 4;
   for (int i = 0; i < kMaxSolves; ++i) {
     out.summary = solve(sigma, true);
-    out.iterations = i + 2;
     VGM_RETURN_IF_ERROR(CheckConverged(out.summary, what, options));
     const double next = estimate();
     const bool settled = std::abs(next - sigma) <= 0.15 * sigma;

@@ -21,10 +21,10 @@ struct Proposal {
   Eigen::VectorXd q;                  // the joint command
   Eigen::Vector3d p_target_Rover;     // T1: the triangulated target
   Eigen::Vector3d p_command_Rover;    // T2: where the arm model is asked to go
-  // Predicted 1-sigma distance between where the fiducial ends and the target (mm): the
+  // Predicted (RMS) distance between where the fiducial ends and the target (mm): the
   // designation's detection noise through the cameras plus the fitted models' own uncertainty
-  // (their parameter covariance at the fit), to first order. It does not hold model
-  // inadequacy (an error no parameter represents); auto's cross-validated residuals do.
+  // (their parameter covariance at the fit), to first order, scaled by the fit's
+  // cross-validation (CalibratePrediction) so that it also holds what no parameter represents.
   double predicted_residual_mm = 0;
 };
 
