@@ -102,6 +102,35 @@ TEST(CameraModelRead, AcceptsTheOlderTypeAndLinearitySpelling) {
   ExpectRejected(Edit(kGeneral, "", "T = 2"), "disagree with the Model line");
 }
 
+// Vision Workbench writes CAHVORE files with T/P and no Dimensions line: they project, and only
+// what needs the image size refuses them.
+TEST(CameraModelRead, ReadsTheOlderSpellingWithoutDimensions) {
+  const std::string vw =
+      Edit(Edit(Edit(Edit(kGeneral, "Model", ""), "Dimensions", ""), "", "T = 3"), "", "P = 0.375");
+  const auto sizeless = ParseCameraModel(vw, "vw.cahvore");
+  ASSERT_TRUE(sizeless.ok()) << sizeless.status().message();
+  EXPECT_FALSE(sizeless->HasImageSize());
+  const auto sized = ParseCameraModel(kGeneral, "cam.cahvore");
+  ASSERT_TRUE(sized.ok());
+  const Eigen::Vector3d p_Rover(1.0, -0.1, 0.3);
+  const auto uv_sizeless = ProjectToPixel(*sizeless, p_Rover);
+  const auto uv_sized = ProjectToPixel(*sized, p_Rover);
+  ASSERT_TRUE(uv_sizeless.ok() && uv_sized.ok());
+  EXPECT_EQ(*uv_sizeless, *uv_sized);
+
+  const Status refused = RequireImageSize(*sizeless, "vw.cahvore", "check pixels");
+  EXPECT_EQ(refused.code(), StatusCode::kInvalidInput);
+  EXPECT_EQ(refused.message(),
+            "vw.cahvore: no 'Dimensions' line: the image size is needed to check pixels");
+  EXPECT_TRUE(RequireImageSize(*sized, "cam.cahvore", "check pixels").ok());
+  // Written back without a size line, read back the same.
+  const std::string text = FormatCameraModel(*sizeless);
+  EXPECT_EQ(text.find("Dimensions"), std::string::npos);
+  const auto again = ParseCameraModel(text, "again.cahvore");
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_EQ(FormatCameraModel(*again), text);
+}
+
 TEST(CameraModelRead, AcceptsModelLinesOfEveryKind) {
   const std::string cahvor =
       Edit(Edit(kGeneral, "Model", "Model = CAHVOR = perspective, distortion"), "E", "");
@@ -121,7 +150,7 @@ TEST(CameraModelRead, AcceptsModelLinesOfEveryKind) {
 }
 
 TEST(CameraModelRead, RejectsEachMissingRequiredKeyNamingIt) {
-  for (const char* key : {"C", "A", "H", "V", "O", "R", "E", "Dimensions"}) {
+  for (const char* key : {"C", "A", "H", "V", "O", "R", "E"}) {
     SCOPED_TRACE(key);
     ExpectRejected(Edit(kGeneral, key, ""), std::string("cam.cahvore: missing key '") + key + "'");
   }

@@ -175,6 +175,19 @@ TEST_F(VgmCli, ConvertsTheOlderSpellingToTheCanonicalForm) {
   EXPECT_NE(text.find("E = 0.001 0 0"), std::string::npos) << text;
 }
 
+TEST_F(VgmCli, ProjectsWithASizelessModelOnlyWhenNoPixelCheckIsAsked) {
+  const fs::path vw = dir_ / "vw.cahvore";
+  std::ofstream(vw) << "T = 2\nC = 0 0 0\nA = 1 0 0\nH = 300 500 0\n"
+                       "V = 200 0 500\nO = 1 0 0\nR = 0 0 0\nE = 0.001 0 0\n";
+  const CliRun checked = Vgm("camera project " + vw.string(), "x,y,z\n1,0,0\n");
+  EXPECT_EQ(checked.exit_code, 2);
+  EXPECT_NE(checked.err.find(vw.string() + ": no 'Dimensions' line"), std::string::npos)
+      << checked.err;
+  const CliRun unchecked = Vgm("camera project --allow-outside " + vw.string(), "x,y,z\n1,0,0\n");
+  ASSERT_EQ(unchecked.exit_code, 0) << unchecked.err;
+  EXPECT_EQ(unchecked.out, "u,v\n300,200\n");
+}
+
 TEST_F(VgmCli, RunsForwardAndInverseKinematics) {
   const CliRun ik = Vgm("arm ik " + Data(kArm), "x,y,z\n0.87,-0.1,0.07\n0.75,-0.22,-0.05\n");
   ASSERT_EQ(ik.exit_code, 0) << ik.err;

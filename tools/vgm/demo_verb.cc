@@ -6,22 +6,20 @@
 
 #include "fmt.h"
 #include "verbs.h"
+#include "vgm/algorithms/dataset.h"
 #include "vgm/arm/dh_chain.h"
-#include "vgm/camera/model_io.h"
 #include "vgm/camera/projection.h"
 #include "vgm/io/text.h"
 #include "vgm/sim/grid.h"
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm::cli {
-namespace {}  // namespace
-
 Status Demo(const std::string& dir, std::ostream& out) {
-  VGM_ASSIGN_OR_RETURN(const CameraModel left, ReadCameraModel(dir + "/left.cahvore"));
-  VGM_ASSIGN_OR_RETURN(const CameraModel right, ReadCameraModel(dir + "/right.cahvore"));
-  VGM_ASSIGN_OR_RETURN(ArmModel arm, ReadArmModel(dir + "/arm.json"));
+  VGM_ASSIGN_OR_RETURN(NominalSystem system, ReadNominalSystem(dir));
+  const CameraModel& left = system.left;
+  const CameraModel& right = system.right;
   VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid, ReadGrid(dir + "/grid.json"));
-  const DhChain chain(std::move(arm));
+  const DhChain chain(std::move(system.arm));
   out << "vgm geometry demo: " << dir << "\n"
       << "  arm '" << chain.model().name << "', " << chain.NumJoints() << " joints; cameras "
       << KindName(left) << " " << left.width << "x" << left.height << ", baseline "

@@ -25,10 +25,17 @@ Status CheckPixel(const CameraModel& model, const Eigen::Vector2d& uv, const std
                       FormatDouble(model.height - 0.5) + "))");
 }
 
+// The pixel checks need the image size; --allow-outside turns them off, and with them the need.
+Status RequireSizeToCheck(const CameraModel& model, const std::string& path, bool allow_outside) {
+  if (allow_outside) return Status::Ok();
+  return RequireImageSize(model, path, "check pixels (--allow-outside skips the check)");
+}
+
 }  // namespace
 
 Status CameraProject(const ProjectOptions& options, std::istream& in, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const CameraModel model, ReadCameraModel(options.model_path));
+  VGM_RETURN_IF_ERROR(RequireSizeToCheck(model, options.model_path, options.allow_outside));
   VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, kStdin, {"x", "y", "z"}));
   std::string text = FormatCsvHeader({"u", "v"}) + "\n";
   for (size_t i = 0; i < table.rows.size(); ++i) {
@@ -49,6 +56,7 @@ Status CameraProject(const ProjectOptions& options, std::istream& in, std::ostre
 
 Status CameraUnproject(const UnprojectOptions& options, std::istream& in, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const CameraModel model, ReadCameraModel(options.model_path));
+  VGM_RETURN_IF_ERROR(RequireSizeToCheck(model, options.model_path, options.allow_outside));
   VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, kStdin, {"u", "v"}));
   std::string text = FormatCsvHeader({"x", "y", "z", "dx", "dy", "dz"}) + "\n";
   for (size_t i = 0; i < table.rows.size(); ++i) {
@@ -74,6 +82,8 @@ Status CameraConvert(const std::string& in_path, const std::string& out_path) {
 Status StereoTriangulate(const TriangulateOptions& options, std::istream& in, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const CameraModel left, ReadCameraModel(options.left_path));
   VGM_ASSIGN_OR_RETURN(const CameraModel right, ReadCameraModel(options.right_path));
+  VGM_RETURN_IF_ERROR(RequireSizeToCheck(left, options.left_path, options.allow_outside));
+  VGM_RETURN_IF_ERROR(RequireSizeToCheck(right, options.right_path, options.allow_outside));
   VGM_ASSIGN_OR_RETURN(const CsvTable table, ReadCsv(in, kStdin, {"ul", "vl", "ur", "vr"}));
   const bool covariance = options.sigma_px.has_value();
   std::vector<std::string> columns = {"x", "y", "z"};

@@ -16,6 +16,9 @@ StatusOr<NominalSystem> ReadNominalSystem(const std::string& dir) {
   NominalSystem system;
   VGM_ASSIGN_OR_RETURN(system.left, ReadCameraModel(dir + "/left.cahvore"));
   VGM_ASSIGN_OR_RETURN(system.right, ReadCameraModel(dir + "/right.cahvore"));
+  // Samples, targets and renderings are checked against the image: a size-less model cannot be.
+  VGM_RETURN_IF_ERROR(RequireImageSize(system.left, dir + "/left.cahvore", "check pixels"));
+  VGM_RETURN_IF_ERROR(RequireImageSize(system.right, dir + "/right.cahvore", "check pixels"));
   VGM_ASSIGN_OR_RETURN(system.arm, ReadArmModel(dir + "/arm.json"));
   return system;
 }

@@ -203,10 +203,7 @@ StatusOr<CameraModel> ParseCameraModel(const std::string& text, const std::strin
   VGM_RETURN_IF_ERROR(parser.Scan(text));
   CameraModel model;
 
-  if (!parser.Has("Dimensions")) {
-    return InvalidInput(source + ": missing key 'Dimensions' (width height in pixels)");
-  }
-  {
+  if (parser.Has("Dimensions")) {
     const Entry& entry = parser.Get("Dimensions");
     const auto tokens = SplitWhitespace(entry.value);
     std::optional<long> w = tokens.size() == 2 ? ParseInteger(tokens[0]) : std::nullopt;
@@ -275,13 +272,22 @@ StatusOr<CameraModel> ReadCameraModel(const std::string& path) {
   return ParseCameraModel(*text, path);
 }
 
+Status RequireImageSize(const CameraModel& model, const std::string& source,
+                        const std::string& use) {
+  if (model.HasImageSize()) return Status::Ok();
+  return InvalidInput(source + ": no 'Dimensions' line: the image size is needed to " + use);
+}
+
 std::string FormatCameraModel(const CameraModel& model) {
   auto vec = [](const char* key, const Eigen::Vector3d& x) {
     return std::string(key) + " = " + FormatDouble(x[0]) + " " + FormatDouble(x[1]) + " " +
            FormatDouble(x[2]) + "\n";
   };
   std::string out;
-  out += "Dimensions = " + std::to_string(model.width) + " " + std::to_string(model.height) + "\n";
+  if (model.HasImageSize()) {
+    out +=
+        "Dimensions = " + std::to_string(model.width) + " " + std::to_string(model.height) + "\n";
+  }
   switch (model.kind) {
     case CameraModelKind::kCahv:
       out += "Model = CAHV = perspective, linear\n";

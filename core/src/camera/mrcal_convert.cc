@@ -9,6 +9,7 @@
 namespace vgm {
 
 StatusOr<MrcalCamera> ToMrcal(const CameraModel& model) {
+  if (!model.HasImageSize()) return InvalidInput("camera model has no image size; mrcal needs one");
   const double hs = model.Hs();
   const double vs = model.Vs();
   const double hc = model.Hc();

@@ -30,15 +30,15 @@ struct CameraModel {
   CameraModelKind kind = CameraModelKind::kCahv;
   CahvoreType cahvore_type = CahvoreType::kGeneral;  // CAHVORE only
   double linearity = 1.0;                            // CAHVORE only; 1 for type 1, 0 for type 2
-  int width = 0;                                     // image size in pixels
-  int height = 0;
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();   // focal centre (m)
-  Eigen::Vector3d a = Eigen::Vector3d::UnitX();  // unit pointing axis
-  Eigen::Vector3d h = Eigen::Vector3d::Zero();   // horizontal vector (px)
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();   // vertical vector (px)
-  Eigen::Vector3d o = Eigen::Vector3d::UnitX();  // unit optical axis (CAHVOR, CAHVORE)
-  Eigen::Vector3d r = Eigen::Vector3d::Zero();   // radial distortion (CAHVOR, CAHVORE)
-  Eigen::Vector3d e = Eigen::Vector3d::Zero();   // entrance-pupil motion (CAHVORE)
+  int width = 0;                                     // image size in pixels; 0 x 0 when the
+  int height = 0;                                    // file had no Dimensions (older T/P files)
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();       // focal centre (m)
+  Eigen::Vector3d a = Eigen::Vector3d::UnitX();      // unit pointing axis
+  Eigen::Vector3d h = Eigen::Vector3d::Zero();       // horizontal vector (px)
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();       // vertical vector (px)
+  Eigen::Vector3d o = Eigen::Vector3d::UnitX();      // unit optical axis (CAHVOR, CAHVORE)
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();       // radial distortion (CAHVOR, CAHVORE)
+  Eigen::Vector3d e = Eigen::Vector3d::Zero();       // entrance-pupil motion (CAHVORE)
 
   // Number of leading entries of the flat parameter array this kind uses: CAHV 12, CAHVOR 18,
   // CAHVORE 21, and 22 for a general CAHVORE, whose linearity is a parameter too.
@@ -56,6 +56,9 @@ struct CameraModel {
   // Angle between the image axes H' and V' (rad); -pi/2 for a camera without skew.
   double Theta() const;
 
+  // Projection needs only C, A, H, V (O, R, E); pixel-range checks need the image size.
+  bool HasImageSize() const { return width > 0 && height > 0; }
+  // False for every pixel when the size is unknown: check HasImageSize() first (RequireImageSize).
   bool ContainsPixel(const Eigen::Vector2d& uv) const;
 };
 
