@@ -65,7 +65,8 @@ class ModbusArmController final : public ArmController {
     if (head[map::kState] > 3 || head[map::kFault] > 4) {
       return Internal(Where() + ": the controller reports state " +
                       std::to_string(head[map::kState]) + ", fault " +
-                      std::to_string(head[map::kFault]) + " (not in INTERFACES.md §7)");
+                      std::to_string(head[map::kFault]) +
+                      " (not a fault code of docs/interfaces.md §7)");
     }
     ControllerStatus status;
     status.state = static_cast<ControllerState>(head[map::kState]);

@@ -1,6 +1,6 @@
 // vgm-testbed: the simulated physical world in its own process. A Modbus TCP server for the
-// joints (INTERFACES.md §7) in front of a simulated truth, and the stereo cameras rendered from
-// the true arm state by the fiducial renderer, served with the truth itself over gRPC.
+// joints (docs/interfaces.md §7) in front of a simulated truth, and the stereo cameras rendered
+// from the true arm state by the fiducial renderer, served with the truth itself over gRPC.
 //
 // Prints one line when ready: "vgm-testbed ready modbus=HOST:PORT grpc=HOST:PORT joints=N".
 #include <grpcpp/grpcpp.h>
@@ -98,7 +98,8 @@ int Fail(const vgm::Status& status) {
 
 int main(int argc, char** argv) {
   vgm::StopSignals stop_signals;  // before any thread exists
-  CLI::App app{"vgm-testbed: simulated joints (Modbus TCP, INTERFACES.md §7) and stereo cameras"};
+  CLI::App app{
+      "vgm-testbed: simulated joints (Modbus TCP, docs/interfaces.md §7) and stereo cameras"};
   std::string nominal_dir, truth_dir, host = "127.0.0.1", errors = "all";
   int modbus_port = 0, grpc_port = 0, watchdog_ms = 1000;
   uint64_t seed = 1;

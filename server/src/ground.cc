@@ -376,7 +376,7 @@ StatusOr<std::shared_ptr<const Ground::Fitted>> Ground::Fit(
   std::vector<Sample> train;
   for (const StoredSample& s : samples) train.push_back(s.sample);
   VGM_RETURN_IF_ERROR(algorithm->Fit(nominal_, train, FitOptions{}).WithContext(name + " fit"));
-  // The model's standard files (INTERFACES.md §5) go into the database with its report.
+  // The model's standard files (docs/interfaces.md §5) go into the database with its report.
   const std::filesystem::path dir = std::filesystem::temp_directory_path() /
                                     ("vgm-groundd-fit-" + std::to_string(::getpid()) + "-" + name);
   std::filesystem::remove_all(dir);

@@ -72,7 +72,7 @@ def main():
                 "uv": uv.tolist(),
                 "uv_rewritten": uv_rewritten.tolist(),
             })
-        # HIPS writes camera models that mrcal must read unchanged (INTERFACES.md §5).
+        # HIPS writes camera models that mrcal must read unchanged (docs/interfaces.md §5).
         dataset = os.path.join(tmp, "dataset")
         model = os.path.join(tmp, "hips")
         subprocess.run([vgm, "simulate", os.path.join(source_dir, "data/testbed"), "--out",

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""An independent INTERFACES.md §7 joint controller, written from the spec with Python's
+"""An independent docs/interfaces.md §7 joint controller, written from the spec with Python's
 standard library only (no libmodbus, no vgm code), so vgm-roverd is tested against a controller
 it did not grow up with. Moves take --move-s seconds; every joint arrives together.
 

@@ -95,7 +95,7 @@ def main():
     w("Produced by `bash deploy/results.sh` (which runs `tools/results/make_results.py`); every "
       "number below comes from `vgm simulate` and `vgm evaluate` runs it makes. Seeds: "
       f"{', '.join(map(str, seeds))}; each table entry is the mean over the seeds.\n")
-    w("Metrics (INTERFACES.md §5): **paper** = the workspace residual "
+    w("Metrics (interfaces.md §5): **paper** = the workspace residual "
       "||FK_nominal(q_vgm) - FK_nominal(q_test)|| (the paper's Section 3.1.2 proxy); **true** = "
       "||p_true(q_vgm) - p_true(test)||, where the simulated truth executes the command (droop and "
       "backlash included, no trajectory error) and knows where the test target really was. "

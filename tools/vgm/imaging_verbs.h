@@ -1,4 +1,4 @@
-// The imaging verbs of `vgm`: detect (INTERFACES.md §5), render and detect-sweep.
+// The imaging verbs of `vgm`: detect (docs/interfaces.md §5), render and detect-sweep.
 #pragma once
 
 #include <cstdint>

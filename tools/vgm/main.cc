@@ -1,4 +1,4 @@
-// vgm: ground-side analysis from the command line (INTERFACES.md §5).
+// vgm: ground-side analysis from the command line (docs/interfaces.md §5).
 // Data on stdin/stdout as CSV, diagnostics on stderr; exit 0 ok, 1 internal error,
 // 2 bad usage or bad input, 3 no solution.
 #include <CLI/CLI.hpp>

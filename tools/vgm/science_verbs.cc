@@ -1,4 +1,4 @@
-// `vgm simulate`, `vgm fit`, `vgm propose`, `vgm evaluate` (INTERFACES.md §4-5).
+// `vgm simulate`, `vgm fit`, `vgm propose`, `vgm evaluate` (docs/interfaces.md §4-5).
 #include "science_verbs.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The `vgm` command line's verbs (INTERFACES.md §5). Each reads CSV from `in`, writes CSV to
+// The `vgm` command line's verbs (docs/interfaces.md §5). Each reads CSV from `in`, writes CSV to
 // `out` only when every row succeeded, and returns a Status that main turns into the exit code.
 #pragma once
 

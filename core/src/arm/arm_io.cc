@@ -1,4 +1,4 @@
-// arm.json (INTERFACES.md §3). Every field is checked; errors name the file and the field.
+// arm.json (docs/interfaces.md §3). Every field is checked; errors name the file and the field.
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -137,7 +137,7 @@ StatusOr<ArmModel> ParseArmModel(const std::string& text, const std::string& sou
     }
     arm.tool_normal = n;
   } else if (arm.p_LastTool.norm() < 1e-6) {
-    // INTERFACES.md §6 takes the fiducial's normal from the tool offset when none is given.
+    // docs/interfaces.md §6 takes the fiducial's normal from the tool offset when none is given.
     return reader.Error("tool.normal",
                         "missing, and tool.xyz is at the last link origin, so the "
                         "fiducial plate has no direction");

@@ -92,7 +92,7 @@ class VgmAlgorithm {
   virtual StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left,
                                            const Eigen::Vector2d& uv_right,
                                            const std::vector<Sample>& online) const;
-  // Writes the model's standard files and fit.json into `dir` (INTERFACES.md §5).
+  // Writes the model's standard files and fit.json into `dir` (docs/interfaces.md §5).
   virtual Status Save(const std::string& dir) const = 0;
   const FitReport& report() const { return report_; }
   // T1 + T2: where the arm is asked to put the fiducial for a stereo pixel target.

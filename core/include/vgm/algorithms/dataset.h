@@ -1,4 +1,4 @@
-// Data sets (INTERFACES.md §4): the nominal models and the samples of the paper's protocol.
+// Data sets (docs/interfaces.md §4): the nominal models and the samples of the paper's protocol.
 // A sample is one arm pose: the joint angles the arm reported and the fiducial's detected pixels.
 #pragma once
 

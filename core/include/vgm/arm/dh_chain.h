@@ -1,7 +1,7 @@
-// A serial arm of revolute joints in standard (distal) Denavit-Hartenberg form (INTERFACES.md
+// A serial arm of revolute joints in standard (distal) Denavit-Hartenberg form (docs/interfaces.md
 // §3): link i maps frame i into frame i-1 by Rz(q_i + theta_offset_i) Tz(d_i) Tx(a_i) Rx(alpha_i);
 // frame 0 is the arm base, placed in the rover frame by X_RoverBase; the fiducial (tool point)
-// is fixed in the last link frame.
+// is fixed in the last link frame. Frames, units and names: docs/conventions.md.
 #pragma once
 
 #include <Eigen/Core>
@@ -101,7 +101,7 @@ class DhChain {
   Eigen::Isometry3d X_RoverBase_;
 };
 
-// Reads arm.json (INTERFACES.md §3); errors name the file and the field.
+// Reads arm.json (docs/interfaces.md §3); errors name the file and the field.
 StatusOr<ArmModel> ParseArmModel(const std::string& text, const std::string& source);
 StatusOr<ArmModel> ReadArmModel(const std::string& path);
 std::string FormatArmModel(const ArmModel& model);

@@ -3,6 +3,8 @@
 //
 // Layout: base x y z roll pitch yaw (6), then per joint a alpha d theta_offset (4 each), then
 // the tool point x y z in the last link frame (3): 6 + 4 N + 3 parameters.
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include <cmath>

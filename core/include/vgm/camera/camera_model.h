@@ -3,6 +3,8 @@
 // Every vector is in the rover frame (x forward, y right, z down), C in metres, H and V in
 // pixels. The parameters flatten into one array in the fixed order C A H V O R E linearity, so
 // the projection template and Ceres see the same layout (see projection.h).
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include <Eigen/Core>

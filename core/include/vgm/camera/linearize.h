@@ -2,6 +2,8 @@
 // cmod_cahvore_warp_to_cahv builds one for rectification: the same C, A through the image
 // centre, image axes orthogonalised from the original H, and scales chosen so the linear image
 // spans the original's field of view along its edges.
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include "vgm/camera/camera_model.h"

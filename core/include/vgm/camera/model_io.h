@@ -1,4 +1,4 @@
-// Reading and writing the JPL .cahv / .cahvor / .cahvore text format (INTERFACES.md §2).
+// Reading and writing the JPL .cahv / .cahvor / .cahvore text format (docs/interfaces.md §2).
 #pragma once
 
 #include <string>

@@ -6,6 +6,8 @@
 //   intrinsics = fx fy cx cy [alpha beta r0 r1 r2 [e0 e1 e2]]
 // with fx = Hs, cx = Hc, fy = Vs, cy = Vc and O = R_RoverCam (sin a cos b, sin b, cos a cos b).
 // This is how mrcal's own cahvor.py reads and writes .cahvor files.
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include <Eigen/Core>

@@ -5,6 +5,8 @@
 // that Ceres can differentiate them; iterations run to full double precision and branch only
 // on the scalar part, so derivatives are those of the converged
 // solution. `m` is the flat parameter array of camera_model.h.
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include <Eigen/Core>

@@ -53,7 +53,7 @@ inline Status NoSolution(std::string message) {
 inline Status Internal(std::string message) { return {StatusCode::kInternal, std::move(message)}; }
 inline Status Conflict(std::string message) { return {StatusCode::kConflict, std::move(message)}; }
 
-// Process exit code for a status, as INTERFACES.md §5 fixes them.
+// Process exit code for a status, as docs/interfaces.md §5 fixes them.
 inline int ExitCode(const Status& status) {
   switch (status.code()) {
     case StatusCode::kOk:

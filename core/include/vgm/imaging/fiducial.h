@@ -1,4 +1,4 @@
-// The fiducial plate (INTERFACES.md §6): a 40 mm square 2x2 checker centred on the tool point,
+// The fiducial plate (docs/interfaces.md §6): a 40 mm square 2x2 checker centred on the tool point,
 // black where the plate's own x and y have the same sign. Its normal n is tool.normal when the
 // arm model gives one, else the direction from the last link origin to the tool point; its x
 // axis is the last link's y axis made orthogonal to n.

@@ -1,5 +1,5 @@
 // Grey images as the hazcams deliver them: 8-bit or 16-bit, one channel, (u, v) = (column, row)
-// with (0, 0) the centre of the top-left pixel (INTERFACES.md §1).
+// with (0, 0) the centre of the top-left pixel (docs/interfaces.md §1).
 #pragma once
 
 #include <cstdint>

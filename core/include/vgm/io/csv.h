@@ -1,4 +1,4 @@
-// The numeric CSV files of INTERFACES.md §4: a header line naming the columns, then one row of
+// The numeric CSV files of docs/interfaces.md §4: a header line naming the columns, then one row of
 // finite numbers per line. Every bad row is an error naming the source and line.
 #pragma once
 

@@ -4,6 +4,8 @@
 // the curve by zero-mean normalised cross-correlation (ZNCC). The best peak is refined to a
 // fraction of a pixel along the curve; the match is refused when the window has no texture, the
 // best score is weak, or a second, distinct peak scores nearly as well (repeated texture).
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include <Eigen/Core>

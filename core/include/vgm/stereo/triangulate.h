@@ -1,4 +1,6 @@
 // The flight standard's T1: the rover-frame point seen at a left/right pixel pair.
+//
+// Frames, units, pixel convention and names: docs/conventions.md.
 #pragma once
 
 #include <Eigen/Core>

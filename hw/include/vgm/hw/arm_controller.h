@@ -1,5 +1,5 @@
-// The rover's joint controllers as the daemon sees them (INTERFACES.md §7): an interface with a
-// Modbus TCP driver and an in-process simulated twin, so the daemon's logic is the same for both.
+// The rover's joint controllers as the daemon sees them (docs/interfaces.md §7): an interface with
+// a Modbus TCP driver and an in-process simulated twin, so the daemon's logic is the same for both.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,4 @@
-// The Modbus TCP driver for any controller that implements INTERFACES.md §7.
+// The Modbus TCP driver for any controller that implements docs/interfaces.md §7.
 #pragma once
 
 #include <memory>

@@ -1,4 +1,4 @@
-// A Modbus TCP server that implements INTERFACES.md §7 in front of a JointSimulator: the
+// A Modbus TCP server that implements docs/interfaces.md §7 in front of a JointSimulator: the
 // simulated twin of the rover's joint controllers, reachable by any standard Modbus TCP client.
 #pragma once
 

@@ -1,4 +1,4 @@
-// INTERFACES.md §7, the register map both the driver and the simulated controller speak.
+// docs/interfaces.md §7, the register map both the driver and the simulated controller speak.
 #pragma once
 
 #include <cmath>

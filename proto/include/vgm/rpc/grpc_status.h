@@ -23,7 +23,7 @@ inline grpc::Status ToGrpc(const Status& status) {
   return {grpc::StatusCode::UNKNOWN, status.message()};
 }
 
-// A client's exit code for a failed call: the Status codes' (INTERFACES.md §5, plus 4 for a
+// A client's exit code for a failed call: the Status codes' (docs/interfaces.md §5, plus 4 for a
 // conflict), 5 for a refused identity or role, 1 for anything else (the server unreachable).
 inline int ExitCode(const grpc::Status& status) {
   switch (status.error_code()) {

@@ -104,7 +104,7 @@ struct StoredModel {
   std::string algorithm;
   int sample_count = 0;
   int64_t last_sample_id = 0;                // trained on the calibration samples with id <= this
-  std::map<std::string, std::string> files;  // the standard files (INTERFACES.md §5)
+  std::map<std::string, std::string> files;  // the standard files (docs/interfaces.md §5)
   std::string report_json;                   // fit.json
   double residual_before = 0, residual_after = 0;
   std::string residual_unit;
