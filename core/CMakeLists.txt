@@ -13,6 +13,8 @@ add_library(vgm_core
   src/arm/dh_template.cc
   src/algorithms/algorithm.cc
   src/algorithms/auto_select.cc
+  src/common/plan_state.cc
+  src/algorithms/correction_vector.cc
   src/algorithms/dataset.cc
   src/algorithms/dhtune.cc
   src/algorithms/epec_interp.cc

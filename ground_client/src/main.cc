@@ -11,6 +11,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "vgm/common/clock.h"
 #include "vgm/rpc/grpc_status.h"
 #include "vgm/v1/ground.grpc.pb.h"
 #include "vgm/v1/rover.grpc.pb.h"
@@ -183,7 +184,7 @@ int main(int argc, char** argv) {
   auto channel = grpc::CreateChannel(o.server, grpc::InsecureChannelCredentials());
   auto stub = vgm::v1::GroundService::NewStub(channel);
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(o.timeout_ms));
+  context.set_deadline(vgm::DeadlineAfterMs(o.timeout_ms));
   context.AddMetadata("authorization", "Bearer " + o.token);
 
   if (advance->parsed()) {
@@ -193,7 +194,7 @@ int main(int argc, char** argv) {
     request.set_sols(sols);
     vgm::v1::RoverStatus reply;
     grpc::ClientContext rover_context;
-    rover_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    rover_context.set_deadline(vgm::DeadlineAfterMs(10000));
     const grpc::Status result = rover_stub->AdvanceSol(&rover_context, request, &reply);
     if (result.ok()) std::printf("rover sol %lld\n", L(reply.sol()));
     return Report(result);
@@ -203,7 +204,7 @@ int main(int argc, char** argv) {
         grpc::CreateChannel(testbed, grpc::InsecureChannelCredentials()));
     vgm::v1::TestbedTruth reply;
     grpc::ClientContext testbed_context;
-    testbed_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    testbed_context.set_deadline(vgm::DeadlineAfterMs(10000));
     const grpc::Status result =
         testbed_stub->GetTruth(&testbed_context, vgm::v1::TruthRequest(), &reply);
     if (!result.ok()) return Report(result);

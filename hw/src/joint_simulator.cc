@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "vgm/common/clock.h"
+
 namespace vgm {
 
 JointSimulator::JointSimulator(SimulatedTruth truth, JointMotionOptions options)
@@ -65,9 +67,7 @@ void JointSimulator::Command(ControllerCommand command, uint16_t sequence,
       move_start_ = now;
       status_.state = ControllerState::kMoving;
       ++moves_started_;
-      last_move_start_unix_us_ = std::chrono::duration_cast<std::chrono::microseconds>(
-                                     std::chrono::system_clock::now().time_since_epoch())
-                                     .count();
+      last_move_start_unix_us_ = UnixUs();
       AdvanceLocked(now);
       return;
     }

@@ -3,6 +3,7 @@
 
 #include <chrono>
 
+#include "vgm/common/clock.h"
 #include "vgm/hw/stereo_camera.h"
 #include "vgm/v1/testbed.grpc.pb.h"
 
@@ -19,7 +20,7 @@ class TestbedStereoCamera final : public StereoCamera {
 
   StatusOr<StereoFrame> Capture() override {
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms_));
+    context.set_deadline(DeadlineAfterMs(timeout_ms_));
     v1::StereoFrame reply;
     const grpc::Status status = stub_->Capture(&context, v1::CaptureRequest(), &reply);
     if (!status.ok()) {

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "vgm/common/clock.h"
 #include "vgm/hw/stereo_camera.h"
 
 namespace vgm {
@@ -41,9 +42,7 @@ class VideoCaptureStereoCamera final : public StereoCamera {
       if (!captures_[k].grab()) return Internal("camera " + names_[k] + ": no frame");
     }
     StereoFrame frame;
-    frame.unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                        std::chrono::system_clock::now().time_since_epoch())
-                        .count();
+    frame.unix_ms = UnixMs();
     std::string* out[2] = {&frame.left_png, &frame.right_png};
     for (int k = 0; k < 2; ++k) {
       cv::Mat image;

@@ -11,6 +11,7 @@
 
 #include "vgm/algorithms/dataset.h"
 #include "vgm/arm/dh_chain.h"
+#include "vgm/common/clock.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/hw/joint_simulator.h"
 #include "vgm/hw/modbus_controller_server.h"
@@ -21,12 +22,6 @@
 #include "vgm/v1/testbed.grpc.pb.h"
 
 namespace {
-
-int64_t UnixMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 class TestbedServiceImpl final : public vgm::v1::TestbedService::Service {
  public:
@@ -51,7 +46,7 @@ class TestbedServiceImpl final : public vgm::v1::TestbedService::Service {
       }
       *out[k] = vgm::EncodePng(rendering->image);
     }
-    reply->set_unix_ms(UnixMs());
+    reply->set_unix_ms(vgm::UnixMs());
     return grpc::Status::OK;
   }
 

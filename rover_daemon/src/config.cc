@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "vgm/io/json_fields.h"
+#include "vgm/rpc/downlink_limits.h"
 
 namespace vgm {
 namespace {
@@ -24,7 +25,8 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(top.String("database", &c->database));
   VGM_RETURN_IF_ERROR(top.String("arm_model", &c->arm_model));
   VGM_RETURN_IF_ERROR(top.String("ground_public_key", &c->ground_public_key));
-  VGM_RETURN_IF_ERROR(top.Number("downlink_chunk_bytes", &c->downlink_chunk_bytes, 1024, 4 << 20));
+  VGM_RETURN_IF_ERROR(top.Number("downlink_chunk_bytes", &c->downlink_chunk_bytes,
+                                 rpc::kMinChunkBytes, rpc::kMaxChunkBytes));
   if (c->arm_model.empty()) return InvalidInput(top.Name("arm_model") + ": required");
   if (c->ground_public_key.empty()) {
     return InvalidInput(top.Name("ground_public_key") +

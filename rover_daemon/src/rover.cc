@@ -3,38 +3,18 @@
 #include <chrono>
 #include <iostream>
 
+#include "vgm/rpc/plan_state_wire.h"
+
 namespace vgm {
 
-int64_t UnixMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 namespace {
-
-v1::PlanState ToProto(PlanState state) {
-  switch (state) {
-    case PlanState::kPending:
-      return v1::PLAN_STATE_PENDING;
-    case PlanState::kExecuting:
-      return v1::PLAN_STATE_EXECUTING;
-    case PlanState::kExecuted:
-      return v1::PLAN_STATE_EXECUTED;
-    case PlanState::kRejected:
-      return v1::PLAN_STATE_REJECTED;
-    case PlanState::kAborted:
-      return v1::PLAN_STATE_ABORTED;
-  }
-  return v1::PLAN_STATE_UNSPECIFIED;
-}
 
 v1::PlanRecord ToRecord(const StoredPlan& plan) {
   v1::PlanRecord record;
   record.set_sequence(plan.sequence);
   record.set_sol(plan.sol);
   record.set_plan_id(plan.plan_id);
-  record.set_state(ToProto(plan.state));
+  record.set_state(rpc::ToWire(plan.state));
   record.set_reason(plan.reason);
   record.set_poses_done(plan.poses_done);
   record.set_poses_total(plan.poses_total);
@@ -123,9 +103,12 @@ int64_t Rover::CurrentSol() {
   return clock_.CurrentSol();
 }
 
-v1::PlanRecord Rover::Reject(const StoredPlan* plan, uint64_t sequence, const std::string& reason) {
+v1::UplinkReply Rover::Reject(const StoredPlan* plan, uint64_t sequence, v1::UplinkRefusal refusal,
+                              const std::string& reason) {
   std::cerr << "vgm-roverd: plan " << sequence << " rejected: " << reason << std::endl;
-  v1::PlanRecord record;
+  v1::UplinkReply reply;
+  reply.set_refusal(refusal);
+  v1::PlanRecord& record = *reply.mutable_plan();
   if (plan != nullptr) {
     StoredPlan rejected = *plan;
     rejected.state = PlanState::kRejected;
@@ -134,7 +117,7 @@ v1::PlanRecord Rover::Reject(const StoredPlan* plan, uint64_t sequence, const st
     record = ToRecord(rejected);
     const Status stored = store_->InsertPlan(rejected, {OutcomeRecord(record)});
     if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
-    return record;
+    return reply;
   }
   // Not a plan the rover can attribute (unverified, or a sequence already taken): the queue is
   // untouched; the outbox keeps the refusal under sequence 0, so every plan's own outcome stays
@@ -146,7 +129,7 @@ v1::PlanRecord Rover::Reject(const StoredPlan* plan, uint64_t sequence, const st
   const Status stored = store_->Append({OutcomeRecord(record)});
   record.set_sequence(sequence);
   if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
-  return record;
+  return reply;
 }
 
 Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const {
@@ -159,26 +142,29 @@ Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>
   return protection_.CheckPath(poses->front(), *poses);
 }
 
-v1::PlanRecord Rover::Uplink(const v1::SignedPlan& signed_plan) {
+v1::UplinkReply Rover::Uplink(const v1::SignedPlan& signed_plan) {
   std::lock_guard lock(uplink_mutex_);
   StatusOr<v1::PlanBody> body = VerifyPlan(signed_plan, ground_key_);
-  if (!body.ok()) return Reject(nullptr, 0, body.status().message());
+  if (!body.ok()) return Reject(nullptr, 0, v1::UPLINK_REFUSAL_UNVERIFIED, body.status().message());
   const uint64_t sequence = body->sequence();
-  if (sequence == 0) return Reject(nullptr, 0, "sequence 0: plan sequences start at 1");
+  if (sequence == 0) {
+    return Reject(nullptr, 0, v1::UPLINK_REFUSAL_UNVERIFIED,
+                  "sequence 0: plan sequences start at 1");
+  }
   StatusOr<std::optional<StoredPlan>> existing = store_->FindPlan(sequence);
   StatusOr<uint64_t> highest = store_->HighestSequence();
   if (!existing.ok() || !highest.ok()) {
     return Reject(
-        nullptr, sequence,
+        nullptr, sequence, v1::UPLINK_REFUSAL_STORAGE,
         "rover database: " + (existing.ok() ? highest.status() : existing.status()).message());
   }
   if (existing->has_value()) {
-    return Reject(nullptr, sequence,
+    return Reject(nullptr, sequence, v1::UPLINK_REFUSAL_REPLAY,
                   "replay: sequence " + std::to_string(sequence) + " was already received (" +
                       ToString((*existing)->state) + ")");
   }
   if (sequence < *highest) {
-    return Reject(nullptr, sequence,
+    return Reject(nullptr, sequence, v1::UPLINK_REFUSAL_OUT_OF_ORDER,
                   "out of order: sequence " + std::to_string(sequence) +
                       " is below the highest received, " + std::to_string(*highest));
   }
@@ -192,23 +178,31 @@ v1::PlanRecord Rover::Uplink(const v1::SignedPlan& signed_plan) {
   std::vector<Eigen::VectorXd> poses;
   const int64_t sol = CurrentSol();
   if (body->sol() < sol) {
-    return Reject(&plan, sequence,
+    return Reject(&plan, sequence, v1::UPLINK_REFUSAL_WRONG_SOL,
                   "wrong sol: the plan is for sol " + std::to_string(body->sol()) +
                       ", the rover is in sol " + std::to_string(sol));
   }
   if (plan.received_unix_ms > body->expires_unix_ms()) {
-    return Reject(&plan, sequence,
+    return Reject(&plan, sequence, v1::UPLINK_REFUSAL_EXPIRED,
                   "expired: valid until " + std::to_string(body->expires_unix_ms()) +
                       " ms (Unix), received at " + std::to_string(plan.received_unix_ms));
   }
   const Status checked = CheckStatic(*body, &poses);
   plan.poses_total = static_cast<int>(poses.size());
-  if (!checked.ok()) return Reject(&plan, sequence, "fault protection: " + checked.message());
+  if (!checked.ok()) {
+    return Reject(&plan, sequence, v1::UPLINK_REFUSAL_FAULT_PROTECTION,
+                  "fault protection: " + checked.message());
+  }
 
   const Status stored = store_->InsertPlan(plan, {});
-  if (!stored.ok()) return Reject(nullptr, sequence, "rover database: " + stored.message());
+  if (!stored.ok()) {
+    return Reject(nullptr, sequence, v1::UPLINK_REFUSAL_STORAGE,
+                  "rover database: " + stored.message());
+  }
   Wake();
-  return ToRecord(plan);
+  v1::UplinkReply reply;
+  *reply.mutable_plan() = ToRecord(plan);
+  return reply;
 }
 
 v1::RoverStatus Rover::GetStatus() {

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <thread>
 
+#include "vgm/common/clock.h"
 #include "vgm/hw/arm_controller.h"
 #include "vgm/hw/stereo_camera.h"
 #include "vgm/plan/plan_signing.h"
@@ -35,7 +36,7 @@ class Rover {
   Status Start();
   void Shutdown();
 
-  v1::PlanRecord Uplink(const v1::SignedPlan& plan);
+  v1::UplinkReply Uplink(const v1::SignedPlan& plan);
   v1::RoverStatus GetStatus();
   // kInvalidInput when sols < 1; kNoSolution when the clock is not manual.
   StatusOr<v1::RoverStatus> AdvanceSol(int64_t sols);
@@ -51,7 +52,8 @@ class Rover {
 
   int64_t CurrentSol();
   void Wake();  // the executor, now
-  v1::PlanRecord Reject(const StoredPlan* plan, uint64_t sequence, const std::string& reason);
+  v1::UplinkReply Reject(const StoredPlan* plan, uint64_t sequence, v1::UplinkRefusal refusal,
+                         const std::string& reason);
   Status CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const;
 
   void ExecutorLoop();
@@ -89,8 +91,6 @@ class Rover {
   std::atomic<bool> stop_{false};
   std::thread executor_;
 };
-
-int64_t UnixMs();
 
 }  // namespace vgm
 

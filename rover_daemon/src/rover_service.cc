@@ -1,12 +1,13 @@
 #include "rover_service.h"
 
 #include "vgm/plan/plan_signing.h"
+#include "vgm/rpc/downlink_limits.h"
 #include "vgm/rpc/grpc_status.h"
 
 namespace vgm {
 grpc::Status RoverServiceImpl::UplinkPlan(grpc::ServerContext*, const v1::SignedPlan* request,
                                           v1::UplinkReply* reply) {
-  *reply->mutable_plan() = rover_->Uplink(*request);
+  *reply = rover_->Uplink(*request);
   return grpc::Status::OK;
 }
 
@@ -30,9 +31,11 @@ grpc::Status RoverServiceImpl::Downlink(grpc::ServerContext* context,
                                         grpc::ServerWriter<v1::DownlinkRecord>* writer) {
   const uint32_t chunk =
       request->chunk_bytes() != 0 ? request->chunk_bytes() : rover_->chunk_bytes();
-  if (chunk < 1024 || chunk > (4u << 20)) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "chunk_bytes: " + std::to_string(chunk) + " is outside [1024, 4194304]"};
+  if (chunk < rpc::kMinChunkBytes || chunk > rpc::kMaxChunkBytes) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "chunk_bytes: " + std::to_string(chunk) +
+                                                    " is outside [" +
+                                                    std::to_string(rpc::kMinChunkBytes) + ", " +
+                                                    std::to_string(rpc::kMaxChunkBytes) + "]"};
   }
   uint64_t cursor = request->after_cursor();
   uint32_t remaining = request->max_records();

@@ -6,6 +6,7 @@
 
 #include "vgm/algorithms/algorithm.h"
 #include "vgm/io/json_fields.h"
+#include "vgm/rpc/downlink_limits.h"
 
 namespace vgm {
 
@@ -119,7 +120,8 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
 
   JsonFields downlink(top.Child("downlink"), top.Name("downlink"));
   VGM_RETURN_IF_ERROR(downlink.Number("poll_ms", &c->downlink.poll_ms, 10, 3600000));
-  VGM_RETURN_IF_ERROR(downlink.Number("chunk_bytes", &c->downlink.chunk_bytes, 1024, 4 << 20));
+  VGM_RETURN_IF_ERROR(downlink.Number("chunk_bytes", &c->downlink.chunk_bytes, rpc::kMinChunkBytes,
+                                      rpc::kMaxChunkBytes));
   VGM_RETURN_IF_ERROR(downlink.Number("timeout_ms", &c->downlink.timeout_ms, 100, kIntMax));
   VGM_RETURN_IF_ERROR(downlink.Check());
   return top.Check();

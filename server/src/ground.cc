@@ -1,47 +1,19 @@
 #include "ground.h"
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 
 #include "vgm/camera/projection.h"
+#include "vgm/common/clock.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/io/text.h"
+#include "vgm/rpc/plan_state_wire.h"
 #include "vgm/stereo/epipolar_match.h"
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm {
 namespace {
-
-int64_t NowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-std::chrono::system_clock::time_point Deadline(int timeout_ms) {
-  return std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms);
-}
-
-std::string ToString(v1::PlanState state) {
-  switch (state) {
-    case v1::PLAN_STATE_PENDING:
-      return "pending";
-    case v1::PLAN_STATE_EXECUTING:
-      return "executing";
-    case v1::PLAN_STATE_EXECUTED:
-      return "executed";
-    case v1::PLAN_STATE_REJECTED:
-      return "rejected";
-    case v1::PLAN_STATE_ABORTED:
-      return "aborted";
-    default:
-      return "unknown";
-  }
-}
 
 Eigen::VectorXd ToVector(const v1::JointVector& q) {
   return Eigen::Map<const Eigen::VectorXd>(q.q_rad().data(), q.q_rad_size());
@@ -84,9 +56,7 @@ Status Ground::Start() {
       if (s.id <= it->second.last_sample_id) used.push_back(s);
     }
     VGM_ASSIGN_OR_RETURN(auto algorithm, MakeAlgorithm(name));
-    std::vector<Sample> train;
-    for (const StoredSample& s : used) train.push_back(s.sample);
-    VGM_RETURN_IF_ERROR(algorithm->Fit(nominal_, train, FitOptions{}).WithContext(name));
+    VGM_RETURN_IF_ERROR(algorithm->Fit(nominal_, SamplesOf(used), FitOptions{}).WithContext(name));
     auto fitted = std::make_shared<Fitted>();
     fitted->row = it->second;
     fitted->algorithm = std::move(algorithm);
@@ -151,7 +121,7 @@ std::vector<StoredModel> Ground::models() const {
 
 void Ground::RefreshRoverStatus() {
   grpc::ClientContext context;
-  context.set_deadline(Deadline(config_.rpc_timeout_ms));
+  context.set_deadline(DeadlineAfterMs(config_.rpc_timeout_ms));
   v1::RoverStatus status;
   const grpc::Status result = rover_stub_->GetStatus(&context, v1::StatusRequest(), &status);
   std::lock_guard lock(rover_mutex_);
@@ -183,7 +153,7 @@ StatusOr<SyncReport> Ground::Sync() {
 Status Ground::Pull(SyncReport* report) {
   VGM_ASSIGN_OR_RETURN(const uint64_t after, store_->DownlinkCursor());
   grpc::ClientContext context;
-  context.set_deadline(Deadline(config_.downlink.timeout_ms));
+  context.set_deadline(DeadlineAfterMs(config_.downlink.timeout_ms));
   v1::DownlinkRequest request;
   request.set_after_cursor(after);
   request.set_chunk_bytes(static_cast<uint32_t>(config_.downlink.chunk_bytes));
@@ -226,7 +196,7 @@ Status Ground::Pull(SyncReport* report) {
     refused.png = image.data;
     refused.ok = false;
     refused.reason = reason + " (after " + std::to_string(kMaxImageAttempts) + " downlinks)";
-    refused.received_unix_ms = NowMs();
+    refused.received_unix_ms = UnixMs();
     corrupt_attempts_.erase(image.cursor);
     batch.images.push_back(std::move(refused));
     batch.cursor = image.cursor;
@@ -261,7 +231,7 @@ Status Ground::Pull(SyncReport* report) {
       image.camera = chunk.camera();
       image.cursor = record.cursor();
       image.sha256 = chunk.sha256();
-      image.received_unix_ms = NowMs();
+      image.received_unix_ms = UnixMs();
       const std::string received = Sha256Hex(partial->data);
       if (partial->data.size() > chunk.total_bytes() || received != chunk.sha256()) {
         if (!damaged(*partial, "checksum mismatch: the rover stated " + chunk.sha256() +
@@ -288,8 +258,13 @@ Status Ground::Pull(SyncReport* report) {
                                 ToVector(r.q_measured()), r.unix_ms()});
     } else if (record.has_outcome()) {
       const v1::PlanRecord& o = record.outcome();
-      batch.outcomes.push_back({record.cursor(), o.sequence(), ToString(o.state()), o.reason(),
-                                o.poses_done(), o.poses_total(), o.finished_unix_ms()});
+      const StatusOr<PlanState> state = rpc::FromWire(o);
+      if (!state.ok()) {
+        defect = state.status().WithContext("downlink record " + std::to_string(record.cursor()));
+        break;
+      }
+      batch.outcomes.push_back({record.cursor(), o.sequence(), *state, o.reason(), o.poses_done(),
+                                o.poses_total(), o.finished_unix_ms()});
     }
     batch.cursor = record.cursor();
     ++pending;
@@ -362,9 +337,10 @@ Status Ground::ObservePose(const DhChain& chain, const PoseToObserve& pose) {
     sample.target_id = pose.plan_kind == "calibration" ? 0 : pose.target_id;
     sample.sample = {q, o.left.uv, o.right.uv};
     o.sample = sample;
-    if (auto p_vis = Triangulate(nominal_.left, nominal_.right, o.left.uv, o.right.uv, 0.1);
-        p_vis.ok()) {
-      o.correction = CorrectionVector{p_vis->p_Rover, p_kin_Rover - p_vis->p_Rover};
+    if (auto cv = MeasureCorrectionVector(nominal_, p_kin_Rover, o.left.uv, o.right.uv,
+                                          FitOptions{}.sigma_px);
+        cv.ok()) {
+      o.correction = *cv;
     }
   }
   return store_->StoreObservation(o);
@@ -373,28 +349,16 @@ Status Ground::ObservePose(const DhChain& chain, const PoseToObserve& pose) {
 StatusOr<std::shared_ptr<const Ground::Fitted>> Ground::Fit(
     const std::string& name, const std::vector<StoredSample>& samples) {
   VGM_ASSIGN_OR_RETURN(auto algorithm, MakeAlgorithm(name));
-  std::vector<Sample> train;
-  for (const StoredSample& s : samples) train.push_back(s.sample);
-  VGM_RETURN_IF_ERROR(algorithm->Fit(nominal_, train, FitOptions{}).WithContext(name + " fit"));
+  VGM_RETURN_IF_ERROR(
+      algorithm->Fit(nominal_, SamplesOf(samples), FitOptions{}).WithContext(name + " fit"));
   // The model's standard files (docs/interfaces.md §5) go into the database with its report.
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("vgm-groundd-fit-" + std::to_string(::getpid()) + "-" + name);
-  std::filesystem::remove_all(dir);
-  VGM_RETURN_IF_ERROR(algorithm->Save(dir.string()));
   StoredModel row;
   row.algorithm = name;
   row.sample_count = static_cast<int>(samples.size());
   row.last_sample_id = samples.empty() ? 0 : samples.back().id;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    const auto text = ReadFile(entry.path().string());
-    if (!text) return Internal("cannot read back " + entry.path().string());
-    if (entry.path().filename() == "fit.json") {
-      row.report_json = *text;
-    } else {
-      row.files[entry.path().filename().string()] = *text;
-    }
-  }
-  std::filesystem::remove_all(dir);
+  row.files = algorithm->Files();
+  row.report_json = row.files.at("fit.json");
+  row.files.erase("fit.json");
   const FitReport& report = algorithm->report();
   row.residual_before = report.residual_before;
   row.residual_after = report.residual_after;
@@ -417,8 +381,7 @@ Status Ground::RefitIfNeeded(bool* refit) {
   if (have_all) {
     VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
     for (const GroundPlan& plan : plans) {
-      if (plan.kind == "calibration" && plan.state != "executed" && plan.state != "rejected" &&
-          plan.state != "aborted") {
+      if (plan.kind == "calibration" && !IsFinal(plan.state)) {
         return Status::Ok();
       }
     }
@@ -513,8 +476,7 @@ StatusOr<std::vector<StoredProposal>> Ground::Propose(const GroundUser& user, in
   VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(target_id));
   if (!target) return InvalidInput("no target " + std::to_string(target_id));
   VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> observed, store_->Samples(target_id));
-  std::vector<Sample> online;
-  for (const StoredSample& s : observed) online.push_back(s.sample);
+  const std::vector<Sample> online = SamplesOf(observed);
   std::vector<StoredProposal> proposals;
   for (const std::string& name : config_.algorithms) {
     std::shared_ptr<const Fitted> fitted;
@@ -563,7 +525,7 @@ StatusOr<GroundPlan> Ground::ApprovePlan(const GroundUser& user, const ApprovalR
         v1::PlanBody body = command;
         body.set_sequence(sequence);
         body.set_sol(r.sol);
-        body.set_expires_unix_ms(NowMs() + lifetime_ms);
+        body.set_expires_unix_ms(UnixMs() + lifetime_ms);
         body.set_plan_id(id);
         body.set_approved_by(user.name);
         return SignPlan(body, key_).SerializeAsString();
@@ -617,11 +579,11 @@ void Ground::Uplink(const GroundPlan& plan) {
   // other finds it no longer "signed" (a second uplink would come back as a replay).
   std::lock_guard uplink_lock(uplink_mutex_);
   const auto current = store_->FindPlan(plan.sequence);
-  if (!current.ok() || !current->has_value() || (*current)->state != "signed") return;
+  if (!current.ok() || !current->has_value() || (*current)->state != PlanState::kSigned) return;
   v1::SignedPlan signed_plan;
   VGM_CHECK(signed_plan.ParseFromString(plan.signed_plan));  // the ground's own bytes
   grpc::ClientContext context;
-  context.set_deadline(Deadline(config_.rpc_timeout_ms));
+  context.set_deadline(DeadlineAfterMs(config_.rpc_timeout_ms));
   v1::UplinkReply reply;
   const grpc::Status status = rover_stub_->UplinkPlan(&context, signed_plan, &reply);
   if (!status.ok()) {
@@ -630,18 +592,23 @@ void Ground::Uplink(const GroundPlan& plan) {
     rover_.last_error = "uplink of " + plan.plan_id + ": " + status.error_message();
     return;
   }
-  std::string state = ToString(reply.plan().state());
+  StatusOr<PlanState> state = rpc::FromWire(reply.plan());
   // The rover already holds it (an earlier uplink whose reply was lost): its outcome comes
   // down with the downlink.
-  if (state == "rejected" && reply.plan().reason().rfind("replay", 0) == 0) state = "uplinked";
-  const Status stored = store_->UpdatePlanState(plan.sequence, state, reply.plan().reason());
+  if (reply.refusal() == v1::UPLINK_REFUSAL_REPLAY) state = PlanState::kUplinked;
+  if (!state.ok()) {
+    std::lock_guard lock(rover_mutex_);
+    rover_.last_error = "uplink of " + plan.plan_id + ": " + state.status().message();
+    return;
+  }
+  const Status stored = store_->UpdatePlanState(plan.sequence, *state, reply.plan().reason());
   if (!stored.ok()) std::cerr << "vgm-groundd: " << stored.message() << std::endl;
 }
 
 Status Ground::UplinkPending() {
   VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
   for (const GroundPlan& plan : plans) {
-    if (plan.state == "signed") Uplink(plan);
+    if (plan.state == PlanState::kSigned) Uplink(plan);
   }
   return Status::Ok();
 }

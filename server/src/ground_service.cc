@@ -44,9 +44,7 @@ v1::Proposal ToProto(const StoredProposal& p, const std::vector<StoredModel>& cu
     const auto model = std::find_if(current.begin(), current.end(), [&](const StoredModel& m) {
       return m.algorithm == p.algorithm;
     });
-    if ((model != current.end() && model->id != p.model_id) || p.online_samples != current_online) {
-      status = "stale";
-    }
+    if (WhyStale(p, model != current.end() ? model->id : 0, current_online)) status = "stale";
   }
   out.set_status(status);
   out.set_created_unix_ms(p.created_unix_ms);
@@ -66,7 +64,7 @@ v1::Plan ToProto(const PlanView& view) {
   out.set_algorithm(view.algorithm);
   out.set_approved_by(p.approved_by);
   out.set_reason(p.reason);
-  out.set_state(p.state);
+  out.set_state(ToString(p.state));
   out.set_rover_reason(p.rover_reason);
   out.set_poses(p.poses);
   out.set_created_unix_ms(p.created_unix_ms);

@@ -3,11 +3,14 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "sqlite_util.h"
+#include "vgm/common/clock.h"
+#include "vgm/io/text.h"
 
 namespace vgm {
 namespace {
@@ -150,12 +153,6 @@ CREATE TABLE meta (key TEXT PRIMARY KEY, value INTEGER NOT NULL);
   return migrations;
 }
 
-int64_t NowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 std::string FormatVector(const Eigen::VectorXd& q) {
   std::string out;
   char number[32];
@@ -167,16 +164,28 @@ std::string FormatVector(const Eigen::VectorXd& q) {
   return out;
 }
 
-Eigen::VectorXd ParseVector(const std::string& text) {
+// A damaged row is an error naming the table, the row and the column, never an exception.
+// `row` names the row by its key ("7", "plan 3 pose 2").
+Status Damaged(const std::string& table, const std::string& row, const std::string& column,
+               const std::string& what) {
+  return Internal("ground.db: table " + table + ", row " + row + ": column '" + column +
+                  "': " + what);
+}
+
+StatusOr<Eigen::VectorXd> ParseVector(const std::string& text, const std::string& table,
+                                      const std::string& row, const std::string& column) {
   std::vector<double> values;
-  size_t start = 0;
-  while (start < text.size()) {
-    size_t end = text.find(',', start);
-    if (end == std::string::npos) end = text.size();
-    values.push_back(std::stod(text.substr(start, end - start)));
-    start = end + 1;
+  if (!text.empty()) {
+    for (std::string_view cell : Split(text, ',')) {
+      const std::optional<double> value = ParseDouble(cell);
+      if (!value || !std::isfinite(*value)) {
+        return Damaged(table, row, column, "'" + std::string(cell) + "' is not a finite number");
+      }
+      values.push_back(*value);
+    }
   }
-  return Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+  return Eigen::VectorXd(
+      Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size())));
 }
 
 bool IsUniqueViolation(const Status& status) {
@@ -213,7 +222,7 @@ GroundImage ReadImage(sqlite::Statement& s, int c = 0) {
   return i;
 }
 
-GroundPlan ReadPlan(sqlite::Statement& s) {
+StatusOr<GroundPlan> ReadPlan(sqlite::Statement& s) {
   GroundPlan p;
   p.sequence = static_cast<uint64_t>(s.Int(0));
   p.sol = s.Int(1);
@@ -224,21 +233,27 @@ GroundPlan ReadPlan(sqlite::Statement& s) {
   p.approved_by = s.Text(6);
   p.reason = s.Text(7);
   p.signed_plan = s.Blob(8);
-  p.state = s.Text(9);
+  const std::string state = s.Text(9);
+  const std::optional<PlanState> parsed = ParsePlanState(state);
+  if (!parsed) {
+    return Damaged("plans", std::to_string(p.sequence), "state",
+                   "'" + state + "' is not a plan state");
+  }
+  p.state = *parsed;
   p.rover_reason = s.Text(10);
   p.poses = static_cast<int>(s.Int(11));
   p.created_unix_ms = s.Int(12);
   return p;
 }
 
-StoredProposal ReadProposal(sqlite::Statement& s) {
+StatusOr<StoredProposal> ReadProposal(sqlite::Statement& s) {
   StoredProposal p;
   p.id = s.Int(0);
   p.target_id = s.Int(1);
   p.algorithm = s.Text(2);
   p.model_id = s.Int(3);
   p.online_samples = static_cast<int>(s.Int(4));
-  p.q = ParseVector(s.Text(5));
+  VGM_ASSIGN_OR_RETURN(p.q, ParseVector(s.Text(5), "proposals", std::to_string(p.id), "q"));
   p.predicted_residual_mm = s.Double(6);
   p.status = s.Text(7);
   p.note = s.Text(8);
@@ -261,14 +276,21 @@ GroundTarget ReadTarget(sqlite::Statement& s) {
   return t;
 }
 
-StoredModel ReadModel(sqlite::Statement& s) {
+StatusOr<StoredModel> ReadModel(sqlite::Statement& s) {
   StoredModel m;
   m.id = s.Int(0);
   m.algorithm = s.Text(1);
   m.sample_count = static_cast<int>(s.Int(2));
   m.last_sample_id = s.Int(3);
-  const nlohmann::json files = nlohmann::json::parse(s.Text(4));
+  const nlohmann::json files =
+      nlohmann::json::parse(s.Text(4), nullptr, /*allow_exceptions=*/false);
+  if (!files.is_object())
+    return Damaged("models", std::to_string(m.id), "files", "not a JSON object");
   for (const auto& [name, content] : files.items()) {
+    if (!content.is_string()) {
+      return Damaged("models", std::to_string(m.id), "files",
+                     "entry '" + name + "' is not a string");
+    }
     m.files[name] = content.get<std::string>();
   }
   m.report_json = s.Text(5);
@@ -279,19 +301,45 @@ StoredModel ReadModel(sqlite::Statement& s) {
   return m;
 }
 
-StoredSample ReadSample(sqlite::Statement& s) {
+StatusOr<StoredSample> ReadSample(sqlite::Statement& s) {
   StoredSample out;
   out.id = s.Int(0);
   out.plan_sequence = static_cast<uint64_t>(s.Int(1));
   out.pose_index = static_cast<int>(s.Int(2));
   out.target_id = s.Int(3);
-  out.sample.q = ParseVector(s.Text(4));
+  VGM_ASSIGN_OR_RETURN(out.sample.q,
+                       ParseVector(s.Text(4), "samples", std::to_string(out.id), "q"));
   out.sample.uv_left = {s.Double(5), s.Double(6)};
   out.sample.uv_right = {s.Double(7), s.Double(8)};
   return out;
 }
 
 constexpr char kSampleColumns[] = "id, plan_sequence, pose_index, target_id, q, ul, vl, ur, vr";
+
+}  // namespace
+
+std::vector<Sample> SamplesOf(const std::vector<StoredSample>& stored) {
+  std::vector<Sample> samples;
+  samples.reserve(stored.size());
+  for (const StoredSample& s : stored) samples.push_back(s.sample);
+  return samples;
+}
+
+std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t current_model_id,
+                                    int current_online_samples) {
+  if (current_model_id != proposal.model_id) {
+    return "came from " + proposal.algorithm + " model " + std::to_string(proposal.model_id) +
+           "; the models were refit since (now model " + std::to_string(current_model_id) + ")";
+  }
+  if (current_online_samples != proposal.online_samples) {
+    return "used " + std::to_string(proposal.online_samples) +
+           " observed poses of its target, there are " + std::to_string(current_online_samples) +
+           " now";
+  }
+  return std::nullopt;
+}
+
+namespace {
 
 class SqliteGroundStore final : public GroundStore {
  public:
@@ -362,7 +410,7 @@ class SqliteGroundStore final : public GroundStore {
                         "reason, poses_done, poses_total, unix_ms) VALUES (?,?,?,?,?,?,?)"));
         s.Bind(1, static_cast<int64_t>(o.cursor));
         s.Bind(2, static_cast<int64_t>(o.plan_sequence));
-        s.Bind(3, o.state);
+        s.Bind(3, ToString(o.state));
         s.Bind(4, o.reason);
         s.Bind(5, int64_t{o.poses_done});
         s.Bind(6, int64_t{o.poses_total});
@@ -411,8 +459,12 @@ class SqliteGroundStore final : public GroundStore {
       p.pose_index = static_cast<int>(s.Int(1));
       p.reading.plan_sequence = p.plan_sequence;
       p.reading.pose_index = p.pose_index;
-      p.reading.q_commanded = ParseVector(s.Text(2));
-      p.reading.q_measured = ParseVector(s.Text(3));
+      const std::string row_key =
+          "plan " + std::to_string(p.plan_sequence) + " pose " + std::to_string(p.pose_index);
+      VGM_ASSIGN_OR_RETURN(p.reading.q_commanded,
+                           ParseVector(s.Text(2), "readings", row_key, "q_commanded"));
+      VGM_ASSIGN_OR_RETURN(p.reading.q_measured,
+                           ParseVector(s.Text(3), "readings", row_key, "q_measured"));
       p.reading.unix_ms = s.Int(4);
       p.target_id = s.Int(5);
       p.plan_kind = s.Text(6);
@@ -461,7 +513,7 @@ class SqliteGroundStore final : public GroundStore {
                                                "?,?,?)"));
       for (int k = 0; k < 3; ++k) {
         c.BindDouble(1 + k, o.correction->p_vis_Rover[k]);
-        c.BindDouble(4 + k, o.correction->d_Rover[k]);
+        c.BindDouble(4 + k, o.correction->cv_Rover[k]);
       }
       return c.Run();
     });
@@ -511,7 +563,8 @@ class SqliteGroundStore final : public GroundStore {
     s.Bind(2, int64_t{pose_index});
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::optional<StoredSample>();
-    return std::optional<StoredSample>(ReadSample(s));
+    VGM_ASSIGN_OR_RETURN(StoredSample sample, ReadSample(s));
+    return std::optional<StoredSample>(std::move(sample));
   }
 
   StatusOr<int> CorrectionVectorCount() override {
@@ -537,7 +590,7 @@ class SqliteGroundStore final : public GroundStore {
       s.BindDouble(6, m.residual_before);
       s.BindDouble(7, m.residual_after);
       s.Bind(8, m.residual_unit);
-      s.Bind(9, m.created_unix_ms != 0 ? m.created_unix_ms : NowMs());
+      s.Bind(9, m.created_unix_ms != 0 ? m.created_unix_ms : UnixMs());
       VGM_RETURN_IF_ERROR(s.Run());
       id = LastId();
       char detail[160];
@@ -559,7 +612,7 @@ class SqliteGroundStore final : public GroundStore {
     while (true) {
       VGM_ASSIGN_OR_RETURN(bool row, s.Step());
       if (!row) break;
-      StoredModel m = ReadModel(s);
+      VGM_ASSIGN_OR_RETURN(StoredModel m, ReadModel(s));
       models[m.algorithm] = std::move(m);
     }
     return models;
@@ -583,7 +636,7 @@ class SqliteGroundStore final : public GroundStore {
       s.Bind(8, static_cast<int64_t>(t.image_plan));
       s.Bind(9, int64_t{t.image_pose});
       for (int k = 0; k < 3; ++k) s.BindDouble(10 + k, t.p_Rover[k]);
-      s.Bind(13, NowMs());
+      s.Bind(13, UnixMs());
       VGM_RETURN_IF_ERROR(s.Run());
       id = LastId();
       char detail[200];
@@ -631,7 +684,7 @@ class SqliteGroundStore final : public GroundStore {
         s.Bind(5, FormatVector(p.q));
         s.BindDouble(6, p.predicted_residual_mm);
         s.Bind(7, p.note);
-        s.Bind(8, NowMs());
+        s.Bind(8, UnixMs());
         VGM_RETURN_IF_ERROR(s.Run());
         ids.push_back(LastId());
         char detail[200];
@@ -706,19 +759,12 @@ class SqliteGroundStore final : public GroundStore {
         m.Bind(1, proposal->algorithm);
         VGM_ASSIGN_OR_RETURN(bool row, m.Step());
         VGM_CHECK(row);
-        if (m.Int(0) != proposal->model_id) {
-          return Conflict("stale: " + name + " came from " + proposal->algorithm + " model " +
-                          std::to_string(proposal->model_id) + "; the models were refit since " +
-                          "(now model " + std::to_string(m.Int(0)) + "): propose again");
-        }
         VGM_ASSIGN_OR_RETURN(auto c, db_.Prepare("SELECT COUNT(*) FROM samples WHERE "
                                                  "target_id = ?"));
         c.Bind(1, proposal->target_id);
         VGM_ASSIGN_OR_RETURN(row, c.Step());
-        if (c.Int(0) != proposal->online_samples) {
-          return Conflict("stale: " + name + " used " + std::to_string(proposal->online_samples) +
-                          " observed poses of its target, there are " + std::to_string(c.Int(0)) +
-                          " now: propose again");
+        if (auto stale = WhyStale(*proposal, m.Int(0), static_cast<int>(c.Int(0)))) {
+          return Conflict("stale: " + name + " " + *stale + ": propose again");
         }
       }
       VGM_ASSIGN_OR_RETURN(auto taken, db_.Prepare("SELECT sequence, plan_id, approved_by FROM "
@@ -741,9 +787,9 @@ class SqliteGroundStore final : public GroundStore {
       plan.target_id = proposal ? proposal->target_id : 0;
       plan.approved_by = r.user;
       plan.reason = r.reason;
-      plan.state = "signed";
+      plan.state = PlanState::kSigned;
       plan.poses = r.poses;
-      plan.created_unix_ms = NowMs();
+      plan.created_unix_ms = UnixMs();
       VGM_ASSIGN_OR_RETURN(plan.signed_plan, sign(plan.sequence, plan.plan_id));
       VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("INSERT INTO plans (") + kPlanColumns +
                                                ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)"));
@@ -756,7 +802,7 @@ class SqliteGroundStore final : public GroundStore {
       s.Bind(7, plan.approved_by);
       s.Bind(8, plan.reason);
       s.BindBlob(9, plan.signed_plan);
-      s.Bind(10, plan.state);
+      s.Bind(10, ToString(plan.state));
       s.Bind(11, plan.rover_reason);
       s.Bind(12, int64_t{plan.poses});
       s.Bind(13, plan.created_unix_ms);
@@ -777,7 +823,7 @@ class SqliteGroundStore final : public GroundStore {
     return plan;
   }
 
-  Status UpdatePlanState(uint64_t sequence, const std::string& state,
+  Status UpdatePlanState(uint64_t sequence, PlanState state,
                          const std::string& rover_reason) override {
     std::lock_guard lock(mutex_);
     return db_.Transaction([&] { return UpdatePlanStateLocked(sequence, state, rover_reason); });
@@ -797,7 +843,8 @@ class SqliteGroundStore final : public GroundStore {
     s.Bind(1, static_cast<int64_t>(sequence));
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::optional<GroundPlan>();
-    return std::optional<GroundPlan>(ReadPlan(s));
+    VGM_ASSIGN_OR_RETURN(GroundPlan plan, ReadPlan(s));
+    return std::optional<GroundPlan>(std::move(plan));
   }
 
   Status Audit(const std::string& user, const std::string& action,
@@ -865,7 +912,8 @@ class SqliteGroundStore final : public GroundStore {
     s.Bind(1, id);
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::optional<StoredProposal>();
-    return std::optional<StoredProposal>(ReadProposal(s));
+    VGM_ASSIGN_OR_RETURN(StoredProposal proposal, ReadProposal(s));
+    return std::optional<StoredProposal>(std::move(proposal));
   }
 
   Status SetProposalStatus(int64_t id, const std::string& status) {
@@ -885,22 +933,23 @@ class SqliteGroundStore final : public GroundStore {
     s.Bind(3, user);
     s.Bind(4, int64_t{approve ? 1 : 0});
     s.Bind(5, reason);
-    s.Bind(6, NowMs());
+    s.Bind(6, UnixMs());
     return s.Run();
   }
 
-  Status UpdatePlanStateLocked(uint64_t sequence, const std::string& state,
+  Status UpdatePlanStateLocked(uint64_t sequence, PlanState state,
                                const std::string& rover_reason) {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("UPDATE plans SET state = ?, rover_reason = ? "
                                              "WHERE sequence = ? AND state != ?"));
-    s.Bind(1, state);
+    const std::string name = ToString(state);
+    s.Bind(1, name);
     s.Bind(2, rover_reason);
     s.Bind(3, static_cast<int64_t>(sequence));
-    s.Bind(4, state);
+    s.Bind(4, name);
     VGM_RETURN_IF_ERROR(s.Run());
     if (db_.Changes() == 0) return Status::Ok();
     return AuditLocked(
-        "rover", "plan " + state,
+        "rover", "plan " + name,
         "sequence " + std::to_string(sequence) + (rover_reason.empty() ? "" : ": " + rover_reason));
   }
 
@@ -908,7 +957,7 @@ class SqliteGroundStore final : public GroundStore {
                      const std::string& detail) {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO audit (unix_ms, user, action, detail) "
                                              "VALUES (?,?,?,?)"));
-    s.Bind(1, NowMs());
+    s.Bind(1, UnixMs());
     s.Bind(2, user);
     s.Bind(3, action);
     s.Bind(4, detail);

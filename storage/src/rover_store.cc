@@ -8,22 +8,6 @@
 
 namespace vgm {
 
-std::string ToString(PlanState state) {
-  switch (state) {
-    case PlanState::kPending:
-      return "pending";
-    case PlanState::kExecuting:
-      return "executing";
-    case PlanState::kExecuted:
-      return "executed";
-    case PlanState::kRejected:
-      return "rejected";
-    case PlanState::kAborted:
-      return "aborted";
-  }
-  return "unknown";
-}
-
 namespace {
 
 constexpr int kSchemaVersion = 1;
@@ -62,12 +46,17 @@ constexpr char kListColumns[] =
     "sequence, sol, plan_id, state, reason, poses_done, poses_total, received_unix_ms, "
     "started_unix_ms, finished_unix_ms, X''";
 
-StoredPlan ReadPlan(sqlite::Statement& s) {
+StatusOr<StoredPlan> ReadPlan(sqlite::Statement& s) {
   StoredPlan p;
   p.sequence = static_cast<uint64_t>(s.Int(0));
   p.sol = s.Int(1);
   p.plan_id = s.Text(2);
-  p.state = static_cast<PlanState>(s.Int(3));
+  const std::optional<PlanState> state = RoverPlanState(static_cast<int>(s.Int(3)));
+  if (!state) {
+    return Internal("rover.db: table plans, row " + std::to_string(p.sequence) +
+                    ": column 'state': " + std::to_string(s.Int(3)) + " is not a plan state");
+  }
+  p.state = *state;
   p.reason = s.Text(4);
   p.poses_done = static_cast<int>(s.Int(5));
   p.poses_total = static_cast<int>(s.Int(6));
@@ -137,7 +126,8 @@ class SqliteRoverStore final : public RoverStore {
     s.Bind(1, static_cast<int64_t>(sequence));
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::optional<StoredPlan>();
-    return std::optional<StoredPlan>(ReadPlan(s));
+    VGM_ASSIGN_OR_RETURN(StoredPlan plan, ReadPlan(s));
+    return std::optional<StoredPlan>(std::move(plan));
   }
 
   StatusOr<std::vector<StoredPlan>> Plans(std::optional<PlanState> state) override {
@@ -146,13 +136,7 @@ class SqliteRoverStore final : public RoverStore {
                          db_.Prepare(std::string("SELECT ") + kListColumns + " FROM plans" +
                                      (state ? " WHERE state=?" : "") + " ORDER BY sequence"));
     if (state) s.Bind(1, static_cast<int64_t>(*state));
-    std::vector<StoredPlan> plans;
-    while (true) {
-      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-      if (!row) break;
-      plans.push_back(ReadPlan(s));
-    }
-    return plans;
+    return sqlite::Rows(s, ReadPlan);
   }
 
   StatusOr<uint64_t> HighestSequence() override {

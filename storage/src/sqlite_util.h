@@ -72,14 +72,32 @@ class Statement {
   std::string sql_;
 };
 
-// Every remaining row of s, each turned into a value by read(s).
+template <typename R>
+struct RowValue {
+  using type = R;
+  static constexpr bool kFallible = false;
+};
+template <typename T>
+struct RowValue<StatusOr<T>> {
+  using type = T;
+  static constexpr bool kFallible = true;
+};
+
+// Every remaining row of s, each turned into a value by read(s); a reader that can fail (a
+// damaged row) returns StatusOr, and the first failure is the result.
 template <typename Read>
-auto Rows(Statement& s, Read read) -> StatusOr<std::vector<decltype(read(s))>> {
-  std::vector<decltype(read(s))> rows;
+auto Rows(Statement& s, Read read)
+    -> StatusOr<std::vector<typename RowValue<decltype(read(s))>::type>> {
+  std::vector<typename RowValue<decltype(read(s))>::type> rows;
   while (true) {
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) break;
-    rows.push_back(read(s));
+    if constexpr (RowValue<decltype(read(s))>::kFallible) {
+      VGM_ASSIGN_OR_RETURN(auto value, read(s));
+      rows.push_back(std::move(value));
+    } else {
+      rows.push_back(read(s));
+    }
   }
   return rows;
 }

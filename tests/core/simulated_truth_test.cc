@@ -104,9 +104,7 @@ TEST(SimulatedTruth, WritesAndReadsBack) {
   const std::string dir = ::testing::TempDir() + "/vgm_truth_rw";
   std::filesystem::create_directories(dir);
   const NominalSystem& nominal = data.truth.nominal();
-  ASSERT_TRUE(WriteFile(dir + "/arm.json", FormatArmModel(nominal.arm)));
-  ASSERT_TRUE(WriteCameraModel(nominal.left, dir + "/left.cahvore").ok());
-  ASSERT_TRUE(WriteCameraModel(nominal.right, dir + "/right.cahvore").ok());
+  ASSERT_TRUE(WriteNominalSystem(nominal, dir).ok());
   ASSERT_TRUE(data.truth.Write(dir + "/truth").ok());
   const auto again = SimulatedTruth::Read(dir);
   ASSERT_TRUE(again.ok()) << again.status().message();
@@ -224,9 +222,7 @@ TEST(ErrorForms, WrittenAndReadBackWithTheTruth) {
                            *ErrorForms::Parse("droop=payload,backlash=hysteresis,detection_bias"));
   const std::string dir = ::testing::TempDir() + "/vgm_truth_forms";
   std::filesystem::create_directories(dir);
-  ASSERT_TRUE(WriteFile(dir + "/arm.json", FormatArmModel(nominal.arm)));
-  ASSERT_TRUE(WriteCameraModel(nominal.left, dir + "/left.cahvore").ok());
-  ASSERT_TRUE(WriteCameraModel(nominal.right, dir + "/right.cahvore").ok());
+  ASSERT_TRUE(WriteNominalSystem(nominal, dir).ok());
   ASSERT_TRUE(truth.Write(dir + "/truth").ok());
   const auto again = SimulatedTruth::Read(dir);
   ASSERT_TRUE(again.ok()) << again.status().message();

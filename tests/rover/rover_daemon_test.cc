@@ -229,7 +229,9 @@ TEST_F(RejectedPlanTest, Unsigned) {
   ASSERT_NO_FATAL_FAILURE(StartAll());
   v1::SignedPlan plan;
   plan.set_body(WithMove(Body(1, 1), Target(), false).SerializeAsString());
-  ExpectRejectedWithoutWrites(Uplink(plan), "unsigned");
+  const v1::UplinkReply reply = harness_->UplinkReply(plan);
+  EXPECT_EQ(reply.refusal(), v1::UPLINK_REFUSAL_UNVERIFIED);
+  ExpectRejectedWithoutWrites(reply.plan(), "unsigned");
 }
 
 TEST_F(RejectedPlanTest, Tampered) {
@@ -251,7 +253,10 @@ TEST_F(RejectedPlanTest, SignedByAnotherKey) {
 
 TEST_F(RejectedPlanTest, WrongSol) {
   ASSERT_NO_FATAL_FAILURE(StartAll());
-  ExpectRejectedWithoutWrites(Uplink(WithMove(Body(1, 0), Target(), false)), "wrong sol");
+  const v1::UplinkReply reply =
+      harness_->UplinkReply(SignPlan(WithMove(Body(1, 0), Target(), false), keys_.secret_key));
+  EXPECT_EQ(reply.refusal(), v1::UPLINK_REFUSAL_WRONG_SOL);
+  ExpectRejectedWithoutWrites(reply.plan(), "wrong sol");
 }
 
 TEST_F(RejectedPlanTest, Expired) {
@@ -308,7 +313,9 @@ TEST_F(RoverDaemonTest, ReplayedPlanDoesNotMoveAgain) {
   ASSERT_EQ(WaitFinal(1, 30000).state(), v1::PLAN_STATE_EXECUTED);
   const uint64_t writes = Truth().modbus_writes();
   ASSERT_NO_FATAL_FAILURE(AdvanceSol());
-  const v1::PlanRecord replay = Uplink(plan);
+  const v1::UplinkReply replay_reply = harness_->UplinkReply(plan);
+  EXPECT_EQ(replay_reply.refusal(), v1::UPLINK_REFUSAL_REPLAY);
+  const v1::PlanRecord& replay = replay_reply.plan();
   EXPECT_EQ(replay.state(), v1::PLAN_STATE_REJECTED);
   EXPECT_NE(replay.reason().find("replay"), std::string::npos) << replay.reason();
   std::this_thread::sleep_for(std::chrono::milliseconds(500));

@@ -123,7 +123,8 @@ TEST_F(GroundStoreTest, OneLivePlanPerSolAndRejectedPlansFreeTheirSol) {
   EXPECT_EQ(second.status().code(), StatusCode::kConflict);
   EXPECT_NE(second.status().message().find("sol 4 already has plan"), std::string::npos);
   EXPECT_EQ((*store_->FindProposal(b))->status, "open");  // nothing of the loser was kept
-  ASSERT_TRUE(store_->UpdatePlanState(first->sequence, "rejected", "fault protection").ok());
+  ASSERT_TRUE(
+      store_->UpdatePlanState(first->sequence, PlanState::kRejected, "fault protection").ok());
   auto third = store_->Approve(Request(b, 4), Sign);
   ASSERT_TRUE(third.ok()) << third.status().message();
   EXPECT_EQ(third->sequence, 2u);
@@ -152,6 +153,57 @@ TEST_F(GroundStoreTest, ApprovalOfAStaleOrDecidedProposalIsAConflict) {
   const auto decisions = store_->Decisions(target);
   ASSERT_EQ(decisions->size(), 1u);
   EXPECT_EQ((*decisions)[0].reason, "too close to the wheel");
+}
+
+// A row damaged by another tool is an error naming the table, row and column: never an
+// exception, never a silently wrong value.
+TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {
+  const int64_t hips = Model("hips");
+  const int64_t target = Target("rock");
+  const int64_t proposal = Proposal(target, hips);
+  ASSERT_TRUE(store_->Approve(Request(proposal, 3), Sign).ok());
+  ASSERT_EQ(Sql("UPDATE proposals SET q = '0.25,oops' WHERE id = " + std::to_string(proposal)),
+            SQLITE_OK);
+  const auto read = store_->FindProposal(proposal);
+  ASSERT_FALSE(read.ok());
+  EXPECT_EQ(read.status().message(), "ground.db: table proposals, row " + std::to_string(proposal) +
+                                         ": column 'q': 'oops' is not a finite number");
+  ASSERT_EQ(Sql("UPDATE plans SET state = 'lost'"), SQLITE_OK);
+  const auto plans = store_->Plans();
+  ASSERT_FALSE(plans.ok());
+  EXPECT_EQ(plans.status().message(),
+            "ground.db: table plans, row 1: column 'state': 'lost' is not a plan state");
+  ASSERT_EQ(Sql("UPDATE models SET files = '{not json'"), SQLITE_OK);
+  const auto models = store_->CurrentModels();
+  ASSERT_FALSE(models.ok());
+  EXPECT_NE(models.status().message().find("table models, row 1: column 'files'"),
+            std::string::npos)
+      << models.status().message();
+}
+
+TEST(WhyStale, NamesTheRefitOrTheNewObservations) {
+  StoredProposal p;
+  p.algorithm = "hips";
+  p.model_id = 4;
+  p.online_samples = 2;
+  EXPECT_FALSE(WhyStale(p, 4, 2).has_value());
+  EXPECT_EQ(*WhyStale(p, 5, 2),
+            "came from hips model 4; the models were refit since (now model 5)");
+  EXPECT_EQ(*WhyStale(p, 4, 3), "used 2 observed poses of its target, there are 3 now");
+}
+
+TEST(PlanStateNames, RoundTripAndOnlyTheRoversFiveHaveNumbers) {
+  for (PlanState s :
+       {PlanState::kPending, PlanState::kExecuting, PlanState::kExecuted, PlanState::kRejected,
+        PlanState::kAborted, PlanState::kSigned, PlanState::kUplinked}) {
+    EXPECT_EQ(ParsePlanState(ToString(s)), s) << ToString(s);
+  }
+  EXPECT_FALSE(ParsePlanState("Pending").has_value());
+  EXPECT_EQ(RoverPlanState(3), PlanState::kExecuted);
+  EXPECT_FALSE(RoverPlanState(0).has_value());
+  EXPECT_FALSE(RoverPlanState(6).has_value());  // kSigned is the ground's alone
+  EXPECT_TRUE(IsFinal(PlanState::kAborted));
+  EXPECT_FALSE(IsFinal(PlanState::kUplinked));
 }
 
 TEST_F(GroundStoreTest, TargetNamesAreUnique) {

@@ -178,14 +178,15 @@ class RoverHarness {
     return body;
   }
 
-  v1::PlanRecord Uplink(const v1::SignedPlan& plan) {
+  v1::UplinkReply UplinkReply(const v1::SignedPlan& plan) {
     grpc::ClientContext context;
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
     v1::UplinkReply reply;
     const grpc::Status status = rover_stub_->UplinkPlan(&context, plan, &reply);
     if (!status.ok()) reply.mutable_plan()->set_reason("rpc failed: " + status.error_message());
-    return reply.plan();
+    return reply;
   }
+  v1::PlanRecord Uplink(const v1::SignedPlan& plan) { return UplinkReply(plan).plan(); }
   v1::PlanRecord Uplink(const v1::PlanBody& body) {
     return Uplink(SignPlan(body, keys_.secret_key));
   }

@@ -43,10 +43,7 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   const Collection& c = *collected;
 
   const std::string& dir = options.out_dir;
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.left, dir + "/left.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(nominal.right, dir + "/right.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(nominal.arm)));
+  VGM_RETURN_IF_ERROR(WriteNominalSystem(nominal, dir));
   const int n = nominal.arm.NumJoints();
   VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/train.csv", FormatSamples(c.train, n)));
   VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/test.csv", FormatSamples(c.test, n)));

@@ -215,7 +215,8 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   return local->Propose(uv_left, uv_right);
 }
 
-Status VgmAlgorithm::SaveReport(const std::string& dir) const {
+ModelFiles VgmAlgorithm::Files() const {
+  ModelFiles files = StandardFiles();
   nlohmann::json j;
   j["algorithm"] = report_.algorithm;
   j["sample_count"] = report_.sample_count;
@@ -235,7 +236,15 @@ Status VgmAlgorithm::SaveReport(const std::string& dir) const {
     j["cross_validated_mm"] = report_.cross_validated_mm;
     j["cross_validated_se_mm"] = report_.cross_validated_se_mm;
   }
-  return WriteTextFile(dir + "/fit.json", j.dump(2) + "\n");
+  files["fit.json"] = j.dump(2) + "\n";
+  return files;
+}
+
+Status VgmAlgorithm::Save(const std::string& dir) const {
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
+  for (const auto& [name, text] : Files())
+    VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/" + name, text));
+  return Status::Ok();
 }
 
 double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,

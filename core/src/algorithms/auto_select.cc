@@ -58,10 +58,8 @@ Status AutoAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
   return Status::Ok();
 }
 
-Status AutoAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(chosen_->Save(dir));
-  return SaveReport(dir);  // the chosen algorithm's report, with the cross-validation added
-}
+// Files() adds auto's fit.json: the chosen algorithm's report with the cross-validation added.
+ModelFiles AutoAlgorithm::StandardFiles() const { return chosen_->StandardFiles(); }
 
 StatusOr<Proposal> AutoAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
                                                 const Eigen::Vector2d& uv_right,

@@ -23,6 +23,13 @@ StatusOr<NominalSystem> ReadNominalSystem(const std::string& dir) {
   return system;
 }
 
+Status WriteNominalSystem(const NominalSystem& system, const std::string& dir) {
+  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
+  VGM_RETURN_IF_ERROR(WriteCameraModel(system.left, dir + "/left.cahvore"));
+  VGM_RETURN_IF_ERROR(WriteCameraModel(system.right, dir + "/right.cahvore"));
+  return WriteTextFile(dir + "/arm.json", FormatArmModel(system.arm));
+}
+
 StatusOr<Dataset> ReadDataset(const std::string& dir) {
   Dataset dataset;
   dataset.dir = dir;

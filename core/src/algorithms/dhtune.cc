@@ -149,10 +149,8 @@ Eigen::Matrix3d DhTuneAlgorithm::ModelCovariance(const Proposal& proposal) const
   return *jacobian * covariance_ * jacobian->transpose();
 }
 
-Status DhTuneAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(models_.arm)));
-  return SaveReport(dir);
+ModelFiles DhTuneAlgorithm::StandardFiles() const {
+  return {{"arm.json", FormatArmModel(models_.arm)}};
 }
 
 }  // namespace vgm

@@ -26,7 +26,7 @@ std::vector<Eigen::Vector3d> NominalFk(const NominalSystem& nominal,
 }  // namespace
 
 Status FlightAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                            const FitOptions& options) {
+                                 const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   report_ = FitReport{};
@@ -54,13 +54,10 @@ Eigen::Matrix3d FlightAlgorithm::ModelCovariance(const Proposal& /*proposal*/) c
   return (mismatch_m_ * mismatch_m_ / 3.0) * Eigen::Matrix3d::Identity();
 }
 
-Status FlightAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
-  return SaveReport(dir);
-}
+ModelFiles FlightAlgorithm::StandardFiles() const { return {}; }
 
 Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                          const FitOptions& options) {
+                               const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   table_.clear();
@@ -68,11 +65,11 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
   std::vector<CorrectionVector> all;
   std::vector<double> sigma_m;  // each vector's expected noise from detection (1 sigma)
   for (size_t i = 0; i < train.size(); ++i) {
-    auto point = Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right,
-                             options.sigma_px);
-    if (!point.ok()) return point.status().WithContext("training sample " + std::to_string(i + 1));
-    all.push_back({point->p_Rover, p_kin[i] - point->p_Rover, point->covariance});
-    sigma_m.push_back(std::sqrt(point->covariance.trace()));
+    auto cv = MeasureCorrectionVector(nominal, p_kin[i], train[i].uv_left, train[i].uv_right,
+                                      options.sigma_px);
+    if (!cv.ok()) return cv.status().WithContext("training sample " + std::to_string(i + 1));
+    all.push_back(*cv);
+    sigma_m.push_back(std::sqrt(cv->covariance.trace()));
   }
   // A grossly wrong detection shows as a vector far from its neighbours' median (the field is
   // smooth). How far is far: robust_sigmas times the larger of the vector's detection noise and
@@ -168,9 +165,9 @@ StatusOr<Proposal> EpecAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   const DhChain chain(nominal_.arm);
   Eigen::Vector3d p_vis = Eigen::Vector3d::Zero();
   for (const Sample& s : online) {
-    VGM_ASSIGN_OR_RETURN(const StereoPoint seen, Triangulate(nominal_.left, nominal_.right,
-                                                             s.uv_left, s.uv_right,
-                                                             options_.sigma_px));
+    VGM_ASSIGN_OR_RETURN(
+        const StereoPoint seen,
+        Triangulate(nominal_.left, nominal_.right, s.uv_left, s.uv_right, options_.sigma_px));
     const Eigen::Matrix3d w = seen.covariance.inverse();
     information += w;
     weighted += w * (chain.ToolPosition(s.q) - seen.p_Rover);
@@ -213,16 +210,14 @@ Eigen::Matrix3d EpecAlgorithm::ModelCovariance(const Proposal& proposal) const {
   return entry->covariance + (loo_m * loo_m / 3.0) * Eigen::Matrix3d::Identity();
 }
 
-Status EpecAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
+ModelFiles EpecAlgorithm::StandardFiles() const {
   std::string text = FormatCsvHeader({"x", "y", "z", "dx", "dy", "dz"}) + "\n";
   for (const CorrectionVector& entry : table_) {
     const double row[6] = {entry.p_vis_Rover.x(), entry.p_vis_Rover.y(), entry.p_vis_Rover.z(),
                            entry.cv_Rover.x(),    entry.cv_Rover.y(),    entry.cv_Rover.z()};
     text += FormatCsvRow(row, 6);
   }
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/epec.csv", text));
-  return SaveReport(dir);
+  return {{"epec.csv", text}};
 }
 
 }  // namespace vgm

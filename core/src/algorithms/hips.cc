@@ -203,11 +203,9 @@ Eigen::Matrix3d HipsAlgorithm::ModelCovariance(const Proposal& proposal) const {
                                       covariance_right_, proposal.uv_left, proposal.uv_right);
 }
 
-Status HipsAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.left, dir + "/left.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.right, dir + "/right.cahvore"));
-  return SaveReport(dir);
+ModelFiles HipsAlgorithm::StandardFiles() const {
+  return {{"left.cahvore", FormatCameraModel(models_.left)},
+          {"right.cahvore", FormatCameraModel(models_.right)}};
 }
 
 }  // namespace vgm

@@ -213,16 +213,14 @@ Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const 
   return jacobian * covariance_ * jacobian.transpose();
 }
 
-Status JointAlgorithm::Save(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.left, dir + "/left.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(models_.right, dir + "/right.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(models_.arm)));
+ModelFiles JointAlgorithm::StandardFiles() const {
   nlohmann::json j;
   j["compliance_rad_per_m"] = compliance_;
   j["gravity_Rover"] = {kGravity_Rover[0], kGravity_Rover[1], kGravity_Rover[2]};
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/compliance.json", j.dump(2) + "\n"));
-  return SaveReport(dir);
+  return {{"left.cahvore", FormatCameraModel(models_.left)},
+          {"right.cahvore", FormatCameraModel(models_.right)},
+          {"arm.json", FormatArmModel(models_.arm)},
+          {"compliance.json", j.dump(2) + "\n"}};
 }
 
 }  // namespace vgm

@@ -391,10 +391,7 @@ StatusOr<Eigen::VectorXd> SimulatedTruth::SolveTrue(const Eigen::Vector3d& p_Rov
 }
 
 Status SimulatedTruth::Write(const std::string& dir) const {
-  VGM_RETURN_IF_ERROR(MakeDirectories(dir));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(truth_.left, dir + "/left.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteCameraModel(truth_.right, dir + "/right.cahvore"));
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/arm.json", FormatArmModel(truth_.arm)));
+  VGM_RETURN_IF_ERROR(WriteNominalSystem(truth_, dir));
   nlohmann::json j;
   j["error_sources"] = sources_.ToString();
   j["droop_rad_per_m"] = parameters_.droop_rad_per_m;

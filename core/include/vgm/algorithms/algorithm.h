@@ -16,6 +16,9 @@
 
 namespace vgm {
 
+// A model's files by name ("left.cahvore", "fit.json") and their text.
+using ModelFiles = std::map<std::string, std::string>;
+
 struct Proposal {
   Eigen::Vector2d uv_left, uv_right;  // the designated target
   Eigen::VectorXd q;                  // the joint command
@@ -92,8 +95,13 @@ class VgmAlgorithm {
   virtual StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left,
                                            const Eigen::Vector2d& uv_right,
                                            const std::vector<Sample>& online) const;
-  // Writes the model's standard files and fit.json into `dir` (docs/interfaces.md §5).
-  virtual Status Save(const std::string& dir) const = 0;
+  // The model in memory: its standard files by name (docs/interfaces.md §5) and fit.json. What
+  // Save writes and what the ground server stores.
+  ModelFiles Files() const;
+  // Writes Files() into `dir`, creating it.
+  Status Save(const std::string& dir) const;
+  // The algorithm's own standard files (none for flight), without fit.json.
+  virtual ModelFiles StandardFiles() const = 0;
   const FitReport& report() const { return report_; }
   // T1 + T2: where the arm is asked to put the fiducial for a stereo pixel target.
   virtual StatusOr<Eigen::Vector3d> CommandPoint(const Eigen::Vector2d& uv_left,
@@ -140,7 +148,6 @@ class VgmAlgorithm {
   // The detection noise the designation is assumed to carry (px): the stated sigma, or the
   // fit's a posteriori estimate of it.
   double detection_sigma_px_ = 0.1;
-  Status SaveReport(const std::string& dir) const;
   FitReport report_;
   double prediction_scale_ = 1;  // CalibratePrediction's factor on the first-order prediction
 

@@ -16,7 +16,7 @@ class AutoAlgorithm : public VgmAlgorithm {
   std::string Name() const override { return "auto"; }
   Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                   const FitOptions& options) override;
-  Status Save(const std::string& dir) const override;
+  ModelFiles StandardFiles() const override;
   StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left,
                              const Eigen::Vector2d& uv_right) const override {
     return chosen_->Propose(uv_left, uv_right);

@@ -34,6 +34,8 @@ struct Dataset {
 };
 
 StatusOr<NominalSystem> ReadNominalSystem(const std::string& dir);
+// Writes dir/{left.cahvore, right.cahvore, arm.json}, creating dir: what ReadNominalSystem reads.
+Status WriteNominalSystem(const NominalSystem& system, const std::string& dir);
 // Reads dir/{left.cahvore, right.cahvore, arm.json, train.csv, test.csv}.
 StatusOr<Dataset> ReadDataset(const std::string& dir);
 

@@ -12,7 +12,7 @@ class DhTuneAlgorithm : public VgmAlgorithm {
   std::string Name() const override { return "dhtune"; }
   Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                   const FitOptions& options) override;
-  Status Save(const std::string& dir) const override;
+  ModelFiles StandardFiles() const override;
   const ArmModel& arm() const { return models_.arm; }
 
  protected:

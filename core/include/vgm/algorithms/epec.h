@@ -6,21 +6,16 @@
 #include <vector>
 
 #include "vgm/algorithms/algorithm.h"
+#include "vgm/algorithms/correction_vector.h"
 
 namespace vgm {
-
-struct CorrectionVector {
-  Eigen::Vector3d p_vis_Rover;  // the fiducial triangulated by the nominal cameras
-  Eigen::Vector3d cv_Rover;     // P_kin - P_vis (m)
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // of cv from detection noise (m^2)
-};
 
 class EpecAlgorithm : public VgmAlgorithm {
  public:
   std::string Name() const override { return "epec"; }
   Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                   const FitOptions& options) override;
-  Status Save(const std::string& dir) const override;
+  ModelFiles StandardFiles() const override;
   // Online EPEC (the paper's Section 2.2.2): the correction vectors measured at the target
   // (combined by their detection noise) replace the table lookup.
   StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,

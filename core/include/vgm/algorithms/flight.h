@@ -10,7 +10,7 @@ class FlightAlgorithm : public VgmAlgorithm {
   std::string Name() const override { return "flight"; }
   Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                   const FitOptions& options) override;
-  Status Save(const std::string& dir) const override;
+  ModelFiles StandardFiles() const override;
   // The flight standard learns nothing online.
   StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
                                    const std::vector<Sample>& /*online*/) const override {

@@ -11,7 +11,7 @@ class HipsAlgorithm : public VgmAlgorithm {
   std::string Name() const override { return "hips"; }
   Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                   const FitOptions& options) override;
-  Status Save(const std::string& dir) const override;
+  ModelFiles StandardFiles() const override;
   const CameraModel& left() const { return models_.left; }
   const CameraModel& right() const { return models_.right; }
 

@@ -14,7 +14,7 @@ class JointAlgorithm : public VgmAlgorithm {
   std::string Name() const override { return "joint"; }
   Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                   const FitOptions& options) override;
-  Status Save(const std::string& dir) const override;
+  ModelFiles StandardFiles() const override;
   const std::vector<double>& compliance() const { return compliance_; }
   // The fitted arm's fiducial position, droop included.
   Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const override;

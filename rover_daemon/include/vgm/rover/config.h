@@ -8,6 +8,7 @@
 #include "vgm/common/status.h"
 #include "vgm/hw/modbus_arm_controller.h"
 #include "vgm/rover/fault_protection.h"
+#include "vgm/rpc/downlink_limits.h"
 
 namespace vgm {
 
@@ -45,7 +46,7 @@ struct RoverConfig {
   SolConfig sol;
   FaultProtectionOptions fault_protection;
   MotionConfig motion;
-  uint32_t downlink_chunk_bytes = 64 * 1024;
+  uint32_t downlink_chunk_bytes = rpc::kDefaultChunkBytes;
 };
 
 // Strict: an unknown field, a wrong type or a value out of range is an error naming the file

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "vgm/common/status.h"
+#include "vgm/rpc/downlink_limits.h"
 
 namespace vgm {
 
@@ -42,7 +43,7 @@ struct GroundConfig {
   } stereo_match;
   struct Downlink {
     int poll_ms = 1000;  // how often the rover is asked for new records
-    int chunk_bytes = 64 * 1024;
+    int chunk_bytes = static_cast<int>(rpc::kDefaultChunkBytes);
     int timeout_ms = 30000;
   } downlink;
   int rpc_timeout_ms = 10000;           // uplink and status calls to the rover

@@ -16,8 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "vgm/algorithms/correction_vector.h"
 #include "vgm/algorithms/dataset.h"
 #include "vgm/common/status.h"
+#include "vgm/common/plan_state.h"
 
 namespace vgm {
 
@@ -44,7 +46,7 @@ struct GroundReading {
 struct GroundOutcome {
   uint64_t cursor = 0;
   uint64_t plan_sequence = 0;
-  std::string state;  // pending, executing, executed, rejected, aborted
+  PlanState state = PlanState::kPending;  // the rover's five
   std::string reason;
   int poses_done = 0;
   int poses_total = 0;
@@ -85,18 +87,16 @@ struct StoredSample {
   Sample sample;
 };
 
-// The workspace correction vector of a sample (EPEC's raw data): P_kin - P_vis at P_vis.
-struct CorrectionVector {
-  Eigen::Vector3d p_vis_Rover = Eigen::Vector3d::Zero();
-  Eigen::Vector3d d_Rover = Eigen::Vector3d::Zero();
-};
+// The samples themselves, in order, for a fit or an online proposal.
+std::vector<Sample> SamplesOf(const std::vector<StoredSample>& stored);
 
+// The workspace correction vector of a sample (EPEC's raw data): P_kin - P_vis at P_vis.
 struct Observation {
   uint64_t plan_sequence = 0;
   int pose_index = 0;
   DetectionRecord left, right;
-  std::optional<StoredSample> sample;  // when both were found
-  std::optional<CorrectionVector> correction;
+  std::optional<StoredSample> sample;          // when both were found
+  std::optional<CorrectionVector> correction;  // stored without its covariance (from the sample)
 };
 
 struct StoredModel {
@@ -136,6 +136,13 @@ struct StoredProposal {
   int64_t created_unix_ms = 0;
 };
 
+// The one staleness rule: why a proposal may no longer be approved, or nothing while it may. It
+// is stale once its algorithm's newest model is another (`current_model_id`, 0 for none) or its
+// target has gained observed poses (`current_online_samples`): the command came from data that
+// has been superseded.
+std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t current_model_id,
+                                    int current_online_samples);
+
 struct StoredDecision {
   int64_t proposal_id = 0;
   std::string user;
@@ -153,8 +160,8 @@ struct GroundPlan {
   int64_t target_id = 0;
   std::string approved_by;
   std::string reason;
-  std::string signed_plan;  // the bytes uplinked
-  std::string state;        // signed (not yet acknowledged), then the rover's states
+  std::string signed_plan;               // the bytes uplinked
+  PlanState state = PlanState::kSigned;  // signed, then uplinked or the rover's states
   std::string rover_reason;
   int poses = 0;
   int64_t created_unix_ms = 0;
@@ -234,7 +241,7 @@ class GroundStore {
   // plan holds the sol, assigns the next sequence, signs, stores the plan and the decision and
   // audits it. kConflict naming what stood in the way.
   virtual StatusOr<GroundPlan> Approve(const ApprovalRequest& request, const PlanSigner& sign) = 0;
-  virtual Status UpdatePlanState(uint64_t sequence, const std::string& state,
+  virtual Status UpdatePlanState(uint64_t sequence, PlanState state,
                                  const std::string& rover_reason) = 0;
   virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;  // by sol
   virtual StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) = 0;

@@ -11,11 +11,9 @@
 #include <vector>
 
 #include "vgm/common/status.h"
+#include "vgm/common/plan_state.h"
 
 namespace vgm {
-
-enum class PlanState { kPending = 1, kExecuting = 2, kExecuted = 3, kRejected = 4, kAborted = 5 };
-std::string ToString(PlanState state);
 
 struct StoredPlan {
   uint64_t sequence = 0;
