@@ -7,7 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "rover.h"
+#include "vgm/rover/rover.h"
 #include "rover_service.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/rpc/serve.h"

@@ -1,4 +1,4 @@
-#include "rover.h"
+#include "vgm/rover/rover.h"
 
 #include <chrono>
 #include <iostream>

@@ -1,7 +1,7 @@
 // The gRPC adapter: vgm.v1.RoverService onto Rover.
 #pragma once
 
-#include "rover.h"
+#include "vgm/rover/rover.h"
 #include "vgm/v1/rover.grpc.pb.h"
 
 namespace vgm {
