@@ -71,10 +71,10 @@ Status Rover::Start() {
   for (StoredPlan& plan : interrupted) {
     // Never resumed: the arm's state after a restart is not what the plan was checked against,
     // and a plan runs at most once. The ground re-plans from the downlinked outcome.
-    VGM_RETURN_IF_ERROR(Finish(&plan, PlanState::kAborted,
-                               "interrupted: the daemon restarted after pose " +
-                                   std::to_string(plan.poses_done) + " of " +
-                                   std::to_string(plan.poses_total) + "; not resumed"));
+    Finish(&plan, PlanState::kAborted,
+           "interrupted: the daemon restarted after pose " + std::to_string(plan.poses_done) +
+               " of " + std::to_string(plan.poses_total) + "; not resumed");
+    if (const std::string fault = StorageFault(); !fault.empty()) return Internal(fault);
   }
   // The arm may still be moving toward a pose of the interrupted plan: halt it first.
   executor_ = std::thread([this, halt = !interrupted.empty()] {
@@ -217,7 +217,7 @@ v1::RoverStatus Rover::GetStatus() {
     std::lock_guard lock(snapshot_mutex_);
     ToProto(snapshot_.q_measured, status.mutable_q_measured());
     status.set_controller_state(snapshot_.controller_state);
-    status.set_fault(snapshot_.fault);
+    status.set_fault(storage_fault_.empty() ? snapshot_.fault : storage_fault_);
   }
   if (auto cursor = store_->LastCursor(); cursor.ok()) status.set_last_cursor(*cursor);
   if (auto highest = store_->HighestSequence(); highest.ok()) status.set_highest_sequence(*highest);
@@ -259,8 +259,8 @@ void Rover::Step() {
   const int64_t sol = CurrentSol();
   // The common case, nothing queued, costs one indexed query.
   StatusOr<std::vector<StoredPlan>> pending = store_->Plans(PlanState::kPending);
-  if (pending.ok() && pending->empty()) {
-    (void)ReadController();  // keeps the status (and the link) fresh
+  if ((pending.ok() && pending->empty()) || !StorageFault().empty()) {
+    PollController();
     return;
   }
   StatusOr<std::vector<StoredPlan>> plans = store_->Plans(std::nullopt);
@@ -282,12 +282,12 @@ void Rover::Step() {
   for (StoredPlan& plan : *plans) {
     if (plan.state != PlanState::kPending || stop_) continue;
     if (plan.sol < sol) {
-      (void)Finish(&plan, PlanState::kRejected,
-                   "expired: sol " + std::to_string(plan.sol) + " ended before the plan ran");
+      Finish(&plan, PlanState::kRejected,
+             "expired: sol " + std::to_string(plan.sol) + " ended before the plan ran");
     } else if (plan.sol == sol && ran_sequence != 0 && plan.poses_total > 0) {
-      (void)Finish(&plan, PlanState::kRejected,
-                   "sol " + std::to_string(sol) + " already ran plan " +
-                       std::to_string(ran_sequence) + ": at most one plan per sol");
+      Finish(&plan, PlanState::kRejected,
+             "sol " + std::to_string(sol) + " already ran plan " + std::to_string(ran_sequence) +
+                 ": at most one plan per sol");
     } else if (plan.sol == sol) {
       Execute(plan);
       executed_now = true;
@@ -298,7 +298,7 @@ void Rover::Step() {
       }
     }
   }
-  if (!executed_now) (void)ReadController();  // keeps the status (and the link) fresh
+  if (!executed_now) PollController();
 }
 
 StatusOr<ControllerStatus> Rover::ReadController() {
@@ -377,17 +377,42 @@ StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
   return ReadController();
 }
 
-Status Rover::Finish(StoredPlan* plan, PlanState state, const std::string& reason,
-                     std::vector<OutboxRecord> records) {
+void Rover::Finish(StoredPlan* plan, PlanState state, const std::string& reason,
+                   std::vector<OutboxRecord> records) {
   plan->state = state;
   plan->reason = reason;
   plan->finished_unix_ms = UnixMs();
   records.push_back(OutcomeRecord(ToRecord(*plan)));
   std::cerr << "vgm-roverd: plan " << plan->sequence << " " << ToString(state)
             << (reason.empty() ? "" : ": " + reason) << std::endl;
-  const Status stored = store_->UpdatePlan(*plan, records);
-  if (!stored.ok()) std::cerr << "vgm-roverd: " << stored.message() << std::endl;
-  return stored;
+  Record(*plan, records);
+}
+
+bool Rover::Record(const StoredPlan& plan, const std::vector<OutboxRecord>& records) {
+  const Status stored = store_->UpdatePlan(plan, records);
+  if (stored.ok()) return true;
+  LatchStorageFault("plan " + std::to_string(plan.sequence) + " " + ToString(plan.state), stored);
+  return false;
+}
+
+void Rover::LatchStorageFault(const std::string& what, const Status& refused) {
+  const std::string fault = "rover database refused " + what + ": " + refused.message() +
+                            "; no plan runs until the daemon restarts";
+  std::cerr << "vgm-roverd: " << fault << std::endl;
+  std::lock_guard lock(snapshot_mutex_);
+  if (storage_fault_.empty()) storage_fault_ = fault;
+}
+
+std::string Rover::StorageFault() {
+  std::lock_guard lock(snapshot_mutex_);
+  return storage_fault_;
+}
+
+void Rover::PollController() {
+  // ReadController has put the controller's state, or why it could not be read, into the
+  // snapshot GetStatus reports: nothing more to do with the result here.
+  const StatusOr<ControllerStatus> polled = ReadController();
+  static_cast<void>(polled);
 }
 
 void Rover::Execute(StoredPlan plan) {
@@ -402,18 +427,18 @@ void Rover::Execute(StoredPlan plan) {
           ? VerifyPlan(signed_plan, ground_key_)
           : StatusOr<v1::PlanBody>(InvalidInput("unreadable stored plan"));
   if (!body.ok()) {
-    (void)Finish(&plan, PlanState::kRejected, "stored plan: " + body.status().message());
+    Finish(&plan, PlanState::kRejected, "stored plan: " + body.status().message());
     return;
   }
   if (UnixMs() > body->expires_unix_ms()) {
-    (void)Finish(&plan, PlanState::kRejected,
-                 "expired: valid until " + std::to_string(body->expires_unix_ms()) +
-                     " ms (Unix), not started");
+    Finish(&plan, PlanState::kRejected,
+           "expired: valid until " + std::to_string(body->expires_unix_ms()) +
+               " ms (Unix), not started");
     return;
   }
   StatusOr<ControllerStatus> status = ReadController();
   if (!status.ok()) {
-    (void)Finish(&plan, PlanState::kRejected, "controller: " + status.status().message());
+    Finish(&plan, PlanState::kRejected, "controller: " + status.status().message());
     return;
   }
   if (body->has_clear_fault()) {
@@ -421,7 +446,7 @@ void Rover::Execute(StoredPlan plan) {
     return;
   }
   if (status->state == ControllerState::kFault || status->state == ControllerState::kMoving) {
-    (void)Finish(
+    Finish(
         &plan, PlanState::kRejected,
         "the controller is " + ToString(status->state) +
             (status->state == ControllerState::kFault ? " (" + ToString(status->fault) + ")" : ""));
@@ -429,24 +454,24 @@ void Rover::Execute(StoredPlan plan) {
   }
   const std::vector<Eigen::VectorXd> poses = Poses(*body);
   if (Status checked = protection_.CheckPath(status->q_measured, poses); !checked.ok()) {
-    (void)Finish(&plan, PlanState::kRejected, "fault protection: " + checked.message());
+    Finish(&plan, PlanState::kRejected, "fault protection: " + checked.message());
     return;
   }
 
   plan.state = PlanState::kExecuting;
   plan.started_unix_ms = UnixMs();
-  if (!store_->UpdatePlan(plan, {}).ok()) return;  // not marked: never moved
+  if (!Record(plan, {})) return;  // not marked executing: never moved
   const bool capture = Captures(*body);
   for (size_t i = 0; i < poses.size(); ++i) {
     const std::string at = "pose " + std::to_string(i) + " of " + std::to_string(poses.size());
     if (stop_) {
-      (void)Finish(&plan, PlanState::kAborted, "daemon shut down before " + at);
+      Finish(&plan, PlanState::kAborted, "daemon shut down before " + at);
       return;
     }
     StatusOr<ControllerStatus> reached = MoveTo(poses[i]);
     if (!reached.ok()) {
       StopArm();
-      (void)Finish(&plan, PlanState::kAborted, at + ": " + reached.status().message());
+      Finish(&plan, PlanState::kAborted, at + ": " + reached.status().message());
       return;
     }
     v1::JointReading reading;
@@ -463,8 +488,8 @@ void Rover::Execute(StoredPlan plan) {
     if (capture) {
       StatusOr<StereoFrame> frame = camera_->Capture();
       if (!frame.ok()) {
-        (void)Finish(&plan, PlanState::kAborted, at + ": camera: " + frame.status().message(),
-                     std::move(records));
+        Finish(&plan, PlanState::kAborted, at + ": camera: " + frame.status().message(),
+               std::move(records));
         return;
       }
       for (auto [camera, png] :
@@ -478,20 +503,20 @@ void Rover::Execute(StoredPlan plan) {
     }
     plan.poses_done = static_cast<int>(i + 1);
     if (i + 1 == poses.size()) {
-      (void)Finish(&plan, PlanState::kExecuted, "", std::move(records));
+      Finish(&plan, PlanState::kExecuted, "", std::move(records));
       return;
     }
-    if (!store_->UpdatePlan(plan, records).ok()) {
-      (void)Finish(&plan, PlanState::kAborted, at + ": the rover database refused the results");
-      return;
+    if (!Record(plan, records)) {
+      StopArm();
+      return;  // the storage fault is latched; the restart marks the plan aborted
     }
   }
 }
 
 void Rover::ClearControllerFault(StoredPlan* plan, const ControllerStatus& status) {
   if (status.state != ControllerState::kFault) {
-    (void)Finish(plan, PlanState::kExecuted,
-                 "no fault to clear: the controller is " + ToString(status.state));
+    Finish(plan, PlanState::kExecuted,
+           "no fault to clear: the controller is " + ToString(status.state));
     return;
   }
   const std::string fault = ToString(status.fault);
@@ -500,12 +525,11 @@ void Rover::ClearControllerFault(StoredPlan* plan, const ControllerStatus& statu
   StatusOr<ControllerStatus> after =
       cleared.ok() ? ReadController() : StatusOr<ControllerStatus>(cleared);
   if (!after.ok()) {
-    (void)Finish(plan, PlanState::kAborted, "clearing the fault: " + after.status().message());
+    Finish(plan, PlanState::kAborted, "clearing the fault: " + after.status().message());
   } else if (after->state == ControllerState::kFault) {
-    (void)Finish(plan, PlanState::kAborted,
-                 "the controller still reports " + ToString(after->fault));
+    Finish(plan, PlanState::kAborted, "the controller still reports " + ToString(after->fault));
   } else {
-    (void)Finish(plan, PlanState::kExecuted, "cleared: " + fault);
+    Finish(plan, PlanState::kExecuted, "cleared: " + fault);
   }
 }
 

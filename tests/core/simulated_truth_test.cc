@@ -134,8 +134,8 @@ TEST(ErrorForms, ParsesTheFormsAndRefusesOthersByName) {
   refused("scale=0", "scale=0 is not a number in (0, 4]");
   refused("scale=5", "(0, 4]");
   refused("scale=2x", "(0, 4]");
-  refused("gremlins", "unknown item 'gremlins'");
-  refused("thermal=1", "unknown item 'thermal=1'");
+  refused("gremlins", "unknown error form 'gremlins'");
+  refused("thermal=1", "unknown error form 'thermal=1'");
 }
 
 // The pose of the fiducial for each form of one effect, all else equal.

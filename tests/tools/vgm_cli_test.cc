@@ -468,7 +468,8 @@ TEST_F(VgmCli, EveryTestbedIsReachableAndSeenAndEveryFormSimulates) {
   }
   const CliRun bad = Vgm("simulate " + Data("data/testbed") + " --out x --forms droop=rubber");
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("droop=rubber is not one of joint|payload|bending"), std::string::npos)
+  EXPECT_NE(bad.err.find("--forms: error form droop=rubber is not one of joint|payload|bending"),
+            std::string::npos)
       << bad.err;
 }
 

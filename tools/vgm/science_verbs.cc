@@ -32,8 +32,12 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   VGM_ASSIGN_OR_RETURN(const NominalSystem nominal, ReadNominalSystem(options.testbed_dir));
   VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
                        ReadGrid(options.testbed_dir + "/grid.json"));
-  VGM_ASSIGN_OR_RETURN(const ErrorSources sources, ErrorSources::Parse(options.errors));
-  VGM_ASSIGN_OR_RETURN(const ErrorForms forms, ErrorForms::Parse(options.forms));
+  const StatusOr<ErrorSources> parsed_sources = ErrorSources::Parse(options.errors);
+  if (!parsed_sources.ok()) return parsed_sources.status().WithContext("--errors");
+  const StatusOr<ErrorForms> parsed_forms = ErrorForms::Parse(options.forms);
+  if (!parsed_forms.ok()) return parsed_forms.status().WithContext("--forms");
+  const ErrorSources& sources = *parsed_sources;
+  const ErrorForms& forms = *parsed_forms;
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed, forms);
   ImagingOptions imaging;
   imaging.image_dir = options.out_dir + "/images";

@@ -94,7 +94,7 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
   const int train_count = static_cast<int>(dataset.train.size());
   for (int size : options.sizes) {
     if (size < 0 || size > train_count) {
-      return InvalidInput("--sizes: " + std::to_string(size) + " is outside 0.." +
+      return InvalidInput("training size " + std::to_string(size) + " is outside 0.." +
                           std::to_string(train_count) + " (the training samples in " + dataset.dir +
                           "/train.csv)");
     }
@@ -185,7 +185,7 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
   if (options.iterations < 1) return InvalidInput("online: iterations must be at least 1");
   for (int size : options.sizes) {
     if (size < 0 || size > train_count) {
-      return InvalidInput("--sizes: " + std::to_string(size) + " is outside 0.." +
+      return InvalidInput("training size " + std::to_string(size) + " is outside 0.." +
                           std::to_string(train_count));
     }
   }

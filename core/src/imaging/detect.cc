@@ -799,10 +799,10 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
 StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectOptions& options) {
   VGM_CHECK(image.pixels.size() == size_t(image.width) * image.height);
   if (options.near) {
-    if (!options.near->allFinite()) return InvalidInput("--near is not finite");
+    if (!options.near->allFinite()) return InvalidInput("the search centre is not finite");
     if (!(options.radius_px > 0 && options.radius_px <= 4096)) {
-      return InvalidInput("--radius " + FormatDouble(options.radius_px) +
-                          " is outside (0, 4096] px");
+      return InvalidInput("the search radius " + FormatDouble(options.radius_px) +
+                          " px is outside (0, 4096] px");
     }
   }
   if (options.near && (options.near->x() < -options.radius_px ||

@@ -81,8 +81,7 @@ StatusOr<ErrorSources> ErrorSources::Parse(const std::string& list) {
     if (field == nullptr) {
       std::string known;
       for (const auto& n : Names()) known += (known.empty() ? "" : ", ") + n;
-      return InvalidInput("--errors: unknown error source '" + name + "' (all, none, or " + known +
-                          ")");
+      return InvalidInput("unknown error source '" + name + "' (all, none, or " + known + ")");
     }
     *field = true;
   }
@@ -112,7 +111,7 @@ StatusOr<ErrorForms> ErrorForms::Parse(const std::string& list) {
         if (value == a) return Status::Ok();
         names += (names.empty() ? "" : "|") + std::string(a);
       }
-      return InvalidInput("--forms: " + key + "=" + value + " is not one of " + names);
+      return InvalidInput("error form " + key + "=" + value + " is not one of " + names);
     };
     if (key == "droop") {
       VGM_RETURN_IF_ERROR(expect({"joint", "payload", "bending"}));
@@ -124,7 +123,7 @@ StatusOr<ErrorForms> ErrorForms::Parse(const std::string& list) {
       char* end = nullptr;
       const double x = std::strtod(value.c_str(), &end);
       if (value.empty() || *end != '\0' || !(x > 0) || x > 4) {
-        return InvalidInput("--forms: scale=" + value + " is not a number in (0, 4]");
+        return InvalidInput("error form scale=" + value + " is not a number in (0, 4]");
       }
       forms.scale = x;
     } else if ((key == "thermal" || key == "bar_flex" || key == "detection_bias") &&
@@ -133,7 +132,7 @@ StatusOr<ErrorForms> ErrorForms::Parse(const std::string& list) {
        : key == "bar_flex" ? forms.bar_flex
                            : forms.detection_bias) = true;
     } else {
-      return InvalidInput("--forms: unknown item '" + item +
+      return InvalidInput("unknown error form '" + item +
                           "' (droop=joint|payload|bending, backlash=deadband|hysteresis, "
                           "thermal, bar_flex, detection_bias, scale=X)");
     }

@@ -61,8 +61,18 @@ class Rover {
   void Execute(StoredPlan plan);
   // Moves to q and waits for arrival; the reading afterwards.
   StatusOr<ControllerStatus> MoveTo(const Eigen::VectorXd& q);
-  Status Finish(StoredPlan* plan, PlanState state, const std::string& reason,
-                std::vector<OutboxRecord> records = {});
+  // Records the plan's outcome with its products. When the database refuses, the outcome is not
+  // lost silently: the daemon latches a storage fault (reported in GetStatus) and runs no other
+  // plan, since it can no longer keep each plan's one outcome.
+  void Finish(StoredPlan* plan, PlanState state, const std::string& reason,
+              std::vector<OutboxRecord> records = {});
+  // A state change before the outcome (executing, a pose done); false, with the storage fault
+  // latched, when the database refuses it.
+  bool Record(const StoredPlan& plan, const std::vector<OutboxRecord>& records);
+  void LatchStorageFault(const std::string& what, const Status& refused);
+  std::string StorageFault();  // the latched fault, empty if none
+  // Reads the controller for the status snapshot; a failure is what the snapshot then says.
+  void PollController();
   StatusOr<uint16_t> NextCommandSequence();
   StatusOr<ControllerStatus> ReadController();
   void StopArm();
@@ -84,6 +94,7 @@ class Rover {
 
   std::mutex snapshot_mutex_;
   Snapshot snapshot_;
+  std::string storage_fault_;  // under snapshot_mutex_; latched until restart
 
   std::mutex wake_mutex_;
   std::condition_variable wake_;
