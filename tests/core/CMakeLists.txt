@@ -1,6 +1,7 @@
 include(GoogleTest)
 add_executable(core_tests
   projection_test.cc
+  elementary_test.cc
   model_io_test.cc
   triangulate_test.cc
   epipolar_match_test.cc

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "vgm/camera/camera_model.h"
+#include "vgm/camera/internal/elementary.h"
 #include "vgm/common/status.h"
 
 namespace vgm {
@@ -45,6 +46,10 @@ inline constexpr int kMaxNewtonIterations = 100;
 // ~1e-18, below double rounding (cmod stops at 1e-8, leaving ~1e-16).
 inline constexpr double kNewtonTolerance = 1e-9;
 inline constexpr double kSmallAngle = 1e-8;  // cmod's on-axis threshold for theta
+// The entrance-pupil angle: f(theta) = zeta sin - lambda cos - (theta - sin) poly has
+// |f'' / 2 f'| below |E| / rho (well under 1), so once an update is below 1e-6 rad the angle is
+// within 1e-12 rad, ~1e-9 px at a fisheye's focal length.
+inline constexpr double kPupilTolerance = 1e-6;
 inline constexpr double kPi = 3.14159265358979323846;
 
 template <typename T>
@@ -59,13 +64,47 @@ void Cross3(const T* a, const T* b, T* out) {
   out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+// atan2(y, x) for y >= 0, and tan on [0, pi/2): libm's for Jets, vgm's faster ones for doubles
+// (internal/elementary.h).
+template <typename T>
+T Atan2Upper(const T& y, const T& x) {
+  using std::atan2;
+  return atan2(y, x);
+}
+inline double Atan2Upper(double y, double x) { return AtanUpper(y, x); }
+template <typename T>
+T TanBelowPole(const T& x) {
+  using std::tan;
+  return tan(x);
+}
+inline double TanBelowPole(double x) { return TanFirstQuadrant(x); }
+
+// (cos t, sin t) -> (cos(t - d), sin(t - d)), the angle now `theta`. A Newton update below 0.01
+// rad rotates by cos d and sin d's series (their first omitted terms are below 3e-18); a larger
+// one recomputes them.
+template <typename T>
+void RotateBy(const T& d, T* cos_t, T* sin_t, const T& theta) {
+  using std::cos;
+  using std::sin;
+  if (std::abs(ValueOf(d)) >= 1e-2) {
+    *cos_t = cos(theta);
+    *sin_t = sin(theta);
+    return;
+  }
+  const T d2 = d * d;
+  const T cos_d = T(1.0) - d2 * (T(0.5) - d2 * (T(1.0 / 24) - d2 * T(1.0 / 720)));
+  const T sin_d = d * (T(1.0) - d2 * (T(1.0 / 6) - d2 * T(1.0 / 120)));
+  const T c = *cos_t * cos_d + *sin_t * sin_d;
+  *sin_t = *sin_t * cos_d - *cos_t * sin_d;
+  *cos_t = c;
+}
+
 // chi(theta) for a CAHVORE linearity: tan(L theta)/L, sin(L theta)/L, or theta when L = 0.
 template <typename T>
 T ChiOfTheta(const T& theta, const T& linearity) {
   using std::sin;
-  using std::tan;
   const double l = ValueOf(linearity);
-  if (l > 1e-15) return tan(linearity * theta) / linearity;
+  if (l > 1e-15) return TanBelowPole(linearity * theta) / linearity;
   if (l < -1e-15) return sin(linearity * theta) / linearity;
   return theta;
 }
@@ -106,7 +145,7 @@ CameraResult ProjectToPixel(CameraModelKind kind, const T* m, const T* p_Rover, 
       // expression tree in that case (the small-angle branch below does not need it).
       const double lambda_value = std::sqrt(ValueOf(lambda_sq));
       const T lambda = lambda_value > 0.0 ? T(sqrt(lambda_sq)) : T(0.0);
-      T theta = atan2(lambda, zeta);
+      T theta = Atan2Upper(lambda, zeta);
       const T& linearity = m[kParamLinearity];
       const bool has_pupil_motion =
           ValueOf(e[0]) != 0.0 || ValueOf(e[1]) != 0.0 || ValueOf(e[2]) != 0.0;
@@ -114,10 +153,14 @@ CameraResult ProjectToPixel(CameraModelKind kind, const T* m, const T* p_Rover, 
       // for the incoming ray's angle. With E = 0 the start is the solution; a Jet still iterates
       // so that its derivative with respect to E is carried.
       if (has_pupil_motion || !std::is_same_v<T, double>) {
+        // cos and sin of the start angle are zeta / rho and lambda / rho; each Newton step then
+        // rotates them by the (small) update, by its series, instead of calling cos and sin.
+        const T rho = sqrt(zeta * zeta + lambda_sq);
+        if (!(ValueOf(rho) > 0.0)) return CameraResult::kNoConvergence;
+        T cos_t = zeta / rho;
+        T sin_t = lambda / rho;
         bool converged = false;
         for (int n = 0; n < kMaxNewtonIterations; ++n) {
-          const T cos_t = cos(theta);
-          const T sin_t = sin(theta);
           const T theta2 = theta * theta;
           const T poly = e[0] + e[1] * theta2 + e[2] * theta2 * theta2;
           const T dpoly = T(2.0) * e[1] * theta + T(4.0) * e[2] * theta2 * theta;
@@ -127,10 +170,11 @@ CameraResult ProjectToPixel(CameraModelKind kind, const T* m, const T* p_Rover, 
           const T dtheta = (zeta * sin_t - lambda * cos_t - (theta - sin_t) * poly) / upsilon;
           theta -= dtheta;
           if (!std::isfinite(ValueOf(theta))) return CameraResult::kNoConvergence;
-          if (abs(ValueOf(dtheta)) < kNewtonTolerance) {
+          if (abs(ValueOf(dtheta)) < kPupilTolerance) {
             converged = true;
             break;
           }
+          RotateBy(dtheta, &cos_t, &sin_t, theta);
         }
         if (!converged) return CameraResult::kNoConvergence;
       }
