@@ -1,4 +1,4 @@
-#include "ground.h"
+#include "vgm/server/ground.h"
 
 #include <chrono>
 #include <cstdio>

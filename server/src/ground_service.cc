@@ -1,4 +1,4 @@
-#include "ground_service.h"
+#include "vgm/server/ground_service.h"
 
 #include <algorithm>
 

@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "ground.h"
-#include "ground_service.h"
+#include "vgm/server/ground.h"
+#include "vgm/server/ground_service.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/imaging/fiducial.h"
 #include "vgm/rpc/serve.h"

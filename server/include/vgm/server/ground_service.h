@@ -3,7 +3,7 @@
 // conversion between the wire messages and the engine's types.
 #pragma once
 
-#include "ground.h"
+#include "vgm/server/ground.h"
 #include "vgm/v1/ground.grpc.pb.h"
 
 namespace vgm {
