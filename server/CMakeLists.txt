@@ -1,9 +1,18 @@
-# vgm_server: the ground server's components (configuration, the engine and its gRPC adapter);
-# vgm-groundd wires them together.
+# vgm_server: the ground server's parts (rover link, downlink intake, observation, model bank,
+# targeting, planning, views, access, the sync cycle) and its gRPC adapter; vgm-groundd wires
+# them together.
 add_library(vgm_server
+  src/access.cc
   src/config.cc
+  src/downlink_intake.cc
   src/ground.cc
   src/ground_service.cc
+  src/model_bank.cc
+  src/observer.cc
+  src/planner.cc
+  src/rover_link.cc
+  src/targeting.cc
+  src/views.cc
 )
 add_library(vgm::server ALIAS vgm_server)
 target_include_directories(vgm_server PUBLIC include PRIVATE src)

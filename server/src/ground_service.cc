@@ -86,7 +86,7 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
     const std::string value(it->second.data(), it->second.size());
     if (value.rfind("Bearer ", 0) == 0) token = value.substr(7);
   }
-  const std::optional<GroundUser> user = ground_->Authenticate(token);
+  const std::optional<GroundUser> user = access_->Authenticate(token);
   if (!user) {
     *refusal = {grpc::StatusCode::UNAUTHENTICATED,
                 token.empty() ? "no token: send 'authorization: Bearer TOKEN'" : "unknown token"};
@@ -97,7 +97,7 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
     for (Role r : roles) allowed += (allowed.empty() ? "" : " or ") + ToString(r);
     const std::string message = "user '" + user->name + "' (" + ToString(user->role) +
                                 ") may not " + action + ": " + allowed + " only";
-    (void)ground_->store().Audit(user->name, "denied", message);
+    access_->AuditRefusal(*user, message);
     *refusal = {grpc::StatusCode::PERMISSION_DENIED, message};
     return InvalidInput(message);
   }
@@ -116,7 +116,7 @@ grpc::Status GroundServiceImpl::Designate(grpc::ServerContext* context,
     args.uv_right = Eigen::Vector2d(request->right().u(), request->right().v());
   args.image_plan = request->image_plan();
   args.image_pose = request->image_pose();
-  auto target = ground_->Designate(*user, args);
+  auto target = targeting_->Designate(*user, args);
   if (!target.ok()) return ToGrpc(target.status());
   *reply = ToProto(*target);
   return grpc::Status::OK;
@@ -126,7 +126,7 @@ grpc::Status GroundServiceImpl::ListTargets(grpc::ServerContext* context,
                                             const v1::ListTargetsRequest*, v1::TargetList* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto targets = ground_->store().Targets();
+  auto targets = views_->Targets();
   if (!targets.ok()) return ToGrpc(targets.status());
   for (const GroundTarget& t : *targets) *reply->add_targets() = ToProto(t);
   return grpc::Status::OK;
@@ -138,9 +138,9 @@ grpc::Status GroundServiceImpl::Propose(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kScience, Role::kPlanner}, "request proposals", &refusal);
   if (!user.ok()) return refusal;
-  auto proposals = ground_->Propose(*user, request->target_id());
+  auto proposals = planner_->Propose(*user, request->target_id());
   if (!proposals.ok()) return ToGrpc(proposals.status());
-  const std::vector<StoredModel> models = ground_->models();
+  const std::vector<StoredModel> models = views_->Models();
   for (const StoredProposal& p : *proposals) {
     *reply->add_proposals() = ToProto(p, models, p.online_samples);
   }
@@ -152,15 +152,15 @@ grpc::Status GroundServiceImpl::ListProposals(grpc::ServerContext* context,
                                               v1::ProposalList* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto proposals = ground_->store().Proposals(request->target_id());
+  auto proposals = views_->Proposals(request->target_id());
   if (!proposals.ok()) return ToGrpc(proposals.status());
-  const std::vector<StoredModel> models = ground_->models();
+  const std::vector<StoredModel> models = views_->Models();
   std::map<int64_t, int> online;
   for (const StoredProposal& p : *proposals) {
     if (!online.count(p.target_id)) {
-      auto samples = ground_->store().Samples(p.target_id);
-      if (!samples.ok()) return ToGrpc(samples.status());
-      online[p.target_id] = static_cast<int>(samples->size());
+      auto observed = views_->ObservedPoses(p.target_id);
+      if (!observed.ok()) return ToGrpc(observed.status());
+      online[p.target_id] = *observed;
     }
     *reply->add_proposals() = ToProto(p, models, online[p.target_id]);
   }
@@ -174,19 +174,18 @@ grpc::Status GroundServiceImpl::Decide(grpc::ServerContext* context,
                      request->approve() ? "approve proposals" : "reject proposals", &refusal);
   if (!user.ok()) return refusal;
   if (request->approve()) {
-    auto plan = ground_->Approve(*user, request->proposal_id(), request->sol(), request->reason());
+    auto plan = planner_->Approve(*user, request->proposal_id(), request->sol(), request->reason());
     if (!plan.ok()) return ToGrpc(plan.status());
-    auto view = ground_->View(*plan);
+    auto view = views_->View(*plan);
     if (!view.ok()) return ToGrpc(view.status());
     *reply->mutable_plan() = ToProto(*view);
   } else {
-    const Status rejected = ground_->Reject(*user, request->proposal_id(), request->reason());
+    const Status rejected = planner_->Reject(*user, request->proposal_id(), request->reason());
     if (!rejected.ok()) return ToGrpc(rejected);
   }
-  auto proposal = ground_->store().FindProposal(request->proposal_id());
+  auto proposal = views_->FindProposal(request->proposal_id());
   if (proposal.ok() && proposal->has_value()) {
-    *reply->mutable_proposal() =
-        ToProto(**proposal, ground_->models(), (*proposal)->online_samples);
+    *reply->mutable_proposal() = ToProto(**proposal, views_->Models(), (*proposal)->online_samples);
   }
   return grpc::Status::OK;
 }
@@ -197,9 +196,9 @@ grpc::Status GroundServiceImpl::PlanCalibration(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kPlanner}, "approve a calibration sweep", &refusal);
   if (!user.ok()) return refusal;
-  auto plan = ground_->ApproveCalibration(*user, request->sol(), request->reason());
+  auto plan = planner_->ApproveCalibration(*user, request->sol(), request->reason());
   if (!plan.ok()) return ToGrpc(plan.status());
-  auto view = ground_->View(*plan);
+  auto view = views_->View(*plan);
   if (!view.ok()) return ToGrpc(view.status());
   *reply->mutable_plan() = ToProto(*view);
   return grpc::Status::OK;
@@ -209,10 +208,10 @@ grpc::Status GroundServiceImpl::GetTimeline(grpc::ServerContext* context,
                                             const v1::TimelineRequest*, v1::Timeline* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto views = ground_->Timeline();
+  auto views = views_->Timeline();
   if (!views.ok()) return ToGrpc(views.status());
   for (const PlanView& view : *views) *reply->add_plans() = ToProto(view);
-  reply->set_rover_sol(ground_->rover().sol);
+  reply->set_rover_sol(views_->Rover().sol);
   return grpc::Status::OK;
 }
 
@@ -221,23 +220,22 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
                                                  v1::TargetHistory* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  GroundStore& store = ground_->store();
-  auto target = store.FindTarget(request->target_id());
+  auto target = views_->FindTarget(request->target_id());
   if (!target.ok()) return ToGrpc(target.status());
   if (!target->has_value()) {
     return {grpc::StatusCode::NOT_FOUND, "no target " + std::to_string(request->target_id())};
   }
   *reply->mutable_target() = ToProto(**target);
-  auto proposals = store.Proposals(request->target_id());
-  auto decisions = store.Decisions(request->target_id());
-  auto samples = store.Samples(request->target_id());
-  auto views = ground_->Timeline();
-  if (!proposals.ok() || !decisions.ok() || !samples.ok() || !views.ok()) {
+  auto proposals = views_->Proposals(request->target_id());
+  auto decisions = views_->Decisions(request->target_id());
+  auto observed = views_->ObservedPoses(request->target_id());
+  auto views = views_->Timeline();
+  if (!proposals.ok() || !decisions.ok() || !observed.ok() || !views.ok()) {
     return {grpc::StatusCode::INTERNAL, "ground database: cannot read the target's history"};
   }
-  const std::vector<StoredModel> models = ground_->models();
+  const std::vector<StoredModel> models = views_->Models();
   for (const StoredProposal& p : *proposals) {
-    *reply->add_proposals() = ToProto(p, models, static_cast<int>(samples->size()));
+    *reply->add_proposals() = ToProto(p, models, *observed);
   }
   for (const StoredDecision& d : *decisions) {
     v1::Decision* out = reply->add_decisions();
@@ -254,12 +252,12 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
 }
 
 grpc::Status GroundServiceImpl::FillStatus(v1::GroundStatus* reply) {
-  const RoverView rover = ground_->rover();
+  const RoverView rover = views_->Rover();
   reply->set_rover_sol(rover.sol);
   reply->set_rover_reachable(rover.reachable);
   reply->set_last_error(rover.last_error);
-  auto cursor = ground_->store().DownlinkCursor();
-  auto counts = ground_->store().Counts();
+  auto cursor = views_->DownlinkCursor();
+  auto counts = views_->Counts();
   if (!cursor.ok()) return ToGrpc(cursor.status());
   if (!counts.ok()) return ToGrpc(counts.status());
   reply->set_downlink_cursor(*cursor);
@@ -267,7 +265,7 @@ grpc::Status GroundServiceImpl::FillStatus(v1::GroundStatus* reply) {
   reply->set_images_refused(counts->images_refused);
   reply->set_samples(counts->samples);
   reply->set_detections_refused(counts->detections_refused);
-  for (const StoredModel& m : ground_->models()) {
+  for (const StoredModel& m : views_->Models()) {
     v1::Model* out = reply->add_models();
     out->set_id(m.id);
     out->set_algorithm(m.algorithm);
@@ -300,7 +298,7 @@ grpc::Status GroundServiceImpl::GetAudit(grpc::ServerContext* context,
                                          const v1::AuditRequest* request, v1::AuditLog* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto records = ground_->store().AuditAfter(request->after_id());
+  auto records = views_->AuditAfter(request->after_id());
   if (!records.ok()) return ToGrpc(records.status());
   for (const AuditRecord& r : *records) {
     v1::AuditEntry* out = reply->add_entries();

@@ -10,11 +10,11 @@
 #include <filesystem>
 #include <iostream>
 
-#include "vgm/server/ground.h"
-#include "vgm/server/ground_service.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/imaging/fiducial.h"
 #include "vgm/rpc/serve.h"
+#include "vgm/server/ground.h"
+#include "vgm/server/ground_service.h"
 #include "vgm/sim/grid.h"
 
 namespace {
@@ -85,10 +85,24 @@ int main(int argc, char** argv) {
   auto store = vgm::GroundStore::Open(config->database);
   if (!store.ok()) return Fail(store.status());
 
-  vgm::Ground ground(*config, std::move(*nominal), std::move(*poses), std::move(*store), *key);
+  // The ground's parts, each with one job, wired here and nowhere else.
+  vgm::GroundStore* db = store->get();
+  const std::unique_ptr<vgm::RoverLink> link =
+      vgm::ConnectRoverLink(config->rover, config->rpc_timeout_ms, config->downlink.timeout_ms);
+  vgm::RoverWatch watch;
+  vgm::DownlinkIntake intake(db, link.get(), config->downlink);
+  vgm::Observer observer(db, *nominal, config->detector.radius_px);
+  vgm::ModelBank bank(db, *nominal, config->algorithms);
+  vgm::Targeting targeting(db, *nominal, config->stereo_match);
+  vgm::Planner planner(db, &bank, link.get(), &watch, *key, std::move(*poses),
+                       config->plan_lifetime_s);
+  vgm::Views views(db, *nominal, &bank, &watch);
+  vgm::Access access(config->users, db);
+  vgm::Ground ground(link.get(), &watch, &intake, &observer, &bank, &planner,
+                     config->downlink.poll_ms);
   if (auto started = ground.Start(); !started.ok()) return Fail(started);
 
-  vgm::GroundServiceImpl service(&ground);
+  vgm::GroundServiceImpl service(&access, &targeting, &planner, &views, &ground);
   auto serving = vgm::Serve(config->listen, &service);
   if (!serving.ok()) return Fail(serving.status());
   std::cout << "vgm-groundd ready grpc=" << serving->address << std::endl;

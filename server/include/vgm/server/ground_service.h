@@ -3,14 +3,20 @@
 // conversion between the wire messages and the engine's types.
 #pragma once
 
+#include "vgm/server/access.h"
 #include "vgm/server/ground.h"
+#include "vgm/server/planner.h"
+#include "vgm/server/targeting.h"
+#include "vgm/server/views.h"
 #include "vgm/v1/ground.grpc.pb.h"
 
 namespace vgm {
 
 class GroundServiceImpl final : public v1::GroundService::Service {
  public:
-  explicit GroundServiceImpl(Ground* ground) : ground_(ground) {}
+  GroundServiceImpl(Access* access, Targeting* targeting, Planner* planner, Views* views,
+                    Ground* ground)
+      : access_(access), targeting_(targeting), planner_(planner), views_(views), ground_(ground) {}
 
   grpc::Status Designate(grpc::ServerContext* context, const v1::DesignateRequest* request,
                          v1::Target* reply) override;
@@ -42,7 +48,11 @@ class GroundServiceImpl final : public v1::GroundService::Service {
                               const std::string& action, grpc::Status* refusal);
   grpc::Status FillStatus(v1::GroundStatus* reply);
 
-  Ground* ground_;
+  Access* access_;
+  Targeting* targeting_;
+  Planner* planner_;
+  Views* views_;
+  Ground* ground_;  // the sync cycle
 };
 
 }  // namespace vgm

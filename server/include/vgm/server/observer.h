@@ -1,0 +1,25 @@
+// Observation: runs the fiducial detector on each downlinked stereo pair not yet seen (searching
+// around where the nominal kinematics put the fiducial), and for the ground's own plans turns a
+// pair found in both images into a sample and a correction vector.
+#pragma once
+
+#include "vgm/algorithms/dataset.h"
+#include "vgm/storage/ground_store.h"
+
+namespace vgm {
+
+class Observer {
+ public:
+  Observer(GroundStore* store, NominalSystem nominal, double search_radius_px);
+  // The number of poses observed.
+  StatusOr<int> ObserveNew();
+
+ private:
+  Status ObservePose(const DhChain& chain, const PoseToObserve& pose);
+
+  GroundStore* store_;
+  const NominalSystem nominal_;
+  const double search_radius_px_;
+};
+
+}  // namespace vgm

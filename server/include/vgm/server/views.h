@@ -1,0 +1,46 @@
+// What people read: the timeline (each plan with its prediction and, after the downlink, what it
+// achieved), targets, proposals, decisions, counts and the audit log. Read-only.
+#pragma once
+
+#include "vgm/algorithms/dataset.h"
+#include "vgm/server/model_bank.h"
+#include "vgm/server/rover_link.h"
+#include "vgm/storage/ground_store.h"
+
+namespace vgm {
+
+struct PlanView {
+  GroundPlan plan;
+  std::string algorithm;
+  double predicted_residual_mm = -1;
+  double achieved_px = -1;  // mean image distance of the detected fiducial from the target
+  double achieved_mm = -1;  // their triangulated distance (nominal cameras)
+};
+
+class Views {
+ public:
+  Views(GroundStore* store, NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch);
+
+  StatusOr<PlanView> View(const GroundPlan& plan);
+  StatusOr<std::vector<PlanView>> Timeline();
+  StatusOr<std::vector<GroundTarget>> Targets();
+  StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id);
+  StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id);  // 0: all
+  StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id);
+  StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id);
+  // How many observed poses a target has now (a proposal that used fewer is stale).
+  StatusOr<int> ObservedPoses(int64_t target_id);
+  StatusOr<GroundCounts> Counts();
+  StatusOr<uint64_t> DownlinkCursor();
+  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id);
+  std::vector<StoredModel> Models() const { return bank_->Rows(); }
+  RoverView Rover() const { return watch_->view(); }
+
+ private:
+  GroundStore* store_;
+  const NominalSystem nominal_;
+  const ModelBank* bank_;
+  const RoverWatch* watch_;
+};
+
+}  // namespace vgm

@@ -1,0 +1,93 @@
+#include "vgm/server/targeting.h"
+
+#include <cstdio>
+
+#include "vgm/imaging/image.h"
+#include "vgm/stereo/epipolar_match.h"
+#include "vgm/stereo/triangulate.h"
+
+namespace vgm {
+namespace {
+
+std::string Px(const Eigen::Vector2d& uv) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "(%.2f, %.2f)", uv.x(), uv.y());
+  return text;
+}
+
+}  // namespace
+
+Targeting::Targeting(GroundStore* store, NominalSystem nominal, GroundConfig::StereoMatch match)
+    : store_(store), nominal_(std::move(nominal)), match_(match) {}
+
+StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const DesignateArgs& args) {
+  if (args.name.empty() || args.name.size() > 64) {
+    return InvalidInput("name: a target needs a name of 1 to 64 characters");
+  }
+  GroundTarget target;
+  target.name = args.name;
+  target.designated_by = user.name;
+  target.uv_left = args.uv_left;
+  if (!nominal_.left.ContainsPixel(args.uv_left)) {
+    return NoSolution("target '" + args.name + "': left pixel " + Px(args.uv_left) +
+                      " is outside the left image (" + std::to_string(nominal_.left.width) + "x" +
+                      std::to_string(nominal_.left.height) + ")");
+  }
+  if (args.uv_right) {
+    target.uv_right = *args.uv_right;
+    // The pair it was read from, when named, goes into the target's history; it must exist.
+    if (args.image_plan != 0) {
+      VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(args.image_plan, args.image_pose, "left"));
+      if (!image) {
+        return InvalidInput("image: plan " + std::to_string(args.image_plan) + " pose " +
+                            std::to_string(args.image_pose) + " has no downlinked image");
+      }
+      target.image_plan = args.image_plan;
+      target.image_pose = args.image_pose;
+    }
+  } else {
+    std::pair<uint64_t, int> pair{args.image_plan, args.image_pose};
+    if (args.image_plan == 0) {
+      VGM_ASSIGN_OR_RETURN(auto newest, store_->NewestPair());
+      if (!newest) return NoSolution("no downlinked stereo pair to match the left pixel in");
+      pair = *newest;
+    }
+    const std::string where =
+        "plan " + std::to_string(pair.first) + " pose " + std::to_string(pair.second);
+    GrayImage images[2];
+    const char* names[2] = {"left", "right"};
+    for (int k = 0; k < 2; ++k) {
+      VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(pair.first, pair.second, names[k]));
+      if (!image) return InvalidInput(where + ": no " + std::string(names[k]) + " image");
+      if (!image->ok) {
+        return InvalidInput(where + ": the " + std::string(names[k]) + " image was refused (" +
+                            image->reason + ")");
+      }
+      VGM_ASSIGN_OR_RETURN(images[k], DecodePng(image->png, where));
+    }
+    EpipolarMatchOptions options;
+    options.range_min_m = match_.range_min_m;
+    options.range_max_m = match_.range_max_m;
+    options.half_window_px = match_.half_window_px;
+    options.min_score = match_.min_score;
+    options.min_margin = match_.min_margin;
+    auto match = MatchAlongEpipolar(images[0], images[1], nominal_.left, nominal_.right,
+                                    args.uv_left, options);
+    if (!match.ok()) return match.status().WithContext("target '" + args.name + "' on " + where);
+    target.uv_right = match->uv_right;
+    target.correlation_score = match->score;
+    target.image_plan = pair.first;
+    target.image_pose = pair.second;
+  }
+  if (!nominal_.right.ContainsPixel(target.uv_right)) {
+    return NoSolution("target '" + args.name + "': right pixel " + Px(target.uv_right) +
+                      " is outside the right image");
+  }
+  auto point = Triangulate(nominal_.left, nominal_.right, target.uv_left, target.uv_right, 0.1);
+  if (!point.ok()) return point.status().WithContext("target '" + args.name + "'");
+  target.p_Rover = point->p_Rover;
+  VGM_ASSIGN_OR_RETURN(target.id, store_->InsertTarget(target));
+  return target;
+}
+
+}  // namespace vgm

@@ -1,0 +1,68 @@
+#include "vgm/server/views.h"
+
+#include "vgm/stereo/triangulate.h"
+
+namespace vgm {
+
+Views::Views(GroundStore* store, NominalSystem nominal, const ModelBank* bank,
+             const RoverWatch* watch)
+    : store_(store), nominal_(std::move(nominal)), bank_(bank), watch_(watch) {}
+
+StatusOr<PlanView> Views::View(const GroundPlan& plan) {
+  PlanView view;
+  view.plan = plan;
+  view.plan.signed_plan.clear();
+  if (plan.kind == "calibration") view.algorithm = "calibration";
+  if (plan.proposal_id != 0) {
+    VGM_ASSIGN_OR_RETURN(const auto proposal, store_->FindProposal(plan.proposal_id));
+    if (proposal) {
+      view.algorithm = proposal->algorithm;
+      view.predicted_residual_mm = proposal->predicted_residual_mm;
+    }
+  }
+  if (plan.kind != "move" || plan.target_id == 0) return view;
+  VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(plan.target_id));
+  VGM_ASSIGN_OR_RETURN(const auto sample, store_->SampleOf(plan.sequence, 0));
+  if (!target || !sample) return view;
+  view.achieved_px = 0.5 * ((sample->sample.uv_left - target->uv_left).norm() +
+                            (sample->sample.uv_right - target->uv_right).norm());
+  auto achieved = Triangulate(nominal_.left, nominal_.right, sample->sample.uv_left,
+                              sample->sample.uv_right, 0.1);
+  if (achieved.ok()) view.achieved_mm = 1000.0 * (achieved->p_Rover - target->p_Rover).norm();
+  return view;
+}
+
+StatusOr<std::vector<PlanView>> Views::Timeline() {
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
+  std::vector<PlanView> views;
+  for (const GroundPlan& plan : plans) {
+    VGM_ASSIGN_OR_RETURN(PlanView view, View(plan));
+    views.push_back(std::move(view));
+  }
+  return views;
+}
+
+StatusOr<std::vector<GroundTarget>> Views::Targets() { return store_->Targets(); }
+StatusOr<std::optional<GroundTarget>> Views::FindTarget(int64_t id) {
+  return store_->FindTarget(id);
+}
+StatusOr<std::vector<StoredProposal>> Views::Proposals(int64_t target_id) {
+  return store_->Proposals(target_id);
+}
+StatusOr<std::optional<StoredProposal>> Views::FindProposal(int64_t id) {
+  return store_->FindProposal(id);
+}
+StatusOr<std::vector<StoredDecision>> Views::Decisions(int64_t target_id) {
+  return store_->Decisions(target_id);
+}
+StatusOr<int> Views::ObservedPoses(int64_t target_id) {
+  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(target_id));
+  return static_cast<int>(samples.size());
+}
+StatusOr<GroundCounts> Views::Counts() { return store_->Counts(); }
+StatusOr<uint64_t> Views::DownlinkCursor() { return store_->DownlinkCursor(); }
+StatusOr<std::vector<AuditRecord>> Views::AuditAfter(int64_t after_id) {
+  return store_->AuditAfter(after_id);
+}
+
+}  // namespace vgm

@@ -1,0 +1,95 @@
+// Planner in process: a real ground.db, a scripted rover, the real signing.
+#include "vgm/server/planner.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "fake_rover_link.h"
+
+namespace vgm {
+namespace {
+
+class PlannerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string path = ::testing::TempDir() + "/planner_" +
+                             ::testing::UnitTest::GetInstance()->current_test_info()->name() +
+                             ".db";
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+    auto store = GroundStore::Open(path);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    store_ = std::move(*store);
+    keys_ = GenerateKeyPair();
+    link_.status.set_sol(3);
+    link_.status.set_highest_sequence(6);
+    bank_ = std::make_unique<ModelBank>(store_.get(), NominalSystem{}, std::vector<std::string>{});
+    calibration_ = {Eigen::VectorXd::Constant(5, 0.1), Eigen::VectorXd::Constant(5, 0.2)};
+    planner_ = std::make_unique<Planner>(store_.get(), bank_.get(), &link_, &watch_,
+                                         keys_.secret_key, calibration_, 3600);
+  }
+  PlanState StateOf(uint64_t sequence) { return (*store_->FindPlan(sequence))->state; }
+
+  testing::FakeRoverLink link_;
+  RoverWatch watch_;
+  std::unique_ptr<GroundStore> store_;
+  std::unique_ptr<ModelBank> bank_;
+  std::vector<Eigen::VectorXd> calibration_;
+  KeyPair keys_;
+  std::unique_ptr<Planner> planner_;
+  const GroundUser pat_{"pat", Role::kPlanner, ""};
+};
+
+TEST_F(PlannerTest, ACalibrationApprovalIsSignedAboveTheRoversSequenceAndUplinked) {
+  const auto plan = planner_->ApproveCalibration(pat_, 4, "first sweep");
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  EXPECT_EQ(plan->sequence, 7u);  // above the rover's highest, 6
+  EXPECT_EQ(plan->state, PlanState::kPending);
+  ASSERT_EQ(link_.uplinked.size(), 1u);
+  const auto body = VerifyPlan(link_.uplinked[0], keys_.public_key);
+  ASSERT_TRUE(body.ok()) << body.status().message();
+  EXPECT_EQ(body->sol(), 4);
+  EXPECT_EQ(body->approved_by(), "pat");
+  ASSERT_EQ(body->sweep().poses_size(), 2);
+  EXPECT_EQ(body->sweep().poses(1).q_rad(0), 0.2);
+}
+
+TEST_F(PlannerTest, APassedSolOrAMissingReasonIsRefusedBeforeAnythingIsSigned) {
+  EXPECT_EQ(planner_->ApproveCalibration(pat_, 2, "late").status().message(),
+            "sol 2 has passed: the rover is in sol 3");
+  EXPECT_EQ(planner_->ApproveCalibration(pat_, 4, "").status().code(), StatusCode::kInvalidInput);
+  EXPECT_TRUE(link_.uplinked.empty());
+  EXPECT_TRUE(store_->Plans()->empty());
+}
+
+// The rover's reply is read from its refusal code: a replay (an earlier uplink whose reply was
+// lost) means the rover holds the plan.
+TEST_F(PlannerTest, AReplayRefusalMeansTheRoverHoldsThePlan) {
+  v1::UplinkReply replay;
+  replay.set_refusal(v1::UPLINK_REFUSAL_REPLAY);
+  replay.mutable_plan()->set_state(v1::PLAN_STATE_REJECTED);
+  replay.mutable_plan()->set_reason("replay: sequence 7 was already received (pending)");
+  link_.replies.push_back(replay);
+  const auto plan = planner_->ApproveCalibration(pat_, 4, "sweep");
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  EXPECT_EQ(plan->state, PlanState::kUplinked);
+}
+
+TEST_F(PlannerTest, AnUnreachableRoverLeavesThePlanSignedUntilTheNextSync) {
+  link_.reachable = false;
+  const auto plan = planner_->ApproveCalibration(pat_, 4, "sweep");
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  EXPECT_EQ(plan->state, PlanState::kSigned);
+  EXPECT_NE(watch_.view().last_error.find("uplink of " + plan->plan_id), std::string::npos)
+      << watch_.view().last_error;
+  link_.reachable = true;
+  ASSERT_TRUE(planner_->UplinkPending().ok());
+  EXPECT_EQ(StateOf(plan->sequence), PlanState::kPending);
+  EXPECT_EQ(link_.uplinked.size(), 2u);
+  // Uplinked once acknowledged: a further sync sends nothing.
+  ASSERT_TRUE(planner_->UplinkPending().ok());
+  EXPECT_EQ(link_.uplinked.size(), 2u);
+}
+
+}  // namespace
+}  // namespace vgm
