@@ -1,10 +1,9 @@
-# vgm_hw: the arm controller (Modbus TCP driver, simulated joints and their §7 server) and the
-# stereo cameras (vgm-testbed's rendered pair; OpenCV VideoCapture as a module loaded on demand).
+# vgm_hw: the flight-side drivers: the arm controller interface and its Modbus TCP driver, and
+# the stereo cameras (a camera service reached over gRPC, such as vgm-testbed's rendered pair;
+# OpenCV VideoCapture as a module loaded on demand). Nothing here depends on the simulator.
 add_library(vgm_hw
   src/arm_controller.cc
-  src/joint_simulator.cc
   src/modbus_arm_controller.cc
-  src/modbus_controller_server.cc
   src/testbed_camera.cc
   src/video_capture_loader.cc
 )
@@ -20,7 +19,15 @@ target_link_libraries(vgm_video_capture PRIVATE vgm::core opencv_core opencv_img
                       opencv_imgcodecs opencv_videoio)
 vgm_add_warnings(vgm_video_capture)
 
+# vgm_testbed: the simulated world's hardware: joints moving a simulated truth, the in-process
+# controller twin, and the docs/interfaces.md §7 Modbus TCP server in front of them.
+add_library(vgm_testbed testbed/src/joint_simulator.cc testbed/src/modbus_controller_server.cc)
+add_library(vgm::testbed ALIAS vgm_testbed)
+target_include_directories(vgm_testbed PUBLIC testbed/include)
+target_link_libraries(vgm_testbed PUBLIC vgm::hw vgm::core PRIVATE PkgConfig::MODBUS)
+vgm_add_warnings(vgm_testbed)
+
 # vgm-testbed: the simulated physical world in its own process.
 add_executable(vgm-testbed testbed/main.cc)
-target_link_libraries(vgm-testbed PRIVATE vgm::hw vgm::core vgm::proto CLI11::CLI11)
+target_link_libraries(vgm-testbed PRIVATE vgm::testbed vgm::hw vgm::core vgm::proto CLI11::CLI11)
 vgm_add_warnings(vgm-testbed)

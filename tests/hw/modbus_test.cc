@@ -10,9 +10,9 @@
 #include <thread>
 
 #include "vgm/algorithms/dataset.h"
-#include "vgm/hw/joint_simulator.h"
+#include "vgm/testbed/joint_simulator.h"
 #include "vgm/hw/modbus_arm_controller.h"
-#include "vgm/hw/modbus_controller_server.h"
+#include "vgm/testbed/modbus_controller_server.h"
 #include "vgm/hw/register_map.h"
 
 namespace vgm {

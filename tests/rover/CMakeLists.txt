@@ -1,7 +1,8 @@
 include(GoogleTest)
 # Unit tests of the daemon's components.
 add_executable(rover_tests fault_protection_test.cc sol_clock_test.cc config_test.cc rover_test.cc)
-target_link_libraries(rover_tests PRIVATE vgm::rover GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(rover_tests PRIVATE vgm::rover vgm::testbed GTest::gtest_main
+                      nlohmann_json::nlohmann_json)
 target_compile_definitions(rover_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 vgm_add_warnings(rover_tests)
 gtest_discover_tests(rover_tests PROPERTIES LABELS rover DISCOVERY_TIMEOUT 60)

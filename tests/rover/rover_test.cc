@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "vgm/algorithms/dataset.h"
-#include "vgm/hw/joint_simulator.h"
+#include "vgm/testbed/joint_simulator.h"
 
 namespace vgm {
 namespace {

@@ -1,4 +1,4 @@
-#include "vgm/hw/modbus_controller_server.h"
+#include "vgm/testbed/modbus_controller_server.h"
 
 #include <arpa/inet.h>
 #include <modbus/modbus.h>

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "vgm/common/status.h"
-#include "vgm/hw/joint_simulator.h"
+#include "vgm/testbed/joint_simulator.h"
 
 namespace vgm {
 

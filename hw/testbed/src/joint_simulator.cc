@@ -1,4 +1,4 @@
-#include "vgm/hw/joint_simulator.h"
+#include "vgm/testbed/joint_simulator.h"
 
 #include <algorithm>
 
