@@ -1,11 +1,44 @@
 #include "vgm/server/planner.h"
 
+#include <algorithm>
 #include <iostream>
 
 #include "vgm/common/clock.h"
 #include "vgm/rpc/plan_state_wire.h"
 
 namespace vgm {
+
+std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t current_model_id,
+                                    int current_online_samples) {
+  if (current_model_id != proposal.model_id) {
+    return "came from " + proposal.algorithm + " model " + std::to_string(proposal.model_id) +
+           "; the models were refit since (now model " + std::to_string(current_model_id) + ")";
+  }
+  if (current_online_samples != proposal.online_samples) {
+    return "used " + std::to_string(proposal.online_samples) +
+           " observed poses of its target, there are " + std::to_string(current_online_samples) +
+           " now";
+  }
+  return std::nullopt;
+}
+
+Status CheckApproval(const ApprovalFacts& facts, int64_t sol) {
+  if (facts.proposal_id != 0) {
+    const std::string name = "proposal " + std::to_string(facts.proposal_id);
+    if (!facts.proposal) return InvalidInput("no " + name);
+    const StoredProposal& p = *facts.proposal;
+    if (p.status != "open") return Conflict(name + " is already " + p.status);
+    if (p.q.size() == 0) return Conflict(name + " has no joint command: " + p.note);
+    if (auto stale = WhyStale(p, facts.current_model_id, facts.observed_poses)) {
+      return Conflict("stale: " + name + " " + *stale + ": propose again");
+    }
+  }
+  if (facts.sol_holder) {
+    return Conflict("sol " + std::to_string(sol) + " already has plan " +
+                    facts.sol_holder->plan_id + " approved by " + facts.sol_holder->approved_by);
+  }
+  return Status::Ok();
+}
 
 Planner::Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
                  SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s)
@@ -48,30 +81,42 @@ StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, i
   return proposals;
 }
 
-StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const ApprovalRequest& request,
-                                          const v1::PlanBody& command) {
+StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval& approval,
+                                          const CommandFor& command) {
   watch_->Refresh(*link_);
   const RoverView view = watch_->view();
-  if (view.reachable && request.sol < view.sol) {
-    return InvalidInput("sol " + std::to_string(request.sol) + " has passed: the rover is in sol " +
-                        std::to_string(view.sol));
+  if (view.reachable && approval.sol < view.sol) {
+    return InvalidInput("sol " + std::to_string(approval.sol) +
+                        " has passed: the rover is in sol " + std::to_string(view.sol));
   }
-  if (request.reason.empty()) return InvalidInput("reason: an approval needs a reason");
-  ApprovalRequest r = request;
-  r.user = user.name;
-  r.min_sequence = view.highest_sequence + 1;
+  if (approval.reason.empty()) return InvalidInput("reason: an approval needs a reason");
   const int64_t lifetime_ms = plan_lifetime_s_ * 1000;
-  VGM_ASSIGN_OR_RETURN(
-      GroundPlan plan,
-      store_->Approve(r, [&](uint64_t sequence, const std::string& id) -> StatusOr<std::string> {
-        v1::PlanBody body = command;
-        body.set_sequence(sequence);
-        body.set_sol(r.sol);
-        body.set_expires_unix_ms(UnixMs() + lifetime_ms);
-        body.set_plan_id(id);
-        body.set_approved_by(user.name);
-        return SignPlan(body, key_).SerializeAsString();
-      }));
+  auto decide = [&](const ApprovalFacts& facts) -> StatusOr<GroundPlan> {
+    VGM_RETURN_IF_ERROR(CheckApproval(facts, approval.sol));
+    v1::PlanBody body = command(facts);
+    GroundPlan plan;
+    // Above every plan the ground has signed and every sequence the rover has received.
+    plan.sequence = std::max(facts.highest_sequence, view.highest_sequence) + 1;
+    plan.sol = approval.sol;
+    plan.plan_id = "sol" + std::to_string(approval.sol) + "-" + approval.kind + "-" +
+                   std::to_string(plan.sequence);
+    plan.kind = approval.kind;
+    plan.proposal_id = approval.proposal_id;
+    plan.target_id = facts.proposal ? facts.proposal->target_id : 0;
+    plan.approved_by = user.name;
+    plan.reason = approval.reason;
+    plan.state = PlanState::kSigned;
+    plan.poses = body.has_sweep() ? body.sweep().poses_size() : 1;
+    body.set_sequence(plan.sequence);
+    body.set_sol(plan.sol);
+    body.set_expires_unix_ms(UnixMs() + lifetime_ms);
+    body.set_plan_id(plan.plan_id);
+    body.set_approved_by(user.name);
+    plan.signed_plan = SignPlan(body, key_).SerializeAsString();
+    return plan;
+  };
+  VGM_ASSIGN_OR_RETURN(GroundPlan plan,
+                       store_->Approve(approval.proposal_id, approval.sol, decide));
   Uplink(plan);
   VGM_ASSIGN_OR_RETURN(auto stored, store_->FindPlan(plan.sequence));
   VGM_CHECK(stored.has_value());
@@ -80,35 +125,26 @@ StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval
 
 StatusOr<GroundPlan> Planner::Approve(const GroundUser& user, int64_t proposal_id, int64_t sol,
                                       const std::string& reason) {
-  VGM_ASSIGN_OR_RETURN(const auto proposal, store_->FindProposal(proposal_id));
-  if (!proposal) return InvalidInput("no proposal " + std::to_string(proposal_id));
-  v1::PlanBody command;
-  for (int i = 0; i < proposal->q.size(); ++i) {
-    command.mutable_move()->mutable_target()->add_q_rad(proposal->q[i]);
-  }
-  command.mutable_move()->set_capture(true);  // the downlinked pair measures what was achieved
-  ApprovalRequest request;
-  request.proposal_id = proposal_id;
-  request.reason = reason;
-  request.sol = sol;
-  request.kind = "move";
-  request.poses = 1;
-  return ApprovePlan(user, request, command);
+  if (proposal_id == 0) return InvalidInput("proposal_id: 0 names no proposal");
+  return ApprovePlan(user, {proposal_id, sol, reason, "move"}, [](const ApprovalFacts& facts) {
+    v1::PlanBody command;
+    const Eigen::VectorXd& q = facts.proposal->q;
+    for (int i = 0; i < q.size(); ++i) command.mutable_move()->mutable_target()->add_q_rad(q[i]);
+    command.mutable_move()->set_capture(true);  // the downlinked pair measures what was achieved
+    return command;
+  });
 }
 
 StatusOr<GroundPlan> Planner::ApproveCalibration(const GroundUser& user, int64_t sol,
                                                  const std::string& reason) {
-  v1::PlanBody command;
-  for (const Eigen::VectorXd& q : calibration_) {
-    v1::JointVector* pose = command.mutable_sweep()->add_poses();
-    for (int i = 0; i < q.size(); ++i) pose->add_q_rad(q[i]);
-  }
-  ApprovalRequest request;
-  request.reason = reason;
-  request.sol = sol;
-  request.kind = "calibration";
-  request.poses = static_cast<int>(calibration_.size());
-  return ApprovePlan(user, request, command);
+  return ApprovePlan(user, {0, sol, reason, "calibration"}, [this](const ApprovalFacts&) {
+    v1::PlanBody command;
+    for (const Eigen::VectorXd& q : calibration_) {
+      v1::JointVector* pose = command.mutable_sweep()->add_poses();
+      for (int i = 0; i < q.size(); ++i) pose->add_q_rad(q[i]);
+    }
+    return command;
+  });
 }
 
 Status Planner::Reject(const GroundUser& user, int64_t proposal_id, const std::string& reason) {

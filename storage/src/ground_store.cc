@@ -325,20 +325,6 @@ std::vector<Sample> SamplesOf(const std::vector<StoredSample>& stored) {
   return samples;
 }
 
-std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t current_model_id,
-                                    int current_online_samples) {
-  if (current_model_id != proposal.model_id) {
-    return "came from " + proposal.algorithm + " model " + std::to_string(proposal.model_id) +
-           "; the models were refit since (now model " + std::to_string(current_model_id) + ")";
-  }
-  if (current_online_samples != proposal.online_samples) {
-    return "used " + std::to_string(proposal.online_samples) +
-           " observed poses of its target, there are " + std::to_string(current_online_samples) +
-           " now";
-  }
-  return std::nullopt;
-}
-
 namespace {
 
 class SqliteGroundStore final : public GroundStore {
@@ -743,54 +729,45 @@ class SqliteGroundStore final : public GroundStore {
     });
   }
 
-  StatusOr<GroundPlan> Approve(const ApprovalRequest& r, const PlanSigner& sign) override {
+  StatusOr<GroundPlan> Approve(int64_t proposal_id, int64_t sol,
+                               const ApprovalDecision& decide) override {
     std::lock_guard lock(mutex_);
     GroundPlan plan;
     const Status committed = db_.Transaction([&]() -> Status {
-      std::optional<StoredProposal> proposal;
-      if (r.proposal_id != 0) {
-        VGM_ASSIGN_OR_RETURN(proposal, FindProposalLocked(r.proposal_id));
-        if (!proposal) return InvalidInput("no proposal " + std::to_string(r.proposal_id));
-        const std::string name = "proposal " + std::to_string(r.proposal_id);
-        if (proposal->status != "open") return Conflict(name + " is already " + proposal->status);
-        if (proposal->q.size() == 0)
-          return Conflict(name + " has no joint command: " + proposal->note);
-        VGM_ASSIGN_OR_RETURN(auto m, db_.Prepare("SELECT MAX(id) FROM models WHERE algorithm = ?"));
-        m.Bind(1, proposal->algorithm);
+      ApprovalFacts facts;
+      facts.proposal_id = proposal_id;
+      if (proposal_id != 0) {
+        VGM_ASSIGN_OR_RETURN(facts.proposal, FindProposalLocked(proposal_id));
+      }
+      if (facts.proposal) {
+        VGM_ASSIGN_OR_RETURN(auto m, db_.Prepare("SELECT COALESCE(MAX(id), 0) FROM models "
+                                                 "WHERE algorithm = ?"));
+        m.Bind(1, facts.proposal->algorithm);
         VGM_ASSIGN_OR_RETURN(bool row, m.Step());
         VGM_CHECK(row);
+        facts.current_model_id = m.Int(0);
         VGM_ASSIGN_OR_RETURN(auto c, db_.Prepare("SELECT COUNT(*) FROM samples WHERE "
                                                  "target_id = ?"));
-        c.Bind(1, proposal->target_id);
+        c.Bind(1, facts.proposal->target_id);
         VGM_ASSIGN_OR_RETURN(row, c.Step());
-        if (auto stale = WhyStale(*proposal, m.Int(0), static_cast<int>(c.Int(0)))) {
-          return Conflict("stale: " + name + " " + *stale + ": propose again");
-        }
+        VGM_CHECK(row);
+        facts.observed_poses = static_cast<int>(c.Int(0));
       }
-      VGM_ASSIGN_OR_RETURN(auto taken, db_.Prepare("SELECT sequence, plan_id, approved_by FROM "
-                                                   "plans WHERE sol = ? AND state != 'rejected'"));
-      taken.Bind(1, r.sol);
+      VGM_ASSIGN_OR_RETURN(auto taken, db_.Prepare(std::string("SELECT ") + kPlanColumns +
+                                                   " FROM plans WHERE sol = ? AND state != "
+                                                   "'rejected'"));
+      taken.Bind(1, sol);
       VGM_ASSIGN_OR_RETURN(bool is_taken, taken.Step());
       if (is_taken) {
-        return Conflict("sol " + std::to_string(r.sol) + " already has plan " + taken.Text(1) +
-                        " approved by " + taken.Text(2));
+        VGM_ASSIGN_OR_RETURN(facts.sol_holder, ReadPlan(taken));
       }
       VGM_ASSIGN_OR_RETURN(auto max, db_.Prepare("SELECT COALESCE(MAX(sequence), 0) FROM plans"));
       VGM_ASSIGN_OR_RETURN(bool row, max.Step());
       VGM_CHECK(row);
-      plan.sequence = std::max<uint64_t>(static_cast<uint64_t>(max.Int(0)) + 1, r.min_sequence);
-      plan.sol = r.sol;
-      plan.plan_id =
-          "sol" + std::to_string(r.sol) + "-" + r.kind + "-" + std::to_string(plan.sequence);
-      plan.kind = r.kind;
-      plan.proposal_id = r.proposal_id;
-      plan.target_id = proposal ? proposal->target_id : 0;
-      plan.approved_by = r.user;
-      plan.reason = r.reason;
-      plan.state = PlanState::kSigned;
-      plan.poses = r.poses;
+      facts.highest_sequence = static_cast<uint64_t>(max.Int(0));
+      VGM_ASSIGN_OR_RETURN(plan, decide(facts));
+      VGM_CHECK(plan.sol == sol && plan.proposal_id == proposal_id);
       plan.created_unix_ms = UnixMs();
-      VGM_ASSIGN_OR_RETURN(plan.signed_plan, sign(plan.sequence, plan.plan_id));
       VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("INSERT INTO plans (") + kPlanColumns +
                                                ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)"));
       s.Bind(1, static_cast<int64_t>(plan.sequence));
@@ -807,17 +784,18 @@ class SqliteGroundStore final : public GroundStore {
       s.Bind(12, int64_t{plan.poses});
       s.Bind(13, plan.created_unix_ms);
       VGM_RETURN_IF_ERROR(s.Run());
-      if (proposal) {
-        VGM_RETURN_IF_ERROR(SetProposalStatus(r.proposal_id, "approved"));
-        VGM_RETURN_IF_ERROR(InsertDecision(r.proposal_id, plan.target_id, r.user, true, r.reason));
+      if (facts.proposal) {
+        VGM_RETURN_IF_ERROR(SetProposalStatus(proposal_id, "approved"));
+        VGM_RETURN_IF_ERROR(
+            InsertDecision(proposal_id, plan.target_id, plan.approved_by, true, plan.reason));
       }
-      return AuditLocked(
-          r.user, "approve",
-          "plan " + plan.plan_id + " (sequence " + std::to_string(plan.sequence) + ", " +
-              std::to_string(plan.poses) + " poses" +
-              (proposal ? ", proposal " + std::to_string(r.proposal_id) + " " + proposal->algorithm
-                        : std::string()) +
-              ") for sol " + std::to_string(plan.sol) + ": " + r.reason);
+      return AuditLocked(plan.approved_by, "approve",
+                         "plan " + plan.plan_id + " (sequence " + std::to_string(plan.sequence) +
+                             ", " + std::to_string(plan.poses) + " poses" +
+                             (facts.proposal ? ", proposal " + std::to_string(proposal_id) + " " +
+                                                   facts.proposal->algorithm
+                                             : std::string()) +
+                             ") for sol " + std::to_string(plan.sol) + ": " + plan.reason);
     });
     if (!committed.ok()) return committed;
     return plan;

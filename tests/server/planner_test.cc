@@ -91,5 +91,51 @@ TEST_F(PlannerTest, AnUnreachableRoverLeavesThePlanSignedUntilTheNextSync) {
   EXPECT_EQ(link_.uplinked.size(), 2u);
 }
 
+TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
+  StoredModel model;
+  model.algorithm = "hips";
+  model.report_json = "{}";
+  const int64_t old_model = *store_->InsertModel(model, "test");
+  GroundTarget target;
+  target.name = "rock";
+  const int64_t target_id = *store_->InsertTarget(target);
+  StoredProposal p;
+  p.target_id = target_id;
+  p.algorithm = "hips";
+  p.model_id = old_model;
+  p.q = Eigen::VectorXd::Constant(5, 0.25);
+  const int64_t stale = store_->InsertProposals({p}, "sam")->front();
+  const int64_t refit = *store_->InsertModel(model, "test");
+  const auto refused = planner_->Approve(pat_, stale, 4, "go");
+  EXPECT_EQ(refused.status().code(), StatusCode::kConflict);
+  EXPECT_EQ(refused.status().message(), "stale: proposal " + std::to_string(stale) +
+                                            " came from hips model " + std::to_string(old_model) +
+                                            "; the models were refit since (now model " +
+                                            std::to_string(refit) + "): propose again");
+
+  p.model_id = refit;
+  const int64_t current = store_->InsertProposals({p}, "sam")->front();
+  const auto approved = planner_->Approve(pat_, current, 4, "go");
+  ASSERT_TRUE(approved.ok()) << approved.status().message();
+  EXPECT_EQ(approved->plan_id, "sol4-move-7");
+  EXPECT_EQ(planner_->Approve(pat_, current, 5, "again").status().message(),
+            "proposal " + std::to_string(current) + " is already approved");
+  const int64_t other = store_->InsertProposals({p}, "sam")->front();
+  EXPECT_EQ(planner_->Approve(pat_, other, 4, "same sol").status().message(),
+            "sol 4 already has plan sol4-move-7 approved by pat");
+  EXPECT_EQ(planner_->Approve(pat_, 999, 6, "none").status().message(), "no proposal 999");
+}
+
+TEST(WhyStale, NamesTheRefitOrTheNewObservations) {
+  StoredProposal p;
+  p.algorithm = "hips";
+  p.model_id = 4;
+  p.online_samples = 2;
+  EXPECT_FALSE(WhyStale(p, 4, 2).has_value());
+  EXPECT_EQ(*WhyStale(p, 5, 2),
+            "came from hips model 4; the models were refit since (now model 5)");
+  EXPECT_EQ(*WhyStale(p, 4, 3), "used 2 observed poses of its target, there are 3 now");
+}
+
 }  // namespace
 }  // namespace vgm

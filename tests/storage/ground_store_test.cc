@@ -66,17 +66,24 @@ class GroundStoreTest : public ::testing::Test {
     EXPECT_TRUE(ids.ok());
     return ids->front();
   }
-  ApprovalRequest Request(int64_t proposal, int64_t sol) const {
-    ApprovalRequest r;
-    r.proposal_id = proposal;
-    r.user = "pat";
-    r.reason = "test";
-    r.sol = sol;
-    r.kind = "move";
-    return r;
-  }
-  static StatusOr<std::string> Sign(uint64_t sequence, const std::string& id) {
-    return "signed " + std::to_string(sequence) + " " + id;
+  // A decision that takes the facts at their word (the planner's rules are tested with the
+  // planner): the next sequence, signed "signed N"; `seen` keeps the facts it was given.
+  static ApprovalDecision Accept(int64_t sol, ApprovalFacts* seen = nullptr) {
+    return [=](const ApprovalFacts& facts) -> StatusOr<GroundPlan> {
+      if (seen != nullptr) *seen = facts;
+      GroundPlan plan;
+      plan.sequence = facts.highest_sequence + 1;
+      plan.sol = sol;
+      plan.plan_id = "plan-" + std::to_string(plan.sequence);
+      plan.kind = facts.proposal_id != 0 ? "move" : "calibration";
+      plan.proposal_id = facts.proposal_id;
+      plan.target_id = facts.proposal ? facts.proposal->target_id : 0;
+      plan.approved_by = "pat";
+      plan.reason = "test";
+      plan.state = PlanState::kSigned;
+      plan.signed_plan = "signed " + std::to_string(plan.sequence);
+      return plan;
+    };
   }
   std::string path_;
   std::unique_ptr<GroundStore> store_;
@@ -109,47 +116,61 @@ TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
   EXPECT_EQ(store_->Counts()->detections_refused, 1);
 }
 
-TEST_F(GroundStoreTest, OneLivePlanPerSolAndRejectedPlansFreeTheirSol) {
+TEST_F(GroundStoreTest, ApprovalReadsTheFactsInItsTransactionAndStoresTheDecision) {
   const int64_t hips = Model("hips");
   const int64_t target = Target("rock");
   const int64_t a = Proposal(target, hips);
-  const int64_t b = Proposal(target, hips);
-  auto first = store_->Approve(Request(a, 4), Sign);
+  ApprovalFacts facts;
+  auto first = store_->Approve(a, 4, Accept(4, &facts));
   ASSERT_TRUE(first.ok()) << first.status().message();
-  EXPECT_EQ(first->sequence, 1u);
-  EXPECT_EQ(first->signed_plan, "signed 1 " + first->plan_id);
-  auto second = store_->Approve(Request(b, 4), Sign);
-  ASSERT_FALSE(second.ok());
-  EXPECT_EQ(second.status().code(), StatusCode::kConflict);
-  EXPECT_NE(second.status().message().find("sol 4 already has plan"), std::string::npos);
-  EXPECT_EQ((*store_->FindProposal(b))->status, "open");  // nothing of the loser was kept
-  ASSERT_TRUE(
-      store_->UpdatePlanState(first->sequence, PlanState::kRejected, "fault protection").ok());
-  auto third = store_->Approve(Request(b, 4), Sign);
-  ASSERT_TRUE(third.ok()) << third.status().message();
-  EXPECT_EQ(third->sequence, 2u);
-  // The sequence stays above what the rover has seen.
-  auto calibration = Request(0, 5);
-  calibration.kind = "calibration";
-  calibration.min_sequence = 10;
-  EXPECT_EQ(store_->Approve(calibration, Sign)->sequence, 10u);
+  ASSERT_TRUE(facts.proposal.has_value());
+  EXPECT_EQ(facts.proposal->id, a);
+  EXPECT_EQ(facts.current_model_id, hips);
+  EXPECT_EQ(facts.observed_poses, 0);
+  EXPECT_FALSE(facts.sol_holder.has_value());
+  EXPECT_EQ(facts.highest_sequence, 0u);
+  EXPECT_EQ((*store_->FindProposal(a))->status, "approved");
+  ASSERT_EQ(store_->Decisions(target)->size(), 1u);
+  EXPECT_EQ((*store_->FindPlan(first->sequence))->signed_plan, "signed 1");
+
+  // The next approval for the sol sees who holds it and the refit.
+  const int64_t refit = Model("hips");
+  const int64_t b = Proposal(target, hips);
+  ASSERT_TRUE(store_
+                  ->Approve(b, 4,
+                            [&](const ApprovalFacts& f) -> StatusOr<GroundPlan> {
+                              facts = f;
+                              return Conflict("refused");
+                            })
+                  .status()
+                  .code() == StatusCode::kConflict);
+  ASSERT_TRUE(facts.sol_holder.has_value());
+  EXPECT_EQ(facts.sol_holder->plan_id, "plan-1");
+  EXPECT_EQ(facts.current_model_id, refit);
+  EXPECT_EQ(facts.highest_sequence, 1u);
+  EXPECT_EQ((*store_->FindProposal(b))->status, "open");  // a refusal keeps nothing
+  EXPECT_EQ(store_->Plans()->size(), 1u);
 }
 
-TEST_F(GroundStoreTest, ApprovalOfAStaleOrDecidedProposalIsAConflict) {
-  const int64_t old_model = Model("hips");
-  const int64_t target = Target("rock");
-  const int64_t stale = Proposal(target, old_model);
-  (void)Model("hips");  // refit
-  auto approved = store_->Approve(Request(stale, 2), Sign);
-  ASSERT_FALSE(approved.ok());
-  EXPECT_EQ(approved.status().code(), StatusCode::kConflict);
-  EXPECT_NE(approved.status().message().find("stale"), std::string::npos);
+// The database's own guard, whatever a caller decides: one live plan per sol.
+TEST_F(GroundStoreTest, OneLivePlanPerSolAndRejectedPlansFreeTheirSol) {
+  ASSERT_TRUE(store_->Approve(0, 4, Accept(4)).ok());
+  EXPECT_FALSE(store_->Approve(0, 4, Accept(4)).ok());
+  EXPECT_EQ(store_->Plans()->size(), 1u);
+  ASSERT_TRUE(store_->UpdatePlanState(1, PlanState::kRejected, "fault protection").ok());
+  ApprovalFacts facts;
+  auto again = store_->Approve(0, 4, Accept(4, &facts));
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_FALSE(facts.sol_holder.has_value());
+  EXPECT_EQ(again->sequence, 2u);
+}
 
-  const int64_t current = Proposal(target, store_->CurrentModels()->at("hips").id);
+TEST_F(GroundStoreTest, ADecidedProposalCannotBeRejectedTwice) {
+  const int64_t target = Target("rock");
+  const int64_t current = Proposal(target, Model("hips"));
   ASSERT_TRUE(store_->Reject(current, "pat", "too close to the wheel").ok());
   const Status again = store_->Reject(current, "quinn", "no");
   EXPECT_EQ(again.code(), StatusCode::kConflict);
-  EXPECT_EQ(store_->Approve(Request(current, 2), Sign).status().code(), StatusCode::kConflict);
   const auto decisions = store_->Decisions(target);
   ASSERT_EQ(decisions->size(), 1u);
   EXPECT_EQ((*decisions)[0].reason, "too close to the wheel");
@@ -161,7 +182,7 @@ TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {
   const int64_t hips = Model("hips");
   const int64_t target = Target("rock");
   const int64_t proposal = Proposal(target, hips);
-  ASSERT_TRUE(store_->Approve(Request(proposal, 3), Sign).ok());
+  ASSERT_TRUE(store_->Approve(proposal, 3, Accept(3)).ok());
   ASSERT_EQ(Sql("UPDATE proposals SET q = '0.25,oops' WHERE id = " + std::to_string(proposal)),
             SQLITE_OK);
   const auto read = store_->FindProposal(proposal);
@@ -179,17 +200,6 @@ TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {
   EXPECT_NE(models.status().message().find("table models, row 1: column 'files'"),
             std::string::npos)
       << models.status().message();
-}
-
-TEST(WhyStale, NamesTheRefitOrTheNewObservations) {
-  StoredProposal p;
-  p.algorithm = "hips";
-  p.model_id = 4;
-  p.online_samples = 2;
-  EXPECT_FALSE(WhyStale(p, 4, 2).has_value());
-  EXPECT_EQ(*WhyStale(p, 5, 2),
-            "came from hips model 4; the models were refit since (now model 5)");
-  EXPECT_EQ(*WhyStale(p, 4, 3), "used 2 observed poses of its target, there are 3 now");
 }
 
 TEST(PlanStateNames, RoundTripAndOnlyTheRoversFiveHaveNumbers) {

@@ -3,7 +3,9 @@
 // sol in one transaction), rejections, and the uplink of every signed plan not yet acknowledged.
 #pragma once
 
+#include <functional>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "vgm/plan/plan_signing.h"
@@ -13,6 +15,18 @@
 #include "vgm/storage/ground_store.h"
 
 namespace vgm {
+
+// The one staleness rule: why a proposal may no longer be approved, or nothing while it may. It
+// is stale once its algorithm's newest model is another (`current_model_id`, 0 for none) or its
+// target has gained observed poses (`current_online_samples`): the command came from data that
+// has been superseded.
+std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t current_model_id,
+                                    int current_online_samples);
+
+// The approval rules, on the facts read in the approval's transaction: the proposal exists, is
+// open, has a joint command and is not stale; no live plan holds the sol. kConflict (or
+// kInvalidInput for a proposal that does not exist) naming what stood in the way.
+Status CheckApproval(const ApprovalFacts& facts, int64_t sol);
 
 class Planner {
  public:
@@ -29,8 +43,16 @@ class Planner {
   Status UplinkPending();
 
  private:
-  StatusOr<GroundPlan> ApprovePlan(const GroundUser& user, const ApprovalRequest& request,
-                                   const v1::PlanBody& command);
+  struct Approval {
+    int64_t proposal_id = 0;  // 0: a calibration sweep
+    int64_t sol = 0;
+    std::string reason;
+    std::string kind;  // move, calibration
+  };
+  // The command to sign, from the facts the approval was decided on.
+  using CommandFor = std::function<v1::PlanBody(const ApprovalFacts&)>;
+  StatusOr<GroundPlan> ApprovePlan(const GroundUser& user, const Approval& approval,
+                                   const CommandFor& command);
   void Uplink(const GroundPlan& plan);
 
   GroundStore* store_;

@@ -18,8 +18,8 @@
 
 #include "vgm/algorithms/correction_vector.h"
 #include "vgm/algorithms/dataset.h"
-#include "vgm/common/status.h"
 #include "vgm/common/plan_state.h"
+#include "vgm/common/status.h"
 
 namespace vgm {
 
@@ -136,13 +136,6 @@ struct StoredProposal {
   int64_t created_unix_ms = 0;
 };
 
-// The one staleness rule: why a proposal may no longer be approved, or nothing while it may. It
-// is stale once its algorithm's newest model is another (`current_model_id`, 0 for none) or its
-// target has gained observed poses (`current_online_samples`): the command came from data that
-// has been superseded.
-std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t current_model_id,
-                                    int current_online_samples);
-
 struct StoredDecision {
   int64_t proposal_id = 0;
   std::string user;
@@ -179,19 +172,18 @@ struct GroundCounts {
   int images = 0, images_refused = 0, samples = 0, detections_refused = 0;
 };
 
-// An approval: a proposal (or a calibration sweep, proposal_id 0) for a sol.
-struct ApprovalRequest {
-  int64_t proposal_id = 0;
-  std::string user;
-  std::string reason;
-  int64_t sol = 0;
-  std::string kind;  // calibration, move
-  int poses = 1;
-  uint64_t min_sequence = 1;  // above what the rover has already received
+// What an approval is decided on, read inside the approval's transaction so that nothing can
+// change between the decision and its record.
+struct ApprovalFacts {
+  int64_t proposal_id = 0;                 // as asked; 0 for a calibration sweep
+  std::optional<StoredProposal> proposal;  // that proposal, if it exists
+  int64_t current_model_id = 0;            // the newest model of its algorithm (0: none)
+  int observed_poses = 0;                  // its target's observed poses now
+  std::optional<GroundPlan> sol_holder;    // a live (not rejected) plan already in the sol
+  uint64_t highest_sequence = 0;           // of every stored plan
 };
-
-// Signs the plan once the store has assigned its sequence and id: the signed bytes.
-using PlanSigner = std::function<StatusOr<std::string>(uint64_t sequence, const std::string& id)>;
+// The caller's rules turn the facts into the plan to store, signed, or a refusal.
+using ApprovalDecision = std::function<StatusOr<GroundPlan>(const ApprovalFacts&)>;
 
 class GroundStore {
  public:
@@ -236,11 +228,12 @@ class GroundStore {
   // A rejection with its reason; kConflict when the proposal was already decided.
   virtual Status Reject(int64_t proposal_id, const std::string& user,
                         const std::string& reason) = 0;
-  // In one transaction: checks that the proposal is open and still current (its algorithm's
-  // model and the target's online samples unchanged since it was made), that no other live
-  // plan holds the sol, assigns the next sequence, signs, stores the plan and the decision and
-  // audits it. kConflict naming what stood in the way.
-  virtual StatusOr<GroundPlan> Approve(const ApprovalRequest& request, const PlanSigner& sign) = 0;
+  // In one transaction: reads the facts for the proposal (0: none) and the sol, asks `decide`,
+  // and stores the plan it returns with the proposal marked approved, the decision and an audit
+  // row; a refusal from `decide` stores nothing. The database keeps its own guard: one live
+  // plan per sol, unique sequences.
+  virtual StatusOr<GroundPlan> Approve(int64_t proposal_id, int64_t sol,
+                                       const ApprovalDecision& decide) = 0;
   virtual Status UpdatePlanState(uint64_t sequence, PlanState state,
                                  const std::string& rover_reason) = 0;
   virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;  // by sol
