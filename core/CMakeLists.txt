@@ -7,23 +7,23 @@ add_library(vgm_core
   src/camera/projection.cc
   src/camera/projection_jacobians.cc
   src/stereo/triangulate.cc
-  src/stereo/epipolar_match.cc
+  src/imaging/epipolar_match.cc
   src/arm/dh_chain.cc
   src/arm/arm_io.cc
   src/arm/dh_template.cc
   src/algorithms/algorithm.cc
   src/algorithms/auto_select.cc
   src/common/plan_state.cc
-  src/algorithms/correction_vector.cc
-  src/algorithms/dataset.cc
+  src/stereo/correction_vector.cc
+  src/io/dataset.cc
   src/algorithms/dhtune.cc
   src/algorithms/epec_interp.cc
-  src/algorithms/evaluate.cc
+  src/sim/evaluate.cc
   src/algorithms/flight_epec.cc
   src/algorithms/hips.cc
   src/algorithms/joint.cc
   src/sim/collect.cc
-  src/sim/grid.cc
+  src/io/grid.cc
   src/sim/imaging.cc
   src/sim/simulated_truth.cc
   src/imaging/detect.cc

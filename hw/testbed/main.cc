@@ -9,7 +9,7 @@
 #include <atomic>
 #include <iostream>
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/common/clock.h"
 #include "vgm/common/stop_signals.h"

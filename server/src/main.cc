@@ -15,7 +15,7 @@
 #include "vgm/rpc/serve.h"
 #include "vgm/server/ground.h"
 #include "vgm/server/ground_service.h"
-#include "vgm/sim/grid.h"
+#include "vgm/io/grid.h"
 
 namespace {
 

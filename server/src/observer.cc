@@ -1,7 +1,7 @@
 #include "vgm/server/observer.h"
 
 #include "vgm/algorithms/algorithm.h"
-#include "vgm/algorithms/correction_vector.h"
+#include "vgm/stereo/correction_vector.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/imaging/image.h"

@@ -3,7 +3,7 @@
 #include <cstdio>
 
 #include "vgm/imaging/image.h"
-#include "vgm/stereo/epipolar_match.h"
+#include "vgm/imaging/epipolar_match.h"
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm {

@@ -3,7 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "science_fixtures.h"
-#include "vgm/algorithms/evaluate.h"
+#include "vgm/sim/evaluate.h"
 
 namespace vgm {
 namespace {

@@ -5,7 +5,7 @@
 #include "vgm/algorithms/auto_select.h"
 #include "vgm/algorithms/dhtune.h"
 #include "vgm/algorithms/epec.h"
-#include "vgm/algorithms/evaluate.h"
+#include "vgm/sim/evaluate.h"
 #include "vgm/algorithms/hips.h"
 #include "vgm/algorithms/joint.h"
 

@@ -1,9 +1,9 @@
-#include "vgm/stereo/epipolar_match.h"
+#include "vgm/imaging/epipolar_match.h"
 
 #include <gtest/gtest.h>
 
 #include "imaging_fixtures.h"
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/render.h"
 

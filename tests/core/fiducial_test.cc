@@ -4,7 +4,7 @@
 
 #include "test_models.h"
 #include "vgm/io/text.h"
-#include "vgm/sim/grid.h"
+#include "vgm/io/grid.h"
 
 namespace vgm {
 namespace {

@@ -2,9 +2,9 @@
 #pragma once
 
 #include "test_models.h"
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/sim/collect.h"
-#include "vgm/sim/grid.h"
+#include "vgm/io/grid.h"
 
 namespace vgm::testing {
 

@@ -9,7 +9,7 @@
 #include <chrono>
 #include <thread>
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/testbed/joint_simulator.h"
 #include "vgm/hw/modbus_arm_controller.h"
 #include "vgm/testbed/modbus_controller_server.h"

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <thread>
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/testbed/joint_simulator.h"
 
 namespace vgm {

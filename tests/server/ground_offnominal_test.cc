@@ -11,7 +11,7 @@
 
 #include "support/ground_harness.h"
 #include "support/rover_harness.h"
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/image.h"

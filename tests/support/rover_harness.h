@@ -13,7 +13,7 @@
 #include <tuple>
 
 #include "support/process.h"
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/plan/plan_signing.h"
 #include "vgm/v1/rover.grpc.pb.h"
 #include "vgm/v1/testbed.grpc.pb.h"

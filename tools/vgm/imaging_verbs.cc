@@ -10,12 +10,12 @@
 #include <random>
 
 #include "fmt.h"
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/imaging/render.h"
 #include "vgm/io/csv.h"
 #include "vgm/io/text.h"
-#include "vgm/sim/grid.h"
+#include "vgm/io/grid.h"
 
 namespace vgm::cli {
 namespace {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "vgm/algorithms/algorithm.h"
-#include "vgm/algorithms/correction_vector.h"
+#include "vgm/stereo/correction_vector.h"
 
 namespace vgm {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
 
 namespace vgm {

@@ -3,7 +3,7 @@
 // pair found in both images into a sample and a correction vector.
 #pragma once
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/storage/ground_store.h"
 
 namespace vgm {

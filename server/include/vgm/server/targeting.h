@@ -4,7 +4,7 @@
 
 #include <optional>
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/server/config.h"
 #include "vgm/storage/ground_store.h"
 

@@ -2,7 +2,7 @@
 // achieved), targets, proposals, decisions, counts and the audit log. Read-only.
 #pragma once
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/server/model_bank.h"
 #include "vgm/server/rover_link.h"
 #include "vgm/storage/ground_store.h"

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "vgm/algorithms/correction_vector.h"
-#include "vgm/algorithms/dataset.h"
+#include "vgm/stereo/correction_vector.h"
+#include "vgm/io/dataset.h"
 #include "vgm/common/plan_state.h"
 #include "vgm/common/status.h"
 

@@ -1,4 +1,4 @@
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 
 #include "vgm/camera/model_io.h"
 #include "vgm/io/csv.h"

@@ -1,4 +1,4 @@
-#include "vgm/sim/grid.h"
+#include "vgm/io/grid.h"
 
 #include <cmath>
 #include <nlohmann/json.hpp>

@@ -1,4 +1,4 @@
-#include "vgm/algorithms/evaluate.h"
+#include "vgm/sim/evaluate.h"
 
 #include <algorithm>
 #include <chrono>

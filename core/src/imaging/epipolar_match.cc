@@ -1,4 +1,4 @@
-#include "vgm/stereo/epipolar_match.h"
+#include "vgm/imaging/epipolar_match.h"
 
 #include <algorithm>
 #include <cmath>

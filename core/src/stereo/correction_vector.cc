@@ -1,4 +1,4 @@
-#include "vgm/algorithms/correction_vector.h"
+#include "vgm/stereo/correction_vector.h"
 
 #include "vgm/stereo/triangulate.h"
 

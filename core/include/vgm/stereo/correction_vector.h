@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-#include "vgm/algorithms/dataset.h"
+#include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
 
 namespace vgm {
