@@ -9,13 +9,13 @@ add_library(vgm_hw
 )
 add_library(vgm::hw ALIAS vgm_hw)
 target_include_directories(vgm_hw PUBLIC include)
-target_link_libraries(vgm_hw PUBLIC vgm::core PRIVATE vgm::proto PkgConfig::MODBUS ${CMAKE_DL_LIBS})
+target_link_libraries(vgm_hw PUBLIC vgm::geometry PRIVATE vgm::proto PkgConfig::MODBUS ${CMAKE_DL_LIBS})
 vgm_add_warnings(vgm_hw)
 
 # The VideoCapture cameras, the module vgm-roverd loads when its configuration asks for them.
 add_library(vgm_video_capture MODULE src/video_capture_camera.cc)
 target_include_directories(vgm_video_capture PRIVATE include)
-target_link_libraries(vgm_video_capture PRIVATE vgm::core opencv_core opencv_imgproc
+target_link_libraries(vgm_video_capture PRIVATE vgm::geometry opencv_core opencv_imgproc
                       opencv_imgcodecs opencv_videoio)
 vgm_add_warnings(vgm_video_capture)
 
@@ -24,10 +24,11 @@ vgm_add_warnings(vgm_video_capture)
 add_library(vgm_testbed testbed/src/joint_simulator.cc testbed/src/modbus_controller_server.cc)
 add_library(vgm::testbed ALIAS vgm_testbed)
 target_include_directories(vgm_testbed PUBLIC testbed/include)
-target_link_libraries(vgm_testbed PUBLIC vgm::hw vgm::core PRIVATE PkgConfig::MODBUS)
+target_link_libraries(vgm_testbed PUBLIC vgm::hw vgm::sim PRIVATE PkgConfig::MODBUS)
 vgm_add_warnings(vgm_testbed)
 
 # vgm-testbed: the simulated physical world in its own process.
 add_executable(vgm-testbed testbed/main.cc)
-target_link_libraries(vgm-testbed PRIVATE vgm::testbed vgm::hw vgm::core vgm::proto CLI11::CLI11)
+target_link_libraries(vgm-testbed PRIVATE vgm::testbed vgm::hw vgm::sim vgm::imaging vgm::proto
+                      CLI11::CLI11)
 vgm_add_warnings(vgm-testbed)

@@ -2,5 +2,5 @@
 add_library(vgm_storage src/rover_store.cc src/ground_store.cc)
 add_library(vgm::storage ALIAS vgm_storage)
 target_include_directories(vgm_storage PUBLIC include PRIVATE src)
-target_link_libraries(vgm_storage PUBLIC vgm::core PRIVATE PkgConfig::SQLITE3 nlohmann_json::nlohmann_json)
+target_link_libraries(vgm_storage PUBLIC vgm::geometry PRIVATE PkgConfig::SQLITE3 nlohmann_json::nlohmann_json)
 vgm_add_warnings(vgm_storage)
