@@ -5,3 +5,9 @@ add_subdirectory(hw)
 add_subdirectory(storage)
 add_subdirectory(proto)
 add_subdirectory(server)
+
+# The includes follow docs/architecture.md's arrows (the core's libraries share one include
+# directory, so only this can refuse an include that points up a layer).
+add_test(NAME LayersFollowTheArrows
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/checks/layers.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(LayersFollowTheArrows PROPERTIES LABELS tools TIMEOUT 60)
