@@ -3,9 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
-#include "fake_rover_link.h"
+#include "ground_parts_fixtures.h"
 #include "vgm/imaging/image.h"
 #include "vgm/plan/plan_signing.h"
 
@@ -15,13 +13,8 @@ namespace {
 class DownlinkIntakeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string path = ::testing::TempDir() + "/intake_" +
-                             ::testing::UnitTest::GetInstance()->current_test_info()->name() +
-                             ".db";
-    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
-    auto store = GroundStore::Open(path);
-    ASSERT_TRUE(store.ok()) << store.status().message();
-    store_ = std::move(*store);
+    store_ = testing::FreshGroundStore();
+    ASSERT_NE(store_, nullptr);
     GroundConfig::Downlink config;
     config.chunk_bytes = 1024;
     intake_ = std::make_unique<DownlinkIntake>(store_.get(), &link_, config);

@@ -11,10 +11,10 @@
 
 #include "support/ground_harness.h"
 #include "support/rover_harness.h"
-#include "vgm/io/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/image.h"
+#include "vgm/io/dataset.h"
 
 namespace vgm {
 namespace {

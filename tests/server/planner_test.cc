@@ -3,9 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
-#include "fake_rover_link.h"
+#include "ground_parts_fixtures.h"
 
 namespace vgm {
 namespace {
@@ -13,13 +11,8 @@ namespace {
 class PlannerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string path = ::testing::TempDir() + "/planner_" +
-                             ::testing::UnitTest::GetInstance()->current_test_info()->name() +
-                             ".db";
-    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
-    auto store = GroundStore::Open(path);
-    ASSERT_TRUE(store.ok()) << store.status().message();
-    store_ = std::move(*store);
+    store_ = testing::FreshGroundStore();
+    ASSERT_NE(store_, nullptr);
     keys_ = GenerateKeyPair();
     link_.status.set_sol(3);
     link_.status.set_highest_sequence(6);

@@ -1,11 +1,15 @@
-// A scripted rover for in-process tests of the ground's parts: a status, the uplink replies to
-// give, and the downlink records to stream.
+// For in-process tests of the ground's parts: a scripted rover (a status, the uplink replies to
+// give, the downlink records to stream) and a fresh ground.db per test.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <deque>
+#include <filesystem>
 #include <vector>
 
 #include "vgm/server/rover_link.h"
+#include "vgm/storage/ground_store.h"
 
 namespace vgm::testing {
 
@@ -47,5 +51,17 @@ class FakeRoverLink final : public RoverLink {
  private:
   std::string address_ = "fake-rover";
 };
+
+// A new, empty ground.db named for the running test.
+inline std::unique_ptr<GroundStore> FreshGroundStore() {
+  const std::string path =
+      ::testing::TempDir() + "/ground_" +
+      ::testing::UnitTest::GetInstance()->current_test_info()->test_suite_name() + "_" +
+      ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".db";
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  auto store = GroundStore::Open(path);
+  EXPECT_TRUE(store.ok()) << store.status().message();
+  return store.ok() ? std::move(*store) : nullptr;
+}
 
 }  // namespace vgm::testing
