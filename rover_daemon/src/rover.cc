@@ -259,7 +259,8 @@ void Rover::Step() {
   const int64_t sol = CurrentSol();
   // The common case, nothing queued, costs one indexed query.
   StatusOr<std::vector<StoredPlan>> pending = store_->Plans(PlanState::kPending);
-  if ((pending.ok() && pending->empty()) || !StorageFault().empty()) {
+  // Nothing runs while a stop is owed (the link dropped mid-move) or the database refused.
+  if ((pending.ok() && pending->empty()) || !StorageFault().empty() || stop_owed_) {
     PollController();
     return;
   }
@@ -339,13 +340,21 @@ StatusOr<uint16_t> Rover::NextCommandSequence() {
 }
 
 void Rover::StopArm() {
+  // Owed until it is delivered: a controller without a comms watchdog keeps moving while the
+  // link is down, so the stop goes out as soon as the link is back (PollController).
+  stop_owed_ = true;
   if (controller_ == nullptr) {
     StatusOr<std::unique_ptr<ArmController>> connected = connect_();
-    if (!connected.ok()) return;  // unreachable: the controller's own watchdog halts the arm
+    if (!connected.ok()) return;
     controller_ = std::move(*connected);
   }
   StatusOr<uint16_t> sequence = NextCommandSequence();
-  if (sequence.ok() && !controller_->Stop(*sequence).ok()) controller_.reset();
+  if (!sequence.ok()) return;
+  if (!controller_->Stop(*sequence).ok()) {
+    controller_.reset();
+    return;
+  }
+  stop_owed_ = false;
 }
 
 StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
@@ -360,7 +369,7 @@ StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
     if (!status.ok()) return Internal("link lost during the move: " + status.status().message());
     if (status->sequence == sequence) {
       if (status->state == ControllerState::kArrived) break;
-      if (status->state == ControllerState::kFault) {
+      if (status->InFault()) {
         return Internal("controller fault during the move: " + ToString(status->fault));
       }
       if (status->state == ControllerState::kIdle) {
@@ -412,7 +421,11 @@ void Rover::PollController() {
   // ReadController has put the controller's state, or why it could not be read, into the
   // snapshot GetStatus reports: nothing more to do with the result here.
   const StatusOr<ControllerStatus> polled = ReadController();
-  static_cast<void>(polled);
+  if (polled.ok() && stop_owed_) {
+    StopArm();
+    if (!stop_owed_)
+      std::cerr << "vgm-roverd: link back: sent the stop owed since it dropped" << std::endl;
+  }
 }
 
 void Rover::Execute(StoredPlan plan) {
@@ -445,11 +458,14 @@ void Rover::Execute(StoredPlan plan) {
     ClearControllerFault(&plan, *status);
     return;
   }
-  if (status->state == ControllerState::kFault || status->state == ControllerState::kMoving) {
-    Finish(
-        &plan, PlanState::kRejected,
-        "the controller is " + ToString(status->state) +
-            (status->state == ControllerState::kFault ? " (" + ToString(status->fault) + ")" : ""));
+  if (status->InFault()) {
+    Finish(&plan, PlanState::kRejected,
+           "the controller reports a fault: " + ToString(status->fault) + " (state " +
+               ToString(status->state) + "); a clear-fault plan clears it");
+    return;
+  }
+  if (status->state == ControllerState::kMoving) {
+    Finish(&plan, PlanState::kRejected, "the controller is moving");
     return;
   }
   const std::vector<Eigen::VectorXd> poses = Poses(*body);
@@ -514,7 +530,7 @@ void Rover::Execute(StoredPlan plan) {
 }
 
 void Rover::ClearControllerFault(StoredPlan* plan, const ControllerStatus& status) {
-  if (status.state != ControllerState::kFault) {
+  if (!status.InFault()) {
     Finish(plan, PlanState::kExecuted,
            "no fault to clear: the controller is " + ToString(status.state));
     return;
@@ -526,7 +542,7 @@ void Rover::ClearControllerFault(StoredPlan* plan, const ControllerStatus& statu
       cleared.ok() ? ReadController() : StatusOr<ControllerStatus>(cleared);
   if (!after.ok()) {
     Finish(plan, PlanState::kAborted, "clearing the fault: " + after.status().message());
-  } else if (after->state == ControllerState::kFault) {
+  } else if (after->InFault()) {
     Finish(plan, PlanState::kAborted, "the controller still reports " + ToString(after->fault));
   } else {
     Finish(plan, PlanState::kExecuted, "cleared: " + fault);

@@ -9,11 +9,11 @@
 #include <chrono>
 #include <thread>
 
+#include "vgm/hw/modbus_arm_controller.h"
+#include "vgm/hw/register_map.h"
 #include "vgm/io/dataset.h"
 #include "vgm/testbed/joint_simulator.h"
-#include "vgm/hw/modbus_arm_controller.h"
 #include "vgm/testbed/modbus_controller_server.h"
-#include "vgm/hw/register_map.h"
 
 namespace vgm {
 namespace {
@@ -202,6 +202,28 @@ TEST_F(ControllerServerTest, RefusesBadAddressesLimitsAndCommands) {
   head = client.ReadInputs(0, 3);
   EXPECT_EQ(head.at(0), 3);
   EXPECT_EQ(head.at(2), 3);
+}
+
+// A stop acts whatever the sequence register holds: written to register 0 alone (the sequence
+// still the move's), or with the move's own sequence.
+TEST_F(ControllerServerTest, AStopIsObeyedWhateverTheSequenceRegisterSays) {
+  ASSERT_NO_FATAL_FAILURE(Start("none", 0.2));
+  RawModbusClient client(server_->port());
+  for (const std::vector<uint16_t>& stop : {std::vector<uint16_t>{2}, {2, 5}}) {
+    SCOPED_TRACE(stop.size());
+    Eigen::VectorXd target = sim_->truth().stow();
+    target[0] += stop.size() == 1 ? 0.8 : -0.8;  // seconds of motion
+    client.WriteRegisters(10, Targets(target));
+    client.WriteRegisters(0, {1, 5});
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    ASSERT_EQ(client.ReadInputs(0, 1).at(0), 1);  // moving
+    client.WriteRegisters(0, stop);
+    const double at_stop = sim_->Status().q_measured[0];
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    EXPECT_EQ(client.ReadInputs(0, 1).at(0), 0);  // idle
+    EXPECT_NEAR(sim_->Status().q_measured[0], at_stop, 0.02);
+    client.WriteRegisters(0, {0, 6});  // a fresh sequence for the next move
+  }
 }
 
 TEST_F(ControllerServerTest, WatchdogHaltsAMovingArmWhenClientsFallSilent) {

@@ -10,6 +10,9 @@ parser = argparse.ArgumentParser()
 parser.add_argument("--joints", type=int, default=5)
 parser.add_argument("--move-s", type=float, default=0.2)
 parser.add_argument("--limit-rad", type=float, default=3.0)
+# What a refused target leaves in the state register: 3 (fault), or 0 (idle) with the fault code
+# set, as some controllers report it; either way the fault code says joint limit.
+parser.add_argument("--fault-state", choices=["fault", "idle"], default="fault")
 args = parser.parse_args()
 
 lock = threading.Lock()
@@ -35,16 +38,19 @@ def advance():
 
 def command():
     cmd, seq = holding[0], holding[1]
-    if seq == state["seq"]:
-        return  # the same command again
+    if cmd == 1 and seq == state["seq"]:
+        return  # the same move again (a retried write): no second motion
     state["seq"] = seq
     if cmd == 1:
         target = [decode(holding[10 + 2 * i], holding[11 + 2 * i]) for i in range(n)]
         if any(abs(t) > args.limit_rad for t in target):
-            state["state"], state["fault"] = 3, 1
+            state["state"], state["fault"] = (3 if args.fault_state == "fault" else 0), 1
             return
+        # Lenient on purpose: it moves even with a fault code set; not moving then is the
+        # daemon's job.
         state.update(state=1, start=list(state["q"]), target=target, t0=time.monotonic())
         state["moves"] += 1
+        print(f"move started {state['moves']}", file=sys.stderr, flush=True)
     elif cmd == 2:
         if state["state"] == 1:
             state["state"] = 0

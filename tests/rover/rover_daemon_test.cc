@@ -11,12 +11,12 @@
 #include <set>
 
 #include "support/rover_harness.h"
-#include "vgm/io/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/imaging/fiducial.h"
 #include "vgm/imaging/image.h"
+#include "vgm/io/dataset.h"
 #include "vgm/plan/plan_signing.h"
 #include "vgm/rover/fault_protection.h"
 #include "vgm/sim/simulated_truth.h"
@@ -102,11 +102,12 @@ class RoverDaemonTest : public ::testing::Test {
   }
 
   // tests/rover/independent_controller.py in place of vgm-testbed's controller.
-  void StartIndependentController(const std::string& camera_address) {
-    ASSERT_TRUE(
-        controller_.Start({"/usr/bin/python3",
-                           std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"},
-                          (dir_ / "controller.log").string()));
+  void StartIndependentController(const std::string& camera_address,
+                                  const std::vector<std::string>& options = {}) {
+    std::vector<std::string> command = {
+        "/usr/bin/python3", std::string(VGM_SOURCE_DIR) + "/tests/rover/independent_controller.py"};
+    command.insert(command.end(), options.begin(), options.end());
+    ASSERT_TRUE(controller_.Start(command, (dir_ / "controller.log").string()));
     const auto line = controller_.ReadLine(20000);
     ASSERT_TRUE(line.has_value()) << controller_.Log();
     harness_->set_controller(std::stoi(Field(*line, "port")), camera_address);
@@ -399,6 +400,38 @@ TEST_F(RoverDaemonTest, LinkDropMidMoveStopsAndReports) {
   EXPECT_EQ(WaitFinal(3, 30000).state(), v1::PLAN_STATE_EXECUTED);
 }
 
+// A controller without a comms watchdog keeps moving while the link is down: the daemon's stop
+// goes out as soon as the link is back.
+TEST_F(RoverDaemonTest, LinkDropWithoutAControllerWatchdogStopsTheArmOnceTheLinkIsBack) {
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.05, .watchdog_ms = 0}));
+  const Eigen::VectorXd target = Presenting({0.75, -0.22, -0.05});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, false)).state(), v1::PLAN_STATE_PENDING);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
+  {
+    grpc::ClientContext context;
+    v1::DropLinkRequest request;
+    request.set_duration_ms(2500);
+    v1::DropLinkReply reply;
+    ASSERT_TRUE(harness_->testbed_stub().DropLink(&context, request, &reply).ok());
+  }
+  const v1::PlanRecord record = WaitFinal(1, 10000);
+  EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(record.reason().find("link lost"), std::string::npos) << record.reason();
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));  // the link is back
+  const v1::TestbedTruth stopped = Truth();
+  EXPECT_EQ(stopped.state(), 0u) << "the arm was not stopped once the link was back";
+  Eigen::VectorXd q(5);
+  for (int j = 0; j < 5; ++j) q[j] = stopped.q_motor_rad(j);
+  EXPECT_GT((q - target).cwiseAbs().maxCoeff(), 0.05);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(Truth().q_motor_rad(j), stopped.q_motor_rad(j));
+  EXPECT_EQ(Truth().moves_started(), 1u);
+}
+
 TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
   ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.5, .watchdog_ms = 0}));
   std::vector<Eigen::VectorXd> sweep;
@@ -496,6 +529,52 @@ TEST_F(RoverDaemonTest, DrivesAnIndependentControllerImplementation) {
   const Downlinked down = Downlink();
   ASSERT_EQ(down.readings.size(), 1u);
   for (int j = 0; j < 5; ++j) EXPECT_NEAR(down.readings[0].q_measured().q_rad(j), target[j], 1e-6);
+}
+
+// A §7 controller may report a refused target as fault code 1 with its state idle (and move on a
+// later command regardless): the daemon reads the fault register, not only the state, before it
+// moves and before it calls a fault cleared.
+TEST_F(RoverDaemonTest, AFaultCodeWithAnIdleStateIsAFault) {
+  ASSERT_NO_FATAL_FAILURE(
+      StartIndependentController("127.0.0.1:1", {"--fault-state", "idle", "--limit-rad", "0.5"}));
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(ConfigWithoutVolumes()));
+  auto moves_started = [this] {
+    const std::string log = controller_.Log();
+    size_t count = 0;
+    for (size_t at = log.find("move started"); at != std::string::npos;
+         at = log.find("move started", at + 1)) {
+      ++count;
+    }
+    return count;
+  };
+  Eigen::VectorXd beyond(5), target(5);
+  beyond << 0.6, -0.4, 0.4, -0.2, 0.1;  // joint 1 past this controller's 0.5 rad
+  target << 0.3, -0.4, 0.4, -0.2, 0.1;
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), beyond, false)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord refused = WaitFinal(1, 20000);
+  EXPECT_EQ(refused.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(refused.reason().find("controller fault during the move: joint limit"),
+            std::string::npos)
+      << refused.reason();
+
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  ASSERT_EQ(Uplink(WithMove(Body(2, 2), target, false)).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord held = WaitFinal(2, 20000);
+  EXPECT_EQ(held.state(), v1::PLAN_STATE_REJECTED);
+  EXPECT_NE(held.reason().find("the controller reports a fault: joint limit (state idle)"),
+            std::string::npos)
+      << held.reason();
+  EXPECT_EQ(moves_started(), 0u) << controller_.Log();
+
+  v1::PlanBody clear = Body(3, 2);
+  clear.mutable_clear_fault();
+  ASSERT_EQ(Uplink(clear).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord cleared = WaitFinal(3, 20000);
+  EXPECT_EQ(cleared.state(), v1::PLAN_STATE_EXECUTED);
+  EXPECT_EQ(cleared.reason(), "cleared: joint limit");
+  ASSERT_EQ(Uplink(WithMove(Body(4, 2), target, false)).state(), v1::PLAN_STATE_PENDING);
+  EXPECT_EQ(WaitFinal(4, 20000).state(), v1::PLAN_STATE_EXECUTED);
+  EXPECT_EQ(moves_started(), 1u) << controller_.Log();
 }
 
 TEST_F(RoverDaemonTest, DownlinkResumesAfterACutShortPass) {

@@ -34,7 +34,10 @@ void JointSimulator::Command(ControllerCommand command, uint16_t sequence,
   std::lock_guard lock(mutex_);
   const auto now = Clock::now();
   AdvanceLocked(now);
-  if (accepted_any_ && sequence == status_.sequence) return;  // a retried write: already done
+  // A move repeated with the sequence accepted last is a retried write whose reply was lost: it
+  // must not start a second motion. A stop and a clear-fault act whatever the sequence register
+  // says: they are safe to repeat, and a stop is never ignored.
+  if (command == ControllerCommand::kMove && accepted_any_ && sequence == status_.sequence) return;
   accepted_any_ = true;
   status_.sequence = sequence;
   switch (command) {

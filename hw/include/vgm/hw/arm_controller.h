@@ -28,6 +28,12 @@ struct ControllerStatus {
   uint16_t sequence = 0;  // of the command last accepted
   ControllerFault fault = ControllerFault::kNone;
   Eigen::VectorXd q_measured;  // rad, encoder
+
+  // In fault by either register: a controller may report a fault code with its state idle, and
+  // that is a fault too (nothing moves on it, and a clear is not done until both are clear).
+  bool InFault() const {
+    return state == ControllerState::kFault || fault != ControllerFault::kNone;
+  }
 };
 
 // Not thread-safe: one controller object per thread (a Modbus context is not shareable).
@@ -36,8 +42,9 @@ class ArmController {
   virtual ~ArmController() = default;
   virtual int NumJoints() const = 0;
   virtual StatusOr<ControllerStatus> ReadStatus() = 0;
-  // Commands are idempotent per sequence number: the controller ignores a repeat of the one it
-  // accepted last, so a write retried after a lost reply cannot start a second motion.
+  // A move is idempotent per sequence number: the controller ignores a move repeating the
+  // sequence it accepted last, so a write retried after a lost reply cannot start a second
+  // motion. Stop and clear-fault act whatever the sequence (docs/interfaces.md §7).
   virtual Status Move(const Eigen::VectorXd& q_target, uint16_t sequence) = 0;
   virtual Status Stop(uint16_t sequence) = 0;
   virtual Status ClearFault(uint16_t sequence) = 0;

@@ -84,6 +84,7 @@ class Rover {
   std::unique_ptr<RoverStore> store_;
   ControllerFactory connect_;
   std::unique_ptr<ArmController> controller_;  // the executor thread's own
+  bool stop_owed_ = false;                     // executor thread: a stop not yet delivered
   std::unique_ptr<StereoCamera> camera_;
   const PublicKey ground_key_;
 
