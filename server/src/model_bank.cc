@@ -1,5 +1,7 @@
 #include "vgm/server/model_bank.h"
 
+#include <set>
+
 namespace vgm {
 
 ModelBank::ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms)
@@ -52,20 +54,25 @@ StatusOr<std::shared_ptr<const FittedModel>> ModelBank::Fit(
 }
 
 StatusOr<bool> ModelBank::RefitIfNeeded() {
-  // A sweep still running or still downlinking: refit once, when its last pose is in, rather
-  // than after every pull (each refit is a model row and seconds of CPU).
+  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(0));
+  // A sweep whose poses are coming in (some are, its outcome is not): refit once, when its last
+  // pose is in, rather than after every pull (each refit is a model row and seconds of CPU). A
+  // sweep not yet begun (approved for a later sol) holds nothing back.
   bool have_all = true;
   {
     std::lock_guard lock(mutex_);
     for (const std::string& name : algorithms_) have_all = have_all && models_.count(name);
   }
   if (have_all) {
+    std::set<uint64_t> arriving;
+    for (const StoredSample& s : samples) arriving.insert(s.plan_sequence);
     VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
     for (const GroundPlan& plan : plans) {
-      if (plan.kind == "calibration" && !IsFinal(plan.state)) return false;
+      if (plan.kind == "calibration" && !IsFinal(plan.state) && arriving.count(plan.sequence)) {
+        return false;
+      }
     }
   }
-  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(0));
   const int64_t last = samples.empty() ? 0 : samples.back().id;
   bool refit = false;
   for (const std::string& name : algorithms_) {

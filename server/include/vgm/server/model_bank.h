@@ -25,8 +25,9 @@ class ModelBank {
 
   // The stored models, refit on their own samples (the fits are deterministic).
   Status Load();
-  // Refits every algorithm whose model is behind the samples, unless a calibration sweep is
-  // still running or downlinking (then once, when it is in). True when anything was refit.
+  // Refits every algorithm whose model is behind the calibration samples, unless a calibration
+  // sweep's poses are still coming in (then once, when its outcome is in); a sweep not yet begun
+  // does not hold it back. True when anything was refit.
   StatusOr<bool> RefitIfNeeded();
   // nullptr when the algorithm has no model yet.
   std::shared_ptr<const FittedModel> Get(const std::string& algorithm) const;
