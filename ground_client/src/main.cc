@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "vgm/common/clock.h"
+#include "vgm/common/command_line.h"
 #include "vgm/rpc/grpc_status.h"
 #include "vgm/v1/ground.grpc.pb.h"
 #include "vgm/v1/rover.grpc.pb.h"
@@ -20,7 +21,7 @@
 namespace {
 
 struct Options {
-  std::string server = "127.0.0.1:50061";
+  std::string server = "127.0.0.1:50060";  // deploy/ground.json's listen address
   std::string token;
   bool json = false;
   int timeout_ms = 60000;
@@ -179,7 +180,7 @@ int main(int argc, char** argv) {
   auto* truth = app.add_subcommand(
       "sim-truth", "simulation only: the testbed's true tool point (x,y,z in the rover frame, m)");
   truth->add_option("--testbed", testbed, "vgm-testbed's gRPC address")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
 
   auto channel = grpc::CreateChannel(o.server, grpc::InsecureChannelCredentials());
   auto stub = vgm::v1::GroundService::NewStub(channel);

@@ -9,16 +9,17 @@
 #include <atomic>
 #include <iostream>
 
-#include "vgm/io/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/common/clock.h"
+#include "vgm/common/command_line.h"
 #include "vgm/common/stop_signals.h"
-#include "vgm/testbed/joint_simulator.h"
-#include "vgm/testbed/modbus_controller_server.h"
 #include "vgm/imaging/fiducial.h"
 #include "vgm/imaging/image.h"
 #include "vgm/imaging/render.h"
+#include "vgm/io/dataset.h"
 #include "vgm/sim/simulated_truth.h"
+#include "vgm/testbed/joint_simulator.h"
+#include "vgm/testbed/modbus_controller_server.h"
 #include "vgm/v1/testbed.grpc.pb.h"
 
 namespace {
@@ -113,7 +114,7 @@ int main(int argc, char** argv) {
   app.add_option("--watchdog-ms", watchdog_ms,
                  "halt a moving arm (fault 4) after this long without a Modbus request; 0: off")
       ->check(CLI::NonNegativeNumber);
-  CLI11_PARSE(app, argc, argv);
+  if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
 
   auto nominal = vgm::ReadNominalSystem(nominal_dir);
   if (!nominal.ok()) return Fail(nominal.status());

@@ -7,9 +7,10 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "vgm/rover/rover.h"
 #include "rover_service.h"
+#include "vgm/common/command_line.h"
 #include "vgm/common/stop_signals.h"
+#include "vgm/rover/rover.h"
 #include "vgm/rpc/serve.h"
 
 namespace {
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
   CLI::App app{"vgm-roverd: the rover daemon (docs/rover.md)"};
   std::string config_path;
   app.add_option("config", config_path, "the daemon's configuration (JSON)")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
 
   auto config = vgm::ReadRoverConfig(config_path);
   if (!config.ok()) return Fail(config.status());

@@ -10,12 +10,13 @@
 #include <filesystem>
 #include <iostream>
 
+#include "vgm/common/command_line.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/imaging/fiducial.h"
+#include "vgm/io/grid.h"
 #include "vgm/rpc/serve.h"
 #include "vgm/server/ground.h"
 #include "vgm/server/ground_service.h"
-#include "vgm/io/grid.h"
 
 namespace {
 
@@ -64,7 +65,7 @@ int main(int argc, char** argv) {
   bool keygen = false;
   app.add_option("config", config_path, "the server's configuration (JSON)")->required();
   app.add_flag("--keygen", keygen, "create the signing key pair named in the configuration, exit");
-  CLI11_PARSE(app, argc, argv);
+  if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
 
   auto config = vgm::ReadGroundConfig(config_path);
   if (!config.ok()) return Fail(config.status());

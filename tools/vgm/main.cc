@@ -7,6 +7,7 @@
 #include "imaging_verbs.h"
 #include "science_verbs.h"
 #include "verbs.h"
+#include "vgm/common/command_line.h"
 
 namespace {
 
@@ -207,18 +208,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   demo->callback(run([&] { return vgm::cli::Demo(testbed, std::cout); }));
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;  // bad usage
-  }
+  if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
   std::cout.flush();
   if (!std::cout) return Finish(vgm::Internal("cannot write to stdout"));
   return Finish(status);
