@@ -112,6 +112,20 @@ class RoverDaemonTest : public ::testing::Test {
     ASSERT_TRUE(line.has_value()) << controller_.Log();
     harness_->set_controller(std::stoi(Field(*line, "port")), camera_address);
   }
+  // Waits (up to 20 s) for the testbed's arm to start moving, then pulls its cable for
+  // duration_ms.
+  void DropLinkOnceMoving(int duration_ms) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
+    grpc::ClientContext context;
+    v1::DropLinkRequest request;
+    request.set_duration_ms(duration_ms);
+    v1::DropLinkReply reply;
+    ASSERT_TRUE(harness_->testbed_stub().DropLink(&context, request, &reply).ok());
+  }
   // The made-up poses of the independent-controller tests are not placed clear of the testbed's
   // rover body and ground.
   json ConfigWithoutVolumes() const {
@@ -348,19 +362,8 @@ TEST_F(RoverDaemonTest, LinkDropMidMoveStopsAndReports) {
   ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.2, .watchdog_ms = 300}));
   const Eigen::VectorXd target = Presenting({0.87, -0.10, 0.04});
   ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, true)).state(), v1::PLAN_STATE_PENDING);
-  // Wait for the motion to start, then pull the cable for 3 s.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
-  {
-    grpc::ClientContext context;
-    v1::DropLinkRequest request;
-    request.set_duration_ms(3000);
-    v1::DropLinkReply reply;
-    ASSERT_TRUE(harness_->testbed_stub().DropLink(&context, request, &reply).ok());
-  }
+  // Once the motion has started, pull the cable for 3 s.
+  ASSERT_NO_FATAL_FAILURE(DropLinkOnceMoving(3000));
   const v1::PlanRecord record = WaitFinal(1, 10000);
   EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
   EXPECT_NE(record.reason().find("link lost"), std::string::npos) << record.reason();
@@ -406,18 +409,7 @@ TEST_F(RoverDaemonTest, LinkDropWithoutAControllerWatchdogStopsTheArmOnceTheLink
   ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.05, .watchdog_ms = 0}));
   const Eigen::VectorXd target = Presenting({0.75, -0.22, -0.05});
   ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, false)).state(), v1::PLAN_STATE_PENDING);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
-  {
-    grpc::ClientContext context;
-    v1::DropLinkRequest request;
-    request.set_duration_ms(2500);
-    v1::DropLinkReply reply;
-    ASSERT_TRUE(harness_->testbed_stub().DropLink(&context, request, &reply).ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(DropLinkOnceMoving(2500));
   const v1::PlanRecord record = WaitFinal(1, 10000);
   EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
   EXPECT_NE(record.reason().find("link lost"), std::string::npos) << record.reason();
