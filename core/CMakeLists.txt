@@ -20,6 +20,7 @@ add_library(vgm_geometry
   src/io/grid.cc
   src/io/text.cc
   src/stereo/correction_vector.cc
+  src/stereo/predicted_fiducial.cc
   src/stereo/triangulate.cc
 )
 add_library(vgm::geometry ALIAS vgm_geometry)

@@ -5,7 +5,10 @@
 # from every algorithm, sol 2 the move with the lowest predicted residual, sol 3 the same
 # algorithm's online refinement.
 # Expects a build in BUILD_DIR (default build/); deploy/run.sh builds first.
+# --keep: leave the stack running at the end (until Ctrl-C) and say how to open vgm-review on it.
 set -euo pipefail
+keep=0
+[ "${1:-}" = "--keep" ] && keep=1
 cd "$(dirname "$0")/.."
 build=${BUILD_DIR:-build}
 work=${STACK_DIR:-$build/stack}
@@ -165,3 +168,12 @@ echo "== the target's history =="
 as "$viewer" history "$target"
 echo
 echo "stack: databases and logs in $work (ground.db, rover.db, *.log)"
+if [ "$keep" = 1 ]; then
+  printf 'export VGM_SERVER=%s\nSCIENCE=%s\nPLANNER=%s\nVIEWER=%s\n' \
+    "$VGM_SERVER" "$science" "$planner" "$viewer" >"$work/tokens.env"
+  echo
+  echo "stack: running until Ctrl-C. Open the review client as the planner (or \$SCIENCE, \$VIEWER):"
+  echo "  . $work/tokens.env; VGM_TOKEN=\$PLANNER $build/ground_client/vgm-review --server \$VGM_SERVER"
+  echo "  or a sheet: VGM_TOKEN=\$VIEWER $build/ground_client/vgm-review --server \$VGM_SERVER --sheet $target --out sheet.png"
+  while true; do sleep 3600; done
+fi

@@ -5,6 +5,7 @@ add_subdirectory(hw)
 add_subdirectory(storage)
 add_subdirectory(proto)
 add_subdirectory(server)
+add_subdirectory(ground_client)
 
 # The includes follow docs/architecture.md's arrows (the core's libraries share one include
 # directory, so only this can refuse an include that points up a layer).

@@ -49,6 +49,45 @@ v1::Proposal ToProto(const StoredProposal& p, const std::vector<StoredModel>& cu
   out.set_status(status);
   out.set_created_unix_ms(p.created_unix_ms);
   out.set_note(p.note);
+  if (p.predicted) {
+    v1::PredictedFiducial* predicted = out.mutable_predicted();
+    for (int k = 0; k < 3; ++k) predicted->add_p_rover(p.predicted->p_Rover[k]);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) predicted->add_covariance_m2(p.predicted->covariance_m2(r, c));
+    }
+    for (const auto& [image, wire] : {std::pair{&p.predicted->left, predicted->mutable_left()},
+                                      std::pair{&p.predicted->right, predicted->mutable_right()}}) {
+      *wire->mutable_pixel() = ToPixel(image->uv);
+      wire->mutable_covariance_px2()->set_uu(image->covariance_px2(0, 0));
+      wire->mutable_covariance_px2()->set_uv(image->covariance_px2(0, 1));
+      wire->mutable_covariance_px2()->set_vv(image->covariance_px2(1, 1));
+    }
+  }
+  return out;
+}
+
+v1::ImageInfo ToProto(const GroundImageInfo& i) {
+  v1::ImageInfo out;
+  out.set_id(i.id);
+  out.set_plan(i.plan_sequence);
+  out.set_pose(i.pose_index);
+  out.set_camera(i.camera);
+  out.set_sol(i.sol);
+  out.set_plan_kind(i.plan_kind);
+  out.set_target_id(i.target_id);
+  out.set_ok(i.ok);
+  out.set_reason(i.reason);
+  out.set_bytes(i.bytes);
+  if (const auto size = ReadPngSize(i.png_head)) {
+    out.set_width(size->width);
+    out.set_height(size->height);
+    out.set_bit_depth(size->bit_depth);
+  }
+  out.set_received_unix_ms(i.received_unix_ms);
+  if (i.detection && i.detection->found) {
+    out.set_detected(true);
+    *out.mutable_fiducial() = ToPixel(i.detection->uv);
+  }
   return out;
 }
 
@@ -109,6 +148,9 @@ grpc::Status GroundServiceImpl::Designate(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kScience}, "designate targets", &refusal);
   if (!user.ok()) return refusal;
+  if (!request->has_left()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "left: the target's left pixel is required"};
+  }
   DesignateArgs args;
   args.name = request->name();
   args.uv_left = {request->left().u(), request->left().v()};
@@ -251,7 +293,9 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
-grpc::Status GroundServiceImpl::FillStatus(v1::GroundStatus* reply) {
+grpc::Status GroundServiceImpl::FillStatus(const GroundUser& user, v1::GroundStatus* reply) {
+  reply->set_user(user.name);
+  reply->set_role(ToString(user.role));
   const RoverView rover = views_->Rover();
   reply->set_rover_sol(rover.sol);
   reply->set_rover_reachable(rover.reachable);
@@ -281,17 +325,19 @@ grpc::Status GroundServiceImpl::FillStatus(v1::GroundStatus* reply) {
 grpc::Status GroundServiceImpl::Sync(grpc::ServerContext* context, const v1::SyncRequest*,
                                      v1::GroundStatus* reply) {
   grpc::Status refusal;
-  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto user = Caller(context, {}, "read", &refusal);
+  if (!user.ok()) return refusal;
   auto report = ground_->Sync();
   if (!report.ok()) return ToGrpc(report.status());
-  return FillStatus(reply);
+  return FillStatus(*user, reply);
 }
 
 grpc::Status GroundServiceImpl::GetStatus(grpc::ServerContext* context, const v1::SyncRequest*,
                                           v1::GroundStatus* reply) {
   grpc::Status refusal;
-  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  return FillStatus(reply);
+  auto user = Caller(context, {}, "read", &refusal);
+  if (!user.ok()) return refusal;
+  return FillStatus(*user, reply);
 }
 
 grpc::Status GroundServiceImpl::GetAudit(grpc::ServerContext* context,
@@ -307,6 +353,83 @@ grpc::Status GroundServiceImpl::GetAudit(grpc::ServerContext* context,
     out->set_user(r.user);
     out->set_action(r.action);
     out->set_detail(r.detail);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::ListImages(grpc::ServerContext* context,
+                                           const v1::ListImagesRequest* request,
+                                           v1::ImageList* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  constexpr int kDefaultPage = 200;
+  const int limit = request->limit() == 0 ? kDefaultPage : request->limit();
+  auto images = views_->Images(request->after_id(), limit, request->plan());
+  if (!images.ok()) return ToGrpc(images.status());
+  for (const GroundImageInfo& i : *images) *reply->add_images() = ToProto(i);
+  // A full page may have a next one; the caller learns it is the last from an empty page.
+  if (static_cast<int>(images->size()) == limit) reply->set_next_after_id(images->back().id);
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::FetchImage(grpc::ServerContext* context,
+                                           const v1::FetchImageRequest* request,
+                                           grpc::ServerWriter<v1::StoredImageChunk>* writer) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto image = views_->Image(request->plan(), request->pose(), request->camera());
+  if (!image.ok()) return ToGrpc(image.status());
+  if (!image->has_value()) {
+    return {grpc::StatusCode::NOT_FOUND, "no " + request->camera() + " image of plan " +
+                                             std::to_string(request->plan()) + " pose " +
+                                             std::to_string(request->pose())};
+  }
+  const GroundImage& stored = **image;
+  auto infos = views_->Images(stored.id - 1, 1, stored.plan_sequence);
+  if (!infos.ok()) return ToGrpc(infos.status());
+  constexpr size_t kChunkBytes = 1 << 20;
+  size_t offset = 0;
+  do {
+    v1::StoredImageChunk chunk;
+    if (offset == 0) {
+      if (!infos->empty()) *chunk.mutable_info() = ToProto(infos->front());
+      chunk.set_sha256(stored.sha256);
+    }
+    chunk.set_offset(static_cast<int64_t>(offset));
+    const size_t n = std::min(kChunkBytes, stored.png.size() - offset);
+    chunk.set_data(stored.png.substr(offset, n));
+    if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "the caller went away"};
+    if (!writer->Write(chunk)) return {grpc::StatusCode::CANCELLED, "the stream closed"};
+    offset += n;
+  } while (offset < stored.png.size());
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::MatchStereo(grpc::ServerContext* context,
+                                            const v1::MatchRequest* request,
+                                            v1::StereoMatch* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  if (!request->has_left()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "left: the left pixel is required"};
+  }
+  auto view = targeting_->Match({request->left().u(), request->left().v()}, request->image_plan(),
+                                request->image_pose());
+  if (!view.ok()) return ToGrpc(view.status());
+  reply->set_image_plan(view->image_plan);
+  reply->set_image_pose(view->image_pose);
+  for (const Eigen::Vector2d& uv : view->epipolar_curve) *reply->add_epipolar_curve() = ToPixel(uv);
+  reply->set_matched(view->match.ok());
+  if (!view->match.ok()) {
+    reply->set_refusal(view->match.message());
+    return grpc::Status::OK;
+  }
+  *reply->mutable_right() = ToPixel(view->result.uv_right);
+  reply->set_score(view->result.score);
+  reply->set_second_score(view->result.second_score);
+  reply->set_range_m(view->result.range_m);
+  if (view->p_Rover) {
+    for (int k = 0; k < 3; ++k) reply->add_p_rover((*view->p_Rover)[k]);
   }
   return grpc::Status::OK;
 }

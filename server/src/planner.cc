@@ -70,6 +70,7 @@ StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, i
     if (proposal.ok()) {
       p.q = proposal->q;
       p.predicted_residual_mm = proposal->predicted_residual_mm;
+      p.predicted = proposal->predicted;
     } else {
       p.note = proposal.status().message();
     }

@@ -1,9 +1,10 @@
 #include "vgm/server/targeting.h"
 
 #include <cstdio>
+#include <tuple>
 
-#include "vgm/imaging/image.h"
 #include "vgm/imaging/epipolar_match.h"
+#include "vgm/imaging/image.h"
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm {
@@ -46,38 +47,17 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
       target.image_pose = args.image_pose;
     }
   } else {
-    std::pair<uint64_t, int> pair{args.image_plan, args.image_pose};
-    if (args.image_plan == 0) {
-      VGM_ASSIGN_OR_RETURN(auto newest, store_->NewestPair());
-      if (!newest) return NoSolution("no downlinked stereo pair to match the left pixel in");
-      pair = *newest;
+    VGM_ASSIGN_OR_RETURN(const MatchView view,
+                         Match(args.uv_left, args.image_plan, args.image_pose));
+    if (!view.match.ok()) {
+      return view.match.WithContext("target '" + args.name + "' on plan " +
+                                    std::to_string(view.image_plan) + " pose " +
+                                    std::to_string(view.image_pose));
     }
-    const std::string where =
-        "plan " + std::to_string(pair.first) + " pose " + std::to_string(pair.second);
-    GrayImage images[2];
-    const char* names[2] = {"left", "right"};
-    for (int k = 0; k < 2; ++k) {
-      VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(pair.first, pair.second, names[k]));
-      if (!image) return InvalidInput(where + ": no " + std::string(names[k]) + " image");
-      if (!image->ok) {
-        return InvalidInput(where + ": the " + std::string(names[k]) + " image was refused (" +
-                            image->reason + ")");
-      }
-      VGM_ASSIGN_OR_RETURN(images[k], DecodePng(image->png, where));
-    }
-    EpipolarMatchOptions options;
-    options.range_min_m = match_.range_min_m;
-    options.range_max_m = match_.range_max_m;
-    options.half_window_px = match_.half_window_px;
-    options.min_score = match_.min_score;
-    options.min_margin = match_.min_margin;
-    auto match = MatchAlongEpipolar(images[0], images[1], nominal_.left, nominal_.right,
-                                    args.uv_left, options);
-    if (!match.ok()) return match.status().WithContext("target '" + args.name + "' on " + where);
-    target.uv_right = match->uv_right;
-    target.correlation_score = match->score;
-    target.image_plan = pair.first;
-    target.image_pose = pair.second;
+    target.uv_right = view.result.uv_right;
+    target.correlation_score = view.result.score;
+    target.image_plan = view.image_plan;
+    target.image_pose = view.image_pose;
   }
   if (!nominal_.right.ContainsPixel(target.uv_right)) {
     return NoSolution("target '" + args.name + "': right pixel " + Px(target.uv_right) +
@@ -88,6 +68,59 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
   target.p_Rover = point->p_Rover;
   VGM_ASSIGN_OR_RETURN(target.id, store_->InsertTarget(target));
   return target;
+}
+
+StatusOr<MatchView> Targeting::Match(const Eigen::Vector2d& uv_left, uint64_t image_plan,
+                                     int image_pose) {
+  if (!nominal_.left.ContainsPixel(uv_left)) {
+    return InvalidInput("left pixel " + Px(uv_left) + " is outside the left image (" +
+                        std::to_string(nominal_.left.width) + "x" +
+                        std::to_string(nominal_.left.height) + ")");
+  }
+  MatchView view;
+  view.image_plan = image_plan;
+  view.image_pose = image_pose;
+  if (image_plan == 0) {
+    VGM_ASSIGN_OR_RETURN(auto newest, store_->NewestPair());
+    if (!newest) return NoSolution("no downlinked stereo pair to match the left pixel in");
+    std::tie(view.image_plan, view.image_pose) = *newest;
+  }
+  const std::string where =
+      "plan " + std::to_string(view.image_plan) + " pose " + std::to_string(view.image_pose);
+  GrayImage images[2];
+  const char* names[2] = {"left", "right"};
+  for (int k = 0; k < 2; ++k) {
+    VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(view.image_plan, view.image_pose, names[k]));
+    if (!image) return InvalidInput(where + ": no " + std::string(names[k]) + " image");
+    if (!image->ok) {
+      return InvalidInput(where + ": the " + std::string(names[k]) + " image was refused (" +
+                          image->reason + ")");
+    }
+    VGM_ASSIGN_OR_RETURN(images[k], DecodePng(image->png, where));
+  }
+  constexpr int kCurvePoints = 200;  // a smooth line at any zoom a person uses
+  VGM_ASSIGN_OR_RETURN(view.epipolar_curve,
+                       EpipolarCurve(nominal_.left, nominal_.right, uv_left, match_.range_min_m,
+                                     match_.range_max_m, kCurvePoints));
+  EpipolarMatchOptions options;
+  options.range_min_m = match_.range_min_m;
+  options.range_max_m = match_.range_max_m;
+  options.half_window_px = match_.half_window_px;
+  options.min_score = match_.min_score;
+  options.min_margin = match_.min_margin;
+  auto match =
+      MatchAlongEpipolar(images[0], images[1], nominal_.left, nominal_.right, uv_left, options);
+  if (!match.ok()) {
+    if (match.status().code() != StatusCode::kNoSolution) return match.status().WithContext(where);
+    view.match = match.status();
+    return view;
+  }
+  view.result = *match;
+  if (auto point = Triangulate(nominal_.left, nominal_.right, uv_left, match->uv_right, 0.0);
+      point.ok()) {
+    view.p_Rover = point->p_Rover;
+  }
+  return view;
 }
 
 }  // namespace vgm

@@ -65,4 +65,38 @@ StatusOr<std::vector<AuditRecord>> Views::AuditAfter(int64_t after_id) {
   return store_->AuditAfter(after_id);
 }
 
+std::optional<PngSize> ReadPngSize(const std::string& head) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (head.size() < 33 || head.compare(0, 8, reinterpret_cast<const char*>(kSignature), 8) != 0 ||
+      head.compare(12, 4, "IHDR") != 0) {
+    return std::nullopt;
+  }
+  const auto be32 = [&](size_t at) {
+    uint32_t x = 0;
+    for (size_t k = 0; k < 4; ++k) x = (x << 8) | static_cast<unsigned char>(head[at + k]);
+    return x;
+  };
+  const uint32_t width = be32(16), height = be32(20);
+  if (width == 0 || height == 0 || width > (1u << 24) || height > (1u << 24)) return std::nullopt;
+  return PngSize{static_cast<int>(width), static_cast<int>(height),
+                 static_cast<unsigned char>(head[24])};
+}
+
+StatusOr<std::vector<GroundImageInfo>> Views::Images(int64_t after_id, int limit,
+                                                     uint64_t plan_sequence) {
+  if (limit < 1 || limit > kMaxImagePage) {
+    return InvalidInput("limit: " + std::to_string(limit) + " is not in 1.." +
+                        std::to_string(kMaxImagePage));
+  }
+  return store_->ListImages(after_id, limit, plan_sequence);
+}
+
+StatusOr<std::optional<GroundImage>> Views::Image(uint64_t plan_sequence, int pose_index,
+                                                  const std::string& camera) {
+  if (camera != "left" && camera != "right") {
+    return InvalidInput("camera: '" + camera + "' is not left or right");
+  }
+  return store_->FindImage(plan_sequence, pose_index, camera);
+}
+
 }  // namespace vgm

@@ -149,6 +149,10 @@ CREATE TRIGGER audit_append_only_delete BEFORE DELETE ON audit
   BEGIN SELECT RAISE(ABORT, 'the audit log is append-only'); END;
 CREATE TABLE meta (key TEXT PRIMARY KEY, value INTEGER NOT NULL);
 )sql",
+      // 2: where each proposal expects the fiducial, for the review client's overlay.
+      R"sql(
+ALTER TABLE proposals ADD COLUMN predicted TEXT NOT NULL DEFAULT '';
+)sql",
   };
   return migrations;
 }
@@ -199,7 +203,48 @@ constexpr char kPlanColumns[] =
     "state, rover_reason, poses, created_unix_ms";
 constexpr char kProposalColumns[] =
     "id, target_id, algorithm, model_id, online_samples, q, predicted_residual_mm, status, note, "
-    "created_unix_ms";
+    "created_unix_ms, predicted";
+
+// A proposal's prediction as 22 numbers: p (3), its covariance (9, row-major), then per camera
+// the pixel (2) and its covariance (uu, uv, vv); empty when there is none.
+constexpr int kPredictedNumbers = 22;
+
+std::string FormatPredicted(const std::optional<PredictedFiducial>& predicted) {
+  if (!predicted) return "";
+  Eigen::VectorXd x(kPredictedNumbers);
+  x.segment<3>(0) = predicted->p_Rover;
+  for (int r = 0; r < 3; ++r) x.segment<3>(3 + 3 * r) = predicted->covariance_m2.row(r);
+  int i = 12;
+  for (const ImagePrediction* image : {&predicted->left, &predicted->right}) {
+    x.segment<2>(i) = image->uv;
+    x[i + 2] = image->covariance_px2(0, 0);
+    x[i + 3] = image->covariance_px2(0, 1);
+    x[i + 4] = image->covariance_px2(1, 1);
+    i += 5;
+  }
+  return FormatVector(x);
+}
+
+StatusOr<std::optional<PredictedFiducial>> ParsePredicted(const std::string& text,
+                                                          const std::string& row) {
+  VGM_ASSIGN_OR_RETURN(const Eigen::VectorXd x, ParseVector(text, "proposals", row, "predicted"));
+  if (x.size() == 0) return std::optional<PredictedFiducial>();
+  if (x.size() != kPredictedNumbers) {
+    return Damaged("proposals", row, "predicted",
+                   std::to_string(x.size()) + " numbers, not " +
+                       std::to_string(kPredictedNumbers));
+  }
+  PredictedFiducial p;
+  p.p_Rover = x.segment<3>(0);
+  for (int r = 0; r < 3; ++r) p.covariance_m2.row(r) = x.segment<3>(3 + 3 * r);
+  int i = 12;
+  for (ImagePrediction* image : {&p.left, &p.right}) {
+    image->uv = x.segment<2>(i);
+    image->covariance_px2 << x[i + 2], x[i + 3], x[i + 3], x[i + 4];
+    i += 5;
+  }
+  return std::optional<PredictedFiducial>(p);
+}
 constexpr char kTargetColumns[] =
     "id, name, ul, vl, ur, vr, correlation_score, designated_by, image_plan, image_pose, x, y, z, "
     "created_unix_ms";
@@ -258,6 +303,7 @@ StatusOr<StoredProposal> ReadProposal(sqlite::Statement& s) {
   p.status = s.Text(7);
   p.note = s.Text(8);
   p.created_unix_ms = s.Int(9);
+  VGM_ASSIGN_OR_RETURN(p.predicted, ParsePredicted(s.Text(10), std::to_string(p.id)));
   return p;
 }
 
@@ -519,6 +565,49 @@ class SqliteGroundStore final : public GroundStore {
     return std::optional<GroundImage>(ReadImage(s));
   }
 
+  StatusOr<std::vector<GroundImageInfo>> ListImages(int64_t after_id, int limit,
+                                                    uint64_t plan_sequence) override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(
+        auto s,
+        db_.Prepare("SELECT i.id, i.plan_sequence, i.pose_index, i.camera, i.ok, i.reason, "
+                    "length(i.png), substr(i.png, 1, 33), i.received_unix_ms, "
+                    "coalesce(p.sol, -1), coalesce(p.kind, ''), coalesce(p.target_id, 0), "
+                    "d.found, d.u, d.v, d.confidence, d.reason "
+                    "FROM images i LEFT JOIN plans p ON p.sequence = i.plan_sequence "
+                    "LEFT JOIN detections d ON d.image_id = i.id "
+                    "WHERE i.id > ? AND (? = 0 OR i.plan_sequence = ?) ORDER BY i.id LIMIT ?"));
+    s.Bind(1, after_id);
+    s.Bind(2, static_cast<int64_t>(plan_sequence));
+    s.Bind(3, static_cast<int64_t>(plan_sequence));
+    s.Bind(4, int64_t{limit});
+    return sqlite::Rows(s, [](sqlite::Statement& r) {
+      GroundImageInfo i;
+      i.id = r.Int(0);
+      i.plan_sequence = static_cast<uint64_t>(r.Int(1));
+      i.pose_index = static_cast<int>(r.Int(2));
+      i.camera = r.Text(3);
+      i.ok = r.Int(4) != 0;
+      i.reason = r.Text(5);
+      i.bytes = r.Int(6);
+      i.png_head = r.Blob(7);
+      i.received_unix_ms = r.Int(8);
+      i.sol = r.Int(9);
+      i.plan_kind = r.Text(10);
+      i.target_id = r.Int(11);
+      if (!r.IsNull(12)) {
+        DetectionRecord d;
+        d.image_id = i.id;
+        d.found = r.Int(12) != 0;
+        d.uv = {r.Double(13), r.Double(14)};
+        d.confidence = r.Double(15);
+        d.reason = r.Text(16);
+        i.detection = d;
+      }
+      return i;
+    });
+  }
+
   StatusOr<std::optional<std::pair<uint64_t, int>>> NewestPair() override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(
@@ -662,7 +751,8 @@ class SqliteGroundStore final : public GroundStore {
         VGM_ASSIGN_OR_RETURN(auto s,
                              db_.Prepare("INSERT INTO proposals (target_id, algorithm, model_id, "
                                          "online_samples, q, predicted_residual_mm, status, note, "
-                                         "created_unix_ms) VALUES (?,?,?,?,?,?,'open',?,?)"));
+                                         "created_unix_ms, predicted) "
+                                         "VALUES (?,?,?,?,?,?,'open',?,?,?)"));
         s.Bind(1, p.target_id);
         s.Bind(2, p.algorithm);
         s.Bind(3, p.model_id);
@@ -671,6 +761,7 @@ class SqliteGroundStore final : public GroundStore {
         s.BindDouble(6, p.predicted_residual_mm);
         s.Bind(7, p.note);
         s.Bind(8, UnixMs());
+        s.Bind(9, FormatPredicted(p.predicted));
         VGM_RETURN_IF_ERROR(s.Run());
         ids.push_back(LastId());
         char detail[200];

@@ -52,6 +52,7 @@ class Statement {
   }
 
   int64_t Int(int column) { return sqlite3_column_int64(stmt_, column); }
+  bool IsNull(int column) { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
   double Double(int column) { return sqlite3_column_double(stmt_, column); }
   std::string Text(int column) {
     const auto* text = sqlite3_column_text(stmt_, column);

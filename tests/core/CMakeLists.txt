@@ -4,6 +4,7 @@ add_executable(core_tests
   elementary_test.cc
   model_io_test.cc
   triangulate_test.cc
+  predicted_fiducial_test.cc
   epipolar_match_test.cc
   csv_test.cc
   dh_chain_test.cc

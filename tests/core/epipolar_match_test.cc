@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "imaging_fixtures.h"
 #include "vgm/io/dataset.h"
 #include "vgm/camera/projection.h"
@@ -81,6 +83,26 @@ TEST(MatchAlongEpipolar, RefusesAPixelOutsideTheImage) {
   const auto match = MatchAlongEpipolar(flat, flat, s.left, s.right, {-3, 10}, {});
   ASSERT_FALSE(match.ok());
   EXPECT_EQ(match.status().code(), StatusCode::kInvalidInput);
+}
+
+TEST(EpipolarCurve, PassesThroughTheRightPixelOfEveryPointOnTheRay) {
+  const NominalSystem s = Testbed();
+  const Eigen::Vector3d p_Rover(0.84, -0.13, 0.04);
+  const Eigen::Vector2d uv_left = *ProjectToPixel(s.left, p_Rover);
+  const Eigen::Vector2d uv_right = *ProjectToPixel(s.right, p_Rover);
+  const auto curve = EpipolarCurve(s.left, s.right, uv_left, 0.3, 5.0, 400);
+  ASSERT_TRUE(curve.ok()) << curve.status().message();
+  ASSERT_GT(curve->size(), 100u);
+  // Distance from the right pixel to the polyline: the curve bends only slightly between
+  // neighbouring points, so the chord passes within a small fraction of a pixel.
+  double nearest = 1e9;
+  for (size_t i = 0; i + 1 < curve->size(); ++i) {
+    const Eigen::Vector2d a = (*curve)[i], b = (*curve)[i + 1];
+    const double t = std::clamp((uv_right - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    nearest = std::min(nearest, (a + t * (b - a) - uv_right).norm());
+  }
+  EXPECT_LT(nearest, 0.05);
+  EXPECT_FALSE(EpipolarCurve(s.left, s.right, uv_left, 5.0, 0.3, 10).ok());
 }
 
 }  // namespace

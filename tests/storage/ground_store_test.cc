@@ -178,6 +178,97 @@ TEST_F(GroundStoreTest, ADecidedProposalCannotBeRejectedTwice) {
 
 // A row damaged by another tool is an error naming the table, row and column: never an
 // exception, never a silently wrong value.
+TEST_F(GroundStoreTest, ImagesAreListedInPagesWithTheirPlanAndDetection) {
+  DownlinkBatch batch;
+  batch.cursor = 6;
+  for (int pose = 0; pose < 3; ++pose) {
+    batch.images.push_back(Image(4, pose, "left", static_cast<uint64_t>(2 * pose + 1)));
+    batch.images.push_back(Image(4, pose, "right", static_cast<uint64_t>(2 * pose + 2)));
+  }
+  batch.images.push_back(Image(9, 0, "left", 7));
+  batch.readings = {{4, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), 7}};
+  batch.cursor = 7;
+  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
+  const auto poses = store_->PosesToObserve(1);
+  ASSERT_TRUE(poses.ok() && poses->size() == 1) << poses.status().message();
+  Observation o;
+  o.plan_sequence = 4;
+  o.left = {(*poses)[0].left.id, true, {10.5, 20.25}, 0.9, ""};
+  o.right = {(*poses)[0].right.id, false, {0, 0}, 0, "no candidate"};
+  ASSERT_TRUE(store_->StoreObservation(o).ok());
+
+  const auto first = store_->ListImages(0, 4, 0);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_EQ(first->size(), 4u);
+  EXPECT_EQ((*first)[0].plan_sequence, 4u);
+  EXPECT_EQ((*first)[0].bytes, 9);
+  EXPECT_EQ((*first)[0].png_head, Image(4, 0, "left", 1).png);  // shorter than 33 bytes: all
+  EXPECT_EQ((*first)[0].sol, -1);                               // no plan of the ground's
+  ASSERT_TRUE((*first)[0].detection.has_value());
+  EXPECT_TRUE((*first)[0].detection->found);
+  EXPECT_DOUBLE_EQ((*first)[0].detection->uv.y(), 20.25);
+  EXPECT_FALSE((*first)[1].detection->found);
+  EXPECT_FALSE((*first)[2].detection.has_value());  // not observed yet
+  const auto rest = store_->ListImages(first->back().id, 4, 0);
+  ASSERT_TRUE(rest.ok());
+  EXPECT_EQ(rest->size(), 3u);
+  const auto only9 = store_->ListImages(0, 100, 9);
+  ASSERT_TRUE(only9.ok());
+  ASSERT_EQ(only9->size(), 1u);
+  EXPECT_EQ((*only9)[0].camera, "left");
+}
+
+TEST_F(GroundStoreTest, AProposalKeepsItsPredictedFiducial) {
+  const int64_t hips = Model("hips");
+  const int64_t target = Target("rock");
+  StoredProposal p;
+  p.target_id = target;
+  p.algorithm = "hips";
+  p.model_id = hips;
+  p.q = Eigen::VectorXd::Constant(5, 0.25);
+  PredictedFiducial f;
+  f.p_Rover = {0.84, -0.13, 0.04};
+  f.covariance_m2 << 1, 0.1, 0.2, 0.1, 2, 0.3, 0.2, 0.3, 3;
+  f.covariance_m2 *= 1e-7;
+  f.left = {{340.25, 307.5}, (Eigen::Matrix2d() << 0.5, 0.1, 0.1, 0.25).finished()};
+  f.right = {{244.5, 306.75}, (Eigen::Matrix2d() << 0.6, -0.1, -0.1, 0.3).finished()};
+  p.predicted = f;
+  StoredProposal none = p;
+  none.q.resize(0);
+  none.predicted.reset();
+  none.note = "out of reach";
+  const auto ids = store_->InsertProposals({p, none}, "sam");
+  ASSERT_TRUE(ids.ok());
+  const auto read = store_->FindProposal(ids->front());
+  ASSERT_TRUE(read.ok() && read->has_value());
+  ASSERT_TRUE((*read)->predicted.has_value());
+  EXPECT_EQ((*read)->predicted->p_Rover, f.p_Rover);
+  EXPECT_EQ((*read)->predicted->covariance_m2, f.covariance_m2);
+  EXPECT_EQ((*read)->predicted->left.uv, f.left.uv);
+  EXPECT_EQ((*read)->predicted->right.covariance_px2, f.right.covariance_px2);
+  EXPECT_FALSE((*store_->FindProposal(ids->back()))->predicted.has_value());
+  ASSERT_EQ(
+      Sql("UPDATE proposals SET predicted = '1,2,3' WHERE id = " + std::to_string(ids->front())),
+      SQLITE_OK);
+  const auto damaged = store_->FindProposal(ids->front());
+  ASSERT_FALSE(damaged.ok());
+  EXPECT_NE(damaged.status().message().find("column 'predicted': 3 numbers, not 22"),
+            std::string::npos)
+      << damaged.status().message();
+}
+
+TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
+  const int64_t proposal = Proposal(Target("rock"), Model("hips"));
+  store_.reset();
+  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN predicted; PRAGMA user_version = 1"), SQLITE_OK);
+  auto reopened = GroundStore::Open(path_);
+  ASSERT_TRUE(reopened.ok()) << reopened.status().message();
+  const auto read = (*reopened)->FindProposal(proposal);
+  ASSERT_TRUE(read.ok() && read->has_value()) << read.status().message();
+  EXPECT_FALSE((*read)->predicted.has_value());
+  EXPECT_NEAR((*read)->predicted_residual_mm, 0.5, 1e-15);
+}
+
 TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {
   const int64_t hips = Model("hips");
   const int64_t target = Target("rock");

@@ -160,4 +160,22 @@ StatusOr<EpipolarMatch> MatchAlongEpipolar(const GrayImage& left, const GrayImag
   return match;
 }
 
+StatusOr<std::vector<Eigen::Vector2d>> EpipolarCurve(const CameraModel& left_model,
+                                                     const CameraModel& right_model,
+                                                     const Eigen::Vector2d& uv_left,
+                                                     double range_min_m, double range_max_m,
+                                                     int points) {
+  if (!(range_min_m > 0) || !(range_max_m > range_min_m) || points < 2) {
+    return InvalidInput("epipolar curve: bad range or point count");
+  }
+  VGM_ASSIGN_OR_RETURN(const Ray ray, PixelToRay(left_model, uv_left));
+  std::vector<Eigen::Vector2d> curve;
+  for (int i = 0; i < points; ++i) {
+    const double s = 1 / range_min_m + (1 / range_max_m - 1 / range_min_m) * i / (points - 1);
+    const auto uv = ProjectToPixel(right_model, ray.origin_Rover + ray.direction_Rover / s);
+    if (uv.ok()) curve.push_back(*uv);
+  }
+  return curve;
+}
+
 }  // namespace vgm

@@ -8,11 +8,13 @@
 #include <Eigen/Core>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
+#include "vgm/stereo/predicted_fiducial.h"
 
 namespace vgm {
 
@@ -29,6 +31,10 @@ struct Proposal {
   // (their parameter covariance at the fit), to first order, scaled by the fit's
   // cross-validation (CalibratePrediction) so that it also holds what no parameter represents.
   double predicted_residual_mm = 0;
+  // Where the model expects its cameras to see the fiducial after the move (its arm's forward
+  // kinematics at q, less its workspace correction), with the covariance whose trace is the
+  // predicted residual squared; absent when the point does not project into both cameras.
+  std::optional<PredictedFiducial> predicted;
 };
 
 // What a fit did, written to fit.json.

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "vgm/camera/camera_model.h"
 #include "vgm/common/status.h"
@@ -41,5 +42,14 @@ StatusOr<EpipolarMatch> MatchAlongEpipolar(const GrayImage& left, const GrayImag
                                            const CameraModel& right_model,
                                            const Eigen::Vector2d& uv_left,
                                            const EpipolarMatchOptions& options);
+
+// The epipolar curve itself, for people: the left pixel's ray at `points` ranges spaced evenly in
+// inverse range over [range_min_m, range_max_m], projected into the right camera; points that do
+// not project are left out (the curve may be empty).
+StatusOr<std::vector<Eigen::Vector2d>> EpipolarCurve(const CameraModel& left_model,
+                                                     const CameraModel& right_model,
+                                                     const Eigen::Vector2d& uv_left,
+                                                     double range_min_m, double range_max_m,
+                                                     int points);
 
 }  // namespace vgm

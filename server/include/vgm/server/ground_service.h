@@ -40,13 +40,19 @@ class GroundServiceImpl final : public v1::GroundService::Service {
                          v1::GroundStatus* reply) override;
   grpc::Status GetAudit(grpc::ServerContext* context, const v1::AuditRequest* request,
                         v1::AuditLog* reply) override;
+  grpc::Status ListImages(grpc::ServerContext* context, const v1::ListImagesRequest* request,
+                          v1::ImageList* reply) override;
+  grpc::Status FetchImage(grpc::ServerContext* context, const v1::FetchImageRequest* request,
+                          grpc::ServerWriter<v1::StoredImageChunk>* writer) override;
+  grpc::Status MatchStereo(grpc::ServerContext* context, const v1::MatchRequest* request,
+                           v1::StereoMatch* reply) override;
 
  private:
   // The caller, if their token is known and their role is among `roles` (empty: any role);
   // otherwise the status to return (refusals of a known user are audited).
   StatusOr<GroundUser> Caller(grpc::ServerContext* context, std::initializer_list<Role> roles,
                               const std::string& action, grpc::Status* refusal);
-  grpc::Status FillStatus(v1::GroundStatus* reply);
+  grpc::Status FillStatus(const GroundUser& user, v1::GroundStatus* reply);
 
   Access* access_;
   Targeting* targeting_;

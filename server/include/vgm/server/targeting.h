@@ -4,6 +4,7 @@
 
 #include <optional>
 
+#include "vgm/imaging/epipolar_match.h"
 #include "vgm/io/dataset.h"
 #include "vgm/server/config.h"
 #include "vgm/storage/ground_store.h"
@@ -18,10 +19,23 @@ struct DesignateArgs {
   int image_pose = 0;
 };
 
+// One left pixel's epipolar match in a stored pair, without designating anything.
+struct MatchView {
+  uint64_t image_plan = 0;
+  int image_pose = 0;
+  Status match = Status::Ok();  // kNoSolution: no unambiguous match (the message says why)
+  EpipolarMatch result;         // when match is ok
+  std::optional<Eigen::Vector3d> p_Rover;  // the match triangulated (nominal cameras)
+  std::vector<Eigen::Vector2d> epipolar_curve;  // in the right image, through the working range
+};
+
 class Targeting {
  public:
   Targeting(GroundStore* store, NominalSystem nominal, GroundConfig::StereoMatch match);
   StatusOr<GroundTarget> Designate(const GroundUser& user, const DesignateArgs& args);
+  // A bad pixel or pair is an error; a pair without an unambiguous match is a MatchView whose
+  // `match` says why.
+  StatusOr<MatchView> Match(const Eigen::Vector2d& uv_left, uint64_t image_plan, int image_pose);
 
  private:
   GroundStore* store_;

@@ -17,6 +17,13 @@ struct PlanView {
   double achieved_mm = -1;  // their triangulated distance (nominal cameras)
 };
 
+// A PNG's size and bit depth from its first 33 bytes (signature and IHDR); nullopt when they are
+// not a PNG's.
+struct PngSize {
+  int width = 0, height = 0, bit_depth = 0;
+};
+std::optional<PngSize> ReadPngSize(const std::string& head);
+
 class Views {
  public:
   Views(GroundStore* store, NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch);
@@ -33,6 +40,12 @@ class Views {
   StatusOr<GroundCounts> Counts();
   StatusOr<uint64_t> DownlinkCursor();
   StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id);
+  // A page of image records (limit 1..kMaxImagePage), and one image with its bytes.
+  static constexpr int kMaxImagePage = 1000;
+  StatusOr<std::vector<GroundImageInfo>> Images(int64_t after_id, int limit,
+                                                uint64_t plan_sequence);
+  StatusOr<std::optional<GroundImage>> Image(uint64_t plan_sequence, int pose_index,
+                                             const std::string& camera);
   std::vector<StoredModel> Models() const { return bank_->Rows(); }
   RoverView Rover() const { return watch_->view(); }
 

@@ -20,6 +20,7 @@
 #include "vgm/io/dataset.h"
 #include "vgm/common/plan_state.h"
 #include "vgm/common/status.h"
+#include "vgm/stereo/predicted_fiducial.h"
 
 namespace vgm {
 
@@ -67,6 +68,23 @@ struct DetectionRecord {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
   double confidence = 0;
   std::string reason;  // why not found
+};
+
+// An image's record without its bytes, with its plan and its detection: what a list shows.
+struct GroundImageInfo {
+  int64_t id = 0;
+  uint64_t plan_sequence = 0;
+  int pose_index = 0;
+  std::string camera;
+  bool ok = true;
+  std::string reason;
+  int64_t bytes = 0;
+  std::string png_head;  // the PNG's first 33 bytes (signature and IHDR: size and depth)
+  int64_t received_unix_ms = 0;
+  int64_t sol = -1;        // of its plan (-1: a plan the ground did not make)
+  std::string plan_kind;   // calibration, move, or empty
+  int64_t target_id = 0;
+  std::optional<DetectionRecord> detection;
 };
 
 // A downlinked pose whose two images have not been through the detector yet.
@@ -134,6 +152,7 @@ struct StoredProposal {
   std::string status = "open";  // open, approved, rejected
   std::string note;
   int64_t created_unix_ms = 0;
+  std::optional<PredictedFiducial> predicted;  // absent without a joint command
 };
 
 struct StoredDecision {
@@ -202,6 +221,9 @@ class GroundStore {
   virtual Status StoreObservation(const Observation& observation) = 0;
   virtual StatusOr<std::optional<GroundImage>> FindImage(uint64_t plan_sequence, int pose_index,
                                                          const std::string& camera) = 0;
+  // A page of image records (no bytes) with id > after_id, by id; plan_sequence 0: any plan.
+  virtual StatusOr<std::vector<GroundImageInfo>> ListImages(int64_t after_id, int limit,
+                                                            uint64_t plan_sequence) = 0;
   // The newest pose with both images accepted.
   virtual StatusOr<std::optional<std::pair<uint64_t, int>>> NewestPair() = 0;
 

@@ -1,0 +1,64 @@
+// The review client's connection to vgm-groundd: one blocking call per RPC, each with the user's
+// token and a deadline. The window never calls these on its own thread: it runs them on a worker
+// (RunAsync) and gets the reply back on the GUI thread.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vgm/v1/ground.grpc.pb.h"
+
+namespace vgm::review {
+
+template <typename T>
+struct Reply {
+  T value{};
+  grpc::Status status;
+  bool ok() const { return status.ok(); }
+};
+
+// What a person reads for a failed call: an unreachable server and a missed deadline are said
+// as such, with the address; the server's own refusals (a race lost, a stale proposal) verbatim.
+std::string Describe(const grpc::Status& status, const std::string& address);
+
+class GroundApi {
+ public:
+  GroundApi(std::string address, std::string token, int timeout_ms);
+
+  const std::string& address() const { return address_; }
+  int timeout_ms() const { return timeout_ms_; }
+
+  Reply<v1::GroundStatus> Status();
+  Reply<v1::GroundStatus> Sync();
+  Reply<v1::TargetList> Targets();
+  Reply<v1::ProposalList> Proposals(int64_t target_id);
+  Reply<v1::ProposalList> Propose(int64_t target_id);
+  Reply<v1::StereoMatch> Match(double u, double v, uint64_t image_plan, int image_pose);
+  Reply<v1::Target> Designate(const std::string& name, double ul, double vl,
+                              std::optional<std::pair<double, double>> right, uint64_t image_plan,
+                              int image_pose);
+  Reply<v1::DecideReply> Decide(int64_t proposal_id, bool approve, int64_t sol,
+                                const std::string& reason);
+  Reply<v1::DecideReply> Calibrate(int64_t sol, const std::string& reason);
+  Reply<v1::Timeline> Timeline();
+  Reply<v1::AuditLog> Audit(int64_t after_id);
+  // Every image record, page by page.
+  Reply<std::vector<v1::ImageInfo>> Images(uint64_t plan = 0);
+  // One stored PNG, reassembled from its chunks (offsets checked, at most kMaxImageBytes).
+  static constexpr size_t kMaxImageBytes = size_t{256} << 20;
+  Reply<std::string> FetchImage(uint64_t plan, int pose, const std::string& camera);
+
+ private:
+  std::unique_ptr<grpc::ClientContext> Context() const;
+
+  std::string address_;
+  std::string token_;
+  int timeout_ms_;
+  std::unique_ptr<v1::GroundService::Stub> stub_;
+};
+
+}  // namespace vgm::review

@@ -1,0 +1,180 @@
+#include "vgm/review/ground_api.h"
+
+#include <chrono>
+
+namespace vgm::review {
+
+std::string Describe(const grpc::Status& status, const std::string& address) {
+  switch (status.error_code()) {
+    case grpc::StatusCode::OK:
+      return "";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "the ground server at " + address + " is unreachable (" + status.error_message() + ")";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "the ground server at " + address + " did not answer in time";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "the server does not know this token (" + status.error_message() + ")";
+    default:
+      return status.error_message();
+  }
+}
+
+GroundApi::GroundApi(std::string address, std::string token, int timeout_ms)
+    : address_(std::move(address)),
+      token_(std::move(token)),
+      timeout_ms_(timeout_ms),
+      stub_(v1::GroundService::NewStub(
+          grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()))) {}
+
+std::unique_ptr<grpc::ClientContext> GroundApi::Context() const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms_));
+  context->AddMetadata("authorization", "Bearer " + token_);
+  return context;
+}
+
+Reply<v1::GroundStatus> GroundApi::Status() {
+  Reply<v1::GroundStatus> r;
+  r.status = stub_->GetStatus(Context().get(), v1::SyncRequest(), &r.value);
+  return r;
+}
+
+Reply<v1::GroundStatus> GroundApi::Sync() {
+  Reply<v1::GroundStatus> r;
+  r.status = stub_->Sync(Context().get(), v1::SyncRequest(), &r.value);
+  return r;
+}
+
+Reply<v1::TargetList> GroundApi::Targets() {
+  Reply<v1::TargetList> r;
+  r.status = stub_->ListTargets(Context().get(), v1::ListTargetsRequest(), &r.value);
+  return r;
+}
+
+Reply<v1::ProposalList> GroundApi::Proposals(int64_t target_id) {
+  v1::ListProposalsRequest request;
+  request.set_target_id(target_id);
+  Reply<v1::ProposalList> r;
+  r.status = stub_->ListProposals(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<v1::ProposalList> GroundApi::Propose(int64_t target_id) {
+  v1::ProposeRequest request;
+  request.set_target_id(target_id);
+  Reply<v1::ProposalList> r;
+  r.status = stub_->Propose(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<v1::StereoMatch> GroundApi::Match(double u, double v, uint64_t image_plan, int image_pose) {
+  v1::MatchRequest request;
+  request.mutable_left()->set_u(u);
+  request.mutable_left()->set_v(v);
+  request.set_image_plan(image_plan);
+  request.set_image_pose(image_pose);
+  Reply<v1::StereoMatch> r;
+  r.status = stub_->MatchStereo(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<v1::Target> GroundApi::Designate(const std::string& name, double ul, double vl,
+                                       std::optional<std::pair<double, double>> right,
+                                       uint64_t image_plan, int image_pose) {
+  v1::DesignateRequest request;
+  request.set_name(name);
+  request.mutable_left()->set_u(ul);
+  request.mutable_left()->set_v(vl);
+  if (right) {
+    request.mutable_right()->set_u(right->first);
+    request.mutable_right()->set_v(right->second);
+  }
+  request.set_image_plan(image_plan);
+  request.set_image_pose(image_pose);
+  Reply<v1::Target> r;
+  r.status = stub_->Designate(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<v1::DecideReply> GroundApi::Decide(int64_t proposal_id, bool approve, int64_t sol,
+                                         const std::string& reason) {
+  v1::DecideRequest request;
+  request.set_proposal_id(proposal_id);
+  request.set_approve(approve);
+  request.set_sol(sol);
+  request.set_reason(reason);
+  Reply<v1::DecideReply> r;
+  r.status = stub_->Decide(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<v1::DecideReply> GroundApi::Calibrate(int64_t sol, const std::string& reason) {
+  v1::CalibrationRequest request;
+  request.set_sol(sol);
+  request.set_reason(reason);
+  Reply<v1::DecideReply> r;
+  r.status = stub_->PlanCalibration(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<v1::Timeline> GroundApi::Timeline() {
+  Reply<v1::Timeline> r;
+  r.status = stub_->GetTimeline(Context().get(), v1::TimelineRequest(), &r.value);
+  return r;
+}
+
+Reply<v1::AuditLog> GroundApi::Audit(int64_t after_id) {
+  v1::AuditRequest request;
+  request.set_after_id(after_id);
+  Reply<v1::AuditLog> r;
+  r.status = stub_->GetAudit(Context().get(), request, &r.value);
+  return r;
+}
+
+Reply<std::vector<v1::ImageInfo>> GroundApi::Images(uint64_t plan) {
+  Reply<std::vector<v1::ImageInfo>> r;
+  v1::ListImagesRequest request;
+  request.set_plan(plan);
+  request.set_limit(1000);
+  while (true) {
+    v1::ImageList page;
+    r.status = stub_->ListImages(Context().get(), request, &page);
+    if (!r.status.ok()) return r;
+    for (const v1::ImageInfo& i : page.images()) r.value.push_back(i);
+    if (page.next_after_id() == 0) return r;
+    request.set_after_id(page.next_after_id());
+  }
+}
+
+Reply<std::string> GroundApi::FetchImage(uint64_t plan, int pose, const std::string& camera) {
+  v1::FetchImageRequest request;
+  request.set_plan(plan);
+  request.set_pose(pose);
+  request.set_camera(camera);
+  Reply<std::string> r;
+  auto context = Context();
+  auto reader = stub_->FetchImage(context.get(), request);
+  v1::StoredImageChunk chunk;
+  while (reader->Read(&chunk)) {
+    if (chunk.offset() != static_cast<int64_t>(r.value.size())) {
+      context->TryCancel();
+      (void)reader->Finish();  // cancelled by us: the broken order is the error
+      r.status = {grpc::StatusCode::DATA_LOSS, "image chunk at offset " +
+                                                   std::to_string(chunk.offset()) + ", expected " +
+                                                   std::to_string(r.value.size())};
+      return r;
+    }
+    if (r.value.size() + chunk.data().size() > kMaxImageBytes) {
+      context->TryCancel();
+      (void)reader->Finish();
+      r.status = {grpc::StatusCode::RESOURCE_EXHAUSTED,
+                  "image larger than " + std::to_string(kMaxImageBytes >> 20) + " MiB"};
+      return r;
+    }
+    r.value += chunk.data();
+  }
+  r.status = reader->Finish();
+  return r;
+}
+
+}  // namespace vgm::review

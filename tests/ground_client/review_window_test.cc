@@ -1,0 +1,319 @@
+// vgm-review's window driven by QTest against the real processes: vgm-testbed, vgm-roverd and
+// vgm-groundd on loopback, after one calibration sweep. Screenshots of each view go to
+// $VGM_SCREENSHOT_DIR when it is set (docs/review.md shows them).
+#include <gtest/gtest.h>
+
+#include <QLineEdit>
+#include <QPushButton>
+#include <QSpinBox>
+#include <QTest>
+#include <thread>
+
+#include "support/ground_harness.h"
+#include "support/rover_harness.h"
+#include "vgm/camera/projection.h"
+#include "vgm/review/main_window.h"
+
+namespace vgm {
+namespace {
+
+using testing::GroundHarness;
+using testing::RoverHarness;
+
+bool WaitUntil(const std::function<bool()>& done, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < deadline) {
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 20);
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return done();
+}
+
+void Screenshot(QWidget* widget, const std::string& name) {
+  const char* dir = std::getenv("VGM_SCREENSHOT_DIR");
+  if (dir == nullptr) return;
+  std::filesystem::create_directories(dir);
+  widget->grab().save(QString::fromStdString(std::string(dir) + "/" + name + ".png"));
+}
+
+class ReviewWindow : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    rover_ = new RoverHarness(std::filesystem::path(::testing::TempDir()) /
+                              ("vgm_review_" + std::to_string(::getpid())));
+    ASSERT_EQ(rover_->StartTestbed({.joint_speed = 4.0, .seed = 5}), "");
+    ASSERT_EQ(rover_->StartRoverd(rover_->Config()), "");
+    ground_ = new GroundHarness(rover_->dir(), rover_->keys());
+    ground_->WriteGrid({0.75, 0.87, 0.99}, {-0.22, -0.10, 0.02}, {-0.05, 0.07, 0.13});
+    ASSERT_EQ(ground_->Start(ground_->Config(rover_->rover_address())), "");
+    v1::CalibrationRequest calibrate;
+    calibrate.set_sol(1);
+    calibrate.set_reason("first calibration");
+    v1::DecideReply approved;
+    ASSERT_TRUE(
+        ground_->stub().PlanCalibration(GroundHarness::As("pat").get(), calibrate, &approved).ok());
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(4);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const v1::GroundStatus status = ground_->Sync();
+      v1::Timeline timeline;
+      (void)ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline);
+      const bool done = timeline.plans_size() > 0 && timeline.plans(0).state() == "executed";
+      if (done && status.samples() >= 20 && status.models_size() > 0 &&
+          status.models(0).sample_count() == status.samples()) {
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    }
+    FAIL() << "the calibration sweep was not observed\n" << ground_->process().Log();
+  }
+  static void TearDownTestSuite() {
+    delete ground_;
+    delete rover_;
+  }
+
+  std::unique_ptr<review::MainWindow> Open(const std::string& user) {
+    const std::string token = testing::GroundUsers().at(user).second;
+    apis_.push_back(std::make_unique<review::GroundApi>(ground_->address(), token, 20000));
+    auto window = std::make_unique<review::MainWindow>(apis_.back().get(), &cache_, 0);
+    window->resize(1500, 950);
+    window->show();
+    EXPECT_TRUE(WaitUntil([&] { return window->Idle() && window->data().pair.has_value(); }, 30000))
+        << window->message().toStdString();
+    return window;
+  }
+  // Waits for the window's calls to end.
+  static void Settle(review::MainWindow* window) {
+    EXPECT_TRUE(WaitUntil([&] { return window->Idle(); }, 60000));
+  }
+
+  static RoverHarness* rover_;
+  static GroundHarness* ground_;
+  std::vector<std::unique_ptr<review::GroundApi>> apis_;
+  review::ImageCache cache_{size_t{256} << 20};
+};
+RoverHarness* ReviewWindow::rover_ = nullptr;
+GroundHarness* ReviewWindow::ground_ = nullptr;
+
+TEST_F(ReviewWindow, AClickOnTheLeftImageDesignatesTheClickedPixelWithTheServersMatch) {
+  auto window = Open("sam");
+  ASSERT_TRUE(window->data().pair);
+  const v1::ImageInfo& left_info = window->data().pair->left_info;
+  ASSERT_TRUE(left_info.detected()) << "the newest pair's left image shows no fiducial";
+  const QPointF fiducial(left_info.fiducial().u(), left_info.fiducial().v());
+  // Zoomed in, the fiducial in the middle of the view.
+  review::ImageView* left = window->left_view();
+  review::ViewTransform view;
+  view.zoom = 2.7;
+  view.origin = fiducial - QPointF(left->width() / 2.0, left->height() / 2.0) / view.zoom;
+  left->SetView(view);
+  const QPoint at = left->ToWidget(fiducial).toPoint();
+  const QPointF clicked = left->ToImage(QPointF(at));
+  QTest::mouseClick(left, Qt::LeftButton, Qt::NoModifier, at);
+  ASSERT_TRUE(WaitUntil([&] { return window->Idle() && window->match().has_value(); }, 20000))
+      << window->message().toStdString();
+  ASSERT_TRUE(window->match()->matched()) << window->match()->refusal();
+  Screenshot(window.get(), "designate");
+  window->findChild<QLineEdit*>("target_name")->setText("clicked plate");
+  QTest::mouseClick(window->findChild<QPushButton*>("designate"), Qt::LeftButton);
+  ASSERT_TRUE(
+      WaitUntil([&] { return window->Idle() && window->message().contains("designated"); }, 20000))
+      << window->message().toStdString();
+
+  v1::TargetList targets;
+  ASSERT_TRUE(ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok());
+  const v1::Target* target = nullptr;
+  for (const v1::Target& t : targets.targets()) {
+    if (t.name() == "clicked plate") target = &t;
+  }
+  ASSERT_NE(target, nullptr);
+  // The clicked point, through the zoom: to rounding, and within half a pixel of the plate.
+  EXPECT_NEAR(target->left().u(), clicked.x(), 1e-9);
+  EXPECT_NEAR(target->left().v(), clicked.y(), 1e-9);
+  EXPECT_LT(QLineF(QPointF(target->left().u(), target->left().v()), fiducial).length(), 0.5);
+  // The right pixel is the server's own match of that pixel, asked for independently.
+  v1::MatchRequest request;
+  request.mutable_left()->set_u(clicked.x());
+  request.mutable_left()->set_v(clicked.y());
+  request.set_image_plan(window->data().pair->plan);
+  request.set_image_pose(window->data().pair->pose);
+  v1::StereoMatch match;
+  ASSERT_TRUE(ground_->stub().MatchStereo(GroundHarness::As("val").get(), request, &match).ok());
+  ASSERT_TRUE(match.matched());
+  EXPECT_NEAR(target->right().u(), match.right().u(), 1e-9);
+  EXPECT_NEAR(target->right().v(), match.right().v(), 1e-9);
+  EXPECT_GT(target->correlation_score(), 0.8);
+  EXPECT_GT(match.epipolar_curve_size(), 10);
+}
+
+TEST_F(ReviewWindow, AViewerHasNoButtonsToDecideOrDesignate) {
+  auto window = Open("val");
+  EXPECT_EQ(window->findChild<QPushButton*>("approve"), nullptr);
+  EXPECT_EQ(window->findChild<QPushButton*>("reject"), nullptr);
+  EXPECT_EQ(window->findChild<QPushButton*>("designate"), nullptr);
+  EXPECT_EQ(window->findChild<QPushButton*>("propose"), nullptr);
+  auto planner = Open("pat");
+  EXPECT_NE(planner->findChild<QPushButton*>("approve"), nullptr);
+  EXPECT_EQ(planner->findChild<QPushButton*>("designate"), nullptr);
+}
+
+TEST_F(ReviewWindow, AnApprovalThroughTheButtonMakesThePlanAndALostRaceIsShown) {
+  const NominalSystem& nominal = rover_->nominal();
+  v1::Target rock;
+  ASSERT_TRUE(ground_->stub()
+                  .Designate(GroundHarness::As("sam").get(),
+                             GroundHarness::PixelsOf("rock for review", nominal.left, nominal.right,
+                                                     {0.84, -0.13, 0.04}),
+                             &rock)
+                  .ok());
+  const v1::ProposalList proposals = ground_->Propose(rock.id());
+  std::vector<int64_t> commanded;
+  for (const v1::Proposal& p : proposals.proposals()) {
+    if (p.q_rad_size() > 0) commanded.push_back(p.id());
+  }
+  ASSERT_GE(commanded.size(), 2u);
+
+  auto pat = Open("pat");
+  pat->SelectTarget(rock.id());
+  Settle(pat.get());
+  ASSERT_EQ(pat->data().proposals.size(), static_cast<size_t>(proposals.proposals_size()));
+  pat->SelectProposal(commanded[0]);
+  pat->findChild<QSpinBox*>("sol")->setValue(2);
+  pat->findChild<QLineEdit*>("reason")->setText("review test: lowest predicted");
+  Screenshot(pat.get(), "review");
+  QTest::mouseClick(pat->findChild<QPushButton*>("approve"), Qt::LeftButton);
+  ASSERT_TRUE(WaitUntil([&] { return pat->Idle() && pat->message().contains("approved"); }, 30000))
+      << pat->message().toStdString();
+  v1::Timeline timeline;
+  ASSERT_TRUE(ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok());
+  const v1::Plan* plan = nullptr;
+  for (const v1::Plan& p : timeline.plans()) {
+    if (p.sol() == 2) plan = &p;
+  }
+  ASSERT_NE(plan, nullptr);
+  EXPECT_EQ(plan->proposal_id(), commanded[0]);
+  EXPECT_EQ(plan->approved_by(), "pat");
+
+  // A second planner, a moment late, approves another proposal for the same sol.
+  auto quinn = Open("quinn");
+  quinn->SelectTarget(rock.id());
+  Settle(quinn.get());
+  quinn->SelectProposal(commanded[1]);
+  quinn->findChild<QSpinBox*>("sol")->setValue(2);
+  quinn->findChild<QLineEdit*>("reason")->setText("review test: too late");
+  QTest::mouseClick(quinn->findChild<QPushButton*>("approve"), Qt::LeftButton);
+  ASSERT_TRUE(
+      WaitUntil([&] { return quinn->Idle() && quinn->message().contains("refused"); }, 30000))
+      << quinn->message().toStdString();
+  EXPECT_TRUE(quinn->message().contains("sol 2 already has plan"))
+      << quinn->message().toStdString();
+  Screenshot(quinn.get(), "race_lost");
+}
+
+TEST_F(ReviewWindow, EachProposalIsDrawnWhereItsModelProjectsItsPredictedPoint) {
+  const NominalSystem& nominal = rover_->nominal();
+  v1::Target rock;
+  ASSERT_TRUE(ground_->stub()
+                  .Designate(GroundHarness::As("sam").get(),
+                             GroundHarness::PixelsOf("rock for overlay", nominal.left,
+                                                     nominal.right, {0.9, -0.05, 0.0}),
+                             &rock)
+                  .ok());
+  (void)ground_->Propose(rock.id());
+  auto window = Open("val");
+  window->SelectTarget(rock.id());
+  Settle(window.get());
+  int checked = 0;
+  for (const v1::Proposal& p : window->data().proposals) {
+    // EPEC, DHTune and flight keep the nominal cameras: their projection is independent of the
+    // client. (HIPS's are its refit ones.)
+    if (!p.has_predicted() || p.algorithm() == "hips") continue;
+    const Eigen::Vector3d p_Rover(p.predicted().p_rover(0), p.predicted().p_rover(1),
+                                  p.predicted().p_rover(2));
+    for (bool right : {false, true}) {
+      const Eigen::Vector2d expected =
+          *ProjectToPixel(right ? nominal.right : nominal.left, p_Rover);
+      // Only this proposal's overlay, on the real image, zoomed in.
+      review::ReviewData one = window->data();
+      one.proposals = {p};
+      review::PanelOverlay overlay = review::OverlayFor(one, right);
+      overlay.labels = false;
+      overlay.caption.clear();
+      overlay.markers.erase(overlay.markers.begin());  // the target's cross
+      review::ViewTransform view;
+      view.zoom = 6;
+      view.origin = QPointF(expected.x() - 20, expected.y() - 20);
+      QImage panel(240, 240, QImage::Format_RGB32);
+      QImage black(one.pair->left.display.size(), QImage::Format_Grayscale8);
+      black.fill(Qt::black);
+      {
+        QPainter painter(&panel);
+        review::DrawPanel(painter, QRectF(0, 0, 240, 240), black, view, overlay);
+      }
+      const QColor color = review::AlgorithmColor(p.algorithm());
+      double sx = 0, sy = 0, n = 0;
+      for (int y = 0; y < panel.height(); ++y) {
+        for (int x = 0; x < panel.width(); ++x) {
+          const QColor c = panel.pixelColor(x, y);
+          if (std::abs(c.red() - color.red()) + std::abs(c.green() - color.green()) +
+                  std::abs(c.blue() - color.blue()) <
+              40) {
+            sx += x + 0.5;
+            sy += y + 0.5;
+            n += 1;
+          }
+        }
+      }
+      ASSERT_GT(n, 5) << p.algorithm();
+      const QPointF drawn = view.ToImage(QPointF(sx / n, sy / n));
+      EXPECT_LT(QLineF(drawn, QPointF(expected.x(), expected.y())).length(), 0.5)
+          << p.algorithm() << (right ? " right" : " left");
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 4);
+  Screenshot(window.get(), "overlay");
+}
+
+TEST_F(ReviewWindow, TheSheetCommandDrawsATargetsPage) {
+  v1::TargetList targets;
+  ASSERT_TRUE(ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok());
+  ASSERT_GT(targets.targets_size(), 0);
+  const int64_t id = targets.targets(targets.targets_size() - 1).id();
+  for (const char* name : {"sheet.png", "sheet.pdf"}) {
+    const std::string out = (rover_->dir() / name).string();
+    const std::string command = "VGM_TOKEN=token-val-viewer " + std::string(VGM_REVIEW_BINARY) +
+                                " --server " + ground_->address() + " --sheet " +
+                                std::to_string(id) + " --out " + out + " >/dev/null 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    ASSERT_TRUE(std::filesystem::exists(out));
+    EXPECT_GT(std::filesystem::file_size(out), 20000u) << name;
+  }
+  const QImage sheet((rover_->dir() / "sheet.png").string().c_str());
+  ASSERT_EQ(sheet.size(), QSize(1754, 1240));
+  if (const char* dir = std::getenv("VGM_SCREENSHOT_DIR")) {
+    std::filesystem::create_directories(dir);
+    sheet.save(QString(dir) + "/sheet.png");
+  }
+  // An unknown token is refused with vgm's exit code for it.
+  const std::string refused = std::string(VGM_REVIEW_BINARY) + " --server " + ground_->address() +
+                              " --token nobody --sheet " + std::to_string(id) + " --out " +
+                              (rover_->dir() / "x.png").string() + " >/dev/null 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(refused.c_str())), 5);
+}
+
+TEST_F(ReviewWindow, AnUnreachableServerIsSaidAndTheWindowStaysLive) {
+  review::GroundApi api("127.0.0.1:1", "token-val-viewer", 1500);
+  review::MainWindow window(&api, &cache_, 0);
+  window.show();
+  const auto start = std::chrono::steady_clock::now();
+  // The window is painted while the call is out.
+  QCoreApplication::processEvents();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(500));
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle(); }, 10000));
+  EXPECT_TRUE(window.message().contains("unreachable") || window.message().contains("in time"))
+      << window.message().toStdString();
+}
+
+}  // namespace
+}  // namespace vgm
