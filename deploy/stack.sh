@@ -127,6 +127,7 @@ print(p['id'], p['algorithm'], '%.3f' % p.get('predicted_residual_mm', 0))"
 echo
 echo "== sol 1: the calibration sweep (every grid point, imaged) =="
 seq1=$(as "$planner" --json calibrate --sol 1 --reason "post-landing calibration" | sequence)
+as "$viewer" watch "$seq1"
 await "$seq1"
 as "$viewer" sync
 

@@ -4,12 +4,16 @@
 // decided), 5 unknown token or role not allowed, 1 anything else (server unreachable).
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include "vgm/common/clock.h"
 #include "vgm/common/command_line.h"
@@ -122,6 +126,68 @@ int Report(const grpc::Status& status) {
   return vgm::ExitCode(status);
 }
 
+// One line of a plan's progress: a bar of poses executed, then the counts.
+std::string ProgressLine(const vgm::v1::Plan& p) {
+  const int total = std::max(p.poses(), 1);
+  constexpr int kWidth = 30;
+  std::string bar(kWidth, ' ');
+  const auto fill = [&](int n, char c) {
+    for (int i = 0; i < std::min(kWidth, n * kWidth / total); ++i) bar[static_cast<size_t>(i)] = c;
+  };
+  fill(p.poses_done(), '-');        // executed on the rover
+  fill(p.poses_downlinked(), '=');  // and on the ground
+  fill(p.poses_detected(), '#');    // and the fiducial found in both images
+  char line[256];
+  std::snprintf(line, sizeof(line),
+                "%s [%s] %-9s executed %d/%d  downlinked %d  detected %d (%d found)",
+                p.plan_id().c_str(), bar.c_str(), p.state().c_str(), p.poses_done(), p.poses(),
+                p.poses_downlinked(), p.poses_observed(), p.poses_detected());
+  return line;
+}
+
+// Polls the timeline until the plan is final and every executed pose is through the detector.
+int Watch(vgm::v1::GroundService::Stub& stub, const Options& o, uint64_t sequence, int timeout_s) {
+  const bool tty = isatty(STDOUT_FILENO) != 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  std::string last;
+  while (std::chrono::steady_clock::now() < deadline) {
+    grpc::ClientContext context;
+    context.set_deadline(vgm::DeadlineAfterMs(o.timeout_ms));
+    context.AddMetadata("authorization", "Bearer " + o.token);
+    vgm::v1::Timeline timeline;
+    const grpc::Status result = stub.GetTimeline(&context, {}, &timeline);
+    if (!result.ok()) return Report(result);
+    const vgm::v1::Plan* plan = nullptr;
+    for (const auto& p : timeline.plans()) {
+      if (p.sequence() == sequence) plan = &p;
+    }
+    if (plan == nullptr) {
+      std::cerr << "vgmctl: no plan with sequence " << U(sequence) << "\n";
+      return 2;
+    }
+    const std::string line = ProgressLine(*plan);
+    if (line != last) {
+      std::printf(tty ? "\r%s" : "%s\n", line.c_str());
+      std::fflush(stdout);
+      last = line;
+    }
+    const std::string& state = plan->state();
+    if (state == "rejected" || state == "aborted") {
+      std::printf("%s%s: %s\n", tty ? "\n" : "", state.c_str(), plan->rover_reason().c_str());
+      return 3;
+    }
+    if (state == "executed" && plan->poses_observed() >= plan->poses_done() &&
+        plan->poses_downlinked() >= plan->poses_done()) {
+      if (tty) std::printf("\n");
+      return 0;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  std::fprintf(stderr, "%svgmctl: plan %llu not finished after %d s\n", tty ? "\n" : "",
+               U(sequence), timeout_s);
+  return 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -166,6 +232,15 @@ int main(int argc, char** argv) {
   calibrate->add_option("--sol", sol)->required();
   calibrate->add_option("--reason", reason)->required();
   auto* timeline = app.add_subcommand("timeline", "the sols: plans, states, predicted, achieved");
+  uint64_t watch_sequence = 0;
+  int watch_timeout_s = 3600;
+  auto* watch = app.add_subcommand(
+      "watch",
+      "follow a plan until it is executed and observed: poses executed, downlinked and "
+      "detected (exit 0; 3 when the rover aborted or refused it)");
+  watch->add_option("sequence", watch_sequence, "the plan's sequence number")->required();
+  watch->add_option("--timeout-s", watch_timeout_s, "give up after this long (exit 1)")
+      ->check(CLI::Range(1, 86400));
   auto* history = app.add_subcommand("history", "a target's proposals, decisions and plans");
   history->add_option("target", target_id)->required();
   auto* audit = app.add_subcommand("audit", "the audit log");
@@ -322,6 +397,7 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  if (watch->parsed()) return Watch(*stub, o, watch_sequence, watch_timeout_s);
   if (history->parsed()) {
     vgm::v1::TargetRequest request;
     request.set_target_id(target_id);

@@ -110,6 +110,11 @@ v1::Plan ToProto(const PlanView& view) {
   out.set_achieved_px(view.achieved_px);
   out.set_achieved_mm(view.achieved_mm);
   out.set_predicted_residual_mm(view.predicted_residual_mm);
+  out.set_predicted_px(view.predicted_px);
+  out.set_poses_done(view.progress.poses_done);
+  out.set_poses_downlinked(view.progress.poses_downlinked);
+  out.set_poses_observed(view.progress.poses_observed);
+  out.set_poses_detected(view.progress.poses_detected);
   return out;
 }
 

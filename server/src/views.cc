@@ -1,5 +1,8 @@
 #include "vgm/server/views.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm {
@@ -18,8 +21,14 @@ StatusOr<PlanView> Views::View(const GroundPlan& plan) {
     if (proposal) {
       view.algorithm = proposal->algorithm;
       view.predicted_residual_mm = proposal->predicted_residual_mm;
+      if (proposal->predicted) {
+        view.predicted_px =
+            0.5 * (std::sqrt(std::max(proposal->predicted->left.covariance_px2.trace(), 0.0)) +
+                   std::sqrt(std::max(proposal->predicted->right.covariance_px2.trace(), 0.0)));
+      }
     }
   }
+  VGM_ASSIGN_OR_RETURN(view.progress, store_->Progress(plan.sequence));
   if (plan.kind != "move" || plan.target_id == 0) return view;
   VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(plan.target_id));
   VGM_ASSIGN_OR_RETURN(const auto sample, store_->SampleOf(plan.sequence, 0));

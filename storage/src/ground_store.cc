@@ -152,6 +152,8 @@ CREATE TABLE meta (key TEXT PRIMARY KEY, value INTEGER NOT NULL);
       // 2: where each proposal expects the fiducial, for the review client's overlay.
       R"sql(
 ALTER TABLE proposals ADD COLUMN predicted TEXT NOT NULL DEFAULT '';
+-- A plan's progress is read per plan on every timeline.
+CREATE INDEX outcomes_by_plan ON outcomes (plan_sequence, cursor);
 )sql",
   };
   return migrations;
@@ -231,8 +233,7 @@ StatusOr<std::optional<PredictedFiducial>> ParsePredicted(const std::string& tex
   if (x.size() == 0) return std::optional<PredictedFiducial>();
   if (x.size() != kPredictedNumbers) {
     return Damaged("proposals", row, "predicted",
-                   std::to_string(x.size()) + " numbers, not " +
-                       std::to_string(kPredictedNumbers));
+                   std::to_string(x.size()) + " numbers, not " + std::to_string(kPredictedNumbers));
   }
   PredictedFiducial p;
   p.p_Rover = x.segment<3>(0);
@@ -930,6 +931,34 @@ class SqliteGroundStore final : public GroundStore {
     return sqlite::Rows(s, [](sqlite::Statement& r) {
       return AuditRecord{r.Int(0), r.Int(1), r.Text(2), r.Text(3), r.Text(4)};
     });
+  }
+
+  StatusOr<PlanProgress> Progress(uint64_t plan_sequence) override {
+    std::lock_guard lock(mutex_);
+    PlanProgress p;
+    const std::string seq = std::to_string(static_cast<int64_t>(plan_sequence));
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT poses_done, poses_total FROM outcomes WHERE "
+                                             "plan_sequence = ? ORDER BY cursor DESC LIMIT 1"));
+    s.Bind(1, static_cast<int64_t>(plan_sequence));
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    if (row) {
+      p.poses_done = static_cast<int>(s.Int(0));
+      p.poses_total = static_cast<int>(s.Int(1));
+    }
+    VGM_ASSIGN_OR_RETURN(p.poses_downlinked,
+                         CountLocked("SELECT COUNT(*) FROM (SELECT pose_index FROM images WHERE "
+                                     "plan_sequence = " +
+                                     seq + " GROUP BY pose_index HAVING COUNT(*) = 2)"));
+    VGM_ASSIGN_OR_RETURN(
+        p.poses_observed,
+        CountLocked("SELECT COUNT(*) FROM (SELECT i.pose_index FROM images i LEFT JOIN "
+                    "detections d ON d.image_id = i.id WHERE i.plan_sequence = " +
+                    seq +
+                    " AND (d.image_id IS NOT NULL OR i.ok = 0) GROUP BY i.pose_index "
+                    "HAVING COUNT(*) = 2)"));
+    VGM_ASSIGN_OR_RETURN(p.poses_detected,
+                         CountLocked("SELECT COUNT(*) FROM samples WHERE plan_sequence = " + seq));
+    return p;
   }
 
   StatusOr<GroundCounts> Counts() override {

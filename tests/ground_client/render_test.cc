@@ -154,6 +154,7 @@ ReviewData SyntheticReview() {
     p.set_predicted_residual_mm(0.3 + 0.05 * sol);
     p.set_achieved_mm(sol == 4 ? -1 : 0.25 + 0.1 * sol);
     p.set_achieved_px(sol == 4 ? -1 : 0.2 + 0.05 * sol);
+    p.set_predicted_px(0.25 + 0.04 * sol);
     d.plans.push_back(p);
   }
   return d;

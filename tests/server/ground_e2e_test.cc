@@ -2,6 +2,7 @@
 // driven through GroundService as the science team and the rover planners would.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <thread>
 
 #include "support/ground_harness.h"
@@ -96,6 +97,24 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
   // As the rover acknowledged it (the downlink may already say it started).
   EXPECT_TRUE(approved.plan().state() == "pending" || approved.plan().state() == "executing")
       << approved.plan().state();
+  // vgmctl follows the sweep to its end (the ground pulls the downlink by itself): a line per
+  // change of poses executed, downlinked and detected, the last one complete.
+  {
+    const std::string command = std::string(VGMCTL_BINARY) + " --server " + ground_->address() +
+                                " --token token-val-viewer watch " +
+                                std::to_string(approved.plan().sequence()) + " --timeout-s 240";
+    FILE* pipe = popen(command.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    std::string out;
+    char buffer[4096];
+    for (size_t n; (n = fread(buffer, 1, sizeof(buffer), pipe)) > 0;) out.append(buffer, n);
+    const int exit = pclose(pipe);
+    ASSERT_TRUE(WIFEXITED(exit) && WEXITSTATUS(exit) == 0) << out;
+    EXPECT_GE(std::count(out.begin(), out.end(), '\n'), 3) << out;  // it moved while watched
+    const std::string last = out.substr(out.rfind('\n', out.size() - 2) + 1);
+    EXPECT_NE(last.find("executed  executed 27/27  downlinked 27  detected 27"), std::string::npos)
+        << last;
+  }
   const v1::Plan swept = WaitObserved(approved.plan().sequence(), 240000);
   ASSERT_EQ(swept.state(), "executed") << swept.rover_reason() << "\n" << ground_->process().Log();
   const v1::GroundStatus after_sweep = ground_->Sync();

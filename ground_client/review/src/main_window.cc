@@ -10,6 +10,7 @@
 #include <QLineEdit>
 #include <QListWidget>
 #include <QPainter>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QSpinBox>
 #include <QSplitter>
@@ -118,9 +119,10 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
   top->setSizes({1000, 500});  // the images are what a person looks at
 
   auto* tabs = new QTabWidget(this);
-  timeline_ = MakeTable({"sol", "seq", "plan", "kind", "algorithm", "state", "predicted (mm)",
-                         "achieved (mm)", "achieved (px)", "approved by", "reason", "rover"},
-                        tabs);
+  timeline_ = MakeTable(
+      {"sol", "seq", "plan", "kind", "algorithm", "state", "poses", "predicted (mm)",
+       "achieved (mm)", "predicted (px)", "achieved (px)", "approved by", "reason", "rover"},
+      tabs);
   timeline_->setObjectName("timeline");
   tabs->addTab(timeline_, "Timeline");
   tabs->addTab(
@@ -144,6 +146,12 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
   setCentralWidget(whole);
   cursor_ = new QLabel(this);
   statusBar()->addWidget(cursor_, 1);
+  progress_ = new QProgressBar(this);
+  progress_->setObjectName("progress");
+  progress_->setTextVisible(true);
+  progress_->setMinimumWidth(420);
+  progress_->setVisible(false);
+  statusBar()->addPermanentWidget(progress_);
   statusBar()->addPermanentWidget(message_, 2);
 
   connect(refresh, &QAction::triggered, this, &MainWindow::Reload);
@@ -248,10 +256,24 @@ void MainWindow::Apply(const ReviewData& data) {
                        .arg(data_.status.rover_reachable() ? "" : "(unreachable)")
                        .arg(data_.status.images())
                        .arg(data_.status.samples()));
+  // Long work in view: the newest plan still executing or not yet through the detector.
+  const v1::Plan* busy = nullptr;
   for (const v1::Plan& p : data_.plans) {
-    if (p.state() == "executing") {
-      status_->setText(status_->text() + QString(" · plan %1 executing").arg(Q(p.plan_id())));
+    if (p.state() == "executing" ||
+        (p.state() == "executed" && p.poses_observed() < p.poses_done())) {
+      busy = &p;
     }
+  }
+  progress_->setVisible(busy != nullptr);
+  if (busy) {
+    progress_->setRange(0, std::max(busy->poses(), 1));
+    progress_->setValue(busy->poses_observed());
+    progress_->setFormat(QString("%1: %2 of %3 poses executed, %4 downlinked, %5 detected")
+                             .arg(Q(busy->plan_id()))
+                             .arg(busy->poses_done())
+                             .arg(busy->poses())
+                             .arg(busy->poses_downlinked())
+                             .arg(busy->poses_observed()));
   }
   if (data_.pair) {
     left_view_->SetImage(data_.pair->left.display, data_.pair->left.raw);
@@ -319,7 +341,9 @@ void MainWindow::FillTables() {
     const auto mm = [](double x) { return x < 0 ? QString("-") : QString::number(x, 'f', 2); };
     SetRow(timeline_, static_cast<int>(i),
            {QString::number(p.sol()), QString::number(p.sequence()), Q(p.plan_id()), Q(p.kind()),
-            Q(p.algorithm()), Q(p.state()), mm(p.predicted_residual_mm()), mm(p.achieved_mm()),
+            Q(p.algorithm()), Q(p.state()),
+            QString("%1/%2 (%3 found)").arg(p.poses_done()).arg(p.poses()).arg(p.poses_detected()),
+            mm(p.predicted_residual_mm()), mm(p.achieved_mm()), mm(p.predicted_px()),
             mm(p.achieved_px()), Q(p.approved_by()), Q(p.reason()), Q(p.rover_reason())});
   }
   audit_->setRowCount(static_cast<int>(data_.audit.size()));

@@ -356,7 +356,7 @@ void DrawTimelineTable(QPainter& painter, const QRectF& area, const std::vector<
     rows.push_back({QString::number(p.sol()), QString::fromStdString(p.plan_id()),
                     QString::fromStdString(p.algorithm()), QString::fromStdString(p.state()),
                     Mm(p.predicted_residual_mm()), Mm(p.achieved_mm()),
-                    p.achieved_px() < 0 ? QString("-") : Fixed(p.achieved_px(), 2),
+                    Mm(p.predicted_px()) + " / " + Mm(p.achieved_px()),
                     QString::fromStdString(
                         p.approved_by() + ": " + p.reason() +
                         (p.rover_reason().empty() ? "" : " / rover: " + p.rover_reason()))});
@@ -364,7 +364,7 @@ void DrawTimelineTable(QPainter& painter, const QRectF& area, const std::vector<
   }
   DrawTable(painter, area,
             {"sol", "plan", "algorithm", "state", "predicted (mm)", "achieved (mm)",
-             "achieved (px)", "approved by: reason"},
+             "pred. / ach. (px)", "approved by: reason"},
             rows, {0.05, 0.2, 0.1, 0.09, 0.11, 0.11, 0.1, 0.24}, colors);
 }
 

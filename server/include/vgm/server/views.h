@@ -15,6 +15,10 @@ struct PlanView {
   double predicted_residual_mm = -1;
   double achieved_px = -1;  // mean image distance of the detected fiducial from the target
   double achieved_mm = -1;  // their triangulated distance (nominal cameras)
+  // The proposal's predicted image distance: the mean over both cameras of the predicted
+  // fiducial's RMS pixel spread, comparable with achieved_px (-1: no prediction).
+  double predicted_px = -1;
+  PlanProgress progress;
 };
 
 // A PNG's size and bit depth from its first 33 bytes (signature and IHDR); nullopt when they are

@@ -179,6 +179,17 @@ struct GroundPlan {
   int64_t created_unix_ms = 0;
 };
 
+// How far a plan has come, from the downlink: poses the rover reports done (of its total), poses
+// with both images on the ground, poses done with (both images through the detector or
+// refused), and the ones with the fiducial found in both (samples).
+struct PlanProgress {
+  int poses_done = 0;
+  int poses_total = 0;
+  int poses_downlinked = 0;
+  int poses_observed = 0;
+  int poses_detected = 0;
+};
+
 struct AuditRecord {
   int64_t id = 0;
   int64_t unix_ms = 0;
@@ -265,6 +276,7 @@ class GroundStore {
                        const std::string& detail) = 0;
   virtual StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id) = 0;
   virtual StatusOr<GroundCounts> Counts() = 0;
+  virtual StatusOr<PlanProgress> Progress(uint64_t plan_sequence) = 0;
 };
 
 }  // namespace vgm

@@ -18,6 +18,7 @@ class QComboBox;
 class QLabel;
 class QLineEdit;
 class QListWidget;
+class QProgressBar;
 class QPushButton;
 class QSpinBox;
 class QTableWidget;
@@ -99,6 +100,7 @@ class MainWindow : public QMainWindow {
   QLabel* status_ = nullptr;
   QLabel* cursor_ = nullptr;
   QLabel* message_ = nullptr;
+  QProgressBar* progress_ = nullptr;
   QListWidget* targets_ = nullptr;
   QTableWidget* proposals_ = nullptr;
   QTableWidget* timeline_ = nullptr;
