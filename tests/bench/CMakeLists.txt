@@ -39,3 +39,9 @@ target_compile_definitions(ground_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE
                            VGM_GROUNDD_BINARY="$<TARGET_FILE:vgm-groundd>")
 add_dependencies(ground_bench vgm-testbed vgm-roverd vgm-groundd)
 vgm_add_warnings(ground_bench)
+
+add_executable(review_bench review_bench.cc)
+target_link_libraries(review_bench PRIVATE vgm::review vgm::core benchmark::benchmark)
+target_compile_definitions(review_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(review_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+vgm_add_warnings(review_bench)

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "support/ground_harness.h"
+#include "support/proc_stats.h"
 #include "support/rover_harness.h"
 #include "vgm/camera/projection.h"
 #include "vgm/review/main_window.h"
@@ -300,6 +301,34 @@ TEST_F(ReviewWindow, TheSheetCommandDrawsATargetsPage) {
                               " --token nobody --sheet " + std::to_string(id) + " --out " +
                               (rover_->dir() / "x.png").string() + " >/dev/null 2>&1";
   EXPECT_EQ(WEXITSTATUS(std::system(refused.c_str())), 5);
+}
+
+TEST_F(ReviewWindow, MemoryStaysBoundedOverManyPairs) {
+  // A small cache, every pair of the sweep three times over: the decoded images beyond the
+  // cache's capacity are let go.
+  constexpr size_t kCacheBytes = size_t{8} << 20;
+  review::ImageCache cache(kCacheBytes);
+  review::GroundApi api(ground_->address(), testing::GroundUsers().at("val").second, 20000);
+  review::MainWindow window(&api, &cache, 0);
+  window.show();
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle() && window.data().pair.has_value(); }, 30000));
+  const auto pairs = review::PairsOf(window.data().images);
+  ASSERT_GE(pairs.size(), 20u);
+  long rss_after_first_kb = 0;
+  for (int round = 0; round < 3; ++round) {
+    for (const auto& [plan, pose] : pairs) {
+      window.SelectPair(plan, pose);
+      ASSERT_TRUE(WaitUntil([&] { return window.Idle(); }, 20000));
+      ASSERT_TRUE(window.data().pair && window.data().pair->plan == plan &&
+                  window.data().pair->pose == pose);
+      ASSERT_LE(cache.bytes(), kCacheBytes);
+    }
+    if (round == 0) rss_after_first_kb = testing::StatusKb(::getpid(), "VmRSS");
+  }
+  const long rss_end_kb = testing::StatusKb(::getpid(), "VmRSS");
+  std::printf("RSS after one round of %zu pairs %ld kB, after three %ld kB\n", pairs.size(),
+              rss_after_first_kb, rss_end_kb);
+  EXPECT_LT(rss_end_kb - rss_after_first_kb, 16 * 1024);
 }
 
 TEST_F(ReviewWindow, AnUnreachableServerIsSaidAndTheWindowStaysLive) {

@@ -119,6 +119,7 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
   top->setSizes({1000, 500});  // the images are what a person looks at
 
   auto* tabs = new QTabWidget(this);
+  tabs->setObjectName("tabs");
   timeline_ = MakeTable(
       {"sol", "seq", "plan", "kind", "algorithm", "state", "poses", "predicted (mm)",
        "achieved (mm)", "predicted (px)", "achieved (px)", "approved by", "reason", "rover"},
@@ -161,11 +162,8 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
   });
   connect(zoom, &QAction::triggered, this, &MainWindow::ZoomToTarget);
   connect(pairs_, &QComboBox::activated, this, [this](int index) {
-    const QVariant key = pairs_->itemData(index);
-    pair_ = std::pair{key.toList()[0].toULongLong(), key.toList()[1].toInt()};
-    left_pixel_.reset();
-    match_.reset();
-    Reload();
+    const QVariantList key = pairs_->itemData(index).toList();
+    SelectPair(key[0].toULongLong(), key[1].toInt());
   });
   connect(targets_, &QListWidget::currentRowChanged, this, [this](int row) {
     if (filling_ || row < 0 || row >= static_cast<int>(data_.targets.size())) return;
@@ -216,9 +214,12 @@ void MainWindow::Reload() {
   LoadRequest request;
   request.target_id = target_id_;
   request.pair = pair_;
+  const int generation = ++load_generation_;
   RunAsync<Reply<ReviewData>>(
       [this, request] { return LoadReview(*api_, *cache_, request); },
-      [this](Reply<ReviewData> reply) {
+      [this, generation](Reply<ReviewData> reply) {
+        // An older load answering late must not undo a newer one.
+        if (generation != load_generation_) return;
         if (!reply.ok()) {
           ShowFailure("cannot load the review", reply.status);
           return;
@@ -235,6 +236,13 @@ void MainWindow::SelectTarget(int64_t target_id) {
   target_id_ = target_id;
   proposal_id_ = 0;
   pair_.reset();  // the target's own pair
+  left_pixel_.reset();
+  match_.reset();
+  Reload();
+}
+
+void MainWindow::SelectPair(uint64_t plan, int pose) {
+  pair_ = std::pair{plan, pose};
   left_pixel_.reset();
   match_.reset();
   Reload();

@@ -249,12 +249,12 @@ void DrawResidualChart(QPainter& painter, const QRectF& area, const std::vector<
       sol_max = std::max(sol_max, p->sol());
       y_max = std::max({y_max, p->achieved_mm(), p->predicted_residual_mm()});
     }
-    if (sol_max == sol_min) ++sol_max;
   }
   y_max *= 1.15;
   const auto to_point = [&](double sol, double mm) {
-    return QPointF(plot.left() + (sol - static_cast<double>(sol_min)) /
-                                     static_cast<double>(sol_max - sol_min) * plot.width(),
+    // Half a sol of margin each side: the first and last points are not on the frame.
+    return QPointF(plot.left() + (sol - static_cast<double>(sol_min) + 0.5) /
+                                     static_cast<double>(sol_max - sol_min + 1) * plot.width(),
                    plot.bottom() - mm / y_max * plot.height());
   };
   painter.setPen(kGrid);
@@ -320,8 +320,11 @@ void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatu
                        .arg(status.samples()));
   const double row = metrics.height() * 1.6;
   double y = area.top() + metrics.height() + 6;
-  double x_max = 0;
-  for (const v1::Model& m : status.models()) x_max = std::max(x_max, m.residual_before());
+  // One scale per unit: px and mm bars are not compared.
+  std::map<std::string, double> x_max;
+  for (const v1::Model& m : status.models()) {
+    x_max[m.residual_unit()] = std::max(x_max[m.residual_unit()], m.residual_before());
+  }
   const double label_w = metrics.horizontalAdvance("epec-interp ") + 4;
   const double bar_w =
       area.width() - label_w - metrics.horizontalAdvance("0000.000 px → 0000.000 px");
@@ -331,7 +334,8 @@ void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatu
     painter.setPen(color);
     painter.drawText(QRectF(area.left(), y, label_w, row), Qt::AlignVCenter,
                      QString::fromStdString(m.algorithm()));
-    const double scale = x_max > 0 ? bar_w / x_max : 0;
+    const double unit_max = x_max[m.residual_unit()];
+    const double scale = unit_max > 0 ? bar_w / unit_max : 0;
     painter.fillRect(QRectF(area.left() + label_w, y + 2, m.residual_before() * scale, row / 2 - 2),
                      color.lighter(170));
     painter.fillRect(

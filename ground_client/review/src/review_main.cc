@@ -3,8 +3,11 @@
 // Exit codes as vgmctl's: 0 ok, 2 bad usage or input, 5 a refused token, 1 anything else.
 #include <CLI/CLI.hpp>
 #include <QApplication>
+#include <QTabWidget>
+#include <QTimer>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 
 #include "vgm/common/command_line.h"
 #include "vgm/review/main_window.h"
@@ -20,6 +23,8 @@ int main(int argc, char** argv) {
   int64_t sheet_target = 0;
   std::string out;
   size_t cache_mib = 512;
+  std::string screenshots;
+  int64_t select_target = 0;
   CLI::App app("vgm-review: review targets, proposals and plans on vgm-groundd");
   app.add_option("--server", server, "vgm-groundd address HOST:PORT")->capture_default_str();
   app.add_option("--token", token, "your bearer token (env VGM_TOKEN)");
@@ -36,6 +41,11 @@ int main(int argc, char** argv) {
                     ->check(CLI::PositiveNumber);
   app.add_option("--out", out, "the sheet's file: .png or .pdf")->needs(sheet);
   sheet->needs("--out");
+  app.add_option("--target", select_target, "open with this target selected")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--screenshots", screenshots,
+                 "write the window (one PNG per tab) into this folder once loaded, then exit")
+      ->excludes(sheet);
   if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
   if (token.empty()) {
     std::fprintf(stderr, "vgm-review: no token: set VGM_TOKEN or pass --token\n");
@@ -65,7 +75,32 @@ int main(int argc, char** argv) {
     return 0;
   }
   QApplication qt(argc, argv);
-  vgm::review::MainWindow window(&api, &cache, refresh_ms);
+  vgm::review::MainWindow window(&api, &cache, screenshots.empty() ? refresh_ms : 0);
   window.show();
+  if (select_target != 0) window.SelectTarget(select_target);
+  if (!screenshots.empty()) {
+    // Polls until the window's calls are done, then grabs each tab and quits.
+    auto* poll = new QTimer(&window);
+    QObject::connect(poll, &QTimer::timeout, &window, [&] {
+      if (!window.Idle()) return;
+      poll->stop();
+      if (window.data().status.user().empty()) {  // nothing loaded: no picture of an error
+        std::fprintf(stderr, "vgm-review: %s\n", window.message().toStdString().c_str());
+        QApplication::exit(1);
+        return;
+      }
+      auto* tabs = window.findChild<QTabWidget*>("tabs");
+      std::filesystem::create_directories(screenshots);
+      for (int i = 0; i < tabs->count(); ++i) {
+        tabs->setCurrentIndex(i);
+        QString name = tabs->tabText(i).toLower().replace(' ', '_');
+        const QString path = QString::fromStdString(screenshots) + "/window_" + name + ".png";
+        window.grab().save(path);
+        std::printf("%s\n", path.toStdString().c_str());
+      }
+      QApplication::quit();
+    });
+    poll->start(100);
+  }
   return QApplication::exec();
 }

@@ -59,6 +59,7 @@ class MainWindow : public QMainWindow {
   void Reload();
   void SelectTarget(int64_t target_id);
   void SelectProposal(int64_t proposal_id);
+  void SelectPair(uint64_t plan, int pose);
   // Both images centred on the selected target, close enough to see the ellipses.
   void ZoomToTarget();
 
@@ -83,6 +84,7 @@ class MainWindow : public QMainWindow {
   ImageCache* cache_;
   QThreadPool pool_;
   std::atomic<int> pending_{0};
+  int load_generation_ = 0;  // the newest Reload's; GUI thread only
   ReviewData data_;
   int64_t target_id_ = 0;
   int64_t proposal_id_ = 0;
