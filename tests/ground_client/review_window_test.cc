@@ -147,6 +147,44 @@ TEST_F(ReviewWindow, AClickOnTheLeftImageDesignatesTheClickedPixelWithTheServers
   EXPECT_GT(match.epipolar_curve_size(), 10);
 }
 
+TEST_F(ReviewWindow, DraggingTheRightMarkerDesignatesTheDroppedPixel) {
+  auto window = Open("sam");
+  const v1::ImageInfo& left_info = window->data().pair->left_info;
+  ASSERT_TRUE(left_info.detected());
+  review::ImageView* left = window->left_view();
+  const QPoint at = left->ToWidget({left_info.fiducial().u(), left_info.fiducial().v()}).toPoint();
+  QTest::mouseClick(left, Qt::LeftButton, Qt::NoModifier, at);
+  ASSERT_TRUE(WaitUntil([&] { return window->Idle() && window->match().has_value(); }, 20000));
+  review::ImageView* right = window->right_view();
+  ASSERT_TRUE(right->handle().has_value());
+  // Zoomed in on the match, the ring dragged 20 screen pixels right and 10 down.
+  review::ViewTransform view;
+  view.zoom = 4;
+  view.origin = *right->handle() - QPointF(right->width(), right->height()) / (2 * view.zoom);
+  right->SetView(view);
+  const QPoint from = right->ToWidget(*right->handle()).toPoint();
+  const QPoint to = from + QPoint(20, 10);
+  QTest::mousePress(right, Qt::LeftButton, Qt::NoModifier, from);
+  QTest::mouseMove(right, from + QPoint(10, 5));
+  QTest::mouseMove(right, to);
+  QTest::mouseRelease(right, Qt::LeftButton, Qt::NoModifier, to);
+  const QPointF dropped = right->ToImage(QPointF(to));
+  ASSERT_TRUE(right->handle().has_value());
+  EXPECT_LT(QLineF(*right->handle(), dropped).length(), 1e-9);
+  window->findChild<QLineEdit*>("target_name")->setText("dragged plate");
+  QTest::mouseClick(window->findChild<QPushButton*>("designate"), Qt::LeftButton);
+  ASSERT_TRUE(WaitUntil(
+      [&] { return window->Idle() && window->message().contains("designated"); }, 20000))
+      << window->message().toStdString();
+  v1::TargetList targets;
+  ASSERT_TRUE(ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok());
+  const v1::Target& target = targets.targets(targets.targets_size() - 1);
+  ASSERT_EQ(target.name(), "dragged plate");
+  EXPECT_NEAR(target.right().u(), dropped.x(), 1e-9);
+  EXPECT_NEAR(target.right().v(), dropped.y(), 1e-9);
+  EXPECT_EQ(target.correlation_score(), 0);  // placed by hand, not matched
+}
+
 TEST_F(ReviewWindow, AViewerHasNoButtonsToDecideOrDesignate) {
   auto window = Open("val");
   EXPECT_EQ(window->findChild<QPushButton*>("approve"), nullptr);
