@@ -14,6 +14,7 @@ add_library(vgm_geometry
   src/camera/mrcal_convert.cc
   src/camera/projection.cc
   src/camera/projection_jacobians.cc
+  src/common/display_text.cc
   src/common/plan_state.cc
   src/io/csv.cc
   src/io/dataset.cc

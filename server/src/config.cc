@@ -75,6 +75,7 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
   VGM_RETURN_IF_ERROR(top.String("public_key", &c->public_key));
   VGM_RETURN_IF_ERROR(top.Number("rpc_timeout_ms", &c->rpc_timeout_ms, 100, 600000));
   VGM_RETURN_IF_ERROR(top.Number("plan_lifetime_s", &c->plan_lifetime_s, 1, 1e9));
+  VGM_RETURN_IF_ERROR(top.Number("approval_window_sols", &c->approval_window_sols, 0, 1000));
   if (c->nominal.empty()) return InvalidInput(top.Name("nominal") + ": required");
   if (c->rover.empty()) return InvalidInput(top.Name("rover") + ": required");
   VGM_RETURN_IF_ERROR(ReadUsers(top.Child("users"), top.Name("users"), c));
@@ -113,6 +114,8 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
   VGM_RETURN_IF_ERROR(match.Number("half_window_px", &c->stereo_match.half_window_px, 1, 64));
   VGM_RETURN_IF_ERROR(match.Number("min_score", &c->stereo_match.min_score, -1, 1));
   VGM_RETURN_IF_ERROR(match.Number("min_margin", &c->stereo_match.min_margin, 0, 2));
+  VGM_RETURN_IF_ERROR(
+      match.Number("max_reprojection_px", &c->stereo_match.max_reprojection_px, 0.01, 1e4));
   VGM_RETURN_IF_ERROR(match.Check());
   if (!(c->stereo_match.range_max_m > c->stereo_match.range_min_m)) {
     return InvalidInput(match.Name("range_max_m") + ": must exceed range_min_m");

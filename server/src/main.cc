@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   vgm::ModelBank bank(db, *nominal, config->algorithms);
   vgm::Targeting targeting(db, *nominal, config->stereo_match);
   vgm::Planner planner(db, &bank, link.get(), &watch, *key, std::move(*poses),
-                       config->plan_lifetime_s);
+                       config->plan_lifetime_s, config->approval_window_sols);
   vgm::Views views(db, *nominal, &bank, &watch);
   vgm::Access access(config->users, db);
   vgm::Ground ground(link.get(), &watch, &intake, &observer, &bank, &planner,

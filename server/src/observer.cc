@@ -1,10 +1,10 @@
 #include "vgm/server/observer.h"
 
 #include "vgm/algorithms/algorithm.h"
-#include "vgm/stereo/correction_vector.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/imaging/image.h"
+#include "vgm/stereo/correction_vector.h"
 
 namespace vgm {
 

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "vgm/common/clock.h"
+#include "vgm/common/display_text.h"
 #include "vgm/rpc/plan_state_wire.h"
 
 namespace vgm {
@@ -41,14 +42,16 @@ Status CheckApproval(const ApprovalFacts& facts, int64_t sol) {
 }
 
 Planner::Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
-                 SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s)
+                 SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s,
+                 int64_t approval_window_sols)
     : store_(store),
       bank_(bank),
       link_(link),
       watch_(watch),
       key_(key),
       calibration_(std::move(calibration)),
-      plan_lifetime_s_(plan_lifetime_s) {}
+      plan_lifetime_s_(plan_lifetime_s),
+      approval_window_sols_(approval_window_sols) {}
 
 StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, int64_t target_id) {
   VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(target_id));
@@ -90,7 +93,24 @@ StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval
     return InvalidInput("sol " + std::to_string(approval.sol) +
                         " has passed: the rover is in sol " + std::to_string(view.sol));
   }
-  if (approval.reason.empty()) return InvalidInput("reason: an approval needs a reason");
+  // The window counts from the rover's sol as last heard, here or before a restart (0 when
+  // it was never heard from).
+  int64_t rover_sol = view.sol;
+  if (view.reachable) {
+    VGM_RETURN_IF_ERROR(store_->NoteRoverSol(view.sol));
+  } else {
+    VGM_ASSIGN_OR_RETURN(const std::optional<int64_t> heard, store_->LastRoverSol());
+    rover_sol = std::max(rover_sol, heard.value_or(0));
+  }
+  if (approval.sol < 0 || approval.sol - rover_sol > approval_window_sols_) {
+    return InvalidInput("sol " + std::to_string(approval.sol) +
+                        " is beyond the approval window: "
+                        "the rover's last known sol is " +
+                        std::to_string(rover_sol) + " and approvals reach " +
+                        std::to_string(approval_window_sols_) +
+                        " sols ahead (approval_window_sols)");
+  }
+  VGM_RETURN_IF_ERROR(CheckDisplayText("reason", approval.reason, 1, kMaxReasonChars));
   const int64_t lifetime_ms = plan_lifetime_s_ * 1000;
   auto decide = [&](const ApprovalFacts& facts) -> StatusOr<GroundPlan> {
     VGM_RETURN_IF_ERROR(CheckApproval(facts, approval.sol));
@@ -149,7 +169,7 @@ StatusOr<GroundPlan> Planner::ApproveCalibration(const GroundUser& user, int64_t
 }
 
 Status Planner::Reject(const GroundUser& user, int64_t proposal_id, const std::string& reason) {
-  if (reason.empty()) return InvalidInput("reason: a rejection needs a reason");
+  VGM_RETURN_IF_ERROR(CheckDisplayText("reason", reason, 1, kMaxReasonChars));
   return store_->Reject(proposal_id, user.name, reason);
 }
 

@@ -1,8 +1,13 @@
 #include "vgm/server/targeting.h"
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <tuple>
 
+#include "vgm/camera/projection.h"
+#include "vgm/common/display_text.h"
 #include "vgm/imaging/epipolar_match.h"
 #include "vgm/imaging/image.h"
 #include "vgm/stereo/triangulate.h"
@@ -22,8 +27,18 @@ Targeting::Targeting(GroundStore* store, NominalSystem nominal, GroundConfig::St
     : store_(store), nominal_(std::move(nominal)), match_(match) {}
 
 StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const DesignateArgs& args) {
-  if (args.name.empty() || args.name.size() > 64) {
-    return InvalidInput("name: a target needs a name of 1 to 64 characters");
+  VGM_RETURN_IF_ERROR(CheckName("name", args.name, kMaxTargetName));
+  // Names differ by more than case: "Rock 1" and "rock 1" are one rock to a person.
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundTarget> existing, store_->Targets());
+  for (const GroundTarget& t : existing) {
+    if (t.name.size() == args.name.size() &&
+        std::equal(t.name.begin(), t.name.end(), args.name.begin(), [](char a, char b) {
+          return std::tolower(static_cast<unsigned char>(a)) ==
+                 std::tolower(static_cast<unsigned char>(b));
+        })) {
+      return Conflict("name: '" + args.name + "' is taken by target " + std::to_string(t.id) +
+                      " ('" + t.name + "')");
+    }
   }
   GroundTarget target;
   target.name = args.name;
@@ -65,6 +80,21 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
   }
   auto point = Triangulate(nominal_.left, nominal_.right, target.uv_left, target.uv_right, 0.1);
   if (!point.ok()) return point.status().WithContext("target '" + args.name + "'");
+  // The rays must meet: where the point they nearly share projects, against the pixels.
+  const auto left = ProjectToPixel(nominal_.left, point->p_Rover);
+  const auto right = ProjectToPixel(nominal_.right, point->p_Rover);
+  const double off_left = left.ok() ? (*left - target.uv_left).norm() : HUGE_VAL;
+  const double off_right = right.ok() ? (*right - target.uv_right).norm() : HUGE_VAL;
+  if (std::max(off_left, off_right) > match_.max_reprojection_px) {
+    char text[320];
+    std::snprintf(text, sizeof(text),
+                  "target '%s': the left and right pixels are not of one point: their rays miss "
+                  "each other by %.1f mm, and the point between them is %.2f px from the left "
+                  "pixel and %.2f px from the right (at most %.2f px: max_reprojection_px)",
+                  args.name.c_str(), 1000 * point->miss_distance, off_left, off_right,
+                  match_.max_reprojection_px);
+    return NoSolution(text);
+  }
   target.p_Rover = point->p_Rover;
   VGM_ASSIGN_OR_RETURN(target.id, store_->InsertTarget(target));
   return target;

@@ -468,6 +468,22 @@ class SqliteGroundStore final : public GroundStore {
     return row ? static_cast<uint64_t>(s.Int(0)) : uint64_t{0};
   }
 
+  Status NoteRoverSol(int64_t sol) override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(auto s,
+                         db_.Prepare("INSERT INTO meta (key, value) VALUES ('rover_sol', ?) ON "
+                                     "CONFLICT (key) DO UPDATE SET value = excluded.value"));
+    s.Bind(1, sol);
+    return s.Run();
+  }
+
+  StatusOr<std::optional<int64_t>> LastRoverSol() override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT value FROM meta WHERE key = 'rover_sol'"));
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    return row ? std::optional<int64_t>(s.Int(0)) : std::nullopt;
+  }
+
   StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(

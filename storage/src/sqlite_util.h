@@ -121,6 +121,21 @@ class Database {
                             .Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL; "
                                   "PRAGMA foreign_keys=ON;")
                             .WithContext(path));
+    // A damaged file is refused at start, not at the first call that reads the damaged page.
+    VGM_ASSIGN_OR_RETURN(auto check, database.Prepare("PRAGMA quick_check(5)"));
+    std::string problems;
+    while (true) {
+      auto row = check.Step();
+      if (!row.ok())
+        return InvalidInput(path + ": integrity check failed: " + row.status().message());
+      if (!*row) break;
+      const std::string line = check.Text(0);
+      if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
+    }
+    if (!problems.empty()) {
+      return InvalidInput(path +
+                          ": integrity check failed (restore it from a backup): " + problems);
+    }
     return database;
   }
 

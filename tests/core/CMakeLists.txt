@@ -7,6 +7,7 @@ add_executable(core_tests
   predicted_fiducial_test.cc
   epipolar_match_test.cc
   csv_test.cc
+  display_text_test.cc
   dh_chain_test.cc
   linearize_test.cc
   simulated_truth_test.cc

@@ -147,6 +147,8 @@ class GroundOffNominal : public ::testing::Test {
   void StartGround(int poll_ms = 3600000) {
     nlohmann::json config = ground_->Config(rover_.address());
     config["downlink"]["poll_ms"] = poll_ms;
+    // The races and conflicts here use many sols; the window itself is the planner test's.
+    config["approval_window_sols"] = 1000;
     ASSERT_EQ(ground_->Start(config), "");
   }
   v1::DesignateRequest Pixels(const std::string& name, const Eigen::Vector3d& p_Rover) const {
@@ -282,6 +284,35 @@ TEST_F(GroundOffNominal, TargetsOutOfViewOrReachAreRefusedClearly) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(status.error_message().find("plan 99 pose 0 has no downlinked image"),
             std::string::npos)
+      << status.error_message();
+
+  // A pair whose rays miss each other (200 px apart in v): not one point, whatever it would
+  // triangulate to.
+  v1::DesignateRequest apart = Pixels("two different points", {0.87, -0.10, 0.04});
+  apart.mutable_right()->set_v(apart.right().v() > 240 ? apart.right().v() - 200
+                                                       : apart.right().v() + 200);
+  status = Designate("sam", apart, &target);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(status.error_message().find("the left and right pixels are not of one point"),
+            std::string::npos)
+      << status.error_message();
+  // A missing left pixel is refused, not read as (0, 0).
+  v1::DesignateRequest no_left = Pixels("no left pixel", {0.87, -0.10, 0.04});
+  no_left.clear_left();
+  status = Designate("sam", no_left, &target);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_message(), "left: the target's left pixel is required");
+  // Names that would print like another's, or differ from one only in case.
+  ASSERT_TRUE(Designate("sam", Pixels("rock 1", {0.87, -0.10, 0.04}), &target).ok());
+  for (const std::string& name : {std::string("rock 1\0 decoy", 13),
+                                  std::string("rock 1\xe2\x80\x8b"), std::string("Rock 1")}) {
+    status = Designate("sam", Pixels(name, {0.87, -0.10, 0.04}), &target);
+    EXPECT_FALSE(status.ok()) << name;
+    EXPECT_TRUE(status.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+                status.error_code() == grpc::StatusCode::ABORTED)
+        << status.error_message();
+  }
+  EXPECT_NE(status.error_message().find("'Rock 1' is taken by target"), std::string::npos)
       << status.error_message();
 
   // In view, three metres out: no algorithm can reach it, and it cannot be approved.

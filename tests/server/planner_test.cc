@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "ground_parts_fixtures.h"
 
 namespace vgm {
@@ -19,7 +21,7 @@ class PlannerTest : public ::testing::Test {
     bank_ = std::make_unique<ModelBank>(store_.get(), NominalSystem{}, std::vector<std::string>{});
     calibration_ = {Eigen::VectorXd::Constant(5, 0.1), Eigen::VectorXd::Constant(5, 0.2)};
     planner_ = std::make_unique<Planner>(store_.get(), bank_.get(), &link_, &watch_,
-                                         keys_.secret_key, calibration_, 3600);
+                                         keys_.secret_key, calibration_, 3600, 2);
   }
   PlanState StateOf(uint64_t sequence) { return (*store_->FindPlan(sequence))->state; }
 
@@ -51,6 +53,24 @@ TEST_F(PlannerTest, APassedSolOrAMissingReasonIsRefusedBeforeAnythingIsSigned) {
   EXPECT_EQ(planner_->ApproveCalibration(pat_, 2, "late").status().message(),
             "sol 2 has passed: the rover is in sol 3");
   EXPECT_EQ(planner_->ApproveCalibration(pat_, 4, "").status().code(), StatusCode::kInvalidInput);
+  // Beyond the window (two sols ahead of the rover's 3), however large.
+  for (int64_t sol : {int64_t{6}, int64_t{1000000}, std::numeric_limits<int64_t>::max()}) {
+    EXPECT_EQ(planner_->ApproveCalibration(pat_, sol, "far").status().message(),
+              "sol " + std::to_string(sol) +
+                  " is beyond the approval window: the rover's last known sol is 3 and approvals "
+                  "reach 2 sols ahead (approval_window_sols)");
+  }
+  // Reasons people read: no control, invisible or direction-changing characters, bounded.
+  EXPECT_EQ(planner_->ApproveCalibration(pat_, 4, std::string("ok\0hidden", 9)).status().message(),
+            "reason: character 3 (U+0000) is a control character");
+  EXPECT_EQ(planner_->ApproveCalibration(pat_, 4, "fine\u200b").status().message(),
+            "reason: character 5 (U+200B) is an invisible character");
+  EXPECT_EQ(planner_->ApproveCalibration(pat_, 4, "\x1b[2Jcleared").status().message(),
+            "reason: character 1 (U+001B) is a control character");
+  EXPECT_EQ(planner_->ApproveCalibration(pat_, 4, std::string(kMaxReasonChars + 1, 'x'))
+                .status()
+                .message(),
+            "reason: longer than 500 characters");
   EXPECT_TRUE(link_.uplinked.empty());
   EXPECT_TRUE(store_->Plans()->empty());
 }
@@ -69,6 +89,9 @@ TEST_F(PlannerTest, AReplayRefusalMeansTheRoverHoldsThePlan) {
 }
 
 TEST_F(PlannerTest, AnUnreachableRoverLeavesThePlanSignedUntilTheNextSync) {
+  // Heard from once (sol 3), then out of contact.
+  ASSERT_TRUE(planner_->ApproveCalibration(pat_, 3, "first").ok());
+  link_.uplinked.clear();
   link_.reachable = false;
   const auto plan = planner_->ApproveCalibration(pat_, 4, "sweep");
   ASSERT_TRUE(plan.ok()) << plan.status().message();
@@ -82,6 +105,20 @@ TEST_F(PlannerTest, AnUnreachableRoverLeavesThePlanSignedUntilTheNextSync) {
   // Uplinked once acknowledged: a further sync sends nothing.
   ASSERT_TRUE(planner_->UplinkPending().ok());
   EXPECT_EQ(link_.uplinked.size(), 2u);
+}
+
+TEST_F(PlannerTest, TheApprovalWindowCountsFromTheRoversSolAsLastHeardBeforeARestart) {
+  link_.status.set_sol(40);
+  ASSERT_TRUE(planner_->ApproveCalibration(pat_, 40, "heard at sol 40").ok());
+  // A restarted ground (a new watch) with the rover out of contact.
+  RoverWatch fresh;
+  link_.reachable = false;
+  Planner restarted(store_.get(), bank_.get(), &link_, &fresh, keys_.secret_key, calibration_, 3600,
+                    2);
+  EXPECT_TRUE(restarted.ApproveCalibration(pat_, 42, "two ahead").ok());
+  EXPECT_EQ(restarted.ApproveCalibration(pat_, 43, "three ahead").status().message(),
+            "sol 43 is beyond the approval window: the rover's last known sol is 40 and "
+            "approvals reach 2 sols ahead (approval_window_sols)");
 }
 
 TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
@@ -116,7 +153,7 @@ TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
   const int64_t other = store_->InsertProposals({p}, "sam")->front();
   EXPECT_EQ(planner_->Approve(pat_, other, 4, "same sol").status().message(),
             "sol 4 already has plan sol4-move-7 approved by pat");
-  EXPECT_EQ(planner_->Approve(pat_, 999, 6, "none").status().message(), "no proposal 999");
+  EXPECT_EQ(planner_->Approve(pat_, 999, 5, "none").status().message(), "no proposal 999");
 }
 
 TEST(WhyStale, NamesTheRefitOrTheNewObservations) {

@@ -4,6 +4,7 @@
 #include <sqlite3.h>
 
 #include <filesystem>
+#include <fstream>
 
 namespace vgm {
 namespace {
@@ -260,13 +261,43 @@ TEST_F(GroundStoreTest, AProposalKeepsItsPredictedFiducial) {
 TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
   const int64_t proposal = Proposal(Target("rock"), Model("hips"));
   store_.reset();
-  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN predicted; PRAGMA user_version = 1"), SQLITE_OK);
+  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN predicted; DROP INDEX outcomes_by_plan; "
+                "PRAGMA user_version = 1"),
+            SQLITE_OK);
   auto reopened = GroundStore::Open(path_);
   ASSERT_TRUE(reopened.ok()) << reopened.status().message();
   const auto read = (*reopened)->FindProposal(proposal);
   ASSERT_TRUE(read.ok() && read->has_value()) << read.status().message();
   EXPECT_FALSE((*read)->predicted.has_value());
   EXPECT_NEAR((*read)->predicted_residual_mm, 0.5, 1e-15);
+}
+
+TEST_F(GroundStoreTest, ADamagedFileIsRefusedWhenOpened) {
+  DownlinkBatch batch;
+  for (int pose = 0; pose < 40; ++pose) {
+    GroundImage image = Image(1, pose, "left", static_cast<uint64_t>(pose + 1));
+    image.png = std::string(3000, static_cast<char>('a' + pose % 26));
+    batch.images.push_back(image);
+  }
+  batch.cursor = 40;
+  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
+  for (int i = 0; i < 30; ++i) Target("rock " + std::to_string(i));
+  store_.reset();  // closes: the WAL is checkpointed into the file
+  ASSERT_FALSE(std::filesystem::exists(path_ + "-wal") &&
+               std::filesystem::file_size(path_ + "-wal") > 0);
+  {
+    // Scribble over a page in the middle, as a failing disk would.
+    std::fstream file(path_, std::ios::in | std::ios::out | std::ios::binary);
+    const auto size = std::filesystem::file_size(path_);
+    ASSERT_GT(size, 40000u);
+    file.seekp(static_cast<std::streamoff>(size / 2 / 4096 * 4096));
+    const std::string garbage(4096, '\xab');
+    file.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+  const auto reopened = GroundStore::Open(path_);
+  ASSERT_FALSE(reopened.ok());
+  EXPECT_NE(reopened.status().message().find("integrity check failed"), std::string::npos)
+      << reopened.status().message();
 }
 
 TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {

@@ -40,6 +40,10 @@ struct GroundConfig {
     int half_window_px = 7;
     double min_score = 0.8;
     double min_margin = 0.1;
+    // A designated pair whose triangulated point reprojects farther than this from either
+    // pixel is refused: its rays miss each other, the pixels are not of one point. Well above
+    // the vertical disparity a shifted calibration gives (a few px).
+    double max_reprojection_px = 8.0;
   } stereo_match;
   struct Downlink {
     int poll_ms = 1000;  // how often the rover is asked for new records
@@ -48,6 +52,9 @@ struct GroundConfig {
   } downlink;
   int rpc_timeout_ms = 10000;           // uplink and status calls to the rover
   int64_t plan_lifetime_s = 2 * 88775;  // a signed plan expires this long after approval
+  // An approval is for the rover's current sol or one of the next this many (a plan for a later
+  // sol would expire before it: keep plan_lifetime_s at least this many sols).
+  int64_t approval_window_sols = 2;
 };
 
 // kInvalidInput naming the file and field.

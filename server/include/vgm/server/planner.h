@@ -28,10 +28,15 @@ std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t curr
 // kInvalidInput for a proposal that does not exist) naming what stood in the way.
 Status CheckApproval(const ApprovalFacts& facts, int64_t sol);
 
+// A decision's reason: enough for the audit and the timeline, small enough that a list of them
+// stays far below a message's limit.
+constexpr size_t kMaxReasonChars = 500;
+
 class Planner {
  public:
   Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
-          SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s);
+          SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s,
+          int64_t approval_window_sols);
 
   StatusOr<std::vector<StoredProposal>> Propose(const GroundUser& user, int64_t target_id);
   StatusOr<GroundPlan> Approve(const GroundUser& user, int64_t proposal_id, int64_t sol,
@@ -62,6 +67,7 @@ class Planner {
   const SecretKey key_;
   const std::vector<Eigen::VectorXd> calibration_;
   const int64_t plan_lifetime_s_;
+  const int64_t approval_window_sols_;
   std::mutex uplink_mutex_;  // one uplink at a time
 };
 

@@ -29,6 +29,8 @@ struct MatchView {
   std::vector<Eigen::Vector2d> epipolar_curve;  // in the right image, through the working range
 };
 
+constexpr size_t kMaxTargetName = 64;
+
 class Targeting {
  public:
   Targeting(GroundStore* store, NominalSystem nominal, GroundConfig::StereoMatch match);

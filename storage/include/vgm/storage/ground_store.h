@@ -227,6 +227,10 @@ class GroundStore {
   // (same plan, pose and camera) are ignored, outcomes update their plan's state.
   virtual Status StoreDownlink(const DownlinkBatch& batch) = 0;
   virtual StatusOr<uint64_t> DownlinkCursor() = 0;
+  // The rover's sol as last heard (kept across restarts: approvals are checked against it while
+  // the rover is out of contact).
+  virtual Status NoteRoverSol(int64_t sol) = 0;
+  virtual StatusOr<std::optional<int64_t>> LastRoverSol() = 0;
   // The oldest `limit` of them, with their images (a page: a backlog is not held at once).
   virtual StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) = 0;
   virtual Status StoreObservation(const Observation& observation) = 0;
