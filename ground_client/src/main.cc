@@ -245,6 +245,11 @@ int main(int argc, char** argv) {
   history->add_option("target", target_id)->required();
   auto* audit = app.add_subcommand("audit", "the audit log");
   audit->add_option("--after", after, "entries after this id");
+  int audit_limit = 0;
+  bool audit_newest = false;
+  audit->add_option("--limit", audit_limit, "entries per page (default 500)")
+      ->check(CLI::Range(1, 1000));
+  audit->add_flag("--newest", audit_newest, "the newest entries instead");
   std::string rover;
   int64_t sols = 1;
   auto* advance = app.add_subcommand("sim-advance-sol",
@@ -422,6 +427,8 @@ int main(int argc, char** argv) {
   if (audit->parsed()) {
     vgm::v1::AuditRequest request;
     request.set_after_id(after);
+    request.set_limit(audit_limit);
+    request.set_newest(audit_newest);
     vgm::v1::AuditLog reply;
     const grpc::Status result = stub->GetAudit(&context, request, &reply);
     if (!result.ok()) return Report(result);
@@ -431,6 +438,9 @@ int main(int argc, char** argv) {
       for (const auto& e : reply.entries()) {
         std::printf("%-5lld %lld %-10s %-14s %s\n", L(e.id()), L(e.unix_ms()), e.user().c_str(),
                     e.action().c_str(), e.detail().c_str());
+      }
+      if (reply.next_after_id() != 0) {
+        std::printf("(more: vgmctl audit --after %lld)\n", L(reply.next_after_id()));
       }
     }
     return 0;

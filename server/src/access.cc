@@ -1,26 +1,93 @@
 #include "vgm/server/access.h"
 
+#include <algorithm>
+#include <chrono>
 #include <iostream>
 
 #include "vgm/plan/plan_signing.h"
 
 namespace vgm {
 
-Access::Access(std::vector<GroundUser> users, GroundStore* store)
-    : users_(std::move(users)), store_(store) {}
+std::string PeerHost(const std::string& peer) {
+  const size_t colon = peer.rfind(':');
+  const size_t scheme = peer.find(':');
+  return colon != std::string::npos && colon != scheme ? peer.substr(0, colon) : peer;
+}
 
-std::optional<GroundUser> Access::Authenticate(const std::string& token) const {
-  if (token.empty()) return std::nullopt;
-  const std::string hash = Sha256Hex(token);
-  for (const GroundUser& user : users_) {
-    if (user.token_sha256 == hash) return user;
+Access::Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits limits,
+               std::function<int64_t()> now_ms)
+    : users_(std::move(users)),
+      store_(store),
+      limits_(limits),
+      now_ms_(now_ms ? std::move(now_ms) : [] {
+        return std::chrono::duration_cast<std::chrono::milliseconds>(
+                   std::chrono::steady_clock::now().time_since_epoch())
+            .count();
+      }) {}
+
+std::optional<GroundUser> Access::Authenticate(const std::string& token, const std::string& peer,
+                                               bool* locked_out) {
+  *locked_out = false;
+  {
+    std::lock_guard lock(mutex_);
+    Window& w = failed_auth_[peer];
+    const int64_t now = now_ms_();
+    if (now - w.start_ms >= limits_.window_ms) w = {now, 0};
+    if (w.refusals >= limits_.failed_auth_per_window) {
+      *locked_out = true;
+      ++w.refusals;
+    }
   }
+  if (*locked_out) {
+    Record("auth " + peer, "-", "unauthenticated",
+           "refused without checking the token: too many failed authentications from " + peer);
+    return std::nullopt;
+  }
+  if (!token.empty()) {
+    const std::string hash = Sha256Hex(token);
+    for (const GroundUser& user : users_) {
+      if (user.token_sha256 == hash) return user;
+    }
+  }
+  {
+    std::lock_guard lock(mutex_);
+    ++failed_auth_[peer].refusals;
+  }
+  Record("auth " + peer, "-", "unauthenticated",
+         (token.empty() ? "no token" : "unknown token") + std::string(" from ") + peer);
   return std::nullopt;
 }
 
 void Access::AuditRefusal(const GroundUser& user, const std::string& message) {
+  Record("user " + user.name, user.name, "denied", message);
+}
+
+void Access::Record(const std::string& key, const std::string& user, const std::string& action,
+                    const std::string& detail) {
+  int beyond = 0;  // refusals of the window that just ended, not written one by one
+  bool write = false;
+  {
+    std::lock_guard lock(mutex_);
+    Window& w = refusals_[key];
+    const int64_t now = now_ms_();
+    if (now - w.start_ms >= limits_.window_ms) {
+      beyond = std::max(0, w.refusals - limits_.audited_per_window);
+      w = {now, 0};
+    }
+    write = ++w.refusals <= limits_.audited_per_window;
+  }
+  if (beyond > 0) {
+    Write(user, action,
+          std::to_string(beyond) + " more refusals (" + key + ") in the window before, not " +
+              "recorded one by one");
+  }
+  if (write) Write(user, action, detail);
+}
+
+void Access::Write(const std::string& user, const std::string& action, const std::string& detail) {
+  std::cerr << "vgm-groundd: " << action << ": " << detail << std::endl;
   // The refusal stands whether or not it could be recorded; a store that refuses is said.
-  const Status audited = store_->Audit(user.name, "denied", message);
+  const Status audited = store_->Audit(user, action, detail);
   if (!audited.ok()) std::cerr << "vgm-groundd: audit: " << audited.message() << std::endl;
 }
 

@@ -130,7 +130,14 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
     const std::string value(it->second.data(), it->second.size());
     if (value.rfind("Bearer ", 0) == 0) token = value.substr(7);
   }
-  const std::optional<GroundUser> user = access_->Authenticate(token);
+  bool locked_out = false;
+  const std::optional<GroundUser> user =
+      access_->Authenticate(token, PeerHost(context->peer()), &locked_out);
+  if (locked_out) {
+    *refusal = {grpc::StatusCode::RESOURCE_EXHAUSTED,
+                "too many failed authentications from this address: try again in a minute"};
+    return InvalidInput("locked out");
+  }
   if (!user) {
     *refusal = {grpc::StatusCode::UNAUTHENTICATED,
                 token.empty() ? "no token: send 'authorization: Bearer TOKEN'" : "unknown token"};
@@ -349,8 +356,13 @@ grpc::Status GroundServiceImpl::GetAudit(grpc::ServerContext* context,
                                          const v1::AuditRequest* request, v1::AuditLog* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto records = views_->AuditAfter(request->after_id());
+  constexpr int kDefaultPage = 500;
+  const int limit = request->limit() == 0 ? kDefaultPage : request->limit();
+  auto records = views_->Audit(request->after_id(), limit, request->newest());
   if (!records.ok()) return ToGrpc(records.status());
+  if (!request->newest() && static_cast<int>(records->size()) == limit) {
+    reply->set_next_after_id(records->back().id);
+  }
   for (const AuditRecord& r : *records) {
     v1::AuditEntry* out = reply->add_entries();
     out->set_id(r.id);

@@ -26,7 +26,7 @@ std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t curr
 Status CheckApproval(const ApprovalFacts& facts, int64_t sol) {
   if (facts.proposal_id != 0) {
     const std::string name = "proposal " + std::to_string(facts.proposal_id);
-    if (!facts.proposal) return InvalidInput("no " + name);
+    if (!facts.proposal) return NotFound("no " + name);
     const StoredProposal& p = *facts.proposal;
     if (p.status != "open") return Conflict(name + " is already " + p.status);
     if (p.q.size() == 0) return Conflict(name + " has no joint command: " + p.note);
@@ -55,7 +55,7 @@ Planner::Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, Rov
 
 StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, int64_t target_id) {
   VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(target_id));
-  if (!target) return InvalidInput("no target " + std::to_string(target_id));
+  if (!target) return NotFound("no target " + std::to_string(target_id));
   VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> observed, store_->Samples(target_id));
   const std::vector<Sample> online = SamplesOf(observed);
   std::vector<StoredProposal> proposals;

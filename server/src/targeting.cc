@@ -55,8 +55,8 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
     if (args.image_plan != 0) {
       VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(args.image_plan, args.image_pose, "left"));
       if (!image) {
-        return InvalidInput("image: plan " + std::to_string(args.image_plan) + " pose " +
-                            std::to_string(args.image_pose) + " has no downlinked image");
+        return NotFound("image: plan " + std::to_string(args.image_plan) + " pose " +
+                        std::to_string(args.image_pose) + " has no downlinked image");
       }
       target.image_plan = args.image_plan;
       target.image_pose = args.image_pose;
@@ -121,7 +121,7 @@ StatusOr<MatchView> Targeting::Match(const Eigen::Vector2d& uv_left, uint64_t im
   const char* names[2] = {"left", "right"};
   for (int k = 0; k < 2; ++k) {
     VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(view.image_plan, view.image_pose, names[k]));
-    if (!image) return InvalidInput(where + ": no " + std::string(names[k]) + " image");
+    if (!image) return NotFound(where + ": no " + std::string(names[k]) + " image");
     if (!image->ok) {
       return InvalidInput(where + ": the " + std::string(names[k]) + " image was refused (" +
                           image->reason + ")");

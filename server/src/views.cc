@@ -70,8 +70,12 @@ StatusOr<int> Views::ObservedPoses(int64_t target_id) {
 }
 StatusOr<GroundCounts> Views::Counts() { return store_->Counts(); }
 StatusOr<uint64_t> Views::DownlinkCursor() { return store_->DownlinkCursor(); }
-StatusOr<std::vector<AuditRecord>> Views::AuditAfter(int64_t after_id) {
-  return store_->AuditAfter(after_id);
+StatusOr<std::vector<AuditRecord>> Views::Audit(int64_t after_id, int limit, bool newest) {
+  if (limit < 1 || limit > kMaxAuditPage) {
+    return InvalidInput("limit: " + std::to_string(limit) + " is not in 1.." +
+                        std::to_string(kMaxAuditPage));
+  }
+  return newest ? store_->AuditNewest(limit) : store_->AuditAfter(after_id, limit);
 }
 
 std::optional<PngSize> ReadPngSize(const std::string& head) {

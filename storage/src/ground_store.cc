@@ -825,7 +825,7 @@ class SqliteGroundStore final : public GroundStore {
     std::lock_guard lock(mutex_);
     return db_.Transaction([&]() -> Status {
       VGM_ASSIGN_OR_RETURN(std::optional<StoredProposal> p, FindProposalLocked(proposal_id));
-      if (!p) return InvalidInput("no proposal " + std::to_string(proposal_id));
+      if (!p) return NotFound("no proposal " + std::to_string(proposal_id));
       if (p->status != "open") {
         return Conflict("proposal " + std::to_string(proposal_id) + " is already " + p->status);
       }
@@ -939,14 +939,26 @@ class SqliteGroundStore final : public GroundStore {
     return db_.Transaction([&] { return AuditLocked(user, action, detail); });
   }
 
-  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id) override {
+  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id, int limit) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT id, unix_ms, user, action, detail FROM "
-                                             "audit WHERE id > ? ORDER BY id"));
+                                             "audit WHERE id > ? ORDER BY id LIMIT ?"));
     s.Bind(1, after_id);
-    return sqlite::Rows(s, [](sqlite::Statement& r) {
-      return AuditRecord{r.Int(0), r.Int(1), r.Text(2), r.Text(3), r.Text(4)};
-    });
+    s.Bind(2, int64_t{limit});
+    return sqlite::Rows(s, ReadAudit);
+  }
+
+  StatusOr<std::vector<AuditRecord>> AuditNewest(int limit) override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT id, unix_ms, user, action, detail FROM "
+                                             "(SELECT * FROM audit ORDER BY id DESC LIMIT ?) "
+                                             "ORDER BY id"));
+    s.Bind(1, int64_t{limit});
+    return sqlite::Rows(s, ReadAudit);
+  }
+
+  static AuditRecord ReadAudit(sqlite::Statement& r) {
+    return AuditRecord{r.Int(0), r.Int(1), r.Text(2), r.Text(3), r.Text(4)};
   }
 
   StatusOr<PlanProgress> Progress(uint64_t plan_sequence) override {

@@ -281,7 +281,7 @@ TEST_F(GroundOffNominal, TargetsOutOfViewOrReachAreRefusedClearly) {
   v1::DesignateRequest on_missing_pair = Pixels("on a pair never downlinked", {0.87, -0.10, 0.04});
   on_missing_pair.set_image_plan(99);
   status = Designate("sam", on_missing_pair, &target);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_NE(status.error_message().find("plan 99 pose 0 has no downlinked image"),
             std::string::npos)
       << status.error_message();

@@ -153,6 +153,8 @@ TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
   const int64_t other = store_->InsertProposals({p}, "sam")->front();
   EXPECT_EQ(planner_->Approve(pat_, other, 4, "same sol").status().message(),
             "sol 4 already has plan sol4-move-7 approved by pat");
+  EXPECT_EQ(planner_->Approve(pat_, 999, 5, "none").status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(planner_->Propose(pat_, 999).status().code(), StatusCode::kNotFound);
   EXPECT_EQ(planner_->Approve(pat_, 999, 5, "none").status().message(), "no proposal 999");
 }
 

@@ -351,9 +351,24 @@ TEST_F(GroundStoreTest, AuditLogIsAppendOnly) {
   EXPECT_NE(Sql("UPDATE audit SET detail = 'forged'"), SQLITE_OK);
   EXPECT_NE(Sql("DELETE FROM audit"), SQLITE_OK);
   store_ = GroundStore::Open(path_).value();
-  const auto entries = store_->AuditAfter(0);
+  const auto entries = store_->AuditAfter(0, 1000);
   ASSERT_EQ(entries->size(), 1u);
   EXPECT_EQ((*entries)[0].detail, "first");
+}
+
+TEST_F(GroundStoreTest, TheAuditLogIsReadInPages) {
+  for (int i = 1; i <= 7; ++i) ASSERT_TRUE(store_->Audit("pat", "note", std::to_string(i)).ok());
+  const auto first = store_->AuditAfter(0, 3);
+  ASSERT_TRUE(first.ok());
+  ASSERT_EQ(first->size(), 3u);
+  EXPECT_EQ((*first)[2].detail, "3");
+  const auto next = store_->AuditAfter((*first)[2].id, 3);
+  ASSERT_EQ(next->size(), 3u);
+  EXPECT_EQ((*next)[0].detail, "4");
+  const auto newest = store_->AuditNewest(2);
+  ASSERT_EQ(newest->size(), 2u);
+  EXPECT_EQ((*newest)[0].detail, "6");  // oldest first within the page
+  EXPECT_EQ((*newest)[1].detail, "7");
 }
 
 TEST_F(GroundStoreTest, RefusesADatabaseFromANewerServer) {

@@ -123,9 +123,10 @@ Reply<v1::Timeline> GroundApi::Timeline() {
   return r;
 }
 
-Reply<v1::AuditLog> GroundApi::Audit(int64_t after_id) {
+Reply<v1::AuditLog> GroundApi::AuditNewest(int limit) {
   v1::AuditRequest request;
-  request.set_after_id(after_id);
+  request.set_limit(limit);
+  request.set_newest(true);
   Reply<v1::AuditLog> r;
   r.status = stub_->GetAudit(Context().get(), request, &r.value);
   return r;

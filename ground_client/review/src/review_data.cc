@@ -198,7 +198,7 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
   if (!timeline.ok()) return fail(timeline.status);
   d.plans.assign(timeline.value.plans().begin(), timeline.value.plans().end());
   if (request.audit) {
-    auto audit = api.Audit(0);
+    auto audit = api.AuditNewest(kAuditShown);
     if (!audit.ok()) return fail(audit.status);
     d.audit.assign(audit.value.entries().begin(), audit.value.entries().end());
   }

@@ -21,6 +21,9 @@ enum class StatusCode {
   // A well-formed request the current state refuses (a stale proposal, a sol already taken, a
   // decision already made): exit code 4. Only the ground server and vgmctl produce it.
   kConflict,
+  // The request names a record that does not exist (a target, a proposal, an image): exit
+  // code 2, like any other bad input; NOT_FOUND on the wire.
+  kNotFound,
 };
 
 class [[nodiscard]] Status {
@@ -52,6 +55,7 @@ inline Status NoSolution(std::string message) {
 }
 inline Status Internal(std::string message) { return {StatusCode::kInternal, std::move(message)}; }
 inline Status Conflict(std::string message) { return {StatusCode::kConflict, std::move(message)}; }
+inline Status NotFound(std::string message) { return {StatusCode::kNotFound, std::move(message)}; }
 
 // Process exit code for a status, as docs/interfaces.md §5 fixes them.
 inline int ExitCode(const Status& status) {
@@ -59,6 +63,7 @@ inline int ExitCode(const Status& status) {
     case StatusCode::kOk:
       return 0;
     case StatusCode::kInvalidInput:
+    case StatusCode::kNotFound:
       return 2;
     case StatusCode::kNoSolution:
       return 3;

@@ -19,6 +19,8 @@ inline grpc::Status ToGrpc(const Status& status) {
       return {grpc::StatusCode::INTERNAL, status.message()};
     case StatusCode::kConflict:
       return {grpc::StatusCode::ABORTED, status.message()};
+    case StatusCode::kNotFound:
+      return {grpc::StatusCode::NOT_FOUND, status.message()};
   }
   return {grpc::StatusCode::UNKNOWN, status.message()};
 }

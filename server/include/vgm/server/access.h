@@ -1,7 +1,14 @@
-// Who is calling: a bearer token names a configured user (only its SHA-256 is kept); a known
-// user's refused call is audited.
+// Who is calling: a bearer token names a configured user (only its SHA-256 is kept). Refusals
+// leave a trace without letting a caller flood it: a known user's refused call and a failed
+// authentication are audited and logged, the first few per caller and minute one by one, the
+// rest as a count; a peer whose tokens keep failing is refused outright for the rest of the
+// minute, so tokens cannot be guessed at the server's speed.
 #pragma once
 
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,15 +18,47 @@
 
 namespace vgm {
 
+struct AccessLimits {
+  int64_t window_ms = 60000;
+  int audited_per_window = 5;       // refusals per caller recorded one by one, per window
+  int failed_auth_per_window = 20;  // failed authentications per peer before it is refused
+};
+
 class Access {
  public:
-  Access(std::vector<GroundUser> users, GroundStore* store);
-  std::optional<GroundUser> Authenticate(const std::string& token) const;
+  // now_ms: a monotonic clock (tests pass their own).
+  Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits limits = {},
+         std::function<int64_t()> now_ms = {});
+
+  // The user a token names. Fails (and is recorded against `peer`, the caller's address without
+  // its port) for an unknown or missing token; *locked_out says the peer had too many failures
+  // this window: then no token is even checked.
+  std::optional<GroundUser> Authenticate(const std::string& token, const std::string& peer,
+                                         bool* locked_out);
+  // A known user's call their role does not allow.
   void AuditRefusal(const GroundUser& user, const std::string& message);
 
  private:
+  struct Window {
+    int64_t start_ms = 0;
+    int refusals = 0;  // in this window
+  };
+  // Counts one refusal for `key`; audits it (user, action, detail) while under the per-window
+  // allowance, and when a window ends with refusals beyond it, a row with their count.
+  void Record(const std::string& key, const std::string& user, const std::string& action,
+              const std::string& detail);
+  void Write(const std::string& user, const std::string& action, const std::string& detail);
+
   const std::vector<GroundUser> users_;
   GroundStore* store_;
+  const AccessLimits limits_;
+  const std::function<int64_t()> now_ms_;
+  std::mutex mutex_;
+  std::map<std::string, Window> refusals_;     // by user or peer
+  std::map<std::string, Window> failed_auth_;  // by peer
 };
+
+// "ipv4:127.0.0.1:5123" -> "ipv4:127.0.0.1": the caller's host, as gRPC names its peer.
+std::string PeerHost(const std::string& peer);
 
 }  // namespace vgm

@@ -25,7 +25,7 @@ struct MatchView {
   int image_pose = 0;
   Status match = Status::Ok();  // kNoSolution: no unambiguous match (the message says why)
   EpipolarMatch result;         // when match is ok
-  std::optional<Eigen::Vector3d> p_Rover;  // the match triangulated (nominal cameras)
+  std::optional<Eigen::Vector3d> p_Rover;       // the match triangulated (nominal cameras)
   std::vector<Eigen::Vector2d> epipolar_curve;  // in the right image, through the working range
 };
 

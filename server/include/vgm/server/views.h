@@ -43,7 +43,9 @@ class Views {
   StatusOr<int> ObservedPoses(int64_t target_id);
   StatusOr<GroundCounts> Counts();
   StatusOr<uint64_t> DownlinkCursor();
-  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id);
+  // A page of the audit log (limit 1..kMaxAuditPage): after an id, or the newest.
+  static constexpr int kMaxAuditPage = 1000;
+  StatusOr<std::vector<AuditRecord>> Audit(int64_t after_id, int limit, bool newest);
   // A page of image records (limit 1..kMaxImagePage), and one image with its bytes.
   static constexpr int kMaxImagePage = 1000;
   StatusOr<std::vector<GroundImageInfo>> Images(int64_t after_id, int limit,

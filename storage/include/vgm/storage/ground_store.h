@@ -278,7 +278,9 @@ class GroundStore {
 
   virtual Status Audit(const std::string& user, const std::string& action,
                        const std::string& detail) = 0;
-  virtual StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id) = 0;
+  // At most `limit` entries with id > after_id, by id; or the newest `limit`, by id.
+  virtual StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id, int limit) = 0;
+  virtual StatusOr<std::vector<AuditRecord>> AuditNewest(int limit) = 0;
   virtual StatusOr<GroundCounts> Counts() = 0;
   virtual StatusOr<PlanProgress> Progress(uint64_t plan_sequence) = 0;
 };

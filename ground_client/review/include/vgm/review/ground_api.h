@@ -45,7 +45,7 @@ class GroundApi {
                                 const std::string& reason);
   Reply<v1::DecideReply> Calibrate(int64_t sol, const std::string& reason);
   Reply<v1::Timeline> Timeline();
-  Reply<v1::AuditLog> Audit(int64_t after_id);
+  Reply<v1::AuditLog> AuditNewest(int limit);
   // Every image record, page by page.
   Reply<std::vector<v1::ImageInfo>> Images(uint64_t plan = 0);
   // One stored PNG, reassembled from its chunks (offsets checked, at most kMaxImageBytes).

@@ -67,6 +67,8 @@ struct ReviewData {
   std::vector<v1::AuditEntry> audit;
 };
 
+constexpr int kAuditShown = 500;  // the newest entries of the audit log, in the window
+
 struct LoadRequest {
   int64_t target_id = 0;  // 0: none selected
   // The pair to show; absent: the target's own pair, else the newest.
