@@ -34,37 +34,27 @@ std::unique_ptr<grpc::ClientContext> GroundApi::Context() const {
 }
 
 Reply<v1::GroundStatus> GroundApi::Status() {
-  Reply<v1::GroundStatus> r;
-  r.status = stub_->GetStatus(Context().get(), v1::SyncRequest(), &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::GetStatus, v1::SyncRequest());
 }
 
 Reply<v1::GroundStatus> GroundApi::Sync() {
-  Reply<v1::GroundStatus> r;
-  r.status = stub_->Sync(Context().get(), v1::SyncRequest(), &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::Sync, v1::SyncRequest());
 }
 
 Reply<v1::TargetList> GroundApi::Targets() {
-  Reply<v1::TargetList> r;
-  r.status = stub_->ListTargets(Context().get(), v1::ListTargetsRequest(), &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::ListTargets, v1::ListTargetsRequest());
 }
 
 Reply<v1::ProposalList> GroundApi::Proposals(int64_t target_id) {
   v1::ListProposalsRequest request;
   request.set_target_id(target_id);
-  Reply<v1::ProposalList> r;
-  r.status = stub_->ListProposals(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::ListProposals, request);
 }
 
 Reply<v1::ProposalList> GroundApi::Propose(int64_t target_id) {
   v1::ProposeRequest request;
   request.set_target_id(target_id);
-  Reply<v1::ProposalList> r;
-  r.status = stub_->Propose(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::Propose, request);
 }
 
 Reply<v1::StereoMatch> GroundApi::Match(double u, double v, uint64_t image_plan, int image_pose) {
@@ -73,9 +63,7 @@ Reply<v1::StereoMatch> GroundApi::Match(double u, double v, uint64_t image_plan,
   request.mutable_left()->set_v(v);
   request.set_image_plan(image_plan);
   request.set_image_pose(image_pose);
-  Reply<v1::StereoMatch> r;
-  r.status = stub_->MatchStereo(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::MatchStereo, request);
 }
 
 Reply<v1::Target> GroundApi::Designate(const std::string& name, double ul, double vl,
@@ -91,9 +79,7 @@ Reply<v1::Target> GroundApi::Designate(const std::string& name, double ul, doubl
   }
   request.set_image_plan(image_plan);
   request.set_image_pose(image_pose);
-  Reply<v1::Target> r;
-  r.status = stub_->Designate(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::Designate, request);
 }
 
 Reply<v1::DecideReply> GroundApi::Decide(int64_t proposal_id, bool approve, int64_t sol,
@@ -103,33 +89,25 @@ Reply<v1::DecideReply> GroundApi::Decide(int64_t proposal_id, bool approve, int6
   request.set_approve(approve);
   request.set_sol(sol);
   request.set_reason(reason);
-  Reply<v1::DecideReply> r;
-  r.status = stub_->Decide(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::Decide, request);
 }
 
 Reply<v1::DecideReply> GroundApi::Calibrate(int64_t sol, const std::string& reason) {
   v1::CalibrationRequest request;
   request.set_sol(sol);
   request.set_reason(reason);
-  Reply<v1::DecideReply> r;
-  r.status = stub_->PlanCalibration(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::PlanCalibration, request);
 }
 
 Reply<v1::Timeline> GroundApi::Timeline() {
-  Reply<v1::Timeline> r;
-  r.status = stub_->GetTimeline(Context().get(), v1::TimelineRequest(), &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::GetTimeline, v1::TimelineRequest());
 }
 
 Reply<v1::AuditLog> GroundApi::AuditNewest(int limit) {
   v1::AuditRequest request;
   request.set_limit(limit);
   request.set_newest(true);
-  Reply<v1::AuditLog> r;
-  r.status = stub_->GetAudit(Context().get(), request, &r.value);
-  return r;
+  return Call(&v1::GroundService::Stub::GetAudit, request);
 }
 
 Reply<std::vector<v1::ImageInfo>> GroundApi::Images(uint64_t plan) {
@@ -138,12 +116,12 @@ Reply<std::vector<v1::ImageInfo>> GroundApi::Images(uint64_t plan) {
   request.set_plan(plan);
   request.set_limit(1000);
   while (true) {
-    v1::ImageList page;
-    r.status = stub_->ListImages(Context().get(), request, &page);
+    const Reply<v1::ImageList> page = Call(&v1::GroundService::Stub::ListImages, request);
+    r.status = page.status;
     if (!r.status.ok()) return r;
-    for (const v1::ImageInfo& i : page.images()) r.value.push_back(i);
-    if (page.next_after_id() == 0) return r;
-    request.set_after_id(page.next_after_id());
+    for (const v1::ImageInfo& i : page.value.images()) r.value.push_back(i);
+    if (page.value.next_after_id() == 0) return r;
+    request.set_after_id(page.value.next_after_id());
   }
 }
 

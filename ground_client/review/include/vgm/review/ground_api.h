@@ -54,6 +54,15 @@ class GroundApi {
 
  private:
   std::unique_ptr<grpc::ClientContext> Context() const;
+  // One unary call with the token and the deadline.
+  template <typename Request, typename Response>
+  Reply<Response> Call(grpc::Status (v1::GroundService::Stub::*method)(grpc::ClientContext*,
+                                                                       const Request&, Response*),
+                       const Request& request) {
+    Reply<Response> r;
+    r.status = (stub_.get()->*method)(Context().get(), request, &r.value);
+    return r;
+  }
 
   std::string address_;
   std::string token_;
