@@ -155,6 +155,13 @@ TEST_F(ReviewWindow, DraggingTheRightMarkerDesignatesTheDroppedPixel) {
   const QPoint at = left->ToWidget({left_info.fiducial().u(), left_info.fiducial().v()}).toPoint();
   QTest::mouseClick(left, Qt::LeftButton, Qt::NoModifier, at);
   ASSERT_TRUE(WaitUntil([&] { return window->Idle() && window->match().has_value(); }, 20000));
+  // The left ring dragged one screen pixel: a new left pixel, matched again.
+  QTest::mousePress(left, Qt::LeftButton, Qt::NoModifier, at);
+  QTest::mouseMove(left, at + QPoint(1, 0));
+  QTest::mouseRelease(left, Qt::LeftButton, Qt::NoModifier, at + QPoint(1, 0));
+  ASSERT_TRUE(left->handle().has_value());
+  EXPECT_LT(QLineF(*left->handle(), left->ToImage(QPointF(at + QPoint(1, 0)))).length(), 1e-9);
+  ASSERT_TRUE(WaitUntil([&] { return window->Idle() && window->match().has_value(); }, 20000));
   review::ImageView* right = window->right_view();
   ASSERT_TRUE(right->handle().has_value());
   // Zoomed in on the match, the ring dragged 20 screen pixels right and 10 down.
@@ -173,8 +180,8 @@ TEST_F(ReviewWindow, DraggingTheRightMarkerDesignatesTheDroppedPixel) {
   EXPECT_LT(QLineF(*right->handle(), dropped).length(), 1e-9);
   window->findChild<QLineEdit*>("target_name")->setText("dragged plate");
   QTest::mouseClick(window->findChild<QPushButton*>("designate"), Qt::LeftButton);
-  ASSERT_TRUE(WaitUntil(
-      [&] { return window->Idle() && window->message().contains("designated"); }, 20000))
+  ASSERT_TRUE(
+      WaitUntil([&] { return window->Idle() && window->message().contains("designated"); }, 20000))
       << window->message().toStdString();
   v1::TargetList targets;
   ASSERT_TRUE(ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok());

@@ -184,6 +184,8 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
   }
   connect(left_view_, &ImageView::Clicked, this, &MainWindow::OnLeftClicked);
   connect(right_view_, &ImageView::HandleMoved, this, &MainWindow::OnRightHandleMoved);
+  // The left ring dropped elsewhere is a new left pixel: matched again.
+  connect(left_view_, &ImageView::HandleMoved, this, &MainWindow::OnLeftClicked);
 
   timer_ = new QTimer(this);
   connect(timer_, &QTimer::timeout, this, [this] {
