@@ -6,8 +6,10 @@ add_executable(review_tests render_test.cc review_data_test.cc qt_main.cc)
 target_link_libraries(review_tests PRIVATE vgm::review GTest::gtest)
 target_compile_definitions(review_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 vgm_add_warnings(review_tests)
-gtest_discover_tests(review_tests PROPERTIES LABELS client ENVIRONMENT QT_QPA_PLATFORM=offscreen
-                     DISCOVERY_TIMEOUT 60)
+# Under the sanitizers, Qt's own process-lifetime allocations are not leaks of ours (lsan.supp).
+set(VGM_QT_LSAN "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+gtest_discover_tests(review_tests PROPERTIES LABELS client
+                     ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${VGM_QT_LSAN}" DISCOVERY_TIMEOUT 60)
 
 # The real window, driven by QTest, against the real vgm-groundd, vgm-roverd and vgm-testbed.
 add_executable(review_window_tests review_window_test.cc qt_main.cc)
@@ -24,4 +26,4 @@ vgm_add_warnings(review_window_tests)
 # One process for the suite: the calibration sweep is set up once.
 add_test(NAME ReviewWindow COMMAND review_window_tests)
 set_tests_properties(ReviewWindow PROPERTIES LABELS client TIMEOUT 600
-                     ENVIRONMENT "QT_QPA_PLATFORM=offscreen;VGM_SCREENSHOT_DIR=${CMAKE_CURRENT_BINARY_DIR}/screenshots")
+                     ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${VGM_QT_LSAN};VGM_SCREENSHOT_DIR=${CMAKE_CURRENT_BINARY_DIR}/screenshots")
