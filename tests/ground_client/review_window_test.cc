@@ -373,7 +373,13 @@ TEST_F(ReviewWindow, MemoryStaysBoundedOverManyPairs) {
   const long rss_end_kb = testing::StatusKb(::getpid(), "VmRSS");
   std::printf("RSS after one round of %zu pairs %ld kB, after three %ld kB\n", pairs.size(),
               rss_after_first_kb, rss_end_kb);
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer holds freed memory in quarantine (hundreds of MiB): resident memory says
+  // nothing of leaks there, which LeakSanitizer checks at exit instead.
+  (void)rss_end_kb;
+#else
   EXPECT_LT(rss_end_kb - rss_after_first_kb, 16 * 1024);
+#endif
 }
 
 TEST_F(ReviewWindow, AnUnreachableServerIsSaidAndTheWindowStaysLive) {
