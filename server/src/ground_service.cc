@@ -402,6 +402,7 @@ grpc::Status GroundServiceImpl::FetchImage(grpc::ServerContext* context,
                                              std::to_string(request->pose())};
   }
   const GroundImage& stored = **image;
+  // The image's own record: the one-entry page that starts just before its id.
   auto infos = views_->Images(stored.id - 1, 1, stored.plan_sequence);
   if (!infos.ok()) return ToGrpc(infos.status());
   constexpr size_t kChunkBytes = 1 << 20;

@@ -83,6 +83,25 @@ class ReviewWindow : public ::testing::Test {
         << window->message().toStdString();
     return window;
   }
+  // Names the pending designation, presses the button and returns the target the server stored
+  // under that name (nothing when the window did not say it was designated).
+  static std::optional<v1::Target> DesignateThroughTheWindow(review::MainWindow* window,
+                                                             const std::string& name) {
+    window->findChild<QLineEdit*>("target_name")->setText(QString::fromStdString(name));
+    QTest::mouseClick(window->findChild<QPushButton*>("designate"), Qt::LeftButton);
+    if (!WaitUntil([&] { return window->Idle() && window->message().contains("designated"); },
+                   20000)) {
+      return std::nullopt;
+    }
+    v1::TargetList targets;
+    if (!ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok()) {
+      return std::nullopt;
+    }
+    for (const v1::Target& t : targets.targets()) {
+      if (t.name() == name) return t;
+    }
+    return std::nullopt;
+  }
   // Waits for the window's calls to end.
   static void Settle(review::MainWindow* window) {
     EXPECT_TRUE(WaitUntil([&] { return window->Idle(); }, 60000));
@@ -115,19 +134,9 @@ TEST_F(ReviewWindow, AClickOnTheLeftImageDesignatesTheClickedPixelWithTheServers
       << window->message().toStdString();
   ASSERT_TRUE(window->match()->matched()) << window->match()->refusal();
   Screenshot(window.get(), "designate");
-  window->findChild<QLineEdit*>("target_name")->setText("clicked plate");
-  QTest::mouseClick(window->findChild<QPushButton*>("designate"), Qt::LeftButton);
-  ASSERT_TRUE(
-      WaitUntil([&] { return window->Idle() && window->message().contains("designated"); }, 20000))
-      << window->message().toStdString();
-
-  v1::TargetList targets;
-  ASSERT_TRUE(ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok());
-  const v1::Target* target = nullptr;
-  for (const v1::Target& t : targets.targets()) {
-    if (t.name() == "clicked plate") target = &t;
-  }
-  ASSERT_NE(target, nullptr);
+  const std::optional<v1::Target> stored = DesignateThroughTheWindow(window.get(), "clicked plate");
+  ASSERT_TRUE(stored.has_value()) << window->message().toStdString();
+  const v1::Target* target = &*stored;
   // The clicked point, through the zoom: to rounding, and within half a pixel of the plate.
   EXPECT_NEAR(target->left().u(), clicked.x(), 1e-9);
   EXPECT_NEAR(target->left().v(), clicked.y(), 1e-9);
@@ -178,15 +187,9 @@ TEST_F(ReviewWindow, DraggingTheRightMarkerDesignatesTheDroppedPixel) {
   const QPointF dropped = right->ToImage(QPointF(to));
   ASSERT_TRUE(right->handle().has_value());
   EXPECT_LT(QLineF(*right->handle(), dropped).length(), 1e-9);
-  window->findChild<QLineEdit*>("target_name")->setText("dragged plate");
-  QTest::mouseClick(window->findChild<QPushButton*>("designate"), Qt::LeftButton);
-  ASSERT_TRUE(
-      WaitUntil([&] { return window->Idle() && window->message().contains("designated"); }, 20000))
-      << window->message().toStdString();
-  v1::TargetList targets;
-  ASSERT_TRUE(ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets).ok());
-  const v1::Target& target = targets.targets(targets.targets_size() - 1);
-  ASSERT_EQ(target.name(), "dragged plate");
+  const std::optional<v1::Target> stored = DesignateThroughTheWindow(window.get(), "dragged plate");
+  ASSERT_TRUE(stored.has_value()) << window->message().toStdString();
+  const v1::Target& target = *stored;
   EXPECT_NEAR(target.right().u(), dropped.x(), 1e-9);
   EXPECT_NEAR(target.right().v(), dropped.y(), 1e-9);
   EXPECT_EQ(target.correlation_score(), 0);  // placed by hand, not matched
