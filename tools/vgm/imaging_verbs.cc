@@ -172,7 +172,8 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
         X_RoverPlate.linear() *
         Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis_angle), std::sin(axis_angle), 0))
             .toRotationMatrix();
-    RenderOptions conditions = RandomConditions(rng, {0.3, 0.2, 0.3});
+    RenderOptions conditions = RandomConditions(
+        rng, {options.shadow_probability, options.occlusion_probability, 0.3});
     conditions.bit_depth = i % 4 < 2 ? 8 : 16;
     conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};
     VGM_ASSIGN_OR_RETURN(const Rendering rendering,

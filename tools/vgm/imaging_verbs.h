@@ -37,6 +37,8 @@ struct DetectSweepOptions {
   int poses = 120;
   int blank = 60;
   uint64_t seed = 1;
+  double shadow_probability = 0.3;     // of a shadow edge across the plate
+  double occlusion_probability = 0.2;  // of a foreground occluder
   std::string json_path;
 };
 // The detector's accuracy across the testbed's workspace under varied light, noise, shadows and

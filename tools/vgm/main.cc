@@ -160,6 +160,14 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--blank", sweep.blank, "images without it")->capture_default_str();
   sweep_cmd->add_option("--seed", sweep.seed, "seed of poses and conditions")
       ->capture_default_str();
+  sweep_cmd->add_option("--shadow", sweep.shadow_probability,
+                        "probability of a shadow edge across the plate")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sweep_cmd->add_option("--occlusion", sweep.occlusion_probability,
+                        "probability of a foreground occluder")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sweep_cmd->add_option("--json", sweep.json_path, "also write the results as JSON");
   sweep_cmd->callback(run([&] { return vgm::cli::DetectSweep(sweep, std::cout); }));
 
