@@ -83,7 +83,7 @@ TEST(DetectFiducial, StaysAccurateThroughAFisheye) {
 
 TEST(DetectFiducial, ReadsSixteenBitImagesAsWellAsEightBit) {
   const CameraModel camera = testing::Pinhole();
-  for (int depth : {8, 16}) {
+  for (int depth : {8, 12, 16}) {
     RenderOptions o;
     o.bit_depth = depth;
     o.exposure = 0.5;
@@ -185,6 +185,31 @@ TEST(DetectFiducial, RefusesAMostlyHiddenPlate) {
     EXPECT_FALSE(t.detection.ok())
         << "occluder at " << angle << ": found " << t.detection->uv.transpose();
   }
+}
+
+// Over-exposed white squares clip at full scale; the clipped pixels are left out of the fit and
+// the centre comes from the rest, as accurately.
+TEST(DetectFiducial, FindsTheCentreThroughClippedWhiteSquares) {
+  const CameraModel camera = testing::Pinhole();
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int detected = 0;
+  for (int i = 0; i < 12; ++i) {
+    RenderOptions o;
+    o.seed = uint64_t(i + 1);
+    o.bit_depth = i % 2 == 0 ? 8 : 12;
+    o.exposure = 1.3 + 0.6 * unit(rng);  // white at 1.1-1.6 x full scale
+    const Eigen::Vector3d p(0.7, 0.02 * (unit(rng) - 0.5), 0.02 * (unit(rng) - 0.5));
+    const Trial t = RenderAndDetect(
+        camera, testing::PlateFacing(p, -Eigen::Vector3d::UnitX(), 0.6 * unit(rng)), o);
+    size_t clipped = 0;
+    for (uint16_t v : t.rendering.image.pixels) clipped += v == t.rendering.image.FullScale();
+    ASSERT_GT(clipped, 200u) << "image " << i << " is not over-exposed";
+    if (!t.detection.ok()) continue;
+    ++detected;
+    EXPECT_LT(t.error(), 0.1) << "image " << i;
+  }
+  EXPECT_GE(detected, 11);
 }
 
 TEST(DetectFiducial, RefusesASaturatedImage) {

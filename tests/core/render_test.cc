@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <set>
+
 #include "imaging_fixtures.h"
 
 namespace vgm {
@@ -81,11 +84,29 @@ TEST(RenderFiducial, SaturatesLikeASensor) {
   EXPECT_GT(full, r.image.pixels.size() / 2);
 }
 
+TEST(RenderFiducial, WritesATwelveBitSensorAsSixteenBitWithItsPrecision) {
+  const CameraModel camera = testing::Pinhole();
+  RenderOptions o;
+  o.bit_depth = 12;
+  const auto r =
+      RenderFiducial(camera, testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX()), o)
+          .value();
+  EXPECT_EQ(r.image.bit_depth, 16);
+  EXPECT_EQ(r.image.significant_bits, 12);
+  std::set<uint16_t> levels;
+  for (uint16_t p : r.image.pixels) {
+    const double level = p * 4095.0 / 65535.0;         // each sample one of 4096 levels, scaled up
+    ASSERT_NEAR(level, std::round(level), 0.04) << p;  // 16-bit rounding: 1/32 of a level
+    levels.insert(p);
+  }
+  EXPECT_GT(levels.size(), 256u);  // finer than 8 bits
+}
+
 TEST(RenderFiducial, RefusesOptionsOutOfRangeNamingTheField) {
   const CameraModel camera = testing::Pinhole();
   const auto X = testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX());
   RenderOptions o;
-  o.bit_depth = 12;
+  o.bit_depth = 10;
   auto r = RenderFiducial(camera, X, o);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("bit_depth"), std::string::npos);

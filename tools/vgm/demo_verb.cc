@@ -6,11 +6,11 @@
 
 #include "fmt.h"
 #include "verbs.h"
-#include "vgm/io/dataset.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
-#include "vgm/io/text.h"
+#include "vgm/io/dataset.h"
 #include "vgm/io/grid.h"
+#include "vgm/io/text.h"
 #include "vgm/stereo/triangulate.h"
 
 namespace vgm::cli {

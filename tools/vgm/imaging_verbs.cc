@@ -10,12 +10,12 @@
 #include <random>
 
 #include "fmt.h"
-#include "vgm/io/dataset.h"
 #include "vgm/imaging/detect.h"
 #include "vgm/imaging/render.h"
 #include "vgm/io/csv.h"
-#include "vgm/io/text.h"
+#include "vgm/io/dataset.h"
 #include "vgm/io/grid.h"
+#include "vgm/io/text.h"
 
 namespace vgm::cli {
 namespace {
@@ -172,9 +172,13 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
         X_RoverPlate.linear() *
         Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis_angle), std::sin(axis_angle), 0))
             .toRotationMatrix();
-    RenderOptions conditions = RandomConditions(
-        rng, {options.shadow_probability, options.occlusion_probability, 0.3});
-    conditions.bit_depth = i % 4 < 2 ? 8 : 16;
+    RenderOptions conditions =
+        RandomConditions(rng, {options.shadow_probability, options.occlusion_probability, 0.3});
+    conditions.bit_depth = options.bit_depth > 0 ? options.bit_depth : i % 4 < 2 ? 8 : 16;
+    // Drawn only when asked for, so that the default sweep's random stream stays as it was.
+    if (options.saturation_probability > 0 && unit(rng) < options.saturation_probability) {
+      conditions.exposure = 1.2 + 0.8 * unit(rng);
+    }
     conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};
     VGM_ASSIGN_OR_RETURN(const Rendering rendering,
                          RenderFiducial(camera, X_RoverPlate, conditions));
@@ -208,7 +212,7 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     RenderOptions conditions = RandomConditions(rng, {0.0, 0.0, 0.0});
     conditions.rocks = 30;
     conditions.terrain_contrast = 0.2;
-    conditions.bit_depth = i % 2 == 0 ? 8 : 16;
+    conditions.bit_depth = options.bit_depth > 0 ? options.bit_depth : i % 2 == 0 ? 8 : 16;
     const Eigen::Vector3d reach =
         lo + (hi - lo).cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
     conditions.arm_path_Rover = {system.arm.base_xyz, reach};
@@ -227,8 +231,9 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
                      shadow = Describe(errors_shadow), occlusion = Describe(errors_occluded);
   const Distribution near_time = Describe(near_ms), full_time = Describe(full_ms);
   out << "vgm detect-sweep: " << options.poses << " poses across " << options.testbed_dir
-      << " (tilt 0-60 deg, both cameras, 8 and 16 bit, prediction up to 20 px off), seed "
-      << options.seed << "\n";
+      << " (tilt 0-60 deg, both cameras, "
+      << (options.bit_depth > 0 ? std::to_string(options.bit_depth) : std::string("8 and 16"))
+      << " bit, prediction up to 20 px off), seed " << options.seed << "\n";
   out << "condition   images detected  mean_px  median_px  p95_px  max_px\n";
   auto row = [&](const char* name, const Distribution& d, int images) {
     std::string label = name;

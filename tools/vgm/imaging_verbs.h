@@ -37,8 +37,10 @@ struct DetectSweepOptions {
   int poses = 120;
   int blank = 60;
   uint64_t seed = 1;
-  double shadow_probability = 0.3;     // of a shadow edge across the plate
-  double occlusion_probability = 0.2;  // of a foreground occluder
+  double shadow_probability = 0.3;      // of a shadow edge across the plate
+  double occlusion_probability = 0.2;   // of a foreground occluder
+  double saturation_probability = 0.0;  // of an over-exposure that clips the white squares
+  int bit_depth = 0;                    // 8, 12 or 16; 0 alternates 8 and 16
   std::string json_path;
 };
 // The detector's accuracy across the testbed's workspace under varied light, noise, shadows and

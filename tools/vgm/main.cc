@@ -142,7 +142,9 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--out", render.out_path, "PNG to write")->required();
   render_cmd->add_option("--seed", render.seed, "seed of the terrain and the noise")
       ->capture_default_str();
-  render_cmd->add_option("--bit-depth", render.bit_depth, "8 or 16")->capture_default_str();
+  render_cmd->add_option("--bit-depth", render.bit_depth, "8, 12 (16-bit PNG, sBIT 12) or 16")
+      ->check(CLI::IsMember({8, 12, 16}))
+      ->capture_default_str();
   render_cmd->add_flag("--random-conditions", render.random_conditions,
                        "draw exposure, light gradient, blur and noise from the seed");
   render_cmd->add_flag("--shadow", render.shadow, "a hard shadow edge through the plate centre");
@@ -160,13 +162,25 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--blank", sweep.blank, "images without it")->capture_default_str();
   sweep_cmd->add_option("--seed", sweep.seed, "seed of poses and conditions")
       ->capture_default_str();
-  sweep_cmd->add_option("--shadow", sweep.shadow_probability,
-                        "probability of a shadow edge across the plate")
+  sweep_cmd
+      ->add_option("--shadow", sweep.shadow_probability,
+                   "probability of a shadow edge across the plate")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  sweep_cmd->add_option("--occlusion", sweep.occlusion_probability,
-                        "probability of a foreground occluder")
+  sweep_cmd
+      ->add_option("--occlusion", sweep.occlusion_probability,
+                   "probability of a foreground occluder")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sweep_cmd
+      ->add_option("--saturation", sweep.saturation_probability,
+                   "probability of an over-exposure (1.2-2x) that clips the white squares")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sweep_cmd
+      ->add_option("--bit-depth", sweep.bit_depth,
+                   "8, 12 (16-bit PNG, sBIT 12) or 16; 0 alternates 8 and 16")
+      ->check(CLI::IsMember({0, 8, 12, 16}))
       ->capture_default_str();
   sweep_cmd->add_option("--json", sweep.json_path, "also write the results as JSON");
   sweep_cmd->callback(run([&] { return vgm::cli::DetectSweep(sweep, std::cout); }));

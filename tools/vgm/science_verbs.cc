@@ -8,12 +8,12 @@
 #include <ostream>
 
 #include "fmt.h"
-#include "vgm/sim/evaluate.h"
 #include "vgm/camera/model_io.h"
 #include "vgm/io/csv.h"
+#include "vgm/io/grid.h"
 #include "vgm/io/text.h"
 #include "vgm/sim/collect.h"
-#include "vgm/io/grid.h"
+#include "vgm/sim/evaluate.h"
 
 namespace vgm::cli {
 namespace {

@@ -26,7 +26,9 @@ constexpr double kMaxEdgeSigmaPx = 4.0;
 // under a fifth of the bright ones, which allows a sensor black offset up to ~14 % of the white
 // level. Terrain and rocks rarely reach 5 : 1 between neighbours in the same light.
 constexpr double kMinPrintContrast = 5.0;
-constexpr double kMaxSaturated = 0.2;  // fraction of full-scale pixels in the fit window
+// Fraction of full-scale pixels in the fit window: clipped white squares (about half the window)
+// are left out of the fit; with more, the black squares are clipped too.
+constexpr double kMaxSaturated = 0.6;
 constexpr double kMinVisible = 0.5;
 constexpr double kMinExtentPx = 3.0;
 constexpr double kSmoothSigmaPx = 1.0;  // pre-smoothing for the response and the gradients
@@ -432,6 +434,9 @@ class SaddleModelFit {
             std::abs(fit.lines[1].n.dot(d)) > half_width[1] || !region.Inside(u, v, 0)) {
           continue;
         }
+        // A pixel at full scale says only that the light was at least that: it is left out
+        // rather than fitted as if it had been measured.
+        if (region.Raw(u, v) >= 1.0) continue;
         x_.push_back(u - c.x());
         y_.push_back(v - c.y());
         value_.push_back(region.Raw(u, v));
@@ -602,7 +607,7 @@ class SaddleModelFit {
 
 // Verifies a candidate saddle and measures it; the reason in *why when it is not the fiducial.
 std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vector2d& start,
-                                        double full_scale, std::string* why) {
+                                        double quantum, std::string* why) {
   std::optional<Fit> fit = Refine(region, start, 6.0, why);
   if (!fit) return std::nullopt;
   if (std::min(fit->lines[0].flip, fit->lines[1].flip) < kMinFlip) {
@@ -667,13 +672,21 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       const double s0 = l[0].n.dot(p) - l[0].rho, s1 = l[1].n.dot(p) - l[1].rho;
       if (std::abs(s0) < clear || std::abs(s1) < clear) continue;
       levels[(s0 > 0 ? 0 : 2) + ((s0 > 0) == (s1 > 0) ? 0 : 1)].push_back(value);
-      residuals.push_back(value - 0.25 * (region.Raw(u - 1, v) + region.Raw(u + 1, v) +
-                                          region.Raw(u, v - 1) + region.Raw(u, v + 1)));
+      const double around = std::max(
+          {region.Raw(u - 1, v), region.Raw(u + 1, v), region.Raw(u, v - 1), region.Raw(u, v + 1)});
+      if (value < 1.0 && around < 1.0) {  // clipped pixels have no noise to measure
+        residuals.push_back(value - 0.25 * (region.Raw(u - 1, v) + region.Raw(u + 1, v) +
+                                            region.Raw(u, v - 1) + region.Raw(u, v + 1)));
+      }
     }
   }
   if (double(saturated) > kMaxSaturated * in_window) {
     *why = "saturated: " + FormatDouble(std::round(100.0 * saturated / in_window)) +
            " % of the pixels around the centre are at full scale";
+    return std::nullopt;
+  }
+  if (residuals.size() < 10) {
+    *why = "too few unsaturated pixels to measure the noise";
     return std::nullopt;
   }
   for (auto& level : levels) {
@@ -696,8 +709,7 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     abs_residuals[i] = std::abs(residuals[i] - residual_median);
   // MAD to sigma; x - mean(4 neighbours) has 1.25 times the pixel variance. The floor is the
   // quantisation noise.
-  out.noise = std::max(1.4826 * Median(abs_residuals) / std::sqrt(1.25),
-                       1.0 / (full_scale * std::sqrt(12.0)));
+  out.noise = std::max(1.4826 * Median(abs_residuals) / std::sqrt(1.25), quantum / std::sqrt(12.0));
   out.contrast = contrast;
   const double snr = contrast / out.noise;
   if (snr < kMinSnr) {
@@ -904,7 +916,7 @@ StatusOr<FiducialDetection> DetectFiducial(const GrayImage& image, const DetectO
   const Eigen::Vector2d first_at = candidates.front();
   for (const Eigen::Vector2d& at : candidates) {
     std::string why;
-    auto found = Verify(region, at, image.FullScale(), &why);
+    auto found = Verify(region, at, image.QuantumStep(), &why);
     if (found && options.near && (found->uv - *options.near).norm() > options.radius_px) {
       found.reset();
       why = "the saddle lies outside the search radius";

@@ -73,6 +73,9 @@ bool Decode(const std::string& bytes, GrayImage* image, Codec* codec) {
     return false;
   }
   png_set_read_fn(png, codec, ReadBytes);
+  // What libpng would quietly drop (an invalid ancillary chunk such as an sBIT beyond the depth)
+  // is refused: an image that says something impossible about itself is not measured.
+  png_set_benign_errors(png, 0);
   png_read_info(png, info);
   const int color_type = png_get_color_type(png, info);
   const int channels = Channels(color_type, png_get_valid(png, info, PNG_INFO_tRNS) != 0);
@@ -86,6 +89,13 @@ bool Decode(const std::string& bytes, GrayImage* image, Codec* codec) {
   if (depth < 8) {
     png_set_expand_gray_1_2_4_to_8(png);
     depth = 8;
+  }
+  image->significant_bits = 0;
+  png_color_8p significant = nullptr;
+  // libpng has checked 1 <= sBIT <= depth (an invalid one is refused above, as an error).
+  if (png_get_sBIT(png, info, &significant) != 0 && significant != nullptr &&
+      significant->gray < depth) {
+    image->significant_bits = significant->gray;
   }
   if (depth == 16) png_set_swap(png);  // PNG is big-endian
   (void)png_set_interlace_handling(png);
@@ -140,6 +150,11 @@ bool Encode(const GrayImage& image, std::string* out, Codec* codec) {
   png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
                static_cast<png_uint_32>(image.height), image.bit_depth, PNG_COLOR_TYPE_GRAY,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (image.significant_bits > 0) {
+    png_color_8 significant{};
+    significant.gray = static_cast<png_byte>(image.significant_bits);
+    png_set_sBIT(png, info, &significant);
+  }
   png_write_info(png, info);
   png_write_image(png, rows.data());
   png_write_end(png, nullptr);
@@ -173,6 +188,7 @@ Status WritePng(const std::string& path, const GrayImage& image) {
 std::string EncodePng(const GrayImage& image) {
   VGM_CHECK(image.pixels.size() == size_t(image.width) * image.height);
   VGM_CHECK(image.bit_depth == 8 || image.bit_depth == 16);
+  VGM_CHECK(image.significant_bits >= 0 && image.significant_bits <= image.bit_depth);
   VGM_CHECK(image.width > 0 && image.height > 0);
   std::string out;
   Codec codec;

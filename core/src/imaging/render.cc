@@ -21,7 +21,9 @@ Status CheckOptions(const RenderOptions& o) {
     return InvalidInput(std::string("render option ") + field + " = " + FormatDouble(value) +
                         " is outside " + range);
   };
-  if (o.bit_depth != 8 && o.bit_depth != 16) return out_of("bit_depth", o.bit_depth, "{8, 16}");
+  if (o.bit_depth != 8 && o.bit_depth != 12 && o.bit_depth != 16) {
+    return out_of("bit_depth", o.bit_depth, "{8, 12, 16}");
+  }
   if (!(o.plate_side > 0)) return out_of("plate_side", o.plate_side, "(0, inf) m");
   for (auto [name, value] : {std::pair{"black_albedo", o.black_albedo},
                              {"white_albedo", o.white_albedo},
@@ -331,8 +333,12 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
 
   // Exposure, shot and read noise, saturation and quantisation, as the sensor does them.
   cv::Mat noise(1, w, CV_32F);  // one row at a time: no second full-size buffer
-  out.image = GrayImage(w, h, o.bit_depth);
-  const double full = out.image.FullScale();
+  // A 12-bit sensor's samples go into a 16-bit PNG scaled to its full range (PNG's rule for
+  // sBIT): levels k * 65535 / 4095.
+  out.image = GrayImage(w, h, o.bit_depth == 8 ? 8 : 16);
+  if (o.bit_depth == 12) out.image.significant_bits = 12;
+  const double levels = double((1 << out.image.SignificantBits()) - 1);
+  const double scale = out.image.FullScale() / levels;
   const double read2 = o.read_noise * o.read_noise, shot2 = o.shot_noise * o.shot_noise;
   for (int v = 0; v < h; ++v) {
     const float* row = radiance.ptr<float>(v);
@@ -342,7 +348,8 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     for (int u = 0; u < w; ++u) {
       const double signal = o.exposure * row[u];
       const double value = signal + std::sqrt(read2 + shot2 * std::max(signal, 0.0)) * z[u];
-      dst[u] = static_cast<uint16_t>(std::clamp(value, 0.0, 1.0) * full + 0.5);
+      dst[u] = static_cast<uint16_t>(
+          std::round(std::round(std::clamp(value, 0.0, 1.0) * levels) * scale));
     }
   }
   return out;

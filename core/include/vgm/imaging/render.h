@@ -3,7 +3,7 @@
 // inside a pixel the plate coordinates are interpolated bilinearly, which is exact to ~1e-4 px
 // for any lens whose distortion changes on scales larger than a pixel), anti-aliased by 233
 // samples per pixel on a Fibonacci lattice wherever the pattern changes inside the pixel, then
-// blurred, exposed, given shot and read noise and quantised to 8 or 16 bits.
+// blurred, exposed, given shot and read noise and quantised to 8, 12 or 16 bits.
 //
 // Everything is deterministic for RenderOptions::seed.
 #pragma once
@@ -23,7 +23,7 @@
 namespace vgm {
 
 struct RenderOptions {
-  int bit_depth = 8;  // 8 or 16
+  int bit_depth = 8;  // 8, 12 (in a 16-bit image with sBIT 12) or 16
   uint64_t seed = 1;
   double plate_side = kFiducialSide;  // m
   double black_albedo = 0.06;
