@@ -149,7 +149,7 @@ TEST(DetectFiducial, AllowsForAShadowEdgeAcrossThePlateOrRefuses) {
       }
       ++detected;
       modelled += t.detection->shadow_edge;
-      EXPECT_LT(t.error(), 0.15) << offset_mm << " mm, " << angle << " rad";
+      EXPECT_LT(t.error(), 0.1) << offset_mm << " mm, " << angle << " rad";
     }
   }
   EXPECT_GE(detected, trials / 3);

@@ -45,7 +45,14 @@ constexpr double kMaxOutliers = 0.05;
 // is allowed for as a shadow (a false one fits a shade factor near 1 and changes nothing).
 constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMinShadowDistanceSigmas = 2.0;
-constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
+constexpr double kMaxShadowFactor = 0.9;
+// Pixels this near the centre are no evidence of a shadow edge: there the two boundary lines'
+// gradients mix into every direction.
+constexpr double kCentreMixPx = 4.0;
+// A shade whose edge passes within this many blur widths of the centre is fitted a second time
+// without the pixels where its edge meets a boundary line.
+constexpr double kRefitShadowSigmas = 6.0;
+constexpr double kMaxShadowShiftPx = 0.2;  // a fitted shade dimmer than this is a shadow
 
 // ChESS ring of radius 5.
 constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
@@ -247,38 +254,69 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
     for (int k = -4; k <= 4; ++k)
       smooth[b] += (5 - std::abs(k)) * histogram[(b + k + kBins) % kBins];
   }
-  const int peak1 = int(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
-  int peak2 = -1;
-  for (int b = 0; b < kBins; ++b) {
-    const int d = std::min(std::abs(b - peak1), kBins - std::abs(b - peak1));
-    if (d * M_PI / kBins >= kMinLineAngle && (peak2 < 0 || smooth[b] > smooth[peak2])) peak2 = b;
+  // The orientation peaks, strongest first, at least kMinLineAngle apart.
+  std::vector<int> peaks;
+  while (peaks.size() < 3) {
+    int best = -1;
+    for (int i = 0; i < kBins; ++i) {
+      bool apart = true;
+      for (int p : peaks) {
+        const int d = std::min(std::abs(i - p), kBins - std::abs(i - p));
+        apart = apart && d * M_PI / kBins >= kMinLineAngle;
+      }
+      if (apart && (best < 0 || smooth[i] > smooth[best])) best = i;
+    }
+    if (best < 0 || !(smooth[best] > 0)) break;
+    peaks.push_back(best);
   }
-  const double a1 = (peak1 + 0.5) * M_PI / kBins, a2 = (peak2 + 0.5) * M_PI / kBins;
-  const double tolerance = std::min(15.0 * M_PI / 180, 0.5 * AngleDistance(a1, a2));
-  // Soft class membership (a smooth taper in angle) and a smooth hole at the centre, where the
-  // two edges mix: hard masks would alias on the pixel grid around a sub-pixel centre.
-  std::vector<Pixel> members[2];
-  for (const Pixel& pixel : pixels) {
-    const double hole = (pixel.p - c).squaredNorm() / ((pixel.p - c).squaredNorm() + 4.0);
+  if (peaks.size() < 2) {
+    *why = "fewer than two edge directions";
+    return std::nullopt;
+  }
+  // The two strongest directions are the boundary lines unless one of them does not reverse its
+  // step at the centre (a shadow edge across the plate can be as strong as a boundary line):
+  // then the pair with the third direction whose weaker line reverses best.
+  auto fit_pair = [&](int peak1, int peak2) -> std::optional<Fit> {
+    const double a1 = (peak1 + 0.5) * M_PI / kBins, a2 = (peak2 + 0.5) * M_PI / kBins;
+    const double tolerance = std::min(15.0 * M_PI / 180, 0.5 * AngleDistance(a1, a2));
+    // Soft class membership (a smooth taper in angle) and a smooth hole at the centre, where the
+    // two edges mix: hard masks would alias on the pixel grid around a sub-pixel centre.
+    std::vector<Pixel> members[2];
+    for (const Pixel& pixel : pixels) {
+      const double hole = (pixel.p - c).squaredNorm() / ((pixel.p - c).squaredNorm() + 4.0);
+      for (int k = 0; k < 2; ++k) {
+        const double x = AngleDistance(pixel.angle, k == 0 ? a1 : a2) / tolerance;
+        if (x >= 1) continue;
+        Pixel member = pixel;
+        member.weight *= (1 - x * x) * (1 - x * x) * hole;
+        members[k].push_back(member);
+      }
+    }
+    Fit fit;
+    fit.tolerance = tolerance;
     for (int k = 0; k < 2; ++k) {
-      const double x = AngleDistance(pixel.angle, k == 0 ? a1 : a2) / tolerance;
-      if (x >= 1) continue;
-      Pixel member = pixel;
-      member.weight *= (1 - x * x) * (1 - x * x) * hole;
-      members[k].push_back(member);
+      if (members[k].size() < 4) return std::nullopt;
+      std::vector<const Pixel*> pointers;
+      for (const Pixel& member : members[k]) pointers.push_back(&member);
+      fit.lines[k] = FitLine(pointers, c);
+    }
+    return fit;
+  };
+  auto min_flip = [](const std::optional<Fit>& f) {
+    return f ? std::min(f->lines[0].flip, f->lines[1].flip) : -1.0;
+  };
+  std::optional<Fit> chosen = fit_pair(peaks[0], peaks[1]);
+  if (peaks.size() == 3 && min_flip(chosen) < kMinFlip) {
+    for (auto [p1, p2] : {std::pair{peaks[0], peaks[2]}, std::pair{peaks[1], peaks[2]}}) {
+      std::optional<Fit> other = fit_pair(p1, p2);
+      if (min_flip(other) > min_flip(chosen)) chosen = std::move(other);
     }
   }
-  Fit fit;
-  fit.tolerance = tolerance;
-  for (int k = 0; k < 2; ++k) {
-    if (members[k].size() < 4) {
-      *why = "fewer than two edge directions";
-      return std::nullopt;
-    }
-    std::vector<const Pixel*> pointers;
-    for (const Pixel& member : members[k]) pointers.push_back(&member);
-    fit.lines[k] = FitLine(pointers, c);
+  if (!chosen) {
+    *why = "fewer than two edge directions";
+    return std::nullopt;
   }
+  Fit& fit = *chosen;
   Eigen::Matrix2d normals;
   normals.row(0) = fit.lines[0].n.transpose();
   normals.row(1) = fit.lines[1].n.transpose();
@@ -294,7 +332,7 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
     if (OnBoundaryLine(fit, pixel)) explained += pixel.weight;
   }
   fit.explained = explained / total;
-  return fit;
+  return chosen;
 }
 
 // Iterates the line fit to a fixed point.
@@ -321,7 +359,8 @@ std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std
 
 // The strongest straight edge in the disk that the boundary lines do not explain, if it holds a
 // tenth of the gradient energy there: a shadow across the plate (or the edge of something else).
-std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double radius) {
+std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double radius,
+                                   double sigma) {
   constexpr int kBins = 180;
   std::vector<Pixel> rest;
   std::array<double, kBins> histogram{};
@@ -335,6 +374,8 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
       const Pixel pixel{p, g, g.squaredNorm(), region.Angle(u, v)};
       total += pixel.weight;
       if (OnBoundaryLine(fit, pixel)) continue;
+      // At the centre the two boundary lines' gradients mix into every direction.
+      if ((p - fit.c).squaredNorm() < kCentreMixPx * kCentreMixPx) continue;
       rest.push_back(pixel);
       histogram[std::min(kBins - 1, int(pixel.angle / M_PI * kBins))] += pixel.weight;
     }
@@ -356,6 +397,9 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
   }
   if (edge_pixels.size() < 6 || !(weight >= kMinShadowEnergy * total)) return std::nullopt;
   Line edge = FitLine(edge_pixels, fit.c);
+  // A step blurred by sigma (and the smoothing) spreads its squared gradient over about
+  // 0.7 sigma either side; wider is not one straight edge but texture or the saddle's corners.
+  if (!(edge.rms <= 0.7 * std::hypot(sigma, kSmoothSigmaPx) + 0.5)) return std::nullopt;
   double toward_light = 0;  // the gradient points to the lit side; n is to point into the shade
   for (const Pixel* pixel : edge_pixels) toward_light += pixel->weight * pixel->g.dot(edge.n);
   if (toward_light > 0) {
@@ -417,13 +461,22 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 // factor f for everything in the shade, so that the shade cannot take up a boundary line's
 // reversal. The six light terms are solved linearly inside each Gauss-Newton step on
 // (c, phi_1, phi_2, log s [, phi_s, rho_s, f]) (variable projection, Kaufman's Jacobian);
-// pixels the model still cannot explain are down-weighted (Huber at 2.5 robust sigmas).
+// pixels the model still cannot explain are down-weighted (Huber at 2.5 robust sigmas). Pixels at
+// full scale are left out (clipped, they bound the light from below but do not measure it).
+//
+// The blurred product of print and shade is the product of the blurred parts only where one of
+// them is constant over the blur: where a shade's edge passes near the centre, Verify fits a
+// second time with the edge held and the pixels where it meets a boundary line left out, and
+// refuses when the two centres disagree (the shade, not the print, would decide the answer).
 class SaddleModelFit {
  public:
   // The window is the parallelogram |n_k . (p - c)| <= half_width[k] around the lines' crossing,
   // which follows the plate's own shape however foreshortened.
-  SaddleModelFit(const Region& region, const Fit& fit, const double half_width[2], double sigma)
-      : origin_(fit.c) {
+  // With `mask_shadow` the shadow edge is held where `fit` has it and the pixels where it passes
+  // near a boundary line are left out.
+  SaddleModelFit(const Region& region, const Fit& fit, const double half_width[2], double sigma,
+                 bool mask_shadow = false)
+      : origin_(fit.c), frozen_shadow_(mask_shadow && fit.shadow) {
     const Eigen::Vector2d& c = fit.c;
     const double sin_angle = std::max(std::sin(fit.angle), 0.2);
     const double reach = std::hypot(half_width[0], half_width[1]) / sin_angle;
@@ -437,6 +490,17 @@ class SaddleModelFit {
         // A pixel at full scale says only that the light was at least that: it is left out
         // rather than fitted as if it had been measured.
         if (region.Raw(u, v) >= 1.0) continue;
+        // Where the shadow edge passes near a boundary line the blurred product is not the
+        // product of the blurred parts: those pixels are left out.
+        if (frozen_shadow_) {
+          const Eigen::Vector2d p(u, v);
+          const double near_edge = 2.5 * sigma + 1.0;
+          if (std::abs(fit.shadow->n.dot(p) - fit.shadow->rho) < near_edge &&
+              (std::abs(fit.lines[0].n.dot(d)) < near_edge ||
+               std::abs(fit.lines[1].n.dot(d)) < near_edge)) {
+            continue;
+          }
+        }
         x_.push_back(u - c.x());
         y_.push_back(v - c.y());
         value_.push_back(region.Raw(u, v));
@@ -542,7 +606,16 @@ class SaddleModelFit {
         for (int attempt = 0; attempt < 8 && !improved; ++attempt) {
           Eigen::MatrixXd a = jtj;
           a.diagonal() = a.diagonal() * (1 + lambda) + Eigen::VectorXd::Constant(m, 1e-12);
-          const Eigen::VectorXd delta = -a.ldlt().solve(jtr);
+          Eigen::VectorXd g = jtr;
+          if (frozen_shadow_) {
+            for (int j : {5, 6}) {
+              a.row(j).setZero();
+              a.col(j).setZero();
+              a(j, j) = 1;
+              g[j] = 0;
+            }
+          }
+          const Eigen::VectorXd delta = -a.ldlt().solve(g);
           Eigen::VectorXd trial = theta_ + delta;
           if (m == 8) trial[7] = std::clamp(trial[7], 0.0, 1.0);  // shade dims, never brightens
           const double trial_cost = Evaluate(trial, &r_trial, nullptr);
@@ -579,6 +652,14 @@ class SaddleModelFit {
     const double d = std::cos(theta_[5]) * theta_[0] + std::sin(theta_[5]) * theta_[1] - theta_[6];
     return std::abs(d) / std::exp(theta_[4]);
   }
+  // The fitted shadow edge in image coordinates, normal into the shade.
+  Line ShadowEdge() const {
+    Line edge;
+    edge.n = Eigen::Vector2d(std::cos(theta_[5]), std::sin(theta_[5]));
+    edge.d = Eigen::Vector2d(-edge.n.y(), edge.n.x());
+    edge.rho = theta_[6] + edge.n.dot(origin_);
+    return edge;
+  }
   double Sigma() const { return std::exp(theta_[4]); }
   // Bright over dark quadrant level at the centre, in the same light (infinite if dark <= 0).
   double PrintContrast() const {
@@ -598,6 +679,7 @@ class SaddleModelFit {
 
  private:
   Eigen::Vector2d origin_;
+  bool frozen_shadow_ = false;
   std::vector<double> x_, y_, value_, weight_;
   Eigen::VectorXd theta_;
   Eigen::VectorXd residuals_;
@@ -759,17 +841,39 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "the quadrants are too small or too foreshortened here to fit the checker";
     return std::nullopt;
   }
-  fit->shadow = FindShadowEdge(region, *fit, std::max(half_width[0], half_width[1]));
-  SaddleModelFit model(region, *fit, half_width, sigma_guess);
-  if (!model.Solve()) {
+  fit->shadow = FindShadowEdge(region, *fit, std::max(half_width[0], half_width[1]), sigma_guess);
+  SaddleModelFit first(region, *fit, half_width, sigma_guess);
+  if (!first.Solve()) {
     *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
   }
+  // A real shade near the centre: fit again with its edge held where the first fit put it and
+  // the pixels where it meets a boundary line left out, since there the blurred product is not
+  // the product of the blurred parts and the centre would trade off against the edge.
+  std::optional<SaddleModelFit> second;
+  if (first.shadow() && first.ShadowDistanceSigmas() < kRefitShadowSigmas) {
+    fit->shadow = first.ShadowEdge();
+    fit->c = first.Centre();
+    second.emplace(region, *fit, half_width, first.Sigma(), /*mask_shadow=*/true);
+    if (!second->Solve()) {
+      *why = "the checker model does not fit the pixels around the centre and its shadow";
+      return std::nullopt;
+    }
+  }
+  // The two fits differ only by how the pixels where the edges mix are treated; where that
+  // moves the centre by more than a detection's error, the shade decides the answer: refuse.
+  if (second && (second->Centre() - first.Centre()).norm() > kMaxShadowShiftPx) {
+    *why = "a shadow edge near the centre moves the fitted centre by " +
+           FormatDouble((second->Centre() - first.Centre()).norm()) + " px (> " +
+           FormatDouble(kMaxShadowShiftPx) + " px)";
+    return std::nullopt;
+  }
+  const SaddleModelFit& model = second ? *second : first;
   out.uv = model.Centre();
   out.shadow_edge = model.shadow();
   // Near the centre a shadow edge and the boundary lines blur into each other in a way the
   // product model only approximates, and the centre trades off against the edge: refuse.
-  if (model.ShadowDistanceSigmas() < kMinShadowDistanceSigmas) {
+  if (first.ShadowDistanceSigmas() < kMinShadowDistanceSigmas) {
     *why = "a shadow edge crosses the plate within " + FormatDouble(kMinShadowDistanceSigmas) +
            " blur widths of the centre";
     return std::nullopt;
