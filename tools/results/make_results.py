@@ -42,10 +42,10 @@ def imaged_dataset(vgm, testbed, work, seed):
     return out
 
 
-def detect_sweep(vgm, testbed, work, seed, poses, blank):
-    path = os.path.join(work, f"detect_sweep_s{seed}.json")
+def detect_sweep(vgm, testbed, work, seed, poses, blank, extra=(), tag=""):
+    path = os.path.join(work, f"detect_sweep{tag}_s{seed}.json")
     run([vgm, "detect-sweep", testbed, "--poses", str(poses), "--blank", str(blank), "--seed",
-         str(seed), "--json", path])
+         str(seed), "--json", path, *extra])
     with open(path) as f:
         return json.load(f)
 
@@ -245,9 +245,42 @@ def main():
       "doubtful point):\n")
     for reason, count in sorted(refusals.items(), key=lambda kv: -kv[1]):
         w(f"- {count} × {reason.replace('#', 'N')}")
-    w("\nWith a clear view every plate is found; shadows and occluders are refused when the "
-      "checker model cannot account for them (a shadow edge within two blur widths of the centre, "
-      "or more than 5 % of the fit window unexplained).\n")
+    clear_found = sum(r["error_px"]["clear"]["count"] for r in sweeps)
+    clear_total = sum(r["images"]["clear"] for r in sweeps)
+    w(f"\nWith a clear view {clear_found} of {clear_total} plates are found; shadows and occluders "
+      "are refused when the checker model cannot account for them (a shadow edge within two blur "
+      "widths of the centre, or more than 5 % of the fit window unexplained).\n")
+
+    # ---- the detector by condition ---------------------------------------------------------
+    root = os.path.dirname(os.path.abspath(a.testbed))
+    conditions = [
+        ("testbed, every plate shadowed", a.testbed, ["--shadow", "1", "--occlusion", "0"], "_shadow"),
+        ("testbed, white squares clipped (exposure 1.2-2)", a.testbed,
+         ["--shadow", "0", "--occlusion", "0", "--saturation", "1"], "_saturated"),
+        ("long5, 12-bit 1024 x 1024, the default mix", os.path.join(root, "long5"),
+         ["--bit-depth", "12"], "_long5_12bit"),
+        ("wide (CAHVORE fisheye), the default mix", os.path.join(root, "wide"), [], "_wide"),
+    ]
+    w("### The detector by condition\n")
+    w("`vgm detect-sweep TESTBED --poses 200 --blank 100 --seed S` with the options named, S = "
+      f"{', '.join(str(s) for s in seeds[:3])}: found share, error (px) over the found plates, "
+      "false detections in the images without the fiducial.\n")
+    w("| condition | options | found | mean px | p95 px | max px | within 0.1 px | false |")
+    w("|---|---|---|---|---|---|---|---|")
+    for label, testbed, extra, tag in conditions:
+        rs = [detect_sweep(a.vgm, testbed, a.work, s, sweep_poses, sweep_blank, extra, tag)
+              for s in seeds[:3]]
+        found = sum(r["error_px"]["all"]["count"] for r in rs)
+        within = sum(r["error_px"]["all"].get("within_0.1", 0) for r in rs)
+        w(f"| {label} | `{' '.join(extra) or '(defaults)'}` | "
+          f"{found}/{len(rs) * sweep_poses} ({100 * found / (len(rs) * sweep_poses):.0f} %) | "
+          f"{mean([r['error_px']['all']['mean'] for r in rs]):.4f} | "
+          f"{max(r['error_px']['all']['p95'] for r in rs):.4f} | "
+          f"{max(r['error_px']['all']['max'] for r in rs):.4f} | "
+          f"{100 * within / (len(rs) * sweep_poses):.0f} % | "
+          f"{sum(r['blank']['false_detections'] for r in rs)}/{sum(r['blank']['images'] for r in rs)} |")
+    w("\n'within 0.1 px' counts found plates with an error of at most 0.1 px over all plates "
+      "(the issue's measure for shadows: at least 95 %).\n")
 
     # ---- the detector in the loop --------------------------------------------------------------
     imaged = [evaluate(a.vgm, imaged_dataset(a.vgm, a.testbed, a.work, s), ALGORITHMS, [50])

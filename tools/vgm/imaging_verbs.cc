@@ -263,6 +263,14 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
                      {"clear", ToJson(clear)},
                      {"shadow", ToJson(shadow)},
                      {"occluded", ToJson(occlusion)}};
+    // Found within a tenth of a pixel: the share that counts for the science.
+    auto within = [](const std::vector<double>& e) {
+      return std::count_if(e.begin(), e.end(), [](double x) { return x <= 0.1; });
+    };
+    j["error_px"]["all"]["within_0.1"] = within(errors);
+    j["error_px"]["clear"]["within_0.1"] = within(errors_clear);
+    j["error_px"]["shadow"]["within_0.1"] = within(errors_shadow);
+    j["error_px"]["occluded"]["within_0.1"] = within(errors_occluded);
     j["images"] = {{"clear", clear_images}, {"shadow", shadowed}, {"occluded", occluded}};
     j["refused"] = refused;
     j["refusals"] = refusals;

@@ -361,6 +361,7 @@ std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std
 // tenth of the gradient energy there: a shadow across the plate (or the edge of something else).
 std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double radius,
                                    double sigma) {
+  const double centre_mix = std::min(kCentreMixPx, 0.5 * radius);
   constexpr int kBins = 180;
   std::vector<Pixel> rest;
   std::array<double, kBins> histogram{};
@@ -375,7 +376,7 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
       total += pixel.weight;
       if (OnBoundaryLine(fit, pixel)) continue;
       // At the centre the two boundary lines' gradients mix into every direction.
-      if ((p - fit.c).squaredNorm() < kCentreMixPx * kCentreMixPx) continue;
+      if ((p - fit.c).squaredNorm() < centre_mix * centre_mix) continue;
       rest.push_back(pixel);
       histogram[std::min(kBins - 1, int(pixel.angle / M_PI * kBins))] += pixel.weight;
     }
