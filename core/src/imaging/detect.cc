@@ -46,9 +46,6 @@ constexpr double kMaxOutliers = 0.05;
 constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMinShadowDistanceSigmas = 2.0;
 constexpr double kMaxShadowFactor = 0.9;
-// Pixels this near the centre are no evidence of a shadow edge: there the two boundary lines'
-// gradients mix into every direction.
-constexpr double kCentreMixPx = 4.0;
 // A shade whose edge passes within this many blur widths of the centre is fitted a second time
 // without the pixels where its edge meets a boundary line.
 constexpr double kRefitShadowSigmas = 6.0;
@@ -361,7 +358,6 @@ std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std
 // tenth of the gradient energy there: a shadow across the plate (or the edge of something else).
 std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double radius,
                                    double sigma) {
-  const double centre_mix = std::min(kCentreMixPx, 0.5 * radius);
   constexpr int kBins = 180;
   std::vector<Pixel> rest;
   std::array<double, kBins> histogram{};
@@ -375,8 +371,6 @@ std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double 
       const Pixel pixel{p, g, g.squaredNorm(), region.Angle(u, v)};
       total += pixel.weight;
       if (OnBoundaryLine(fit, pixel)) continue;
-      // At the centre the two boundary lines' gradients mix into every direction.
-      if ((p - fit.c).squaredNorm() < centre_mix * centre_mix) continue;
       rest.push_back(pixel);
       histogram[std::min(kBins - 1, int(pixel.angle / M_PI * kBins))] += pixel.weight;
     }
