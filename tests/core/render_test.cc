@@ -20,6 +20,13 @@ RenderOptions Ideal() {
   return o;
 }
 
+// The plate 0.8 m in front of the test pinhole, facing it, under `options`.
+Rendering RenderFacingPlate(const RenderOptions& options) {
+  return RenderFiducial(testing::Pinhole(),
+                        testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX()), options)
+      .value();
+}
+
 // The white coverage of a row across a vertical boundary line measures where the line is: the
 // renderer's anti-aliasing must put it where the camera model does.
 TEST(RenderFiducial, PutsTheEdgesWhereTheCameraModelDoes) {
@@ -73,24 +80,18 @@ TEST(RenderFiducial, SeesTheBackOfAPlateFacingAway) {
 }
 
 TEST(RenderFiducial, SaturatesLikeASensor) {
-  const CameraModel camera = testing::Pinhole();
   RenderOptions o;
   o.exposure = 4;
-  const auto r =
-      RenderFiducial(camera, testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX()), o)
-          .value();
+  const Rendering r = RenderFacingPlate(o);
   size_t full = 0;
   for (uint16_t p : r.image.pixels) full += p == 255;
   EXPECT_GT(full, r.image.pixels.size() / 2);
 }
 
 TEST(RenderFiducial, WritesATwelveBitSensorAsSixteenBitWithItsPrecision) {
-  const CameraModel camera = testing::Pinhole();
   RenderOptions o;
   o.bit_depth = 12;
-  const auto r =
-      RenderFiducial(camera, testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX()), o)
-          .value();
+  const Rendering r = RenderFacingPlate(o);
   EXPECT_EQ(r.image.bit_depth, 16);
   EXPECT_EQ(r.image.significant_bits, 12);
   std::set<uint16_t> levels;

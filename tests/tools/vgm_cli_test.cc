@@ -427,10 +427,19 @@ TEST_F(VgmCli, DetectSweepReportsTheErrorDistributionAndFalseDetections) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("false detections: 0"), std::string::npos) << run.out;
   const std::string text = Slurp(json);
-  for (const char* key :
-       {"\"error_px\"", "\"clear\"", "\"refusals\"", "\"false_detections\": 0", "\"detect_ms\""}) {
+  for (const char* key : {"\"error_px\"", "\"clear\"", "\"refusals\"", "\"false_detections\": 0",
+                          "\"detect_ms\"", "\"within_0.1\""}) {
     EXPECT_NE(text.find(key), std::string::npos) << key;
   }
+  // One condition at a time, 12-bit; a probability or a depth out of range is refused.
+  const CliRun twelve = Vgm("detect-sweep " + Data("data/testbed") +
+                            " --poses 4 --blank 2 --shadow 0 --saturation 1 --bit-depth 12");
+  ASSERT_EQ(twelve.exit_code, 0) << twelve.err;
+  EXPECT_NE(twelve.out.find("12 bit"), std::string::npos) << twelve.out;
+  const CliRun bad_probability = Vgm("detect-sweep " + Data("data/testbed") + " --shadow 1.5");
+  EXPECT_EQ(bad_probability.exit_code, 2);
+  EXPECT_NE(bad_probability.err.find("--shadow"), std::string::npos) << bad_probability.err;
+  EXPECT_EQ(Vgm("detect-sweep " + Data("data/testbed") + " --bit-depth 10").exit_code, 2);
 }
 
 TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {

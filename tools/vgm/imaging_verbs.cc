@@ -135,6 +135,19 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
   if (options.poses < 1 || options.blank < 0) {
     return InvalidInput("--poses must be at least 1 and --blank at least 0");
   }
+  for (auto [flag, p] : {std::pair{"--shadow", options.shadow_probability},
+                         {"--occlusion", options.occlusion_probability},
+                         {"--saturation", options.saturation_probability}}) {
+    if (!(p >= 0 && p <= 1)) {
+      return InvalidInput(std::string(flag) + " " + FormatDouble(p) +
+                          " is not a probability in [0, 1]");
+    }
+  }
+  if (options.bit_depth != 0 && options.bit_depth != 8 && options.bit_depth != 12 &&
+      options.bit_depth != 16) {
+    return InvalidInput("--bit-depth " + std::to_string(options.bit_depth) +
+                        " is not 0, 8, 12 or 16");
+  }
   VGM_ASSIGN_OR_RETURN(const NominalSystem system, ReadNominalSystem(options.testbed_dir));
   VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
                        ReadGrid(options.testbed_dir + "/grid.json"));
@@ -264,13 +277,13 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
                      {"shadow", ToJson(shadow)},
                      {"occluded", ToJson(occlusion)}};
     // Found within a tenth of a pixel: the share that counts for the science.
-    auto within = [](const std::vector<double>& e) {
-      return std::count_if(e.begin(), e.end(), [](double x) { return x <= 0.1; });
-    };
-    j["error_px"]["all"]["within_0.1"] = within(errors);
-    j["error_px"]["clear"]["within_0.1"] = within(errors_clear);
-    j["error_px"]["shadow"]["within_0.1"] = within(errors_shadow);
-    j["error_px"]["occluded"]["within_0.1"] = within(errors_occluded);
+    for (const auto& [name, e] : {std::pair<const char*, const std::vector<double>&>{"all", errors},
+                                  {"clear", errors_clear},
+                                  {"shadow", errors_shadow},
+                                  {"occluded", errors_occluded}}) {
+      j["error_px"][name]["within_0.1"] =
+          std::count_if(e.begin(), e.end(), [](double x) { return x <= 0.1; });
+    }
     j["images"] = {{"clear", clear_images}, {"shadow", shadowed}, {"occluded", occluded}};
     j["refused"] = refused;
     j["refusals"] = refusals;

@@ -3,6 +3,7 @@
 // 2 bad usage or bad input, 3 no solution.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <tuple>
 
 #include "imaging_verbs.h"
 #include "science_verbs.h"
@@ -162,21 +163,15 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--blank", sweep.blank, "images without it")->capture_default_str();
   sweep_cmd->add_option("--seed", sweep.seed, "seed of poses and conditions")
       ->capture_default_str();
-  sweep_cmd
-      ->add_option("--shadow", sweep.shadow_probability,
-                   "probability of a shadow edge across the plate")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sweep_cmd
-      ->add_option("--occlusion", sweep.occlusion_probability,
-                   "probability of a foreground occluder")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  sweep_cmd
-      ->add_option("--saturation", sweep.saturation_probability,
-                   "probability of an over-exposure (1.2-2x) that clips the white squares")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
+  for (auto [flag, field, what] :
+       {std::tuple{"--shadow", &sweep.shadow_probability, "a shadow edge across the plate"},
+        {"--occlusion", &sweep.occlusion_probability, "a foreground occluder"},
+        {"--saturation", &sweep.saturation_probability,
+         "an over-exposure (1.2-2x) that clips the white squares"}}) {
+    sweep_cmd->add_option(flag, *field, std::string("probability of ") + what)
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
+  }
   sweep_cmd
       ->add_option("--bit-depth", sweep.bit_depth,
                    "8, 12 (16-bit PNG, sBIT 12) or 16; 0 alternates 8 and 16")

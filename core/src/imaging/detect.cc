@@ -45,11 +45,11 @@ constexpr double kMaxOutliers = 0.05;
 // is allowed for as a shadow (a false one fits a shade factor near 1 and changes nothing).
 constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMinShadowDistanceSigmas = 2.0;
-constexpr double kMaxShadowFactor = 0.9;
+constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
 // A shade whose edge passes within this many blur widths of the centre is fitted a second time
-// without the pixels where its edge meets a boundary line.
+// without the pixels where its edge meets a boundary line...
 constexpr double kRefitShadowSigmas = 6.0;
-constexpr double kMaxShadowShiftPx = 0.2;  // a fitted shade dimmer than this is a shadow
+constexpr double kMaxShadowShiftPx = 0.2;  // ...and refused if that moves the centre further
 
 // ChESS ring of radius 5.
 constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
@@ -475,6 +475,7 @@ class SaddleModelFit {
     const Eigen::Vector2d& c = fit.c;
     const double sin_angle = std::max(std::sin(fit.angle), 0.2);
     const double reach = std::hypot(half_width[0], half_width[1]) / sin_angle;
+    const double near_edge = 2.5 * sigma + 1.0;  // where a blurred edge still mixes with another
     for (int v = int(std::ceil(c.y() - reach)); v <= int(std::floor(c.y() + reach)); ++v) {
       for (int u = int(std::ceil(c.x() - reach)); u <= int(std::floor(c.x() + reach)); ++u) {
         const Eigen::Vector2d d = Eigen::Vector2d(u, v) - c;
@@ -489,7 +490,6 @@ class SaddleModelFit {
         // product of the blurred parts: those pixels are left out.
         if (frozen_shadow_) {
           const Eigen::Vector2d p(u, v);
-          const double near_edge = 2.5 * sigma + 1.0;
           if (std::abs(fit.shadow->n.dot(p) - fit.shadow->rho) < near_edge &&
               (std::abs(fit.lines[0].n.dot(d)) < near_edge ||
                std::abs(fit.lines[1].n.dot(d)) < near_edge)) {
@@ -749,11 +749,10 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       const double s0 = l[0].n.dot(p) - l[0].rho, s1 = l[1].n.dot(p) - l[1].rho;
       if (std::abs(s0) < clear || std::abs(s1) < clear) continue;
       levels[(s0 > 0 ? 0 : 2) + ((s0 > 0) == (s1 > 0) ? 0 : 1)].push_back(value);
-      const double around = std::max(
-          {region.Raw(u - 1, v), region.Raw(u + 1, v), region.Raw(u, v - 1), region.Raw(u, v + 1)});
-      if (value < 1.0 && around < 1.0) {  // clipped pixels have no noise to measure
-        residuals.push_back(value - 0.25 * (region.Raw(u - 1, v) + region.Raw(u + 1, v) +
-                                            region.Raw(u, v - 1) + region.Raw(u, v + 1)));
+      const double around[4] = {region.Raw(u - 1, v), region.Raw(u + 1, v), region.Raw(u, v - 1),
+                                region.Raw(u, v + 1)};
+      if (value < 1.0 && *std::max_element(around, around + 4) < 1.0) {  // clipped: no noise
+        residuals.push_back(value - 0.25 * (around[0] + around[1] + around[2] + around[3]));
       }
     }
   }
@@ -842,6 +841,13 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
   }
+  // Near the centre a shadow edge and the boundary lines blur into each other in a way the
+  // product model only approximates, and the centre trades off against the edge: refuse.
+  if (first.ShadowDistanceSigmas() < kMinShadowDistanceSigmas) {
+    *why = "a shadow edge crosses the plate within " + FormatDouble(kMinShadowDistanceSigmas) +
+           " blur widths of the centre";
+    return std::nullopt;
+  }
   // A real shade near the centre: fit again with its edge held where the first fit put it and
   // the pixels where it meets a boundary line left out, since there the blurred product is not
   // the product of the blurred parts and the centre would trade off against the edge.
@@ -866,13 +872,6 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   const SaddleModelFit& model = second ? *second : first;
   out.uv = model.Centre();
   out.shadow_edge = model.shadow();
-  // Near the centre a shadow edge and the boundary lines blur into each other in a way the
-  // product model only approximates, and the centre trades off against the edge: refuse.
-  if (first.ShadowDistanceSigmas() < kMinShadowDistanceSigmas) {
-    *why = "a shadow edge crosses the plate within " + FormatDouble(kMinShadowDistanceSigmas) +
-           " blur widths of the centre";
-    return std::nullopt;
-  }
   out.edge_sigma_px = model.Sigma();
   out.print_contrast = model.PrintContrast();
   if (out.edge_sigma_px > kMaxEdgeSigmaPx) {

@@ -337,7 +337,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
   // sBIT): levels k * 65535 / 4095.
   out.image = GrayImage(w, h, o.bit_depth == 8 ? 8 : 16);
   if (o.bit_depth == 12) out.image.significant_bits = 12;
-  const double levels = double((1 << out.image.SignificantBits()) - 1);
+  const double levels = 1.0 / out.image.QuantumStep();
   const double scale = out.image.FullScale() / levels;
   const double read2 = o.read_noise * o.read_noise, shot2 = o.shot_noise * o.shot_noise;
   for (int v = 0; v < h; ++v) {
