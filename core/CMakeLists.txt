@@ -45,6 +45,7 @@ vgm_add_warnings(vgm_imaging)
 add_library(vgm_algorithms
   src/algorithms/algorithm.cc
   src/algorithms/auto_select.cc
+  src/algorithms/baseline.cc
   src/algorithms/dhtune.cc
   src/algorithms/epec_interp.cc
   src/algorithms/flight_epec.cc

@@ -12,6 +12,7 @@ add_executable(core_tests
   linearize_test.cc
   simulated_truth_test.cc
   algorithms_test.cc
+  baseline_test.cc
   fiducial_test.cc
   render_test.cc
   detect_test.cc

@@ -5,9 +5,9 @@
 #include "vgm/algorithms/auto_select.h"
 #include "vgm/algorithms/dhtune.h"
 #include "vgm/algorithms/epec.h"
-#include "vgm/sim/evaluate.h"
 #include "vgm/algorithms/hips.h"
 #include "vgm/algorithms/joint.h"
+#include "vgm/sim/evaluate.h"
 
 namespace vgm {
 namespace {
@@ -22,7 +22,11 @@ Evaluation EvaluateOn(const testing::SimulatedData& data, std::vector<std::strin
   EvaluateOptions options;
   options.algorithms = std::move(algorithms);
   options.sizes = std::move(sizes);
-  return EvaluateStatic(data.dataset, &data.dataset_truth, options).value();
+  Evaluation e = EvaluateStatic(data.dataset, &data.dataset_truth, options).value();
+  for (const auto& [name, scores] : e.scores) {
+    for (const Score& s : scores) EXPECT_EQ(s.fit_error, "") << name << " n=" << s.size;
+  }
+  return e;
 }
 
 TEST(Hips, RecoversCamerasFromNoiselessSamples) {

@@ -11,6 +11,9 @@ import subprocess
 
 TESTBEDS = ["testbed", "long5", "offset6", "redundant7", "wide"]
 ALGORITHMS = ["flight", "hips", "epec", "dhtune", "epec-interp", "joint"]
+# Straightforward implementations (plain least squares, no priors, DHTune in the workspace) that
+# vgm's HIPS and DHTune must never be worse than; EPEC is the paper's nearest vector already.
+BASELINES = {"hips": "hips-plain", "dhtune": "dhtune-plain"}
 SIZES = [10, 25, 50]
 ARM_SIDE = "joint_offsets,link_lengths,twists,base,quantization,detection"
 CAMERA_SIDE = "camera,mount,quantization,detection"
@@ -42,8 +45,8 @@ def one(vgm, data_root, work, testbed, errors, forms, seed, online, auto):
         run([vgm, "simulate", os.path.join(data_root, testbed), "--out", ds, "--seed", str(seed),
              "--errors", errors, "--forms", forms])
     path = os.path.join(ds, "generality.json")
-    run([vgm, "evaluate", ds, "--algorithms", ",".join(ALGORITHMS), "--sizes",
-         ",".join(map(str, SIZES)), "--json", path])
+    run([vgm, "evaluate", ds, "--algorithms", ",".join(ALGORITHMS + list(BASELINES.values())),
+         "--sizes", ",".join(map(str, SIZES)), "--json", path])
     with open(path) as f:
         out = {"static": json.load(f)}
     if online:
@@ -146,6 +149,40 @@ def section(vgm, data_root, work, seeds, w):
             total += 1
     w(f"- **auto** (default forms) chose an algorithm within one standard error of the test "
       f"set's best (true metric) in {matches} of {total} data sets.")
+
+    # ---- against straightforward implementations -------------------------------------------
+    short = ["all", "payload + hysteresis", "bending + thermal + flex + bias", "x0.5", "x2",
+             "arm-side", "camera-side"]
+    w("\n### Against straightforward implementations\n")
+    w("`hips-plain` and `dhtune-plain` (`vgm evaluate --algorithms hips-plain,dhtune-plain`) are "
+      "HIPS and DHTune as the paper describes them, written plainly: unweighted least squares "
+      "from the nominal models with no priors, no robust loss and no residual scale; HIPS refits "
+      "every parameter of each camera model in pixels, DHTune every joint's a, alpha, d and "
+      "offset and the tool point against the nominal cameras' triangulated fiducial (m). Each "
+      "cell is vgm's true miss over the straightforward one's (50 training points, mean of the "
+      "seeds): HIPS · DHTune; below 1, vgm's is better.\n")
+    w("| testbed | " + " | ".join(short) + " |")
+    w("|---|" + "---|" * len(FORMS))
+    behind = []
+    for t in TESTBEDS:
+        cells = []
+        for label, _, _ in FORMS:
+            parts = []
+            for a, plain in BASELINES.items():
+                ours, theirs = score(t, label, a, 50), score(t, label, plain, 50)
+                parts.append(f"{ours / theirs:.2f}")
+                rows = [r[(t, label, s)]["static"]["algorithms"][a]["50"] for s in seeds]
+                se = mean([x["true_std_mm"] for x in rows]) / math.sqrt(
+                    len(seeds) * rows[0]["targets"])
+                if ours > theirs + se:
+                    behind.append(f"{t} / {label} / {a}: {ours:.3f} mm against {theirs:.3f}")
+            cells.append(" · ".join(parts))
+        w(f"| {t} | " + " | ".join(cells) + " |")
+    w(f"\n**Never worse than a straightforward implementation**: {len(behind)} of "
+      f"{len(TESTBEDS) * len(FORMS) * len(BASELINES)} comparisons worse by more than one "
+      "standard error" + (":" if behind else "."))
+    for x in behind:
+        w(f"- {x}")
 
     # ---- predicted residuals --------------------------------------------------------------------
     w("\n### Predicted residuals: calibration\n")

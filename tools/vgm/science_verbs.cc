@@ -212,6 +212,13 @@ Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out) {
   nlohmann::json json;
   for (const std::string& name : evaluate.algorithms) {
     for (const Score& s : evaluation.scores.at(name)) {
+      if (!s.fit_error.empty()) {
+        char head[64];
+        std::snprintf(head, sizeof(head), "%-9s %5d   fit refused: ", name.c_str(), s.size);
+        out << head << s.fit_error << "\n";
+        json["algorithms"][name][std::to_string(s.size)] = {{"fit_error", s.fit_error}};
+        continue;
+      }
       char line[256];
       std::snprintf(
           line, sizeof(line), "%-9s %5d   %10.3f +- %-10.3f   %9.3f   %s   %7.2f  %6d  %12.3f\n",

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vgm/algorithms/auto_select.h"
+#include "vgm/algorithms/baseline.h"
 #include "vgm/algorithms/dhtune.h"
 #include "vgm/algorithms/epec.h"
 #include "vgm/algorithms/epec_interp.h"
@@ -317,8 +318,11 @@ StatusOr<std::unique_ptr<VgmAlgorithm>> MakeAlgorithm(const std::string& name) {
   if (name == "epec-interp") return std::unique_ptr<VgmAlgorithm>(new EpecInterpAlgorithm());
   if (name == "joint") return std::unique_ptr<VgmAlgorithm>(new JointAlgorithm());
   if (name == "auto") return std::unique_ptr<VgmAlgorithm>(new AutoAlgorithm());
+  if (name == "hips-plain") return std::unique_ptr<VgmAlgorithm>(new PlainHipsAlgorithm());
+  if (name == "dhtune-plain") return std::unique_ptr<VgmAlgorithm>(new PlainDhTuneAlgorithm());
   return InvalidInput("unknown algorithm '" + name +
-                      "' (flight, hips, epec, dhtune, epec-interp, joint, auto)");
+                      "' (flight, hips, epec, dhtune, epec-interp, joint, auto; for comparison "
+                      "hips-plain, dhtune-plain)");
 }
 
 }  // namespace vgm

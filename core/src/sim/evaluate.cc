@@ -109,7 +109,14 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
       const std::vector<Sample> subset = NestedSubset(dataset.train, order, size);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       const auto start = std::chrono::steady_clock::now();
-      VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
+      if (const Status fit = algorithm->Fit(dataset.nominal, subset, options.fit); !fit.ok()) {
+        Score refused;
+        refused.size = size;
+        refused.failed = static_cast<int>(dataset.test.size());
+        refused.fit_error = fit.message();
+        evaluation.scores[name].push_back(refused);
+        continue;
+      }
       const double fit_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
               .count();

@@ -27,6 +27,9 @@ struct Score {
   double predicted_rms_mm = 0;  // RMS of the proposals' predicted residuals (1 sigma)
   // Per test row, with a truth: each proposal's predicted residual and its true miss.
   std::vector<double> predicted_mm, each_true_mm;
+  // Why the fit was refused (then no row was proposed): one refused fit does not end the
+  // comparison of the others.
+  std::string fit_error;
 };
 
 struct EvaluateOptions {
