@@ -108,6 +108,13 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(motion.Number("move_timeout_ms", &c->motion.move_timeout_ms, 1, 3600000));
   VGM_RETURN_IF_ERROR(motion.Number("idle_poll_ms", &c->motion.idle_poll_ms, 10, 600000));
   VGM_RETURN_IF_ERROR(motion.Check());
+
+  Fields plans(top.Child("plans"), top.Name("plans"));
+  VGM_RETURN_IF_ERROR(plans.Number("max_sols_ahead", &c->plans.max_sols_ahead, 0, 10000));
+  VGM_RETURN_IF_ERROR(plans.Number("max_poses", &c->plans.max_poses, 1, 100000));
+  VGM_RETURN_IF_ERROR(
+      plans.Number("max_image_bytes", &c->plans.max_image_bytes, 0, int64_t{1} << 40));
+  VGM_RETURN_IF_ERROR(plans.Check());
   return top.Check();
 }
 

@@ -138,6 +138,11 @@ Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>
   if (body.has_move() && !body.move().has_target()) return InvalidInput("the move has no target");
   *poses = Poses(body);
   if (poses->empty()) return InvalidInput("the sweep has no poses");
+  if (poses->size() > static_cast<size_t>(config_.plans.max_poses)) {
+    return InvalidInput("the sweep has " + std::to_string(poses->size()) +
+                        " poses, more than plans.max_poses (" +
+                        std::to_string(config_.plans.max_poses) + ")");
+  }
   // Where the arm starts is known only at execution, when the whole path is checked again.
   return protection_.CheckPath(poses->front(), *poses);
 }
@@ -181,6 +186,13 @@ v1::UplinkReply Rover::Uplink(const v1::SignedPlan& signed_plan) {
     return Reject(&plan, sequence, v1::UPLINK_REFUSAL_WRONG_SOL,
                   "wrong sol: the plan is for sol " + std::to_string(body->sol()) +
                       ", the rover is in sol " + std::to_string(sol));
+  }
+  if (body->sol() > sol + config_.plans.max_sols_ahead) {
+    return Reject(&plan, sequence, v1::UPLINK_REFUSAL_WRONG_SOL,
+                  "wrong sol: the plan is for sol " + std::to_string(body->sol()) +
+                      ", more than plans.max_sols_ahead (" +
+                      std::to_string(config_.plans.max_sols_ahead) + ") past the rover's sol " +
+                      std::to_string(sol));
   }
   if (plan.received_unix_ms > body->expires_unix_ms()) {
     return Reject(&plan, sequence, v1::UPLINK_REFUSAL_EXPIRED,
@@ -233,6 +245,11 @@ StatusOr<v1::RoverStatus> Rover::AdvanceSol(int64_t sols) {
     std::lock_guard lock(clock_mutex_);
     if (!clock_.manual()) {
       return NoSolution("the sol clock is automatic (sol.manual is false in the configuration)");
+    }
+    if (sols > kMaxSol - clock_.CurrentSol()) {
+      return InvalidInput("sols: " + std::to_string(sols) + " would pass sol " +
+                          std::to_string(kMaxSol) + ", the last the clock counts (now sol " +
+                          std::to_string(clock_.CurrentSol()) + ")");
     }
     clock_.Advance(sols);
     VGM_RETURN_IF_ERROR(store_->SetValue("manual_sol", clock_.CurrentSol()));
@@ -478,10 +495,18 @@ void Rover::Execute(StoredPlan plan) {
   plan.started_unix_ms = UnixMs();
   if (!Record(plan, {})) return;  // not marked executing: never moved
   const bool capture = Captures(*body);
+  int64_t image_bytes = 0;  // this plan's so far
   for (size_t i = 0; i < poses.size(); ++i) {
     const std::string at = "pose " + std::to_string(i) + " of " + std::to_string(poses.size());
     if (stop_) {
       Finish(&plan, PlanState::kAborted, "daemon shut down before " + at);
+      return;
+    }
+    // A plan belongs to its sol: the next one may bring another plan.
+    if (const int64_t now = CurrentSol(); now != plan.sol) {
+      Finish(&plan, PlanState::kAborted,
+             "sol " + std::to_string(plan.sol) + " ended (now sol " + std::to_string(now) +
+                 ") before " + at);
       return;
     }
     StatusOr<ControllerStatus> reached = MoveTo(poses[i]);
@@ -505,6 +530,14 @@ void Rover::Execute(StoredPlan plan) {
       StatusOr<StereoFrame> frame = camera_->Capture();
       if (!frame.ok()) {
         Finish(&plan, PlanState::kAborted, at + ": camera: " + frame.status().message(),
+               std::move(records));
+        return;
+      }
+      image_bytes += static_cast<int64_t>(frame->left_png.size() + frame->right_png.size());
+      if (image_bytes > config_.plans.max_image_bytes) {
+        Finish(&plan, PlanState::kAborted,
+               at + ": its images would pass plans.max_image_bytes (" +
+                   std::to_string(config_.plans.max_image_bytes) + " bytes)",
                std::move(records));
         return;
       }

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <limits>
 #include <mutex>
 
 #include "sqlite_util.h"
@@ -10,7 +11,25 @@ namespace vgm {
 
 namespace {
 
-constexpr int kSchemaVersion = 1;
+// 2: sequences stored order-preserving (StoredSequence); 1 stored them as signed integers.
+constexpr int kSchemaVersion = 2;
+
+// Plan sequences are unsigned 64-bit; SQLite's integers are signed. Flipping the top bit maps
+// [0, 2^64) onto [-2^63, 2^63) in the same order, so MAX, ORDER BY and comparisons in SQL stay
+// right for every sequence (a plain cast would put 2^63 + 7 below 3).
+int64_t StoredSequence(uint64_t sequence) {
+  return static_cast<int64_t>(sequence ^ (uint64_t{1} << 63));
+}
+uint64_t SequenceFromStored(int64_t stored) {
+  return static_cast<uint64_t>(stored) ^ (uint64_t{1} << 63);
+}
+
+// Version 1 -> 2: every sequence in its new form (a v1 sequence was below 2^63 or misordered
+// already; adding -2^63 is the bit flip for those, with no overflow).
+constexpr char kMigrateToVersion2[] = R"sql(
+UPDATE plans SET sequence = sequence + (-9223372036854775807 - 1);
+UPDATE outbox SET plan_sequence = plan_sequence + (-9223372036854775807 - 1);
+)sql";
 
 constexpr char kSchema[] = R"sql(
 CREATE TABLE IF NOT EXISTS plans (
@@ -48,7 +67,7 @@ constexpr char kListColumns[] =
 
 StatusOr<StoredPlan> ReadPlan(sqlite::Statement& s) {
   StoredPlan p;
-  p.sequence = static_cast<uint64_t>(s.Int(0));
+  p.sequence = SequenceFromStored(s.Int(0));
   p.sol = s.Int(1);
   p.plan_id = s.Text(2);
   const std::optional<PlanState> state = RoverPlanState(static_cast<int>(s.Int(3)));
@@ -75,6 +94,14 @@ class SqliteRoverStore final : public RoverStore {
     VGM_RETURN_IF_ERROR(db_.Exec(kSchema));
     VGM_ASSIGN_OR_RETURN(auto version, GetValue("schema_version"));
     if (!version) return SetValue("schema_version", kSchemaVersion);
+    if (*version == 1) {
+      const Status migrated = db_.Transaction([&]() -> Status {
+        VGM_RETURN_IF_ERROR(db_.Exec(kMigrateToVersion2));
+        return SetValue("schema_version", 2);
+      });
+      if (!migrated.ok()) return migrated.WithContext(db_.path() + ": migrating to version 2");
+      version = 2;
+    }
     if (*version != kSchemaVersion) {
       return InvalidInput(db_.path() + ": rover database schema version " +
                           std::to_string(*version) + ", this daemon knows " +
@@ -105,7 +132,7 @@ class SqliteRoverStore final : public RoverStore {
       s.Bind(3, int64_t{plan.poses_done});
       s.Bind(4, plan.started_unix_ms);
       s.Bind(5, plan.finished_unix_ms);
-      s.Bind(6, static_cast<int64_t>(plan.sequence));
+      s.Bind(6, StoredSequence(plan.sequence));
       VGM_RETURN_IF_ERROR(s.Run());
       if (db_.Changes() != 1) {
         return Internal("plan " + std::to_string(plan.sequence) + " is not in the rover database");
@@ -123,7 +150,7 @@ class SqliteRoverStore final : public RoverStore {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kPlanColumns +
                                              " FROM plans WHERE sequence=?"));
-    s.Bind(1, static_cast<int64_t>(sequence));
+    s.Bind(1, StoredSequence(sequence));
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::optional<StoredPlan>();
     VGM_ASSIGN_OR_RETURN(StoredPlan plan, ReadPlan(s));
@@ -141,10 +168,11 @@ class SqliteRoverStore final : public RoverStore {
 
   StatusOr<uint64_t> HighestSequence() override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT COALESCE(MAX(sequence), 0) FROM plans"));
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT COALESCE(MAX(sequence), ?) FROM plans"));
+    s.Bind(1, StoredSequence(0));
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     VGM_CHECK(row);
-    return static_cast<uint64_t>(s.Int(0));
+    return SequenceFromStored(s.Int(0));
   }
 
   StatusOr<std::vector<OutboxRecord>> OutboxAfter(uint64_t cursor, uint32_t limit) override {
@@ -152,6 +180,10 @@ class SqliteRoverStore final : public RoverStore {
     VGM_ASSIGN_OR_RETURN(
         auto s, db_.Prepare("SELECT cursor, kind, plan_sequence, pose_index, camera, "
                             "payload FROM outbox WHERE cursor > ? ORDER BY cursor LIMIT ?"));
+    // Cursors come from SQLite's rowids: none is beyond 2^63 - 1.
+    if (cursor > static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+      return std::vector<OutboxRecord>();
+    }
     s.Bind(1, static_cast<int64_t>(cursor));
     s.Bind(2, limit == 0 ? int64_t{-1} : int64_t{limit});
     std::vector<OutboxRecord> records;
@@ -161,7 +193,7 @@ class SqliteRoverStore final : public RoverStore {
       OutboxRecord r;
       r.cursor = static_cast<uint64_t>(s.Int(0));
       r.kind = s.Text(1);
-      r.plan_sequence = static_cast<uint64_t>(s.Int(2));
+      r.plan_sequence = SequenceFromStored(s.Int(2));
       r.pose_index = static_cast<int>(s.Int(3));
       r.camera = s.Text(4);
       r.payload = s.Blob(5);
@@ -199,7 +231,7 @@ class SqliteRoverStore final : public RoverStore {
 
  private:
   static void BindPlan(sqlite::Statement& s, const StoredPlan& p) {
-    s.Bind(1, static_cast<int64_t>(p.sequence));
+    s.Bind(1, StoredSequence(p.sequence));
     s.Bind(2, p.sol);
     s.Bind(3, p.plan_id);
     s.Bind(4, static_cast<int64_t>(p.state));
@@ -217,7 +249,7 @@ class SqliteRoverStore final : public RoverStore {
       VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO outbox (kind, plan_sequence, "
                                                "pose_index, camera, payload) VALUES (?,?,?,?,?)"));
       s.Bind(1, r.kind);
-      s.Bind(2, static_cast<int64_t>(r.plan_sequence));
+      s.Bind(2, StoredSequence(r.plan_sequence));
       s.Bind(3, int64_t{r.pose_index});
       s.Bind(4, r.camera);
       s.BindBlob(5, r.payload);

@@ -29,6 +29,8 @@ TEST_F(RoverConfigTest, ReadsDefaultsAndResolvesPaths) {
   EXPECT_FALSE(config->sol.manual);
   EXPECT_TRUE(std::filesystem::path(config->arm_model).is_absolute());
   EXPECT_FALSE(config->fault_protection.has_ground);
+  EXPECT_EQ(config->plans.max_sols_ahead, 10);
+  EXPECT_EQ(config->plans.max_poses, 500);
 }
 
 TEST_F(RoverConfigTest, RefusesUnknownFieldsWrongTypesAndRanges) {
@@ -44,6 +46,10 @@ TEST_F(RoverConfigTest, RefusesUnknownFieldsWrongTypesAndRanges) {
   EXPECT_NE(range.status().message().find("config.motion.poll_ms: 0 is outside [1, 10000]"),
             std::string::npos)
       << range.status().message();
+  auto poses = Read(std::string(kMinimal) + R"(, "plans": {"max_poses": 0}})");
+  EXPECT_NE(poses.status().message().find("config.plans.max_poses: 0 is outside [1, 100000]"),
+            std::string::npos)
+      << poses.status().message();
   auto box = Read(std::string(kMinimal) +
                   R"(, "fault_protection": {"keep_out": [{"min": [0,0,0], "max": [1,-1,1]}]}})");
   EXPECT_NE(box.status().message().find("keep_out[0].min: must be below max"), std::string::npos)

@@ -6,6 +6,8 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
+#include <limits>
 #include <thread>
 
 #include "vgm/io/dataset.h"
@@ -51,6 +53,23 @@ class NoCamera final : public StereoCamera {
   StatusOr<StereoFrame> Capture() override { return Internal("no camera in this test"); }
 };
 
+// Images of a given size (the rover does not decode them); `on_capture` sees each capture's
+// number, from 1.
+class FakeCamera final : public StereoCamera {
+ public:
+  FakeCamera(size_t png_bytes, std::function<void(int)> on_capture)
+      : png_bytes_(png_bytes), on_capture_(std::move(on_capture)) {}
+  StatusOr<StereoFrame> Capture() override {
+    on_capture_(++captures_);
+    return StereoFrame{std::string(png_bytes_, 'x'), std::string(png_bytes_, 'y'), UnixMs()};
+  }
+
+ private:
+  size_t png_bytes_;
+  std::function<void(int)> on_capture_;
+  int captures_ = 0;
+};
+
 class RoverTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -61,23 +80,29 @@ class RoverTest : public ::testing::Test {
     auto nominal = ReadNominalSystem(VGM_SOURCE_DIR "/data/testbed");
     ASSERT_TRUE(nominal.ok()) << nominal.status().message();
     nominal_ = *nominal;
-    auto opened = RoverStore::Open(dir + "/rover.db");
-    ASSERT_TRUE(opened.ok()) << opened.status().message();
-    auto store = std::make_unique<RefusingStore>(std::move(*opened));
-    store_ = store.get();
+    dir_ = dir;
     sim_ = std::make_shared<JointSimulator>(
         SimulatedTruth::Draw(nominal_, *ErrorSources::Parse("none"), 1), JointMotionOptions{});
     keys_ = GenerateKeyPair();
-    RoverConfig config;
-    config.motion.settle_ms = 10;
-    config.motion.idle_poll_ms = 20;
+    config_.motion.settle_ms = 10;
+    config_.motion.idle_poll_ms = 20;
+    StartRover(std::make_unique<NoCamera>());
+  }
+  // A rover on a fresh database in sol 1 with config_ and `camera` (the previous one shut down).
+  void StartRover(std::unique_ptr<StereoCamera> camera) {
+    if (rover_) rover_->Shutdown();
+    rover_.reset();
+    auto opened = RoverStore::Open(dir_ + "/rover" + std::to_string(++databases_) + ".db");
+    ASSERT_TRUE(opened.ok()) << opened.status().message();
+    auto store = std::make_unique<RefusingStore>(std::move(*opened));
+    store_ = store.get();
     auto sim = sim_;
     rover_ = std::make_unique<Rover>(
-        config, DhChain(nominal_.arm), std::move(store),
+        config_, DhChain(nominal_.arm), std::move(store),
         [sim]() -> StatusOr<std::unique_ptr<ArmController>> {
           return MakeSimulatedArmController(sim);
         },
-        std::make_unique<NoCamera>(), keys_.public_key, SolClock::Manual(1, 1000));
+        std::move(camera), keys_.public_key, SolClock::Manual(1, 1000));
     ASSERT_TRUE(rover_->Start().ok());
   }
   void TearDown() override {
@@ -93,6 +118,21 @@ class RoverTest : public ::testing::Test {
     Eigen::VectorXd q = sim_->truth().stow();
     q[0] += dq;
     for (int i = 0; i < q.size(); ++i) body.mutable_move()->mutable_target()->add_q_rad(q[i]);
+    return SignPlan(body, keys_.secret_key);
+  }
+  // A sweep of `poses` small steps of the first joint from stow.
+  v1::SignedPlan Sweep(uint64_t sequence, int64_t sol, int poses) const {
+    v1::PlanBody body;
+    body.set_sequence(sequence);
+    body.set_sol(sol);
+    body.set_expires_unix_ms(UnixMs() + 3600 * 1000);
+    body.set_plan_id("sweep-" + std::to_string(sequence));
+    for (int k = 0; k < poses; ++k) {
+      Eigen::VectorXd q = sim_->truth().stow();
+      q[0] += 0.02 * (k % 10);
+      v1::JointVector* pose = body.mutable_sweep()->add_poses();
+      for (int i = 0; i < q.size(); ++i) pose->add_q_rad(q[i]);
+    }
     return SignPlan(body, keys_.secret_key);
   }
   // The plan's state once it is no longer pending, or pending after timeout_ms.
@@ -114,6 +154,9 @@ class RoverTest : public ::testing::Test {
   }
 
   NominalSystem nominal_;
+  std::string dir_;
+  int databases_ = 0;
+  RoverConfig config_;
   RefusingStore* store_ = nullptr;
   std::shared_ptr<JointSimulator> sim_;
   KeyPair keys_;
@@ -150,6 +193,73 @@ TEST_F(RoverTest, AnOutcomeTheDatabaseRefusesLatchesAStorageFault) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   EXPECT_EQ(sim_->moves_started(), 1u);
   EXPECT_EQ(WaitFor(3, 100).state(), v1::PLAN_STATE_PENDING);
+}
+
+TEST_F(RoverTest, OrdersSequencesAsUnsignedSixtyFourBitNumbers) {
+  constexpr uint64_t kTop = std::numeric_limits<uint64_t>::max();
+  ASSERT_EQ(rover_->Uplink(Move(kTop, 1, 0.05)).refusal(), v1::UPLINK_REFUSAL_NONE);
+  EXPECT_EQ(rover_->Uplink(Move((uint64_t{1} << 63) + 7, 1, 0.05)).refusal(),
+            v1::UPLINK_REFUSAL_OUT_OF_ORDER);
+  EXPECT_EQ(rover_->Uplink(Move(3, 1, 0.05)).refusal(), v1::UPLINK_REFUSAL_OUT_OF_ORDER);
+  EXPECT_EQ(rover_->GetStatus().highest_sequence(), kTop);
+  EXPECT_EQ(WaitFor(kTop, 10000).state(), v1::PLAN_STATE_EXECUTED);
+  EXPECT_EQ(sim_->moves_started(), 1u);
+}
+
+TEST_F(RoverTest, AdvanceSolStopsAtTheLastSolItCounts) {
+  const auto refused = rover_->AdvanceSol(std::numeric_limits<int64_t>::max() - 10);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("would pass sol 1000000000"), std::string::npos)
+      << refused.status().message();
+  EXPECT_EQ(rover_->GetStatus().sol(), 1);
+  ASSERT_TRUE(rover_->AdvanceSol(kMaxSol - 1).ok());
+  EXPECT_EQ(rover_->GetStatus().sol(), kMaxSol);
+  EXPECT_FALSE(rover_->AdvanceSol(1).ok());
+  EXPECT_EQ(rover_->GetStatus().sol(), kMaxSol);
+}
+
+TEST_F(RoverTest, RefusesAPlanTooFarAheadOrTooLong) {
+  const v1::UplinkReply ahead = rover_->Uplink(Move(1, 1 + config_.plans.max_sols_ahead + 1, 0.05));
+  EXPECT_EQ(ahead.refusal(), v1::UPLINK_REFUSAL_WRONG_SOL);
+  EXPECT_NE(ahead.plan().reason().find("plans.max_sols_ahead"), std::string::npos)
+      << ahead.plan().reason();
+  EXPECT_EQ(rover_->Uplink(Move(2, 1 + config_.plans.max_sols_ahead, 0.05)).refusal(),
+            v1::UPLINK_REFUSAL_NONE);
+  const v1::UplinkReply longer = rover_->Uplink(Sweep(3, 1, config_.plans.max_poses + 1));
+  EXPECT_EQ(longer.refusal(), v1::UPLINK_REFUSAL_FAULT_PROTECTION);
+  EXPECT_NE(longer.plan().reason().find("more than plans.max_poses (500)"), std::string::npos)
+      << longer.plan().reason();
+  EXPECT_EQ(sim_->moves_started(), 0u);
+}
+
+TEST_F(RoverTest, AbortsASweepBeforeItsImagesPassTheBound) {
+  config_.plans.max_image_bytes = 5000;  // two poses of 2 x 1000 bytes fit, not three
+  StartRover(std::make_unique<FakeCamera>(1000, [](int) {}));
+  ASSERT_EQ(rover_->Uplink(Sweep(1, 1, 5)).refusal(), v1::UPLINK_REFUSAL_NONE);
+  const v1::PlanRecord done = WaitFor(1, 20000);
+  EXPECT_EQ(done.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_EQ(done.poses_done(), 2);
+  EXPECT_NE(done.reason().find("pose 2 of 5: its images would pass plans.max_image_bytes"),
+            std::string::npos)
+      << done.reason();
+  EXPECT_EQ(sim_->moves_started(), 3u);  // the third pose was reached, not imaged
+}
+
+TEST_F(RoverTest, ASweepNeverRunsPastItsSol) {
+  Rover* rover = nullptr;
+  StartRover(std::make_unique<FakeCamera>(100, [&rover](int capture) {
+    if (capture == 2) {
+      EXPECT_TRUE(rover->AdvanceSol(1).ok());  // the sol ends during pose 1
+    }
+  }));
+  rover = rover_.get();
+  ASSERT_EQ(rover_->Uplink(Sweep(1, 1, 5)).refusal(), v1::UPLINK_REFUSAL_NONE);
+  const v1::PlanRecord done = WaitFor(1, 20000);
+  EXPECT_EQ(done.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_EQ(done.poses_done(), 2);
+  EXPECT_NE(done.reason().find("sol 1 ended (now sol 2) before pose 2 of 5"), std::string::npos)
+      << done.reason();
+  EXPECT_EQ(sim_->moves_started(), 2u);
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
 #include "vgm/storage/rover_store.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 namespace vgm {
 namespace {
@@ -107,6 +109,58 @@ TEST_F(RoverStoreTest, RefusesAnUnknownSchemaVersion) {
   ASSERT_FALSE(store.ok());
   EXPECT_NE(store.status().message().find("schema version 99"), std::string::npos)
       << store.status().message();
+}
+
+TEST_F(RoverStoreTest, KeepsUnsignedSequencesInOrderAcrossTwoToTheSixtyThree) {
+  constexpr uint64_t kTop = std::numeric_limits<uint64_t>::max();
+  constexpr uint64_t kAbove = (uint64_t{1} << 63) + 7;
+  auto store = RoverStore::Open(path_);
+  ASSERT_TRUE(store.ok());
+  EXPECT_EQ((*store)->HighestSequence().value(), 0u);
+  for (uint64_t sequence : {uint64_t{3}, kAbove, kTop}) {
+    OutboxRecord record;
+    record.kind = "outcome";
+    record.plan_sequence = sequence;
+    ASSERT_TRUE((*store)->InsertPlan(Plan(sequence), {record}).ok());
+  }
+  EXPECT_EQ((*store)->HighestSequence().value(), kTop);
+  const auto plans = (*store)->Plans(std::nullopt).value();
+  ASSERT_EQ(plans.size(), 3u);
+  EXPECT_EQ(plans[0].sequence, 3u);
+  EXPECT_EQ(plans[1].sequence, kAbove);
+  EXPECT_EQ(plans[2].sequence, kTop);
+  EXPECT_EQ((*store)->FindPlan(kAbove).value()->plan_id, Plan(kAbove).plan_id);
+  const auto records = (*store)->OutboxAfter(0, 0).value();
+  ASSERT_EQ(records.size(), 3u);
+  EXPECT_EQ(records[2].plan_sequence, kTop);
+  EXPECT_TRUE((*store)->OutboxAfter(kAbove, 0).value().empty());  // no cursor is that high
+}
+
+TEST_F(RoverStoreTest, MigratesAVersionOneDatabase) {
+  // A version-1 file as that daemon wrote it: sequences as plain signed integers.
+  {
+    auto store = RoverStore::Open(path_);
+    ASSERT_TRUE(store.ok());
+  }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db,
+                         "DELETE FROM plans; DELETE FROM outbox;"
+                         "INSERT INTO plans VALUES (5, 4, 'p5', 3, 'done', 3, 3, 1, 2, 3, X'00');"
+                         "INSERT INTO outbox (kind, plan_sequence, pose_index, camera, payload) "
+                         "VALUES ('outcome', 5, -1, '', X'');"
+                         "UPDATE meta SET value = 1 WHERE key = 'schema_version';",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  auto store = RoverStore::Open(path_);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  EXPECT_EQ((*store)->GetValue("schema_version").value(), 2);
+  EXPECT_EQ((*store)->HighestSequence().value(), 5u);
+  const auto plan = (*store)->FindPlan(5).value();
+  ASSERT_TRUE(plan.has_value());
+  EXPECT_EQ(plan->state, PlanState::kExecuted);
+  EXPECT_EQ((*store)->OutboxAfter(0, 0).value().at(0).plan_sequence, 5u);
 }
 
 }  // namespace

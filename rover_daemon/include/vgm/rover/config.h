@@ -36,6 +36,15 @@ struct MotionConfig {
   int idle_poll_ms = 1000;       // status (and link) check while idle
 };
 
+// What one plan may ask for; beyond it the uplink is refused (docs/rover.md).
+struct PlanLimits {
+  int64_t max_sols_ahead = 10;  // a plan's sol at most this many past the rover's
+  int max_poses = 500;          // poses per sweep
+  // Images a plan may write to rover.db; the plan is aborted before the capture that would
+  // pass it (their size is known only when taken).
+  int64_t max_image_bytes = int64_t{1} << 30;
+};
+
 struct RoverConfig {
   std::string listen = "127.0.0.1:0";
   std::string database = "rover.db";
@@ -46,6 +55,7 @@ struct RoverConfig {
   SolConfig sol;
   FaultProtectionOptions fault_protection;
   MotionConfig motion;
+  PlanLimits plans;
   uint32_t downlink_chunk_bytes = rpc::kDefaultChunkBytes;
 };
 

@@ -8,6 +8,9 @@
 namespace vgm {
 
 inline constexpr int64_t kMarsSolMs = 88'775'000;
+// The last sol a clock counts to (2.8 million years of sols): every sol sum stays far from
+// overflowing, whatever AdvanceSol or a plan asks.
+inline constexpr int64_t kMaxSol = 1'000'000'000;
 
 class SolClock {
  public:
