@@ -76,6 +76,19 @@ Status Rover::Start() {
                " of " + std::to_string(plan.poses_total) + "; not resumed");
     if (const std::string fault = StorageFault(); !fault.empty()) return Internal(fault);
   }
+  // Refusals counted but not summarised before a restart.
+  for (int code = v1::UplinkRefusal_MIN; code <= v1::UplinkRefusal_MAX; ++code) {
+    if (!v1::UplinkRefusal_IsValid(code)) continue;
+    const auto refusal = static_cast<v1::UplinkRefusal>(code);
+    VGM_ASSIGN_OR_RETURN(std::optional<int64_t> count, store_->GetValue(SuppressedKey(refusal)));
+    if (count.value_or(0) > 0) {
+      RefusalTally& tally = refusals_[refusal];
+      tally.suppressed = *count;
+      tally.last_reason = "(before the daemon restarted)";
+      tally.last_unix_ms = UnixMs();
+      FlushRefusals(refusal, &tally);
+    }
+  }
   // The arm may still be moving toward a pose of the interrupted plan: halt it first.
   executor_ = std::thread([this, halt = !interrupted.empty()] {
     if (halt) StopArm();
@@ -88,6 +101,7 @@ void Rover::Shutdown() {
   stop_ = true;
   Wake();
   if (executor_.joinable()) executor_.join();
+  FlushAllRefusals(false);
 }
 
 void Rover::Wake() {
@@ -105,11 +119,11 @@ int64_t Rover::CurrentSol() {
 
 v1::UplinkReply Rover::Reject(const StoredPlan* plan, uint64_t sequence, v1::UplinkRefusal refusal,
                               const std::string& reason) {
-  std::cerr << "vgm-roverd: plan " << sequence << " rejected: " << reason << std::endl;
   v1::UplinkReply reply;
   reply.set_refusal(refusal);
   v1::PlanRecord& record = *reply.mutable_plan();
   if (plan != nullptr) {
+    std::cerr << "vgm-roverd: plan " << sequence << " rejected: " << reason << std::endl;
     StoredPlan rejected = *plan;
     rejected.state = PlanState::kRejected;
     rejected.reason = reason;
@@ -121,15 +135,68 @@ v1::UplinkReply Rover::Reject(const StoredPlan* plan, uint64_t sequence, v1::Upl
   }
   // Not a plan the rover can attribute (unverified, or a sequence already taken): the queue is
   // untouched; the outbox keeps the refusal under sequence 0, so every plan's own outcome stays
-  // the only record with its sequence. The reply names the sequence.
+  // the only record with its sequence. The reply names the sequence. Anyone who reaches the
+  // port can send these, so they are coalesced: the first few of each kind per window one by
+  // one, the rest counted (the count survives a restart) and recorded as one summary.
   record.set_state(v1::PLAN_STATE_REJECTED);
   record.set_reason(reason);
   record.set_received_unix_ms(UnixMs());
   record.set_finished_unix_ms(record.received_unix_ms());
-  const Status stored = store_->Append({OutcomeRecord(record)});
+  RefusalTally& tally = refusals_[refusal];
+  if (record.received_unix_ms() - tally.window_start_ms >= kRefusalWindowMs) {
+    FlushRefusals(refusal, &tally);
+    tally = RefusalTally();
+    tally.window_start_ms = record.received_unix_ms();
+  }
+  Status stored = Status::Ok();
+  if (tally.recorded < kRefusalsRecordedPerWindow) {
+    ++tally.recorded;
+    std::cerr << "vgm-roverd: plan " << sequence << " rejected: " << reason << std::endl;
+    stored = store_->Append({OutcomeRecord(record)});
+  } else {
+    ++tally.suppressed;
+    tally.last_reason = reason;
+    tally.last_unix_ms = record.received_unix_ms();
+    stored = store_->SetValue(SuppressedKey(refusal), tally.suppressed);
+  }
   record.set_sequence(sequence);
   if (!stored.ok()) record.set_reason(reason + " (and not recorded: " + stored.message() + ")");
   return reply;
+}
+
+std::string Rover::SuppressedKey(v1::UplinkRefusal refusal) {
+  return "refusals_not_recorded_" + std::to_string(static_cast<int>(refusal));
+}
+
+void Rover::FlushRefusals(v1::UplinkRefusal refusal, RefusalTally* tally) {
+  if (tally->suppressed == 0) return;
+  v1::PlanRecord summary;
+  summary.set_state(v1::PLAN_STATE_REJECTED);
+  summary.set_reason(std::to_string(tally->suppressed) + " more refused uplinks (" +
+                     v1::UplinkRefusal_Name(refusal) + ") up to " +
+                     std::to_string(tally->last_unix_ms) +
+                     " ms (Unix), the last: " + tally->last_reason);
+  summary.set_received_unix_ms(tally->window_start_ms);
+  summary.set_finished_unix_ms(tally->last_unix_ms);
+  std::cerr << "vgm-roverd: " << summary.reason() << std::endl;
+  // The summary and the cleared count commit apart: a crash between them repeats a count, it
+  // never loses one.
+  if (!store_->Append({OutcomeRecord(summary)}).ok()) return;  // counted still: tried again
+  tally->suppressed = 0;
+  if (const Status cleared = store_->SetValue(SuppressedKey(refusal), 0); !cleared.ok()) {
+    std::cerr << "vgm-roverd: the count stays in rover.db, to be summarised again: "
+              << cleared.message() << std::endl;
+  }
+}
+
+void Rover::FlushAllRefusals(bool window_ended_only) {
+  std::lock_guard lock(uplink_mutex_);
+  const int64_t now = UnixMs();
+  for (auto& [refusal, tally] : refusals_) {
+    if (!window_ended_only || now - tally.window_start_ms >= kRefusalWindowMs) {
+      FlushRefusals(refusal, &tally);
+    }
+  }
 }
 
 Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const {
@@ -265,6 +332,7 @@ StatusOr<std::vector<OutboxRecord>> Rover::OutboxAfter(uint64_t cursor, uint32_t
 void Rover::ExecutorLoop() {
   while (!stop_) {
     Step();
+    FlushAllRefusals(true);
     std::unique_lock lock(wake_mutex_);
     wake_.wait_for(lock, std::chrono::milliseconds(config_.motion.idle_poll_ms),
                    [this] { return woken_; });

@@ -89,10 +89,11 @@ class RoverTest : public ::testing::Test {
     StartRover(std::make_unique<NoCamera>());
   }
   // A rover on a fresh database in sol 1 with config_ and `camera` (the previous one shut down).
-  void StartRover(std::unique_ptr<StereoCamera> camera) {
+  void StartRover(std::unique_ptr<StereoCamera> camera, bool same_database = false) {
     if (rover_) rover_->Shutdown();
     rover_.reset();
-    auto opened = RoverStore::Open(dir_ + "/rover" + std::to_string(++databases_) + ".db");
+    if (!same_database) ++databases_;
+    auto opened = RoverStore::Open(dir_ + "/rover" + std::to_string(databases_) + ".db");
     ASSERT_TRUE(opened.ok()) << opened.status().message();
     auto store = std::make_unique<RefusingStore>(std::move(*opened));
     store_ = store.get();
@@ -260,6 +261,43 @@ TEST_F(RoverTest, ASweepNeverRunsPastItsSol) {
   EXPECT_NE(done.reason().find("sol 1 ended (now sol 2) before pose 2 of 5"), std::string::npos)
       << done.reason();
   EXPECT_EQ(sim_->moves_started(), 2u);
+}
+
+TEST_F(RoverTest, CoalescesRefusedUplinksInItsOutbox) {
+  v1::SignedPlan unsigned_plan = Move(1, 1, 0.05);
+  unsigned_plan.clear_signature();
+  for (int i = 0; i < 50; ++i) {
+    ASSERT_EQ(rover_->Uplink(unsigned_plan).refusal(), v1::UPLINK_REFUSAL_UNVERIFIED);
+  }
+  // Five one by one; the other 45 counted in rover.db, not in the outbox.
+  EXPECT_EQ(rover_->OutboxAfter(0, 0).value().size(), 5u);
+  EXPECT_EQ(store_->GetValue("refusals_not_recorded_1").value(), 45);
+  // Shut down, the count becomes one summary record.
+  rover_->Shutdown();
+  const auto records = store_->OutboxAfter(0, 0).value();
+  ASSERT_EQ(records.size(), 6u);
+  v1::PlanRecord summary;
+  ASSERT_TRUE(summary.ParseFromString(records.back().payload));
+  EXPECT_EQ(summary.state(), v1::PLAN_STATE_REJECTED);
+  EXPECT_EQ(summary.sequence(), 0u);
+  EXPECT_NE(summary.reason().find("45 more refused uplinks (UPLINK_REFUSAL_UNVERIFIED)"),
+            std::string::npos)
+      << summary.reason();
+  EXPECT_EQ(store_->GetValue("refusals_not_recorded_1").value(), 0);
+  EXPECT_EQ(sim_->moves_started(), 0u);
+}
+
+TEST_F(RoverTest, SummarisesRefusalsCountedBeforeARestart) {
+  // A count left in rover.db (a kill -9 before its summary) is summarised at the next start.
+  ASSERT_TRUE(store_->SetValue("refusals_not_recorded_2", 7).ok());
+  StartRover(std::make_unique<NoCamera>(), /*same_database=*/true);
+  const auto records = rover_->OutboxAfter(0, 0).value();
+  ASSERT_EQ(records.size(), 1u);
+  v1::PlanRecord summary;
+  ASSERT_TRUE(summary.ParseFromString(records[0].payload));
+  EXPECT_NE(summary.reason().find("7 more refused uplinks (UPLINK_REFUSAL_REPLAY)"),
+            std::string::npos)
+      << summary.reason();
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -50,6 +51,21 @@ class Rover {
     std::string fault;
   };
 
+  // Refused uplinks the rover cannot attribute to a plan, per refusal code and window.
+  struct RefusalTally {
+    int64_t window_start_ms = 0;
+    int recorded = 0;        // one by one in this window
+    int64_t suppressed = 0;  // counted, not yet summarised
+    int64_t last_unix_ms = 0;
+    std::string last_reason;
+  };
+  static constexpr int kRefusalsRecordedPerWindow = 5;
+  static constexpr int64_t kRefusalWindowMs = 60'000;
+  static std::string SuppressedKey(v1::UplinkRefusal refusal);  // its count in rover.db
+  // Appends the summary of what `tally` counted (under uplink_mutex_).
+  void FlushRefusals(v1::UplinkRefusal refusal, RefusalTally* tally);
+  void FlushAllRefusals(bool window_ended_only);
+
   int64_t CurrentSol();
   void Wake();  // the executor, now
   v1::UplinkReply Reject(const StoredPlan* plan, uint64_t sequence, v1::UplinkRefusal refusal,
@@ -92,6 +108,7 @@ class Rover {
   SolClock clock_;
 
   std::mutex uplink_mutex_;  // one uplink verified and recorded at a time
+  std::map<v1::UplinkRefusal, RefusalTally> refusals_;  // under uplink_mutex_
 
   std::mutex snapshot_mutex_;
   Snapshot snapshot_;
