@@ -106,6 +106,7 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
 
   JsonFields detector(top.Child("detector"), top.Name("detector"));
   VGM_RETURN_IF_ERROR(detector.Number("radius_px", &c->detector.radius_px, 2, 1e4));
+  VGM_RETURN_IF_ERROR(detector.Number("sigma_px", &c->detector.sigma_px, 1e-3, 10));
   VGM_RETURN_IF_ERROR(detector.Check());
 
   JsonFields match(top.Child("stereo_match"), top.Name("stereo_match"));

@@ -92,8 +92,10 @@ int main(int argc, char** argv) {
       vgm::ConnectRoverLink(config->rover, config->rpc_timeout_ms, config->downlink.timeout_ms);
   vgm::RoverWatch watch;
   vgm::DownlinkIntake intake(db, link.get(), config->downlink);
-  vgm::Observer observer(db, *nominal, config->detector.radius_px);
-  vgm::ModelBank bank(db, *nominal, config->algorithms);
+  vgm::Observer observer(db, *nominal, config->detector.radius_px, config->detector.sigma_px);
+  vgm::FitOptions fit;
+  fit.sigma_px = config->detector.sigma_px;
+  vgm::ModelBank bank(db, *nominal, config->algorithms, fit);
   vgm::Targeting targeting(db, *nominal, config->stereo_match);
   vgm::Planner planner(db, &bank, link.get(), &watch, *key, std::move(*poses),
                        config->plan_lifetime_s, config->approval_window_sols);

@@ -4,8 +4,12 @@
 
 namespace vgm {
 
-ModelBank::ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms)
-    : store_(store), nominal_(std::move(nominal)), algorithms_(std::move(algorithms)) {}
+ModelBank::ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms,
+                     FitOptions fit)
+    : store_(store),
+      nominal_(std::move(nominal)),
+      algorithms_(std::move(algorithms)),
+      fit_(std::move(fit)) {}
 
 Status ModelBank::Load() {
   VGM_ASSIGN_OR_RETURN(const auto stored, store_->CurrentModels());
@@ -19,7 +23,7 @@ Status ModelBank::Load() {
       if (s.id <= it->second.last_sample_id) used.push_back(s);
     }
     VGM_ASSIGN_OR_RETURN(auto algorithm, MakeAlgorithm(name));
-    VGM_RETURN_IF_ERROR(algorithm->Fit(nominal_, SamplesOf(used), FitOptions{}).WithContext(name));
+    VGM_RETURN_IF_ERROR(algorithm->Fit(nominal_, SamplesOf(used), fit_).WithContext(name));
     auto fitted = std::make_shared<FittedModel>();
     fitted->row = it->second;
     fitted->algorithm = std::move(algorithm);
@@ -33,7 +37,7 @@ StatusOr<std::shared_ptr<const FittedModel>> ModelBank::Fit(
     const std::string& name, const std::vector<StoredSample>& samples) {
   VGM_ASSIGN_OR_RETURN(auto algorithm, MakeAlgorithm(name));
   VGM_RETURN_IF_ERROR(
-      algorithm->Fit(nominal_, SamplesOf(samples), FitOptions{}).WithContext(name + " fit"));
+      algorithm->Fit(nominal_, SamplesOf(samples), fit_).WithContext(name + " fit"));
   // The model's standard files (docs/interfaces.md §5) go into the database with its report.
   StoredModel row;
   row.algorithm = name;

@@ -8,8 +8,12 @@
 
 namespace vgm {
 
-Observer::Observer(GroundStore* store, NominalSystem nominal, double search_radius_px)
-    : store_(store), nominal_(std::move(nominal)), search_radius_px_(search_radius_px) {}
+Observer::Observer(GroundStore* store, NominalSystem nominal, double search_radius_px,
+                   double sigma_px)
+    : store_(store),
+      nominal_(std::move(nominal)),
+      search_radius_px_(search_radius_px),
+      sigma_px_(sigma_px) {}
 
 StatusOr<int> Observer::ObserveNew() {
   constexpr int kPage = 8;
@@ -69,8 +73,7 @@ Status Observer::ObservePose(const DhChain& chain, const PoseToObserve& pose) {
     sample.target_id = pose.plan_kind == "calibration" ? 0 : pose.target_id;
     sample.sample = {q, o.left.uv, o.right.uv};
     o.sample = sample;
-    if (auto cv = MeasureCorrectionVector(nominal_, p_kin_Rover, o.left.uv, o.right.uv,
-                                          FitOptions{}.sigma_px);
+    if (auto cv = MeasureCorrectionVector(nominal_, p_kin_Rover, o.left.uv, o.right.uv, sigma_px_);
         cv.ok()) {
       o.correction = *cv;
     }

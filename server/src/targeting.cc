@@ -78,7 +78,8 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
     return NoSolution("target '" + args.name + "': right pixel " + Px(target.uv_right) +
                       " is outside the right image");
   }
-  auto point = Triangulate(nominal_.left, nominal_.right, target.uv_left, target.uv_right, 0.1);
+  // Only the point and the rays' miss are used here, not its covariance (sigma 0).
+  auto point = Triangulate(nominal_.left, nominal_.right, target.uv_left, target.uv_right, 0.0);
   if (!point.ok()) return point.status().WithContext("target '" + args.name + "'");
   // The rays must meet: where the point they nearly share projects, against the pixels.
   const auto left = ProjectToPixel(nominal_.left, point->p_Rover);

@@ -36,7 +36,7 @@ StatusOr<PlanView> Views::View(const GroundPlan& plan) {
   view.achieved_px = 0.5 * ((sample->sample.uv_left - target->uv_left).norm() +
                             (sample->sample.uv_right - target->uv_right).norm());
   auto achieved = Triangulate(nominal_.left, nominal_.right, sample->sample.uv_left,
-                              sample->sample.uv_right, 0.1);
+                              sample->sample.uv_right, 0.0);  // the point only
   if (achieved.ok()) view.achieved_mm = 1000.0 * (achieved->p_Rover - target->p_Rover).norm();
   return view;
 }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "ground_parts_fixtures.h"
+#include "vgm/camera/projection.h"
 
 namespace vgm {
 namespace {
@@ -83,6 +84,25 @@ TEST_F(ModelBankTest, ASweepNotYetBegunDoesNotHoldTheRefitBack) {
   Sweep(1000000000000000);  // approved for sol 10^15
   EXPECT_TRUE(*bank_->RefitIfNeeded());
   EXPECT_EQ(bank_->Get("flight")->row.sample_count, 1);
+}
+
+TEST_F(ModelBankTest, FitsWithTheConfiguredDetectorSigma) {
+  // No samples: the flight standard's predicted residual is the designation's detection noise
+  // through the cameras, so it scales with the stated sigma the bank was given.
+  FitOptions coarse;
+  coarse.sigma_px = 1.0;
+  ModelBank fine_bank(store_.get(), nominal_, {"flight"});
+  ModelBank coarse_bank(store_.get(), nominal_, {"flight"}, coarse);
+  ASSERT_TRUE(fine_bank.RefitIfNeeded().ok());
+  ASSERT_TRUE(coarse_bank.RefitIfNeeded().ok());
+  const Eigen::Vector3d p_Rover =
+      DhChain(nominal_.arm).ToolPosition(DhChain(nominal_.arm).MidRange());
+  const Eigen::Vector2d uv_left = ProjectToPixel(nominal_.left, p_Rover).value();
+  const Eigen::Vector2d uv_right = ProjectToPixel(nominal_.right, p_Rover).value();
+  const auto fine = fine_bank.Get("flight")->algorithm->Propose(uv_left, uv_right);
+  const auto wide = coarse_bank.Get("flight")->algorithm->Propose(uv_left, uv_right);
+  ASSERT_TRUE(fine.ok() && wide.ok()) << fine.status().message() << wide.status().message();
+  EXPECT_NEAR(wide->predicted_residual_mm / fine->predicted_residual_mm, 10.0, 0.01);
 }
 
 }  // namespace

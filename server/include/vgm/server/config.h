@@ -33,6 +33,9 @@ struct GroundConfig {
   } calibration;
   struct Detector {
     double radius_px = 40;  // around the kinematic prediction
+    // The detector's stated 1-sigma accuracy: the fits' least residual scale and the
+    // correction vectors' noise (vgm's detector: docs/imaging.md).
+    double sigma_px = 0.1;
   } detector;
   struct StereoMatch {
     double range_min_m = 0.2;

@@ -21,7 +21,9 @@ struct FittedModel {
 
 class ModelBank {
  public:
-  ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms);
+  // fit: how every algorithm is fit (the detector's stated sigma, above all).
+  ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms,
+            FitOptions fit = {});
 
   // The stored models, refit on their own samples (the fits are deterministic).
   Status Load();
@@ -42,6 +44,7 @@ class ModelBank {
   GroundStore* store_;
   const NominalSystem nominal_;
   const std::vector<std::string> algorithms_;
+  const FitOptions fit_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<const FittedModel>> models_;
 };

@@ -10,7 +10,8 @@ namespace vgm {
 
 class Observer {
  public:
-  Observer(GroundStore* store, NominalSystem nominal, double search_radius_px);
+  // sigma_px: the detector's stated accuracy, for the correction vectors' covariance.
+  Observer(GroundStore* store, NominalSystem nominal, double search_radius_px, double sigma_px);
   // The number of poses observed.
   StatusOr<int> ObserveNew();
 
@@ -20,6 +21,7 @@ class Observer {
   GroundStore* store_;
   const NominalSystem nominal_;
   const double search_radius_px_;
+  const double sigma_px_;
 };
 
 }  // namespace vgm
