@@ -50,6 +50,7 @@ cat >"$work/ground.json" <<JSON
   "database": "ground.db",
   "nominal": "$PWD/data/testbed",
   "rover": "ROVER",
+  "rover_id": "testbed-spirit",
   "users": [
     {"name": "sci", "role": "science", "token_sha256": "$(sha "$science")"},
     {"name": "rp", "role": "planner", "token_sha256": "$(sha "$planner")"},

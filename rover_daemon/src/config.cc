@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "vgm/common/display_text.h"
 #include "vgm/io/json_fields.h"
 #include "vgm/rpc/downlink_limits.h"
 
@@ -21,6 +22,8 @@ constexpr double kInt64Max = 9.0e18;
 
 Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   Fields top(root, file + ": config");
+  VGM_RETURN_IF_ERROR(top.String("rover_id", &c->rover_id));
+  VGM_RETURN_IF_ERROR(CheckName(top.Name("rover_id"), c->rover_id, 64));
   VGM_RETURN_IF_ERROR(top.String("listen", &c->listen));
   VGM_RETURN_IF_ERROR(top.String("database", &c->database));
   VGM_RETURN_IF_ERROR(top.String("arm_model", &c->arm_model));

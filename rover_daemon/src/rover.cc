@@ -223,6 +223,12 @@ v1::UplinkReply Rover::Uplink(const v1::SignedPlan& signed_plan) {
     return Reject(nullptr, 0, v1::UPLINK_REFUSAL_UNVERIFIED,
                   "sequence 0: plan sequences start at 1");
   }
+  // Another rover's plan: its sequence is of that rover's series, not to be taken here.
+  if (body->rover_id() != config_.rover_id) {
+    return Reject(nullptr, sequence, v1::UPLINK_REFUSAL_WRONG_ROVER,
+                  "wrong rover: the plan is for '" + body->rover_id() + "', this rover is '" +
+                      config_.rover_id + "'");
+  }
   StatusOr<std::optional<StoredPlan>> existing = store_->FindPlan(sequence);
   StatusOr<uint64_t> highest = store_->HighestSequence();
   if (!existing.ok() || !highest.ok()) {
@@ -526,6 +532,12 @@ void Rover::Execute(StoredPlan plan) {
           : StatusOr<v1::PlanBody>(InvalidInput("unreadable stored plan"));
   if (!body.ok()) {
     Finish(&plan, PlanState::kRejected, "stored plan: " + body.status().message());
+    return;
+  }
+  if (body->rover_id() != config_.rover_id) {  // the identity configured since it came
+    Finish(&plan, PlanState::kRejected,
+           "wrong rover: the plan is for '" + body->rover_id() + "', this rover is '" +
+               config_.rover_id + "'");
     return;
   }
   if (UnixMs() > body->expires_unix_ms()) {

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "vgm/algorithms/algorithm.h"
+#include "vgm/common/display_text.h"
 #include "vgm/io/json_fields.h"
 #include "vgm/rpc/downlink_limits.h"
 
@@ -76,6 +77,8 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
   VGM_RETURN_IF_ERROR(top.Number("rpc_timeout_ms", &c->rpc_timeout_ms, 100, 600000));
   VGM_RETURN_IF_ERROR(top.Number("plan_lifetime_s", &c->plan_lifetime_s, 1, 1e9));
   VGM_RETURN_IF_ERROR(top.Number("approval_window_sols", &c->approval_window_sols, 0, 1000));
+  VGM_RETURN_IF_ERROR(top.String("rover_id", &c->rover_id));
+  VGM_RETURN_IF_ERROR(CheckName(top.Name("rover_id"), c->rover_id, 64));
   if (c->nominal.empty()) return InvalidInput(top.Name("nominal") + ": required");
   if (c->rover.empty()) return InvalidInput(top.Name("rover") + ": required");
   VGM_RETURN_IF_ERROR(ReadUsers(top.Child("users"), top.Name("users"), c));

@@ -98,7 +98,9 @@ int main(int argc, char** argv) {
   vgm::ModelBank bank(db, *nominal, config->algorithms, fit);
   vgm::Targeting targeting(db, *nominal, config->stereo_match);
   vgm::Planner planner(db, &bank, link.get(), &watch, *key, std::move(*poses),
-                       config->plan_lifetime_s, config->approval_window_sols);
+                       {.plan_lifetime_s = config->plan_lifetime_s,
+                        .approval_window_sols = config->approval_window_sols,
+                        .rover_id = config->rover_id});
   vgm::Views views(db, *nominal, &bank, &watch);
   vgm::Access access(config->users, db);
   vgm::Ground ground(link.get(), &watch, &intake, &observer, &bank, &planner,

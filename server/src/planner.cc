@@ -42,16 +42,14 @@ Status CheckApproval(const ApprovalFacts& facts, int64_t sol) {
 }
 
 Planner::Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
-                 SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s,
-                 int64_t approval_window_sols)
+                 SecretKey key, std::vector<Eigen::VectorXd> calibration, PlanPolicy policy)
     : store_(store),
       bank_(bank),
       link_(link),
       watch_(watch),
       key_(key),
       calibration_(std::move(calibration)),
-      plan_lifetime_s_(plan_lifetime_s),
-      approval_window_sols_(approval_window_sols) {}
+      policy_(std::move(policy)) {}
 
 StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, int64_t target_id) {
   VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(target_id));
@@ -102,16 +100,16 @@ StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval
     VGM_ASSIGN_OR_RETURN(const std::optional<int64_t> heard, store_->LastRoverSol());
     rover_sol = std::max(rover_sol, heard.value_or(0));
   }
-  if (approval.sol < 0 || approval.sol - rover_sol > approval_window_sols_) {
+  if (approval.sol < 0 || approval.sol - rover_sol > policy_.approval_window_sols) {
     return InvalidInput("sol " + std::to_string(approval.sol) +
                         " is beyond the approval window: "
                         "the rover's last known sol is " +
                         std::to_string(rover_sol) + " and approvals reach " +
-                        std::to_string(approval_window_sols_) +
+                        std::to_string(policy_.approval_window_sols) +
                         " sols ahead (approval_window_sols)");
   }
   VGM_RETURN_IF_ERROR(CheckDisplayText("reason", approval.reason, 1, kMaxReasonChars));
-  const int64_t lifetime_ms = plan_lifetime_s_ * 1000;
+  const int64_t lifetime_ms = policy_.plan_lifetime_s * 1000;
   auto decide = [&](const ApprovalFacts& facts) -> StatusOr<GroundPlan> {
     VGM_RETURN_IF_ERROR(CheckApproval(facts, approval.sol));
     v1::PlanBody body = command(facts);
@@ -133,6 +131,7 @@ StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval
     body.set_expires_unix_ms(UnixMs() + lifetime_ms);
     body.set_plan_id(plan.plan_id);
     body.set_approved_by(user.name);
+    body.set_rover_id(policy_.rover_id);
     plan.signed_plan = SignPlan(body, key_).SerializeAsString();
     return plan;
   };

@@ -116,6 +116,7 @@ class RoverTest : public ::testing::Test {
     body.set_sol(sol);
     body.set_expires_unix_ms(UnixMs() + 3600 * 1000);
     body.set_plan_id("test-" + std::to_string(sequence));
+    body.set_rover_id(config_.rover_id);
     Eigen::VectorXd q = sim_->truth().stow();
     q[0] += dq;
     for (int i = 0; i < q.size(); ++i) body.mutable_move()->mutable_target()->add_q_rad(q[i]);
@@ -128,6 +129,7 @@ class RoverTest : public ::testing::Test {
     body.set_sol(sol);
     body.set_expires_unix_ms(UnixMs() + 3600 * 1000);
     body.set_plan_id("sweep-" + std::to_string(sequence));
+    body.set_rover_id(config_.rover_id);
     for (int k = 0; k < poses; ++k) {
       Eigen::VectorXd q = sim_->truth().stow();
       q[0] += 0.02 * (k % 10);
@@ -298,6 +300,22 @@ TEST_F(RoverTest, SummarisesRefusalsCountedBeforeARestart) {
   EXPECT_NE(summary.reason().find("7 more refused uplinks (UPLINK_REFUSAL_REPLAY)"),
             std::string::npos)
       << summary.reason();
+}
+
+TEST_F(RoverTest, RunsOnlyPlansSignedForItsOwnIdentity) {
+  v1::PlanBody body;
+  ASSERT_TRUE(body.ParseFromString(Move(1, 1, 0.05).body()));
+  body.set_rover_id("another-rover");
+  const v1::UplinkReply refused = rover_->Uplink(SignPlan(body, keys_.secret_key));
+  EXPECT_EQ(refused.refusal(), v1::UPLINK_REFUSAL_WRONG_ROVER);
+  EXPECT_NE(refused.plan().reason().find("the plan is for 'another-rover', this rover is "
+                                         "'vgm-rover'"),
+            std::string::npos)
+      << refused.plan().reason();
+  // Its sequence stays free for this rover's own plan 1.
+  ASSERT_EQ(rover_->Uplink(Move(1, 1, 0.05)).refusal(), v1::UPLINK_REFUSAL_NONE);
+  EXPECT_EQ(WaitFor(1, 10000).state(), v1::PLAN_STATE_EXECUTED);
+  EXPECT_EQ(sim_->moves_started(), 1u);
 }
 
 }  // namespace

@@ -20,8 +20,9 @@ class PlannerTest : public ::testing::Test {
     link_.status.set_highest_sequence(6);
     bank_ = std::make_unique<ModelBank>(store_.get(), NominalSystem{}, std::vector<std::string>{});
     calibration_ = {Eigen::VectorXd::Constant(5, 0.1), Eigen::VectorXd::Constant(5, 0.2)};
-    planner_ = std::make_unique<Planner>(store_.get(), bank_.get(), &link_, &watch_,
-                                         keys_.secret_key, calibration_, 3600, 2);
+    planner_ =
+        std::make_unique<Planner>(store_.get(), bank_.get(), &link_, &watch_, keys_.secret_key,
+                                  calibration_, PlanPolicy{3600, 2, "test-rover"});
   }
   PlanState StateOf(uint64_t sequence) { return (*store_->FindPlan(sequence))->state; }
 
@@ -45,6 +46,7 @@ TEST_F(PlannerTest, ACalibrationApprovalIsSignedAboveTheRoversSequenceAndUplinke
   ASSERT_TRUE(body.ok()) << body.status().message();
   EXPECT_EQ(body->sol(), 4);
   EXPECT_EQ(body->approved_by(), "pat");
+  EXPECT_EQ(body->rover_id(), "test-rover");  // bound to the configured rover
   ASSERT_EQ(body->sweep().poses_size(), 2);
   EXPECT_EQ(body->sweep().poses(1).q_rad(0), 0.2);
 }
@@ -113,8 +115,8 @@ TEST_F(PlannerTest, TheApprovalWindowCountsFromTheRoversSolAsLastHeardBeforeARes
   // A restarted ground (a new watch) with the rover out of contact.
   RoverWatch fresh;
   link_.reachable = false;
-  Planner restarted(store_.get(), bank_.get(), &link_, &fresh, keys_.secret_key, calibration_, 3600,
-                    2);
+  Planner restarted(store_.get(), bank_.get(), &link_, &fresh, keys_.secret_key, calibration_,
+                    PlanPolicy{3600, 2, "test-rover"});
   EXPECT_TRUE(restarted.ApproveCalibration(pat_, 42, "two ahead").ok());
   EXPECT_EQ(restarted.ApproveCalibration(pat_, 43, "three ahead").status().message(),
             "sol 43 is beyond the approval window: the rover's last known sol is 40 and "

@@ -163,6 +163,7 @@ class RoverHarness {
     body.set_expires_unix_ms(NowMs() + 3600 * 1000);
     body.set_plan_id("test-" + std::to_string(sequence));
     body.set_approved_by("test planner");
+    body.set_rover_id("vgm-rover");  // the default identity of both daemons
     return body;
   }
   static v1::PlanBody WithMove(v1::PlanBody body, const Eigen::VectorXd& q, bool capture) {

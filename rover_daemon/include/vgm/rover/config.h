@@ -46,6 +46,8 @@ struct PlanLimits {
 };
 
 struct RoverConfig {
+  // This rover's identity: it runs only plans signed for it (PlanBody.rover_id).
+  std::string rover_id = "vgm-rover";
   std::string listen = "127.0.0.1:0";
   std::string database = "rover.db";
   std::string arm_model;

@@ -58,6 +58,9 @@ struct GroundConfig {
   // An approval is for the rover's current sol or one of the next this many (a plan for a later
   // sol would expire before it: keep plan_lifetime_s at least this many sols).
   int64_t approval_window_sols = 2;
+  // The rover this ground plans for: every signed plan names it, and a rover with another
+  // identity refuses the plan (the same key may sign for several rovers).
+  std::string rover_id = "vgm-rover";
 };
 
 // kInvalidInput naming the file and field.

@@ -32,11 +32,17 @@ Status CheckApproval(const ApprovalFacts& facts, int64_t sol);
 // stays far below a message's limit.
 constexpr size_t kMaxReasonChars = 500;
 
+// What every plan the planner signs carries and may ask for.
+struct PlanPolicy {
+  int64_t plan_lifetime_s = 2 * 88775;  // a signed plan expires this long after approval
+  int64_t approval_window_sols = 2;     // the rover's sol or one of the next this many
+  std::string rover_id;                 // the one rover the plan is for (PlanBody.rover_id)
+};
+
 class Planner {
  public:
   Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
-          SecretKey key, std::vector<Eigen::VectorXd> calibration, int64_t plan_lifetime_s,
-          int64_t approval_window_sols);
+          SecretKey key, std::vector<Eigen::VectorXd> calibration, PlanPolicy policy);
 
   StatusOr<std::vector<StoredProposal>> Propose(const GroundUser& user, int64_t target_id);
   StatusOr<GroundPlan> Approve(const GroundUser& user, int64_t proposal_id, int64_t sol,
@@ -66,8 +72,7 @@ class Planner {
   RoverWatch* watch_;
   const SecretKey key_;
   const std::vector<Eigen::VectorXd> calibration_;
-  const int64_t plan_lifetime_s_;
-  const int64_t approval_window_sols_;
+  const PlanPolicy policy_;
   std::mutex uplink_mutex_;  // one uplink at a time
 };
 
