@@ -60,6 +60,13 @@ add_subdirectory(server)
 add_subdirectory(ground_client)
 add_subdirectory(tools/vgm)
 
+# `cmake --install build` (prefix /usr/local by default): the layout deploy/systemd's units and
+# docs/deployment.md assume.
+install(TARGETS vgm-roverd vgm-groundd vgm-testbed vgm vgmctl vgm-review RUNTIME DESTINATION bin)
+install(DIRECTORY data/ DESTINATION share/vgm/data)
+install(DIRECTORY docs/ DESTINATION share/doc/vgm)
+install(DIRECTORY deploy/systemd/ DESTINATION share/vgm/systemd)
+
 if(VGM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

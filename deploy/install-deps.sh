@@ -12,6 +12,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3 python3-numpy python3-mrcal
+  systemd  # systemd-analyze verifies deploy/systemd's units in the tests
 )
 
 missing=()

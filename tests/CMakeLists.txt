@@ -12,3 +12,9 @@ add_subdirectory(ground_client)
 add_test(NAME LayersFollowTheArrows
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/checks/layers.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(LayersFollowTheArrows PROPERTIES LABELS tools TIMEOUT 60)
+
+# deploy/systemd's units, verified by systemd-analyze against the binaries just built.
+add_test(NAME SystemdUnitsVerifyWithTheirHardening
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/systemd_units_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR})
+set_tests_properties(SystemdUnitsVerifyWithTheirHardening PROPERTIES LABELS tools TIMEOUT 120)
