@@ -1,6 +1,7 @@
 # vgmctl: the planners' and scientists' command line to vgm-groundd.
 add_executable(vgmctl src/main.cc)
-target_link_libraries(vgmctl PRIVATE vgm::plan vgm::proto CLI11::CLI11)
+target_include_directories(vgmctl PRIVATE include)
+target_link_libraries(vgmctl PRIVATE vgm::plan vgm::proto vgm::rpc CLI11::CLI11)
 vgm_add_warnings(vgmctl)
 
 # vgm-review: the desktop review client (Qt 6 Widgets); its drawing also makes the offscreen
@@ -22,5 +23,6 @@ target_link_libraries(vgm_review PUBLIC vgm::plan vgm::proto vgm::geometry Qt6::
 vgm_add_warnings(vgm_review)
 
 add_executable(vgm-review review/src/review_main.cc)
-target_link_libraries(vgm-review PRIVATE vgm::review CLI11::CLI11)
+target_include_directories(vgm-review PRIVATE include)
+target_link_libraries(vgm-review PRIVATE vgm::review vgm::rpc CLI11::CLI11)
 vgm_add_warnings(vgm-review)

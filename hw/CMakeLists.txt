@@ -9,7 +9,7 @@ add_library(vgm_hw
 )
 add_library(vgm::hw ALIAS vgm_hw)
 target_include_directories(vgm_hw PUBLIC include)
-target_link_libraries(vgm_hw PUBLIC vgm::geometry PRIVATE vgm::proto PkgConfig::MODBUS ${CMAKE_DL_LIBS})
+target_link_libraries(vgm_hw PUBLIC vgm::geometry vgm::proto PRIVATE PkgConfig::MODBUS ${CMAKE_DL_LIBS})
 vgm_add_warnings(vgm_hw)
 
 # The VideoCapture cameras, the module vgm-roverd loads when its configuration asks for them.
@@ -29,6 +29,6 @@ vgm_add_warnings(vgm_testbed)
 
 # vgm-testbed: the simulated physical world in its own process.
 add_executable(vgm-testbed testbed/main.cc)
-target_link_libraries(vgm-testbed PRIVATE vgm::testbed vgm::hw vgm::sim vgm::imaging vgm::proto
+target_link_libraries(vgm-testbed PRIVATE vgm::testbed vgm::hw vgm::sim vgm::imaging vgm::proto vgm::rpc
                       CLI11::CLI11)
 vgm_add_warnings(vgm-testbed)

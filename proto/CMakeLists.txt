@@ -27,3 +27,10 @@ add_library(vgm::plan ALIAS vgm_plan)
 target_include_directories(vgm_plan PUBLIC include)
 target_link_libraries(vgm_plan PUBLIC vgm::geometry vgm::proto PRIVATE PkgConfig::SODIUM)
 vgm_add_warnings(vgm_plan)
+
+# vgm_rpc: what every gRPC end shares (TLS credentials and peer identities).
+add_library(vgm_rpc src/tls.cc)
+add_library(vgm::rpc ALIAS vgm_rpc)
+target_include_directories(vgm_rpc PUBLIC include)
+target_link_libraries(vgm_rpc PUBLIC vgm::geometry vgm::proto)
+vgm_add_warnings(vgm_rpc)

@@ -9,7 +9,7 @@ add_library(vgm_rover
 )
 add_library(vgm::rover ALIAS vgm_rover)
 target_include_directories(vgm_rover PUBLIC include PRIVATE src)
-target_link_libraries(vgm_rover PUBLIC vgm::geometry vgm::hw vgm::storage vgm::plan vgm::proto
+target_link_libraries(vgm_rover PUBLIC vgm::geometry vgm::hw vgm::storage vgm::plan vgm::proto vgm::rpc
                       PRIVATE nlohmann_json::nlohmann_json)
 vgm_add_warnings(vgm_rover)
 

@@ -17,6 +17,7 @@ add_library(vgm_server
 add_library(vgm::server ALIAS vgm_server)
 target_include_directories(vgm_server PUBLIC include PRIVATE src)
 target_link_libraries(vgm_server PUBLIC vgm::algorithms vgm::imaging vgm::storage vgm::plan vgm::proto
+                      vgm::rpc
                       PRIVATE nlohmann_json::nlohmann_json)
 vgm_add_warnings(vgm_server)
 

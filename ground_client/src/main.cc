@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "vgm/client/tls_flags.h"
 #include "vgm/common/clock.h"
 #include "vgm/common/command_line.h"
 #include "vgm/rpc/grpc_status.h"
@@ -153,7 +154,7 @@ int Watch(vgm::v1::GroundService::Stub& stub, const Options& o, uint64_t sequenc
   while (std::chrono::steady_clock::now() < deadline) {
     grpc::ClientContext context;
     context.set_deadline(vgm::DeadlineAfterMs(o.timeout_ms));
-    context.AddMetadata("authorization", "Bearer " + o.token);
+    if (!o.token.empty()) context.AddMetadata("authorization", "Bearer " + o.token);
     vgm::v1::Timeline timeline;
     const grpc::Status result = stub.GetTimeline(&context, {}, &timeline);
     if (!result.ok()) return Report(result);
@@ -197,6 +198,8 @@ int main(int argc, char** argv) {
   CLI::App app{"vgmctl: designate targets, review and decide proposals, follow the sols"};
   app.add_option("--server", o.server, "vgm-groundd's address (env VGM_SERVER)");
   app.add_option("--token", o.token, "your bearer token (env VGM_TOKEN)");
+  vgm::TlsOptions tls;
+  vgm::client::AddTlsFlags(app, &tls);
   app.add_flag("--json", o.json, "print the reply as JSON");
   app.add_option("--timeout-ms", o.timeout_ms, "per call")->check(CLI::Range(100, 3600000));
   app.require_subcommand(1);
@@ -262,15 +265,24 @@ int main(int argc, char** argv) {
   truth->add_option("--testbed", testbed, "vgm-testbed's gRPC address")->required();
   if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
 
-  auto channel = grpc::CreateChannel(o.server, grpc::InsecureChannelCredentials());
+  // One TLS identity for every daemon this reaches (sim-advance-sol, sim-truth included).
+  auto credentials = [&tls](const std::string& target) {
+    auto made = vgm::MakeChannelCredentials(tls, target, "--tls-ca");
+    if (!made.ok()) {
+      std::fprintf(stderr, "vgmctl: %s\n", made.status().message().c_str());
+      std::exit(2);
+    }
+    return *made;
+  };
+  auto channel = grpc::CreateChannel(o.server, credentials(o.server));
   auto stub = vgm::v1::GroundService::NewStub(channel);
   grpc::ClientContext context;
   context.set_deadline(vgm::DeadlineAfterMs(o.timeout_ms));
-  context.AddMetadata("authorization", "Bearer " + o.token);
+  if (!o.token.empty()) context.AddMetadata("authorization", "Bearer " + o.token);
 
   if (advance->parsed()) {
-    auto rover_stub = vgm::v1::RoverService::NewStub(
-        grpc::CreateChannel(rover, grpc::InsecureChannelCredentials()));
+    auto rover_stub =
+        vgm::v1::RoverService::NewStub(grpc::CreateChannel(rover, credentials(rover)));
     vgm::v1::AdvanceSolRequest request;
     request.set_sols(sols);
     vgm::v1::RoverStatus reply;
@@ -281,8 +293,8 @@ int main(int argc, char** argv) {
     return Report(result);
   }
   if (truth->parsed()) {
-    auto testbed_stub = vgm::v1::TestbedService::NewStub(
-        grpc::CreateChannel(testbed, grpc::InsecureChannelCredentials()));
+    auto testbed_stub =
+        vgm::v1::TestbedService::NewStub(grpc::CreateChannel(testbed, credentials(testbed)));
     vgm::v1::TestbedTruth reply;
     grpc::ClientContext testbed_context;
     testbed_context.set_deadline(vgm::DeadlineAfterMs(10000));

@@ -12,11 +12,11 @@ namespace {
 
 class TestbedStereoCamera final : public StereoCamera {
  public:
-  TestbedStereoCamera(const std::string& address, int timeout_ms)
+  TestbedStereoCamera(const std::string& address,
+                      std::shared_ptr<grpc::ChannelCredentials> credentials, int timeout_ms)
       : address_(address),
         timeout_ms_(timeout_ms),
-        stub_(v1::TestbedService::NewStub(
-            grpc::CreateChannel(address, grpc::InsecureChannelCredentials()))) {}
+        stub_(v1::TestbedService::NewStub(grpc::CreateChannel(address, std::move(credentials)))) {}
 
   StatusOr<StereoFrame> Capture() override {
     grpc::ClientContext context;
@@ -41,8 +41,10 @@ class TestbedStereoCamera final : public StereoCamera {
 
 }  // namespace
 
-std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address, int timeout_ms) {
-  return std::make_unique<TestbedStereoCamera>(address, timeout_ms);
+std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(
+    const std::string& address, std::shared_ptr<grpc::ChannelCredentials> credentials,
+    int timeout_ms) {
+  return std::make_unique<TestbedStereoCamera>(address, std::move(credentials), timeout_ms);
 }
 
 }  // namespace vgm

@@ -17,6 +17,7 @@
 #include "vgm/imaging/image.h"
 #include "vgm/imaging/render.h"
 #include "vgm/io/dataset.h"
+#include "vgm/rpc/tls.h"
 #include "vgm/sim/simulated_truth.h"
 #include "vgm/testbed/joint_simulator.h"
 #include "vgm/testbed/modbus_controller_server.h"
@@ -114,7 +115,14 @@ int main(int argc, char** argv) {
   app.add_option("--watchdog-ms", watchdog_ms,
                  "halt a moving arm (fault 4) after this long without a Modbus request; 0: off")
       ->check(CLI::NonNegativeNumber);
+  vgm::TlsOptions tls;
+  app.add_option("--tls-cert", tls.cert, "TLS: this server's certificate (PEM)");
+  app.add_option("--tls-key", tls.key, "TLS: its private key (PEM)");
+  app.add_option("--tls-ca", tls.ca, "TLS: the CA its clients' certificates must chain to");
   if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
+  const std::string grpc_listen = host + ":" + std::to_string(grpc_port);
+  auto credentials = vgm::MakeServerCredentials(tls, grpc_listen, "--tls-*");
+  if (!credentials.ok()) return Fail(credentials.status());
 
   auto nominal = vgm::ReadNominalSystem(nominal_dir);
   if (!nominal.ok()) return Fail(nominal.status());
@@ -138,8 +146,7 @@ int main(int argc, char** argv) {
   TestbedServiceImpl service(sim, modbus->get(), seed);
   grpc::ServerBuilder builder;
   int bound_port = 0;
-  builder.AddListeningPort(host + ":" + std::to_string(grpc_port),
-                           grpc::InsecureServerCredentials(), &bound_port);
+  builder.AddListeningPort(grpc_listen, *credentials, &bound_port);
   builder.SetMaxSendMessageSize(64 << 20);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();

@@ -25,6 +25,7 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(top.String("rover_id", &c->rover_id));
   VGM_RETURN_IF_ERROR(CheckName(top.Name("rover_id"), c->rover_id, 64));
   VGM_RETURN_IF_ERROR(top.String("listen", &c->listen));
+  VGM_RETURN_IF_ERROR(ReadTlsOptions(top, "tls", true, &c->tls));
   VGM_RETURN_IF_ERROR(top.String("database", &c->database));
   VGM_RETURN_IF_ERROR(top.String("arm_model", &c->arm_model));
   VGM_RETURN_IF_ERROR(top.String("ground_public_key", &c->ground_public_key));
@@ -55,6 +56,7 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(camera.String("right", &c->camera.right));
   VGM_RETURN_IF_ERROR(camera.String("module", &c->camera.module));
   VGM_RETURN_IF_ERROR(camera.String("backend", &c->camera.backend));
+  VGM_RETURN_IF_ERROR(ReadTlsOptions(camera, "tls", false, &c->camera.tls));
   if (!top.Has("camera")) return InvalidInput(top.Name("camera") + ": required");
   VGM_RETURN_IF_ERROR(camera.Check());
   if (c->camera.kind == "testbed") {
@@ -127,7 +129,9 @@ StatusOr<RoverConfig> ReadRoverConfig(const std::string& path) {
   VGM_ASSIGN_OR_RETURN(const json root, ReadJsonFile(path));
   RoverConfig config;
   VGM_RETURN_IF_ERROR(ReadConfig(root, path, &config));
-  ResolveRelativeTo(path, {&config.database, &config.arm_model, &config.ground_public_key});
+  ResolveRelativeTo(path, {&config.database, &config.arm_model, &config.ground_public_key,
+                           &config.tls.cert, &config.tls.key, &config.tls.ca,
+                           &config.camera.tls.cert, &config.camera.tls.key, &config.camera.tls.ca});
   return config;
 }
 

@@ -12,6 +12,7 @@
 #include "vgm/common/stop_signals.h"
 #include "vgm/rover/rover.h"
 #include "vgm/rpc/serve.h"
+#include "vgm/rpc/tls.h"
 
 namespace {
 
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
   if (!arm.ok()) return Fail(arm.status());
   auto key = vgm::ReadPublicKey(config->ground_public_key);
   if (!key.ok()) return Fail(key.status());
+  auto server_credentials = vgm::MakeServerCredentials(config->tls, config->listen, "tls");
+  if (!server_credentials.ok()) return Fail(server_credentials.status());
   auto store = vgm::RoverStore::Open(config->database);
   if (!store.ok()) return Fail(store.status());
   auto clock = vgm::MakeSolClock(config->sol, **store);
@@ -42,7 +45,11 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<vgm::StereoCamera> camera;
   if (config->camera.kind == "testbed") {
-    camera = vgm::MakeTestbedStereoCamera(config->camera.address, config->camera.timeout_ms);
+    auto credentials =
+        vgm::MakeChannelCredentials(config->camera.tls, config->camera.address, "camera.tls");
+    if (!credentials.ok()) return Fail(credentials.status());
+    camera = vgm::MakeTestbedStereoCamera(config->camera.address, *credentials,
+                                          config->camera.timeout_ms);
   } else {
     const std::string module =
         config->camera.module.empty() ? VGM_VIDEO_CAPTURE_MODULE : config->camera.module;
@@ -62,7 +69,7 @@ int main(int argc, char** argv) {
   if (auto started = rover.Start(); !started.ok()) return Fail(started);
 
   vgm::RoverServiceImpl service(&rover);
-  auto serving = vgm::Serve(config->listen, &service);
+  auto serving = vgm::Serve(config->listen, &service, *server_credentials);
   if (!serving.ok()) return Fail(serving.status());
   std::cout << "vgm-roverd ready grpc=" << serving->address << " sol=" << rover.GetStatus().sol()
             << std::endl;

@@ -25,7 +25,8 @@ Access::Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits l
             .count();
       }) {}
 
-std::optional<GroundUser> Access::Authenticate(const std::string& token, const std::string& peer,
+std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
+                                               const std::string& token, const std::string& peer,
                                                bool* locked_out) {
   *locked_out = false;
   {
@@ -43,18 +44,25 @@ std::optional<GroundUser> Access::Authenticate(const std::string& token, const s
            "refused without checking the token: too many failed authentications from " + peer);
     return std::nullopt;
   }
-  if (!token.empty()) {
+  // A verified certificate is the caller's identity; a token does not override it.
+  if (!certificate.empty()) {
+    for (const GroundUser& user : users_) {
+      if (user.certificate == certificate) return user;
+    }
+  } else if (!token.empty()) {
     const std::string hash = Sha256Hex(token);
     for (const GroundUser& user : users_) {
-      if (user.token_sha256 == hash) return user;
+      if (!user.token_sha256.empty() && user.token_sha256 == hash) return user;
     }
   }
   {
     std::lock_guard lock(mutex_);
     ++failed_auth_[peer].refusals;
   }
-  Record("auth " + peer, "-", "unauthenticated",
-         (token.empty() ? "no token" : "unknown token") + std::string(" from ") + peer);
+  const std::string why = !certificate.empty() ? "certificate '" + certificate + "' names no user"
+                          : token.empty()      ? std::string("no token")
+                                               : std::string("unknown token");
+  Record("auth " + peer, "-", "unauthenticated", why + " from " + peer);
   return std::nullopt;
 }
 

@@ -31,9 +31,11 @@ constexpr double kIntMax = 2147483647.0;
 
 Status ReadUsers(const json& users, const std::string& where, GroundConfig* c) {
   if (!users.is_array() || users.empty()) {
-    return InvalidInput(where + ": expected a non-empty array of {name, role, token_sha256}");
+    return InvalidInput(where +
+                        ": expected a non-empty array of {name, role, token_sha256 and/or "
+                        "certificate}");
   }
-  std::set<std::string> names, hashes;
+  std::set<std::string> names, hashes, certificates;
   for (size_t i = 0; i < users.size(); ++i) {
     const std::string at = where + "[" + std::to_string(i) + "]";
     JsonFields f(users[i], at);
@@ -42,6 +44,7 @@ Status ReadUsers(const json& users, const std::string& where, GroundConfig* c) {
     VGM_RETURN_IF_ERROR(f.String("name", &user.name));
     VGM_RETURN_IF_ERROR(f.String("role", &role));
     VGM_RETURN_IF_ERROR(f.String("token_sha256", &user.token_sha256));
+    VGM_RETURN_IF_ERROR(f.String("certificate", &user.certificate));
     VGM_RETURN_IF_ERROR(f.Check());
     if (user.name.empty()) return InvalidInput(f.Name("name") + ": required");
     if (role == "science") {
@@ -53,13 +56,23 @@ Status ReadUsers(const json& users, const std::string& where, GroundConfig* c) {
     } else {
       return InvalidInput(f.Name("role") + ": '" + role + "' is not science, planner or viewer");
     }
-    if (user.token_sha256.size() != 64 ||
-        user.token_sha256.find_first_not_of("0123456789abcdef") != std::string::npos) {
+    if (user.token_sha256.empty() && user.certificate.empty()) {
+      return InvalidInput(at + ": needs token_sha256 or certificate (how the user authenticates)");
+    }
+    if (!user.token_sha256.empty() &&
+        (user.token_sha256.size() != 64 ||
+         user.token_sha256.find_first_not_of("0123456789abcdef") != std::string::npos)) {
       return InvalidInput(f.Name("token_sha256") + ": expected 64 lowercase hex digits");
     }
+    if (!user.certificate.empty()) {
+      VGM_RETURN_IF_ERROR(CheckName(f.Name("certificate"), user.certificate, 64));
+    }
     if (!names.insert(user.name).second) return InvalidInput(f.Name("name") + ": duplicate");
-    if (!hashes.insert(user.token_sha256).second) {
+    if (!user.token_sha256.empty() && !hashes.insert(user.token_sha256).second) {
       return InvalidInput(f.Name("token_sha256") + ": two users share a token");
+    }
+    if (!user.certificate.empty() && !certificates.insert(user.certificate).second) {
+      return InvalidInput(f.Name("certificate") + ": two users share a certificate name");
     }
     c->users.push_back(user);
   }
@@ -79,6 +92,8 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
   VGM_RETURN_IF_ERROR(top.Number("approval_window_sols", &c->approval_window_sols, 0, 1000));
   VGM_RETURN_IF_ERROR(top.String("rover_id", &c->rover_id));
   VGM_RETURN_IF_ERROR(CheckName(top.Name("rover_id"), c->rover_id, 64));
+  VGM_RETURN_IF_ERROR(ReadTlsOptions(top, "tls", true, &c->tls));
+  VGM_RETURN_IF_ERROR(ReadTlsOptions(top, "rover_tls", false, &c->rover_tls));
   if (c->nominal.empty()) return InvalidInput(top.Name("nominal") + ": required");
   if (c->rover.empty()) return InvalidInput(top.Name("rover") + ": required");
   VGM_RETURN_IF_ERROR(ReadUsers(top.Child("users"), top.Name("users"), c));
@@ -140,8 +155,10 @@ StatusOr<GroundConfig> ReadGroundConfig(const std::string& path) {
   VGM_ASSIGN_OR_RETURN(const json root, ReadJsonFile(path));
   GroundConfig config;
   VGM_RETURN_IF_ERROR(ReadConfig(root, path, &config));
-  ResolveRelativeTo(path, {&config.database, &config.nominal, &config.secret_key,
-                           &config.public_key, &config.calibration.grid});
+  ResolveRelativeTo(path,
+                    {&config.database, &config.nominal, &config.secret_key, &config.public_key,
+                     &config.calibration.grid, &config.tls.cert, &config.tls.key, &config.tls.ca,
+                     &config.rover_tls.cert, &config.rover_tls.key, &config.rover_tls.ca});
   return config;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "vgm/rpc/grpc_status.h"
+#include "vgm/rpc/tls.h"
 
 namespace vgm {
 namespace {
@@ -131,8 +132,9 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
     if (value.rfind("Bearer ", 0) == 0) token = value.substr(7);
   }
   bool locked_out = false;
+  const std::string certificate = PeerCertificateName(*context);
   const std::optional<GroundUser> user =
-      access_->Authenticate(token, PeerHost(context->peer()), &locked_out);
+      access_->Authenticate(certificate, token, PeerHost(context->peer()), &locked_out);
   if (locked_out) {
     *refusal = {grpc::StatusCode::RESOURCE_EXHAUSTED,
                 "too many failed authentications from this address: try again in a minute"};
@@ -140,7 +142,10 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
   }
   if (!user) {
     *refusal = {grpc::StatusCode::UNAUTHENTICATED,
-                token.empty() ? "no token: send 'authorization: Bearer TOKEN'" : "unknown token"};
+                !certificate.empty() ? "certificate '" + certificate + "' names no user"
+                : token.empty()      ? "no credential: present a client certificate or send "
+                                       "'authorization: Bearer TOKEN'"
+                                     : "unknown token"};
     return InvalidInput("unauthenticated");
   }
   if (roles.size() != 0 && std::find(roles.begin(), roles.end(), user->role) == roles.end()) {

@@ -15,6 +15,7 @@
 #include "vgm/imaging/fiducial.h"
 #include "vgm/io/grid.h"
 #include "vgm/rpc/serve.h"
+#include "vgm/rpc/tls.h"
 #include "vgm/server/ground.h"
 #include "vgm/server/ground_service.h"
 
@@ -83,13 +84,18 @@ int main(int argc, char** argv) {
   }
   auto poses = CalibrationPoses(*config, *nominal);
   if (!poses.ok()) return Fail(poses.status());
+  auto server_credentials = vgm::MakeServerCredentials(config->tls, config->listen, "tls");
+  if (!server_credentials.ok()) return Fail(server_credentials.status());
+  auto rover_credentials =
+      vgm::MakeChannelCredentials(config->rover_tls, config->rover, "rover_tls");
+  if (!rover_credentials.ok()) return Fail(rover_credentials.status());
   auto store = vgm::GroundStore::Open(config->database);
   if (!store.ok()) return Fail(store.status());
 
   // The ground's parts, each with one job, wired here and nowhere else.
   vgm::GroundStore* db = store->get();
-  const std::unique_ptr<vgm::RoverLink> link =
-      vgm::ConnectRoverLink(config->rover, config->rpc_timeout_ms, config->downlink.timeout_ms);
+  const std::unique_ptr<vgm::RoverLink> link = vgm::ConnectRoverLink(
+      config->rover, *rover_credentials, config->rpc_timeout_ms, config->downlink.timeout_ms);
   vgm::RoverWatch watch;
   vgm::DownlinkIntake intake(db, link.get(), config->downlink);
   vgm::Observer observer(db, *nominal, config->detector.radius_px, config->detector.sigma_px);
@@ -108,7 +114,7 @@ int main(int argc, char** argv) {
   if (auto started = ground.Start(); !started.ok()) return Fail(started);
 
   vgm::GroundServiceImpl service(&access, &targeting, &planner, &views, &ground);
-  auto serving = vgm::Serve(config->listen, &service);
+  auto serving = vgm::Serve(config->listen, &service, *server_credentials);
   if (!serving.ok()) return Fail(serving.status());
   std::cout << "vgm-groundd ready grpc=" << serving->address << std::endl;
 

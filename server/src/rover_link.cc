@@ -10,12 +10,12 @@ namespace {
 
 class GrpcRoverLink final : public RoverLink {
  public:
-  GrpcRoverLink(std::string address, int rpc_timeout_ms, int downlink_timeout_ms)
+  GrpcRoverLink(std::string address, std::shared_ptr<grpc::ChannelCredentials> credentials,
+                int rpc_timeout_ms, int downlink_timeout_ms)
       : address_(std::move(address)),
         rpc_timeout_ms_(rpc_timeout_ms),
         downlink_timeout_ms_(downlink_timeout_ms),
-        stub_(v1::RoverService::NewStub(
-            grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()))) {}
+        stub_(v1::RoverService::NewStub(grpc::CreateChannel(address_, std::move(credentials)))) {}
 
   const std::string& address() const override { return address_; }
 
@@ -72,9 +72,11 @@ class GrpcRoverLink final : public RoverLink {
 
 }  // namespace
 
-std::unique_ptr<RoverLink> ConnectRoverLink(const std::string& address, int rpc_timeout_ms,
-                                            int downlink_timeout_ms) {
-  return std::make_unique<GrpcRoverLink>(address, rpc_timeout_ms, downlink_timeout_ms);
+std::unique_ptr<RoverLink> ConnectRoverLink(const std::string& address,
+                                            std::shared_ptr<grpc::ChannelCredentials> credentials,
+                                            int rpc_timeout_ms, int downlink_timeout_ms) {
+  return std::make_unique<GrpcRoverLink>(address, std::move(credentials), rpc_timeout_ms,
+                                         downlink_timeout_ms);
 }
 
 void RoverWatch::Refresh(RoverLink& link) {

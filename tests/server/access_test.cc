@@ -15,8 +15,8 @@ class AccessTest : public ::testing::Test {
     store_ = testing::FreshGroundStore();
     ASSERT_NE(store_, nullptr);
     access_ = std::make_unique<Access>(
-        std::vector<GroundUser>{{"pat", Role::kPlanner, Sha256Hex("pat-token")},
-                                {"val", Role::kViewer, Sha256Hex("val-token")}},
+        std::vector<GroundUser>{{"pat", Role::kPlanner, Sha256Hex("pat-token"), "pat-laptop"},
+                                {"val", Role::kViewer, Sha256Hex("val-token"), ""}},
         store_.get(), AccessLimits{60000, 5, 20}, [this] { return now_ms_; });
   }
   std::vector<AuditRecord> Audit() { return *store_->AuditAfter(0, 100000); }
@@ -28,12 +28,12 @@ class AccessTest : public ::testing::Test {
 
 TEST_F(AccessTest, AKnownTokenNamesItsUserAndAnUnknownOneIsAudited) {
   bool locked = true;
-  const auto pat = access_->Authenticate("pat-token", "ipv4:10.0.0.7", &locked);
+  const auto pat = access_->Authenticate("", "pat-token", "ipv4:10.0.0.7", &locked);
   ASSERT_TRUE(pat.has_value());
   EXPECT_EQ(pat->name, "pat");
   EXPECT_FALSE(locked);
   EXPECT_TRUE(Audit().empty());
-  EXPECT_FALSE(access_->Authenticate("guess", "ipv4:10.0.0.9", &locked).has_value());
+  EXPECT_FALSE(access_->Authenticate("", "guess", "ipv4:10.0.0.9", &locked).has_value());
   EXPECT_FALSE(locked);
   const auto audit = Audit();
   ASSERT_EQ(audit.size(), 1u);
@@ -44,20 +44,20 @@ TEST_F(AccessTest, AKnownTokenNamesItsUserAndAnUnknownOneIsAudited) {
 TEST_F(AccessTest, ManyFailuresLockThePeerOutAndLeaveACountNotAFlood) {
   bool locked = false;
   for (int i = 0; i < 2000; ++i) {
-    access_->Authenticate("guess " + std::to_string(i), "ipv4:10.0.0.9", &locked);
+    access_->Authenticate("", "guess " + std::to_string(i), "ipv4:10.0.0.9", &locked);
   }
   EXPECT_TRUE(locked);
   // Even the right token is not checked while the peer is locked out.
-  EXPECT_FALSE(access_->Authenticate("pat-token", "ipv4:10.0.0.9", &locked).has_value());
+  EXPECT_FALSE(access_->Authenticate("", "pat-token", "ipv4:10.0.0.9", &locked).has_value());
   EXPECT_TRUE(locked);
   // Another peer is not.
-  EXPECT_TRUE(access_->Authenticate("pat-token", "ipv4:10.0.0.1", &locked).has_value());
+  EXPECT_TRUE(access_->Authenticate("", "pat-token", "ipv4:10.0.0.1", &locked).has_value());
   EXPECT_EQ(Audit().size(), 5u);  // the first five, one by one
   // A minute later: the count of the rest, and the peer may try again.
   now_ms_ += 60000;
-  EXPECT_TRUE(access_->Authenticate("pat-token", "ipv4:10.0.0.9", &locked).has_value());
+  EXPECT_TRUE(access_->Authenticate("", "pat-token", "ipv4:10.0.0.9", &locked).has_value());
   EXPECT_FALSE(locked);
-  access_->Authenticate("guess", "ipv4:10.0.0.9", &locked);
+  access_->Authenticate("", "guess", "ipv4:10.0.0.9", &locked);
   const auto audit = Audit();
   ASSERT_EQ(audit.size(), 7u);
   EXPECT_EQ(audit[5].detail,
@@ -67,7 +67,7 @@ TEST_F(AccessTest, ManyFailuresLockThePeerOutAndLeaveACountNotAFlood) {
 }
 
 TEST_F(AccessTest, AViewersRefusedCallsAreAuditedWithoutAFlood) {
-  const GroundUser val{"val", Role::kViewer, ""};
+  const GroundUser val{"val", Role::kViewer, "", ""};
   for (int i = 0; i < 1150; ++i) access_->AuditRefusal(val, "user 'val' (viewer) may not approve");
   EXPECT_EQ(Audit().size(), 5u);
 }
@@ -76,6 +76,20 @@ TEST(PeerHost, DropsThePort) {
   EXPECT_EQ(PeerHost("ipv4:127.0.0.1:5123"), "ipv4:127.0.0.1");
   EXPECT_EQ(PeerHost("ipv6:[::1]:5123"), "ipv6:[::1]");
   EXPECT_EQ(PeerHost("unix:/tmp/s"), "unix:/tmp/s");
+}
+
+TEST_F(AccessTest, AVerifiedCertificateNamesItsUserAndOutranksAToken) {
+  bool locked = true;
+  const auto pat = access_->Authenticate("pat-laptop", "", "ipv4:10.0.0.7", &locked);
+  ASSERT_TRUE(pat.has_value());
+  EXPECT_EQ(pat->name, "pat");
+  EXPECT_FALSE(locked);
+  // A certificate that names no user is refused even with another user's valid token.
+  EXPECT_FALSE(access_->Authenticate("stranger", "val-token", "ipv4:10.0.0.8", &locked));
+  const auto audit = Audit();
+  ASSERT_FALSE(audit.empty());
+  EXPECT_NE(audit.back().detail.find("certificate 'stranger' names no user"), std::string::npos)
+      << audit.back().detail;
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ class PlannerTest : public ::testing::Test {
   std::vector<Eigen::VectorXd> calibration_;
   KeyPair keys_;
   std::unique_ptr<Planner> planner_;
-  const GroundUser pat_{"pat", Role::kPlanner, ""};
+  const GroundUser pat_{"pat", Role::kPlanner, "", ""};
 };
 
 TEST_F(PlannerTest, ACalibrationApprovalIsSignedAboveTheRoversSequenceAndUplinked) {

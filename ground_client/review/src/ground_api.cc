@@ -19,17 +19,17 @@ std::string Describe(const grpc::Status& status, const std::string& address) {
   }
 }
 
-GroundApi::GroundApi(std::string address, std::string token, int timeout_ms)
+GroundApi::GroundApi(std::string address, std::string token, int timeout_ms,
+                     std::shared_ptr<grpc::ChannelCredentials> credentials)
     : address_(std::move(address)),
       token_(std::move(token)),
       timeout_ms_(timeout_ms),
-      stub_(v1::GroundService::NewStub(
-          grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()))) {}
+      stub_(v1::GroundService::NewStub(grpc::CreateChannel(address_, std::move(credentials)))) {}
 
 std::unique_ptr<grpc::ClientContext> GroundApi::Context() const {
   auto context = std::make_unique<grpc::ClientContext>();
   context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms_));
-  context->AddMetadata("authorization", "Bearer " + token_);
+  if (!token_.empty()) context->AddMetadata("authorization", "Bearer " + token_);
   return context;
 }
 

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "vgm/client/tls_flags.h"
 #include "vgm/common/command_line.h"
 #include "vgm/review/main_window.h"
 #include "vgm/review/render.h"
@@ -28,6 +29,8 @@ int main(int argc, char** argv) {
   CLI::App app("vgm-review: review targets, proposals and plans on vgm-groundd");
   app.add_option("--server", server, "vgm-groundd address HOST:PORT")->capture_default_str();
   app.add_option("--token", token, "your bearer token (env VGM_TOKEN)");
+  vgm::TlsOptions tls;
+  vgm::client::AddTlsFlags(app, &tls);
   app.add_option("--timeout-ms", timeout_ms, "deadline of each call")
       ->check(CLI::Range(100, 600000))
       ->capture_default_str();
@@ -47,12 +50,19 @@ int main(int argc, char** argv) {
                  "write the window (one PNG per tab) into this folder once loaded, then exit")
       ->excludes(sheet);
   if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
-  if (token.empty()) {
-    std::fprintf(stderr, "vgm-review: no token: set VGM_TOKEN or pass --token\n");
+  if (token.empty() && tls.cert.empty()) {
+    std::fprintf(stderr,
+                 "vgm-review: no credential: set VGM_TOKEN or pass --token, or give a client "
+                 "certificate (--tls-cert, --tls-key)\n");
+    return 2;
+  }
+  auto credentials = vgm::MakeChannelCredentials(tls, server, "--tls-ca");
+  if (!credentials.ok()) {
+    std::fprintf(stderr, "vgm-review: %s\n", credentials.status().message().c_str());
     return 2;
   }
 
-  vgm::review::GroundApi api(server, token, timeout_ms);
+  vgm::review::GroundApi api(server, token, timeout_ms, *credentials);
   vgm::review::ImageCache cache(cache_mib << 20);
   if (sheet_target != 0) {
     // No window: the offscreen platform unless the caller chose one.

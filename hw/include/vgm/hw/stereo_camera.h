@@ -1,6 +1,8 @@
 // The stereo hazcams as the daemon sees them: a pair of grey PNG images taken together.
 #pragma once
 
+#include <grpcpp/security/credentials.h>
+
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -21,8 +23,11 @@ class StereoCamera {
   virtual StatusOr<StereoFrame> Capture() = 0;
 };
 
-// vgm-testbed's rendered cameras, reached over its gRPC TestbedService at host:port.
-std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(const std::string& address, int timeout_ms);
+// vgm-testbed's rendered cameras, reached over its gRPC TestbedService at host:port with
+// `credentials` (vgm/rpc/tls.h).
+std::unique_ptr<StereoCamera> MakeTestbedStereoCamera(
+    const std::string& address, std::shared_ptr<grpc::ChannelCredentials> credentials,
+    int timeout_ms);
 
 // Two real cameras through OpenCV VideoCapture: a device path (/dev/video0), a stream URL or an
 // image sequence (frames/left_%03d.png); frames are converted to grey and encoded as PNG.

@@ -23,9 +23,8 @@ inline v1::PlanState ToWire(PlanState state) {
 inline StatusOr<PlanState> FromWire(const v1::PlanRecord& record) {
   const std::optional<PlanState> state = RoverPlanState(record.state());
   if (!state) {
-    return Internal("the rover reported plan " + std::to_string(record.sequence()) +
-                    " in state " + std::to_string(record.state()) +
-                    ", which vgm.v1 does not define");
+    return Internal("the rover reported plan " + std::to_string(record.sequence()) + " in state " +
+                    std::to_string(record.state()) + ", which vgm.v1 does not define");
   }
   return *state;
 }

@@ -15,11 +15,13 @@ struct Serving {
   std::string address;  // host:port actually bound (port 0 in `listen` picks a free one)
 };
 
-// Serves `service` on `listen` ("host:port"); kInternal naming the address when it cannot bind.
-inline StatusOr<Serving> Serve(const std::string& listen, grpc::Service* service) {
+// Serves `service` on `listen` ("host:port") with `credentials` (MakeServerCredentials in
+// vgm/rpc/tls.h); kInternal naming the address when it cannot bind.
+inline StatusOr<Serving> Serve(const std::string& listen, grpc::Service* service,
+                               std::shared_ptr<grpc::ServerCredentials> credentials) {
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(listen, std::move(credentials), &port);
   builder.RegisterService(service);
   Serving serving{builder.BuildAndStart(), ""};
   if (serving.server == nullptr || port == 0) {

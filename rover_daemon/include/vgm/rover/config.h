@@ -9,6 +9,7 @@
 #include "vgm/hw/modbus_arm_controller.h"
 #include "vgm/rover/fault_protection.h"
 #include "vgm/rpc/downlink_limits.h"
+#include "vgm/rpc/tls.h"
 
 namespace vgm {
 
@@ -19,6 +20,7 @@ struct CameraConfig {
   std::string left, right;      // video_capture: device, URL or image sequence
   std::string backend = "any";  // video_capture: any, v4l2, ffmpeg, gstreamer, images
   std::string module;           // video_capture: the module's path; empty: the one built with vgm
+  TlsOptions tls;               // testbed: its CA, this rover's client certificate
 };
 
 struct SolConfig {
@@ -49,6 +51,7 @@ struct RoverConfig {
   // This rover's identity: it runs only plans signed for it (PlanBody.rover_id).
   std::string rover_id = "vgm-rover";
   std::string listen = "127.0.0.1:0";
+  TlsOptions tls;  // this daemon's server (its one client: the ground)
   std::string database = "rover.db";
   std::string arm_model;
   std::string ground_public_key;

@@ -30,11 +30,13 @@ class Access {
   Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits limits = {},
          std::function<int64_t()> now_ms = {});
 
-  // The user a token names. Fails (and is recorded against `peer`, the caller's address without
-  // its port) for an unknown or missing token; *locked_out says the peer had too many failures
-  // this window: then no token is even checked.
-  std::optional<GroundUser> Authenticate(const std::string& token, const std::string& peer,
-                                         bool* locked_out);
+  // The user the caller's verified client certificate names (`certificate`: its common name,
+  // empty without one), else the user a bearer token names. Fails (and is recorded against
+  // `peer`, the caller's address without its port) for a certificate or token that names no
+  // user, or no credential at all; *locked_out says the peer had too many failures this window:
+  // then nothing is even checked.
+  std::optional<GroundUser> Authenticate(const std::string& certificate, const std::string& token,
+                                         const std::string& peer, bool* locked_out);
   // A known user's call their role does not allow.
   void AuditRefusal(const GroundUser& user, const std::string& message);
 

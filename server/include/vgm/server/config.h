@@ -7,6 +7,7 @@
 
 #include "vgm/common/status.h"
 #include "vgm/rpc/downlink_limits.h"
+#include "vgm/rpc/tls.h"
 
 namespace vgm {
 
@@ -16,7 +17,9 @@ std::string ToString(Role role);
 struct GroundUser {
   std::string name;
   Role role = Role::kViewer;
-  std::string token_sha256;  // hex SHA-256 of the user's bearer token; the token is not stored
+  std::string token_sha256;  // hex SHA-256 of the user's bearer token (may be empty); not the token
+  // The common name of the user's client certificate (mutual TLS; may be empty).
+  std::string certificate;
 };
 
 struct GroundConfig {
@@ -61,6 +64,8 @@ struct GroundConfig {
   // The rover this ground plans for: every signed plan names it, and a rover with another
   // identity refuses the plan (the same key may sign for several rovers).
   std::string rover_id = "vgm-rover";
+  TlsOptions tls;        // this server's (clients: vgmctl, vgm-review)
+  TlsOptions rover_tls;  // the link to vgm-roverd: its CA, this ground's client certificate
 };
 
 // kInvalidInput naming the file and field.

@@ -3,6 +3,8 @@
 // one. And RoverWatch: what the ground last heard from the rover, shared by the parts.
 #pragma once
 
+#include <grpcpp/security/credentials.h>
+
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -26,9 +28,11 @@ class RoverLink {
                           const std::function<bool(const v1::DownlinkRecord&)>& visit) = 0;
 };
 
-// Over gRPC; every call carries a deadline (the downlink its own, longer one).
-std::unique_ptr<RoverLink> ConnectRoverLink(const std::string& address, int rpc_timeout_ms,
-                                            int downlink_timeout_ms);
+// Over gRPC with `credentials` (vgm/rpc/tls.h); every call carries a deadline (the downlink
+// its own, longer one).
+std::unique_ptr<RoverLink> ConnectRoverLink(const std::string& address,
+                                            std::shared_ptr<grpc::ChannelCredentials> credentials,
+                                            int rpc_timeout_ms, int downlink_timeout_ms);
 
 struct RoverView {
   bool reachable = false;

@@ -27,7 +27,10 @@ std::string Describe(const grpc::Status& status, const std::string& address);
 
 class GroundApi {
  public:
-  GroundApi(std::string address, std::string token, int timeout_ms);
+  // credentials: MakeChannelCredentials (vgm/rpc/tls.h); plaintext by default (tests, loopback).
+  GroundApi(
+      std::string address, std::string token, int timeout_ms,
+      std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials());
 
   const std::string& address() const { return address_; }
   int timeout_ms() const { return timeout_ms_; }
