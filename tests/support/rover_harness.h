@@ -63,6 +63,8 @@ class RoverHarness {
   v1::TestbedService::Stub& testbed_stub() { return *testbed_stub_; }
   const std::string& rover_address() const { return rover_address_; }
   v1::RoverService::Stub& rover_stub() { return *rover_stub_; }
+  // More vgm-testbed arguments for the next StartTestbed (--tls-cert, say).
+  void set_testbed_args(std::vector<std::string> args) { testbed_args_ = std::move(args); }
   void set_controller(int modbus_port, std::string camera_address) {
     modbus_port_ = modbus_port;
     testbed_address_ = std::move(camera_address);
@@ -70,11 +72,13 @@ class RoverHarness {
 
   // Empty on success, else what went wrong (with the process's log).
   std::string StartTestbed(const TestbedOptions& options = {}) {
-    if (!testbed_.Start(
-            {VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed", "--seed",
-             std::to_string(options.seed), "--joint-speed", std::to_string(options.joint_speed),
-             "--watchdog-ms", std::to_string(options.watchdog_ms)},
-            (dir_ / "testbed.log").string())) {
+    std::vector<std::string> args = {
+        VGM_TESTBED_BINARY, std::string(VGM_SOURCE_DIR) + "/data/testbed",
+        "--seed",           std::to_string(options.seed),
+        "--joint-speed",    std::to_string(options.joint_speed),
+        "--watchdog-ms",    std::to_string(options.watchdog_ms)};
+    args.insert(args.end(), testbed_args_.begin(), testbed_args_.end());
+    if (!testbed_.Start(args, (dir_ / "testbed.log").string())) {
       return "cannot start vgm-testbed";
     }
     const auto line = testbed_.ReadLine(20000);
@@ -257,6 +261,7 @@ class RoverHarness {
   ChildProcess testbed_, roverd_;
   int modbus_port_ = 0;
   std::string testbed_address_;
+  std::vector<std::string> testbed_args_;
   std::unique_ptr<v1::TestbedService::Stub> testbed_stub_;
   std::unique_ptr<v1::RoverService::Stub> rover_stub_;
   std::string rover_address_;
