@@ -31,12 +31,22 @@ ready() {
 }
 field() { sed -n "s/.*$1=\([^ ]*\).*/\1/p" <<<"$2"; }
 
+# Every link is mutual TLS (docs/security.md): a CA made for this run, a server certificate per
+# daemon, the ground's and the rover's client certificates, and "ops" for the people's clients
+# (they name their user by token over it).
+certs=$(cd "$work" && pwd)/certs  # absolute: configurations resolve paths from their folder
+bash deploy/make-certs.sh "$certs" --clients "groundd roverd ops" >/dev/null
+export VGM_TLS_CA=$certs/ca.pem VGM_TLS_CERT=$certs/ops.pem VGM_TLS_KEY=$certs/ops.key
+tls() { printf '{"cert": "%s/%s.pem", "key": "%s/%s.key", "ca": "%s/ca.pem"}' \
+  "$certs" "$1" "$certs" "$1" "$certs"; }
+
 echo "== the simulated world: a truth drawn from data/testbed (seed 5) =="
 $vgm simulate data/testbed --out "$work/world" --seed 5 | head -1
 $build/hw/vgm-testbed data/testbed --truth "$work/world" --seed 5 --joint-speed 3 \
-  >"$work/testbed.log" 2>&1 &
+  --tls-cert "$certs/testbed-server.pem" --tls-key "$certs/testbed-server.key" \
+  --tls-ca "$certs/ca.pem" >"$work/testbed.log" 2>&1 &
 pids+=($!)
-line=$(ready "$work/testbed.log")
+line=$(ready "$work/testbed.log") || exit 1
 modbus_port=$(field modbus "$line" | sed 's/.*://')
 camera=$(field grpc "$line")
 
@@ -51,6 +61,8 @@ cat >"$work/ground.json" <<JSON
   "nominal": "$PWD/data/testbed",
   "rover": "ROVER",
   "rover_id": "testbed-spirit",
+  "tls": $(tls groundd-server),
+  "rover_tls": $(tls groundd),
   "users": [
     {"name": "sci", "role": "science", "token_sha256": "$(sha "$science")"},
     {"name": "rp", "role": "planner", "token_sha256": "$(sha "$planner")"},
@@ -66,19 +78,24 @@ sed -e "s|\"port\": 5020|\"port\": $modbus_port|" -e "s|127.0.0.1:50062|$camera|
     -e 's|"listen": "127.0.0.1:50061"|"listen": "127.0.0.1:0"|' \
     -e 's|"manual": false, "first_sol": 0|"manual": true, "first_sol": 1|' \
     -e "s|\"../data/testbed/arm.json\"|\"$PWD/data/testbed/arm.json\"|" \
-    -e 's|"max_joint_step_rad": 1.5|"max_joint_step_rad": 2.5|' deploy/rover.json \
-    >"$work/rover.json"
+    -e 's|"max_joint_step_rad": 1.5|"max_joint_step_rad": 2.5|' \
+    -e "s|\"listen\": \"127.0.0.1:0\",|\"listen\": \"127.0.0.1:0\", \"tls\": $(tls roverd-server),|" \
+    -e "s|\"timeout_ms\": 10000}|\"timeout_ms\": 10000, \"tls\": $(tls roverd)}|" \
+    deploy/rover.json >"$work/rover.json"
 $build/rover_daemon/vgm-roverd "$work/rover.json" >"$work/roverd.log" 2>&1 &
 pids+=($!)
-rover=$(field grpc "$(ready "$work/roverd.log")")
+line=$(ready "$work/roverd.log") || exit 1
+rover=$(field grpc "$line")
 sed -i "s|\"ROVER\"|\"$rover\"|" "$work/ground.json"
 $build/server/vgm-groundd "$work/ground.json" >"$work/groundd.log" 2>&1 &
 pids+=($!)
 export VGM_SERVER
-VGM_SERVER=$(field grpc "$(ready "$work/groundd.log")")
+line=$(ready "$work/groundd.log") || exit 1
+VGM_SERVER=$(field grpc "$line")
 ctl=$build/ground_client/vgmctl
 as() { local t=$1; shift; VGM_TOKEN=$t $ctl "$@"; }
-echo "testbed modbus :$modbus_port, cameras $camera; vgm-roverd $rover; vgm-groundd $VGM_SERVER"
+echo "testbed modbus :$modbus_port, cameras $camera; vgm-roverd $rover; vgm-groundd $VGM_SERVER" \
+  "(every gRPC link mutual TLS, certificates in $certs)"
 
 # Syncs until plan SEQ has executed and been observed; fails if the rover refused it.
 await() {
@@ -171,8 +188,9 @@ as "$viewer" history "$target"
 echo
 echo "stack: databases and logs in $work (ground.db, rover.db, *.log)"
 if [ "$keep" = 1 ]; then
-  printf 'export VGM_SERVER=%s\nSCIENCE=%s\nPLANNER=%s\nVIEWER=%s\n' \
-    "$VGM_SERVER" "$science" "$planner" "$viewer" >"$work/tokens.env"
+  printf 'export VGM_SERVER=%s VGM_TLS_CA=%s VGM_TLS_CERT=%s VGM_TLS_KEY=%s\nSCIENCE=%s\nPLANNER=%s\nVIEWER=%s\n' \
+    "$VGM_SERVER" "$VGM_TLS_CA" "$VGM_TLS_CERT" "$VGM_TLS_KEY" "$science" "$planner" \
+    "$viewer" >"$work/tokens.env"
   echo
   echo "stack: running until Ctrl-C. Open the review client as the planner (or \$SCIENCE, \$VIEWER):"
   echo "  . $work/tokens.env; VGM_TOKEN=\$PLANNER $build/ground_client/vgm-review --server \$VGM_SERVER"

@@ -44,12 +44,14 @@ std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
            "refused without checking the token: too many failed authentications from " + peer);
     return std::nullopt;
   }
-  // A verified certificate is the caller's identity; a token does not override it.
+  // A verified certificate that names a user is the caller's identity (a token does not
+  // override it); one that names no user only carried the link, and a token may name the user.
   if (!certificate.empty()) {
     for (const GroundUser& user : users_) {
       if (user.certificate == certificate) return user;
     }
-  } else if (!token.empty()) {
+  }
+  if (!token.empty()) {
     const std::string hash = Sha256Hex(token);
     for (const GroundUser& user : users_) {
       if (!user.token_sha256.empty() && user.token_sha256 == hash) return user;
@@ -59,9 +61,10 @@ std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
     std::lock_guard lock(mutex_);
     ++failed_auth_[peer].refusals;
   }
-  const std::string why = !certificate.empty() ? "certificate '" + certificate + "' names no user"
-                          : token.empty()      ? std::string("no token")
-                                               : std::string("unknown token");
+  const std::string why = !token.empty()        ? std::string("unknown token")
+                          : certificate.empty() ? std::string("no token")
+                                                : "certificate '" + certificate +
+                                                      "' names no user and no token was sent";
   Record("auth " + peer, "-", "unauthenticated", why + " from " + peer);
   return std::nullopt;
 }

@@ -142,10 +142,11 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
   }
   if (!user) {
     *refusal = {grpc::StatusCode::UNAUTHENTICATED,
-                !certificate.empty() ? "certificate '" + certificate + "' names no user"
-                : token.empty()      ? "no credential: present a client certificate or send "
-                                       "'authorization: Bearer TOKEN'"
-                                     : "unknown token"};
+                !token.empty() ? "unknown token"
+                : !certificate.empty()
+                    ? "certificate '" + certificate + "' names no user and no token was sent"
+                    : "no credential: present a client certificate or send "
+                      "'authorization: Bearer TOKEN'"};
     return InvalidInput("unauthenticated");
   }
   if (roles.size() != 0 && std::find(roles.begin(), roles.end(), user->role) == roles.end()) {

@@ -84,8 +84,12 @@ TEST_F(AccessTest, AVerifiedCertificateNamesItsUserAndOutranksAToken) {
   ASSERT_TRUE(pat.has_value());
   EXPECT_EQ(pat->name, "pat");
   EXPECT_FALSE(locked);
-  // A certificate that names no user is refused even with another user's valid token.
-  EXPECT_FALSE(access_->Authenticate("stranger", "val-token", "ipv4:10.0.0.8", &locked));
+  // A certificate naming a user outranks another user's token.
+  EXPECT_EQ(access_->Authenticate("pat-laptop", "val-token", "ipv4:10.0.0.7", &locked)->name,
+            "pat");
+  // One that names no user only carried the link: the token names the user, or nothing does.
+  EXPECT_EQ(access_->Authenticate("ops", "val-token", "ipv4:10.0.0.8", &locked)->name, "val");
+  EXPECT_FALSE(access_->Authenticate("stranger", "", "ipv4:10.0.0.8", &locked));
   const auto audit = Audit();
   ASSERT_FALSE(audit.empty());
   EXPECT_NE(audit.back().detail.find("certificate 'stranger' names no user"), std::string::npos)

@@ -31,7 +31,8 @@ class Access {
          std::function<int64_t()> now_ms = {});
 
   // The user the caller's verified client certificate names (`certificate`: its common name,
-  // empty without one), else the user a bearer token names. Fails (and is recorded against
+  // empty without one), else the user a bearer token names (a certificate that names no user
+  // only carried the link). Fails (and is recorded against
   // `peer`, the caller's address without its port) for a certificate or token that names no
   // user, or no credential at all; *locked_out says the peer had too many failures this window:
   // then nothing is even checked.
