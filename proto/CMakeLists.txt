@@ -1,5 +1,6 @@
 # vgm_proto: the vgm.v1 messages and services, one generated library.
-set(VGM_PROTOS vgm/v1/rover.proto vgm/v1/testbed.proto vgm/v1/ground.proto)
+set(VGM_PROTOS vgm/v1/rover.proto vgm/v1/testbed.proto vgm/v1/ground.proto
+               grpc/health/v1/health.proto)
 set(VGM_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${VGM_PROTO_OUT})
 set(VGM_PROTO_SRCS)
@@ -29,7 +30,7 @@ target_link_libraries(vgm_plan PUBLIC vgm::geometry vgm::proto PRIVATE PkgConfig
 vgm_add_warnings(vgm_plan)
 
 # vgm_rpc: what every gRPC end shares (TLS credentials and peer identities).
-add_library(vgm_rpc src/tls.cc)
+add_library(vgm_rpc src/tls.cc src/health.cc)
 add_library(vgm::rpc ALIAS vgm_rpc)
 target_include_directories(vgm_rpc PUBLIC include)
 target_link_libraries(vgm_rpc PUBLIC vgm::geometry vgm::proto)

@@ -11,6 +11,7 @@
 #include "vgm/common/command_line.h"
 #include "vgm/common/stop_signals.h"
 #include "vgm/rover/rover.h"
+#include "vgm/rpc/health.h"
 #include "vgm/rpc/serve.h"
 #include "vgm/rpc/tls.h"
 
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
     return vgm::ConnectModbusArmController(modbus, joints);
   };
 
+  vgm::RoverStore* db = store->get();  // the rover owns it, and outlives the health reporter
   vgm::Rover rover(*config, vgm::DhChain(*arm), std::move(*store), connect, std::move(camera), *key,
                    std::move(*clock));
   if (auto started = rover.Start(); !started.ok()) return Fail(started);
@@ -71,6 +73,9 @@ int main(int argc, char** argv) {
   vgm::RoverServiceImpl service(&rover);
   auto serving = vgm::Serve(config->listen, &service, *server_credentials);
   if (!serving.ok()) return Fail(serving.status());
+  vgm::HealthReporter health(
+      serving->server->GetHealthCheckService(), [db] { return db->ProbeWritable(); },
+      vgm::kHealthProbeMs, "vgm-roverd");
   std::cout << "vgm-roverd ready grpc=" << serving->address << " sol=" << rover.GetStatus().sol()
             << std::endl;
 

@@ -14,6 +14,7 @@
 #include "vgm/common/stop_signals.h"
 #include "vgm/imaging/fiducial.h"
 #include "vgm/io/grid.h"
+#include "vgm/rpc/health.h"
 #include "vgm/rpc/serve.h"
 #include "vgm/rpc/tls.h"
 #include "vgm/server/ground.h"
@@ -116,6 +117,9 @@ int main(int argc, char** argv) {
   vgm::GroundServiceImpl service(&access, &targeting, &planner, &views, &ground);
   auto serving = vgm::Serve(config->listen, &service, *server_credentials);
   if (!serving.ok()) return Fail(serving.status());
+  vgm::HealthReporter health(
+      serving->server->GetHealthCheckService(), [db] { return db->ProbeWritable(); },
+      vgm::kHealthProbeMs, "vgm-groundd");
   std::cout << "vgm-groundd ready grpc=" << serving->address << std::endl;
 
   stop_signals.Wait();

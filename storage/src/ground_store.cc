@@ -477,6 +477,15 @@ class SqliteGroundStore final : public GroundStore {
     return s.Run();
   }
 
+  Status ProbeWritable() override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO meta (key, value) VALUES "
+                                             "('health_probe_unix_ms', ?) ON CONFLICT (key) DO "
+                                             "UPDATE SET value = excluded.value"));
+    s.Bind(1, UnixMs());
+    return s.Run();
+  }
+
   StatusOr<std::optional<int64_t>> LastRoverSol() override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT value FROM meta WHERE key = 'rover_sol'"));

@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "sqlite_util.h"
+#include "vgm/common/clock.h"
 
 namespace vgm {
 
@@ -209,6 +210,8 @@ class SqliteRoverStore final : public RoverStore {
     VGM_CHECK(row);
     return static_cast<uint64_t>(s.Int(0));
   }
+
+  Status ProbeWritable() override { return SetValue("health_probe_unix_ms", UnixMs()); }
 
   StatusOr<std::optional<int64_t>> GetValue(const std::string& key) override {
     std::lock_guard lock(mutex_);

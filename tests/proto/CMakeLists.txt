@@ -3,3 +3,8 @@ add_executable(plan_tests plan_signing_test.cc)
 target_link_libraries(plan_tests PRIVATE vgm::plan GTest::gtest_main)
 vgm_add_warnings(plan_tests)
 gtest_discover_tests(plan_tests PROPERTIES LABELS proto DISCOVERY_TIMEOUT 60)
+
+add_executable(health_tests health_test.cc)
+target_link_libraries(health_tests PRIVATE vgm::rpc GTest::gtest_main)
+vgm_add_warnings(health_tests)
+gtest_discover_tests(health_tests PROPERTIES LABELS proto DISCOVERY_TIMEOUT 60)

@@ -10,6 +10,7 @@
 #include <random>
 #include <set>
 
+#include "grpc/health/v1/health.grpc.pb.h"
 #include "support/rover_harness.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
@@ -169,6 +170,17 @@ void ExpectImagesShowTruth(const std::string& left_png, const std::string& right
 
 TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
   ASSERT_NO_FATAL_FAILURE(StartAll());
+  {  // grpc.health.v1: rover.db takes writes
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    grpc::health::v1::HealthCheckResponse health;
+    ASSERT_TRUE(
+        grpc::health::v1::Health::NewStub(
+            grpc::CreateChannel(harness_->rover_address(), grpc::InsecureChannelCredentials()))
+            ->Check(&context, {}, &health)
+            .ok());
+    EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  }
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal_, *ErrorSources::Parse("all"), kSeed);
   std::vector<Eigen::VectorXd> sweep;
   for (const Eigen::Vector3d& p :

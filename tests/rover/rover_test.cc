@@ -43,6 +43,10 @@ class RefusingStore final : public RoverStore {
     return store_->GetValue(k);
   }
   Status SetValue(const std::string& k, int64_t v) override { return store_->SetValue(k, v); }
+  Status ProbeWritable() override {
+    if (refuse) return Internal("disk I/O error");
+    return store_->ProbeWritable();
+  }
 
  private:
   std::unique_ptr<RoverStore> store_;

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <thread>
 
+#include "grpc/health/v1/health.grpc.pb.h"
 #include "support/ground_harness.h"
 #include "support/rover_harness.h"
 #include "vgm/rpc/tls.h"
@@ -92,6 +93,13 @@ TEST_F(GroundOverTls, APlannerByCertificateRunsACalibrationThroughEveryTlsLink) 
     if (!status.rover_reachable()) std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   ASSERT_TRUE(status.rover_reachable()) << status.last_error();
+  // grpc.health.v1 over the same link: ground.db takes writes.
+  grpc::health::v1::HealthCheckResponse health;
+  ASSERT_TRUE(
+      grpc::health::v1::Health::NewStub(grpc::CreateChannel(ground_->address(), Credentials("pat")))
+          ->Check(Context().get(), {}, &health)
+          .ok());
+  EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
   EXPECT_EQ(status.user(), "pat");  // named by the certificate: no token was sent
   EXPECT_EQ(status.role(), "planner");
 

@@ -19,6 +19,8 @@ struct Serving {
 // vgm/rpc/tls.h); kInternal naming the address when it cannot bind.
 inline StatusOr<Serving> Serve(const std::string& listen, grpc::Service* service,
                                std::shared_ptr<grpc::ServerCredentials> credentials) {
+  // grpc.health.v1 on every daemon (HealthReporter in vgm/rpc/health.h sets what it says).
+  grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(listen, std::move(credentials), &port);

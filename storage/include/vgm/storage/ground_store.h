@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "vgm/stereo/correction_vector.h"
-#include "vgm/io/dataset.h"
 #include "vgm/common/plan_state.h"
 #include "vgm/common/status.h"
+#include "vgm/io/dataset.h"
+#include "vgm/stereo/correction_vector.h"
 #include "vgm/stereo/predicted_fiducial.h"
 
 namespace vgm {
@@ -81,8 +81,8 @@ struct GroundImageInfo {
   int64_t bytes = 0;
   std::string png_head;  // the PNG's first 33 bytes (signature and IHDR: size and depth)
   int64_t received_unix_ms = 0;
-  int64_t sol = -1;        // of its plan (-1: a plan the ground did not make)
-  std::string plan_kind;   // calibration, move, or empty
+  int64_t sol = -1;       // of its plan (-1: a plan the ground did not make)
+  std::string plan_kind;  // calibration, move, or empty
   int64_t target_id = 0;
   std::optional<DetectionRecord> detection;
 };
@@ -231,6 +231,9 @@ class GroundStore {
   // the rover is out of contact).
   virtual Status NoteRoverSol(int64_t sol) = 0;
   virtual StatusOr<std::optional<int64_t>> LastRoverSol() = 0;
+  // A small committed write (the meta row health_probe_unix_ms): whether the database still
+  // takes writes, for the server's health.
+  virtual Status ProbeWritable() = 0;
   // The oldest `limit` of them, with their images (a page: a backlog is not held at once).
   virtual StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) = 0;
   virtual Status StoreObservation(const Observation& observation) = 0;

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "vgm/common/status.h"
 #include "vgm/common/plan_state.h"
+#include "vgm/common/status.h"
 
 namespace vgm {
 
@@ -60,6 +60,10 @@ class RoverStore {
 
   virtual StatusOr<std::vector<OutboxRecord>> OutboxAfter(uint64_t cursor, uint32_t limit) = 0;
   virtual StatusOr<uint64_t> LastCursor() = 0;
+
+  // A small committed write (the meta row health_probe_unix_ms): whether the database still
+  // takes writes, for the daemon's health.
+  virtual Status ProbeWritable() = 0;
 
   // Small persistent integers (the manual sol, the clock's epoch, the command sequence).
   virtual StatusOr<std::optional<int64_t>> GetValue(const std::string& key) = 0;
