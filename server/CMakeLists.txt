@@ -7,6 +7,7 @@ add_library(vgm_server
   src/downlink_intake.cc
   src/ground.cc
   src/ground_service.cc
+  src/heavy_work.cc
   src/model_bank.cc
   src/observer.cc
   src/planner.cc

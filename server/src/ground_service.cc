@@ -121,6 +121,17 @@ v1::Plan ToProto(const PlanView& view) {
 
 }  // namespace
 
+std::optional<HeavyWork::Slot> GroundServiceImpl::Heavy(grpc::ServerContext* context,
+                                                        grpc::Status* refusal) {
+  std::optional<HeavyWork::Slot> slot = heavy_->Acquire(context->deadline());
+  if (!slot) {
+    *refusal = {grpc::StatusCode::DEADLINE_EXCEEDED,
+                "the server's " + std::to_string(heavy_->slots()) +
+                    " heavy-work slots stayed busy until the call's deadline: try again"};
+  }
+  return slot;
+}
+
 StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
                                                std::initializer_list<Role> roles,
                                                const std::string& action, grpc::Status* refusal) {
@@ -166,6 +177,8 @@ grpc::Status GroundServiceImpl::Designate(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kScience}, "designate targets", &refusal);
   if (!user.ok()) return refusal;
+  const auto slot = Heavy(context, &refusal);  // the epipolar match reads and correlates images
+  if (!slot) return refusal;
   if (!request->has_left()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "left: the target's left pixel is required"};
   }
@@ -198,6 +211,8 @@ grpc::Status GroundServiceImpl::Propose(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kScience, Role::kPlanner}, "request proposals", &refusal);
   if (!user.ok()) return refusal;
+  const auto slot = Heavy(context, &refusal);
+  if (!slot) return refusal;
   auto proposals = planner_->Propose(*user, request->target_id());
   if (!proposals.ok()) return ToGrpc(proposals.status());
   const std::vector<StoredModel> models = views_->Models();
@@ -345,6 +360,8 @@ grpc::Status GroundServiceImpl::Sync(grpc::ServerContext* context, const v1::Syn
   grpc::Status refusal;
   auto user = Caller(context, {}, "read", &refusal);
   if (!user.ok()) return refusal;
+  const auto slot = Heavy(context, &refusal);  // a downlink pass and its detections
+  if (!slot) return refusal;
   auto report = ground_->Sync();
   if (!report.ok()) return ToGrpc(report.status());
   return FillStatus(*user, reply);
@@ -434,6 +451,8 @@ grpc::Status GroundServiceImpl::MatchStereo(grpc::ServerContext* context,
                                             v1::StereoMatch* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  const auto slot = Heavy(context, &refusal);
+  if (!slot) return refusal;
   if (!request->has_left()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "left: the left pixel is required"};
   }

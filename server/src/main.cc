@@ -114,7 +114,9 @@ int main(int argc, char** argv) {
                      config->downlink.poll_ms);
   if (auto started = ground.Start(); !started.ok()) return Fail(started);
 
-  vgm::GroundServiceImpl service(&access, &targeting, &planner, &views, &ground);
+  vgm::HeavyWork heavy(config->heavy_work_slots > 0 ? config->heavy_work_slots
+                                                    : vgm::HeavyWork::DefaultSlots());
+  vgm::GroundServiceImpl service(&access, &targeting, &planner, &views, &ground, &heavy);
   auto serving = vgm::Serve(config->listen, &service, *server_credentials);
   if (!serving.ok()) return Fail(serving.status());
   vgm::HealthReporter health(

@@ -5,8 +5,10 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <iostream>
+#include <thread>
 
 #include "support/ground_harness.h"
 #include "support/proc_stats.h"
@@ -67,6 +69,43 @@ bool AwaitPlan(GroundHarness& ground, uint64_t sequence, int timeout_s) {
 
 }  // namespace
 
+// 200 proposals asked for at once (one thread each) while a viewer polls the status: the
+// status calls' latency (ms, sorted) and the proposals' wall time.
+struct Burst {
+  std::vector<double> status_ms;
+  double proposals_s = 0;
+  int refused = 0;
+};
+Burst ProposalBurst(GroundHarness& ground, int64_t target_id, int calls) {
+  Burst out;
+  std::atomic<int> done{0};
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::thread> threads;
+  std::atomic<int> refused{0};
+  for (int i = 0; i < calls; ++i) {
+    threads.emplace_back([&] {
+      vgm::v1::ProposeRequest request;
+      request.set_target_id(target_id);
+      vgm::v1::ProposalList list;
+      if (!ground.stub().Propose(GroundHarness::As("sam", 120000).get(), request, &list).ok())
+        ++refused;
+      ++done;
+    });
+  }
+  while (done < calls) {
+    const auto t = std::chrono::steady_clock::now();
+    vgm::v1::GroundStatus status;
+    (void)ground.stub().GetStatus(GroundHarness::As("val").get(), {}, &status);
+    out.status_ms.push_back(1000 * Seconds(t));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  for (std::thread& t : threads) t.join();
+  out.proposals_s = Seconds(start);
+  out.refused = refused;
+  std::sort(out.status_ms.begin(), out.status_ms.end());
+  return out;
+}
+
 int main(int argc, char** argv) {
   const int proposals = argc > 1 ? std::atoi(argv[1]) : 200;
   RoverHarness rover(std::filesystem::temp_directory_path() /
@@ -101,6 +140,7 @@ int main(int argc, char** argv) {
   std::filesystem::copy_file(rover.dir() / "grid.json", rover.dir() / "fresh" / "grid.json");
   nlohmann::json manual = fresh.Config(rover.rover_address());
   manual["downlink"]["poll_ms"] = 3600000;
+  manual["heavy_work_slots"] = 1024;  // the burst below compares it with the bounded server
   const auto ingest_start = std::chrono::steady_clock::now();
   if (auto e = fresh.Start(manual); !e.empty()) return Fail(e);
   const vgm::v1::GroundStatus status = fresh.Sync();  // waits for the start-up pull
@@ -148,6 +188,21 @@ int main(int argc, char** argv) {
   }
   std::sort(online_ms.begin(), online_ms.end());
 
+  // The same burst on the fresh server, configured without the heavy-work bound (as before it),
+  // and on the bounded one.
+  const vgm::v1::Target fresh_target = [&] {
+    vgm::v1::Target t;
+    (void)fresh.stub().Designate(GroundHarness::As("sam").get(), designate, &t);
+    return t;
+  }();
+  const Burst bounded = ProposalBurst(*ground, target.id(), proposals);
+  const Burst unbounded = ProposalBurst(fresh, fresh_target.id(), proposals);
+  auto p99 = [](const std::vector<double>& v) {
+    return v.empty() ? 0.0
+                     : v[std::min(v.size() - 1,
+                                  static_cast<size_t>(0.99 * static_cast<double>(v.size())))];
+  };
+
   std::printf("| measure | value |\n|---|---|\n");
   std::printf("| calibration sweep (sol 1) | %d poses, %d images downlinked |\n", poses, images);
   std::printf(
@@ -162,6 +217,14 @@ int main(int argc, char** argv) {
       "| online proposals (1 observation, HIPS and DHTune refit) | p50 %.1f ms, max %.1f "
       "ms (20 calls) |\n",
       online_ms[online_ms.size() / 2], online_ms.back());
+  for (const auto& [label, burst] : {std::pair{"heavy-work slots: default", &bounded},
+                                     std::pair{"unbounded (1024 slots)", &unbounded}}) {
+    std::printf(
+        "| a viewer's status call during %d simultaneous proposals, %s | p50 %.1f ms, p99 "
+        "%.1f ms, max %.1f ms (%zu calls); the proposals took %.2f s, %d refused |\n",
+        proposals, label, burst->status_ms[burst->status_ms.size() / 2], p99(burst->status_ms),
+        burst->status_ms.back(), burst->status_ms.size(), burst->proposals_s, burst->refused);
+  }
   std::printf("| vgm-groundd resident memory after sol 1 | %.1f MB (peak %.1f MB) |\n",
               static_cast<double>(rss_kb) / 1024.0, static_cast<double>(hwm_kb) / 1024.0);
   std::printf("| ground.db: empty / after the calibration sol | %.2f MB / %.2f MB |\n",

@@ -1,7 +1,7 @@
 include(GoogleTest)
 # Unit tests of the server's components.
 add_executable(server_tests access_test.cc config_test.cc downlink_intake_test.cc model_bank_test.cc
-               planner_test.cc)
+               planner_test.cc heavy_work_test.cc)
 target_link_libraries(server_tests PRIVATE vgm::server GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(server_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 vgm_add_warnings(server_tests)

@@ -57,6 +57,8 @@ struct GroundConfig {
     int timeout_ms = 30000;
   } downlink;
   int rpc_timeout_ms = 10000;           // uplink and status calls to the rover
+  // Expensive calls computing at once (proposals, matching, sync); 0: every core but one.
+  int heavy_work_slots = 0;
   int64_t plan_lifetime_s = 2 * 88775;  // a signed plan expires this long after approval
   // An approval is for the rover's current sol or one of the next this many (a plan for a later
   // sol would expire before it: keep plan_lifetime_s at least this many sols).

@@ -5,6 +5,7 @@
 
 #include "vgm/server/access.h"
 #include "vgm/server/ground.h"
+#include "vgm/server/heavy_work.h"
 #include "vgm/server/planner.h"
 #include "vgm/server/targeting.h"
 #include "vgm/server/views.h"
@@ -15,8 +16,13 @@ namespace vgm {
 class GroundServiceImpl final : public v1::GroundService::Service {
  public:
   GroundServiceImpl(Access* access, Targeting* targeting, Planner* planner, Views* views,
-                    Ground* ground)
-      : access_(access), targeting_(targeting), planner_(planner), views_(views), ground_(ground) {}
+                    Ground* ground, HeavyWork* heavy)
+      : access_(access),
+        targeting_(targeting),
+        planner_(planner),
+        views_(views),
+        ground_(ground),
+        heavy_(heavy) {}
 
   grpc::Status Designate(grpc::ServerContext* context, const v1::DesignateRequest* request,
                          v1::Target* reply) override;
@@ -53,12 +59,15 @@ class GroundServiceImpl final : public v1::GroundService::Service {
   StatusOr<GroundUser> Caller(grpc::ServerContext* context, std::initializer_list<Role> roles,
                               const std::string& action, grpc::Status* refusal);
   grpc::Status FillStatus(const GroundUser& user, v1::GroundStatus* reply);
+  // A heavy-work slot until the call's deadline, or the status to return without one.
+  std::optional<HeavyWork::Slot> Heavy(grpc::ServerContext* context, grpc::Status* refusal);
 
   Access* access_;
   Targeting* targeting_;
   Planner* planner_;
   Views* views_;
   Ground* ground_;  // the sync cycle
+  HeavyWork* heavy_;
 };
 
 }  // namespace vgm
