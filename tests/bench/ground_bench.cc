@@ -69,8 +69,9 @@ bool AwaitPlan(GroundHarness& ground, uint64_t sequence, int timeout_s) {
 
 }  // namespace
 
-// 200 proposals asked for at once (one thread each) while a viewer polls the status: the
-// status calls' latency (ms, sorted) and the proposals' wall time.
+// `calls` clients each asking for kBurstRounds proposals in a row, all at once, while a viewer
+// polls the status: the status calls' latency (ms, sorted) and the proposals' wall time.
+constexpr int kBurstRounds = 5;
 struct Burst {
   std::vector<double> status_ms;
   double proposals_s = 0;
@@ -87,8 +88,10 @@ Burst ProposalBurst(GroundHarness& ground, int64_t target_id, int calls) {
       vgm::v1::ProposeRequest request;
       request.set_target_id(target_id);
       vgm::v1::ProposalList list;
-      if (!ground.stub().Propose(GroundHarness::As("sam", 120000).get(), request, &list).ok())
-        ++refused;
+      for (int round = 0; round < kBurstRounds; ++round) {
+        if (!ground.stub().Propose(GroundHarness::As("sam", 120000).get(), request, &list).ok())
+          ++refused;
+      }
       ++done;
     });
   }
@@ -171,6 +174,21 @@ int main(int argc, char** argv) {
                                static_cast<size_t>(q * static_cast<double>(latency_ms.size())))];
   };
 
+  // A burst of static proposals on the calibrated server and the same on the fresh one,
+  // configured without the heavy-work bound (as before it), both before any move.
+  const vgm::v1::Target fresh_target = [&] {
+    vgm::v1::Target t;
+    (void)fresh.stub().Designate(GroundHarness::As("sam").get(), designate, &t);
+    return t;
+  }();
+  const Burst bounded = ProposalBurst(*ground, target.id(), proposals);
+  const Burst unbounded = ProposalBurst(fresh, fresh_target.id(), proposals);
+  auto p99 = [](const std::vector<double>& v) {
+    return v.empty() ? 0.0
+                     : v[std::min(v.size() - 1,
+                                  static_cast<size_t>(0.99 * static_cast<double>(v.size())))];
+  };
+
   // Sol 2: one approved move; the database grows by its plan, images and proposals.
   const double before_move = DatabaseBytes(db);
   if (!rover.AdvanceSol().ok()) return Fail("advance sol");
@@ -187,21 +205,6 @@ int main(int argc, char** argv) {
     online_ms.push_back(1000 * Seconds(start));
   }
   std::sort(online_ms.begin(), online_ms.end());
-
-  // The same burst on the fresh server, configured without the heavy-work bound (as before it),
-  // and on the bounded one.
-  const vgm::v1::Target fresh_target = [&] {
-    vgm::v1::Target t;
-    (void)fresh.stub().Designate(GroundHarness::As("sam").get(), designate, &t);
-    return t;
-  }();
-  const Burst bounded = ProposalBurst(*ground, target.id(), proposals);
-  const Burst unbounded = ProposalBurst(fresh, fresh_target.id(), proposals);
-  auto p99 = [](const std::vector<double>& v) {
-    return v.empty() ? 0.0
-                     : v[std::min(v.size() - 1,
-                                  static_cast<size_t>(0.99 * static_cast<double>(v.size())))];
-  };
 
   std::printf("| measure | value |\n|---|---|\n");
   std::printf("| calibration sweep (sol 1) | %d poses, %d images downlinked |\n", poses, images);
@@ -220,10 +223,11 @@ int main(int argc, char** argv) {
   for (const auto& [label, burst] : {std::pair{"heavy-work slots: default", &bounded},
                                      std::pair{"unbounded (1024 slots)", &unbounded}}) {
     std::printf(
-        "| a viewer's status call during %d simultaneous proposals, %s | p50 %.1f ms, p99 "
-        "%.1f ms, max %.1f ms (%zu calls); the proposals took %.2f s, %d refused |\n",
-        proposals, label, burst->status_ms[burst->status_ms.size() / 2], p99(burst->status_ms),
-        burst->status_ms.back(), burst->status_ms.size(), burst->proposals_s, burst->refused);
+        "| a viewer's status call while %d clients ask for %d proposals each at once, %s | p50 "
+        "%.1f ms, p99 %.1f ms, max %.1f ms (%zu calls); the proposals took %.2f s, %d refused |\n",
+        proposals, kBurstRounds, label, burst->status_ms[burst->status_ms.size() / 2],
+        p99(burst->status_ms), burst->status_ms.back(), burst->status_ms.size(), burst->proposals_s,
+        burst->refused);
   }
   std::printf("| vgm-groundd resident memory after sol 1 | %.1f MB (peak %.1f MB) |\n",
               static_cast<double>(rss_kb) / 1024.0, static_cast<double>(hwm_kb) / 1024.0);

@@ -4,8 +4,9 @@
 #pragma once
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <optional>
-#include <semaphore>
 
 namespace vgm {
 
@@ -24,7 +25,7 @@ class HeavyWork {
     Slot& operator=(const Slot&) = delete;
     Slot& operator=(Slot&&) = delete;
     ~Slot() {
-      if (owner_ != nullptr) owner_->free_.release();
+      if (owner_ != nullptr) owner_->Release();
     }
 
    private:
@@ -38,8 +39,14 @@ class HeavyWork {
   static int DefaultSlots();
 
  private:
+  void Release();
+
   const int slots_;
-  std::counting_semaphore<1 << 16> free_;
+  // A mutex and a condition variable rather than std::counting_semaphore: libstdc++'s timed
+  // semaphore wait backs off in steps that serialised 200 proposals into 6.6 s instead of 0.4.
+  std::mutex mutex_;
+  std::condition_variable freed_;
+  int free_;
 };
 
 }  // namespace vgm
