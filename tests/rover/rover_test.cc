@@ -114,13 +114,18 @@ class RoverTest : public ::testing::Test {
     if (rover_) rover_->Shutdown();
   }
 
-  v1::SignedPlan Move(uint64_t sequence, int64_t sol, double dq) const {
+  // A plan's body without its command, for this rover.
+  v1::PlanBody Body(uint64_t sequence, int64_t sol, const std::string& id) const {
     v1::PlanBody body;
     body.set_sequence(sequence);
     body.set_sol(sol);
     body.set_expires_unix_ms(UnixMs() + 3600 * 1000);
-    body.set_plan_id("test-" + std::to_string(sequence));
+    body.set_plan_id(id + "-" + std::to_string(sequence));
     body.set_rover_id(config_.rover_id);
+    return body;
+  }
+  v1::SignedPlan Move(uint64_t sequence, int64_t sol, double dq) const {
+    v1::PlanBody body = Body(sequence, sol, "test");
     Eigen::VectorXd q = sim_->truth().stow();
     q[0] += dq;
     for (int i = 0; i < q.size(); ++i) body.mutable_move()->mutable_target()->add_q_rad(q[i]);
@@ -128,12 +133,7 @@ class RoverTest : public ::testing::Test {
   }
   // A sweep of `poses` small steps of the first joint from stow.
   v1::SignedPlan Sweep(uint64_t sequence, int64_t sol, int poses) const {
-    v1::PlanBody body;
-    body.set_sequence(sequence);
-    body.set_sol(sol);
-    body.set_expires_unix_ms(UnixMs() + 3600 * 1000);
-    body.set_plan_id("sweep-" + std::to_string(sequence));
-    body.set_rover_id(config_.rover_id);
+    v1::PlanBody body = Body(sequence, sol, "sweep");
     for (int k = 0; k < poses; ++k) {
       Eigen::VectorXd q = sim_->truth().stow();
       q[0] += 0.02 * (k % 10);

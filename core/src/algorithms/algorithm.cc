@@ -155,8 +155,8 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
   const Eigen::VectorXd reference =
       ReferencePose(pose_positions_Rover_, poses_, out.p_command_Rover, chain.MidRange());
   VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
-  const Eigen::Matrix3d covariance = prediction_scale_ * prediction_scale_ *
-                                     (point.covariance + ModelCovariance(out));
+  const Eigen::Matrix3d covariance =
+      prediction_scale_ * prediction_scale_ * (point.covariance + ModelCovariance(out));
   out.predicted_residual_mm = 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
   const Eigen::Vector3d p_seen_Rover = ModelToolPosition(out.q) - Correction(point.p_Rover);
   if (auto predicted = PredictFiducial(models_.left, models_.right, p_seen_Rover, covariance);

@@ -101,18 +101,12 @@ Status PlainHipsAlgorithm::FitModel(const NominalSystem& nominal, const std::vec
                                     const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
-  const DhChain chain(nominal.arm);
-  std::vector<Eigen::Vector3d> points;
-  std::vector<Eigen::Vector2d> left_px, right_px;
-  for (const Sample& s : train) {
-    points.push_back(chain.ToolPosition(s.q));
-    left_px.push_back(s.uv_left);
-    right_px.push_back(s.uv_right);
-  }
+  const internal::CameraSamples data = internal::NominalFiducialPixels(nominal, train);
+  const std::vector<Eigen::Vector3d>& points = data.points;
   VGM_RETURN_IF_ERROR(
-      FitCameraPlain(points, left_px, options, "plain HIPS left camera", &models_.left));
+      FitCameraPlain(points, data.left_px, options, "plain HIPS left camera", &models_.left));
   VGM_RETURN_IF_ERROR(
-      FitCameraPlain(points, right_px, options, "plain HIPS right camera", &models_.right));
+      FitCameraPlain(points, data.right_px, options, "plain HIPS right camera", &models_.right));
   report_ = PlainReport(Name(), train.size(), "px", RmsReprojection(nominal, points, train),
                         RmsReprojection(models_, points, train));
   return Status::Ok();

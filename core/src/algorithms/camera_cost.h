@@ -5,9 +5,12 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "camera/jet_scalar.h"
+#include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
+#include "vgm/io/dataset.h"
 
 namespace vgm::internal {
 
@@ -49,6 +52,24 @@ struct HipsReprojection {
   Eigen::Vector2d uv_;
   double sigma_px_;
 };
+
+// What the camera refits fit: where the nominal arm puts the fiducial at each sample's joints,
+// and the pixels it was seen at.
+struct CameraSamples {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> left_px, right_px;
+};
+inline CameraSamples NominalFiducialPixels(const NominalSystem& nominal,
+                                           const std::vector<Sample>& train) {
+  const DhChain chain(nominal.arm);
+  CameraSamples out;
+  for (const Sample& s : train) {
+    out.points.push_back(chain.ToolPosition(s.q));
+    out.left_px.push_back(s.uv_left);
+    out.right_px.push_back(s.uv_right);
+  }
+  return out;
+}
 
 // The camera's used parameter blocks: C A H V, and O R for CAHVOR, and E for CAHVORE.
 inline int UsedCameraBlocks(CameraModelKind kind) {

@@ -23,7 +23,7 @@ Eigen::MatrixXd Kernel(const std::vector<CorrectionVector>& table, double length
 }  // namespace
 
 Status EpecInterpAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
-                                const FitOptions& options) {
+                                     const FitOptions& options) {
   VGM_RETURN_IF_ERROR(EpecAlgorithm::FitModel(nominal, train, options));
   report_.algorithm = Name();
   const std::vector<CorrectionVector>& t = table();

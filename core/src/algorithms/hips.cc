@@ -126,25 +126,20 @@ Status HipsAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
                                const FitOptions& options) {
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
-  const DhChain chain(nominal.arm);
-  std::vector<Eigen::Vector3d> points;
-  std::vector<Eigen::Vector2d> left_px, right_px;
-  for (const Sample& s : train) {
-    points.push_back(chain.ToolPosition(s.q));
-    left_px.push_back(s.uv_left);
-    right_px.push_back(s.uv_right);
-  }
+  const internal::CameraSamples data = internal::NominalFiducialPixels(nominal, train);
+  const std::vector<Eigen::Vector3d>& points = data.points;
   report_ = FitReport{};
   report_.algorithm = Name();
   report_.sample_count = static_cast<int>(train.size());
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, points, train);
   const NominalSystem& start = options.initial ? *options.initial : nominal;
-  VGM_ASSIGN_OR_RETURN(const CameraFit left, FitCamera(points, left_px, options, "HIPS left camera",
-                                                       start.left, &models_.left));
+  VGM_ASSIGN_OR_RETURN(
+      const CameraFit left,
+      FitCamera(points, data.left_px, options, "HIPS left camera", start.left, &models_.left));
   VGM_ASSIGN_OR_RETURN(
       const CameraFit right,
-      FitCamera(points, right_px, options, "HIPS right camera", start.right, &models_.right));
+      FitCamera(points, data.right_px, options, "HIPS right camera", start.right, &models_.right));
   covariance_left_ = left.covariance;
   covariance_right_ = right.covariance;
   detection_sigma_px_ = std::sqrt(0.5 * (left.chi2 * left.sigma_px * left.sigma_px +
