@@ -231,6 +231,11 @@ int main(int argc, char** argv) {
   auto* reject = app.add_subcommand("reject", "reject a proposal (planner)");
   reject->add_option("proposal", proposal_id)->required();
   reject->add_option("--reason", reason, "why")->required();
+  uint64_t withdraw_sequence = 0;
+  auto* withdraw = app.add_subcommand(
+      "withdraw", "withdraw an approved plan the rover has not received yet (planner)");
+  withdraw->add_option("sequence", withdraw_sequence, "the plan's sequence")->required();
+  withdraw->add_option("--reason", reason, "why")->required();
   auto* calibrate = app.add_subcommand("calibrate", "approve the calibration sweep for a sol");
   calibrate->add_option("--sol", sol)->required();
   calibrate->add_option("--reason", reason)->required();
@@ -374,10 +379,15 @@ int main(int argc, char** argv) {
     o.json ? PrintJson(reply) : PrintProposals(reply);
     return 0;
   }
-  if (approve->parsed() || reject->parsed() || calibrate->parsed()) {
+  if (approve->parsed() || reject->parsed() || calibrate->parsed() || withdraw->parsed()) {
     vgm::v1::DecideReply reply;
     grpc::Status result;
-    if (calibrate->parsed()) {
+    if (withdraw->parsed()) {
+      vgm::v1::WithdrawRequest request;
+      request.set_sequence(withdraw_sequence);
+      request.set_reason(reason);
+      result = stub->Withdraw(&context, request, &reply);
+    } else if (calibrate->parsed()) {
       vgm::v1::CalibrationRequest request;
       request.set_sol(sol);
       request.set_reason(reason);
@@ -394,9 +404,10 @@ int main(int argc, char** argv) {
     if (o.json) {
       PrintJson(reply);
     } else if (reply.has_plan()) {
-      std::printf("plan %s (sequence %llu, %d poses) for sol %lld: %s\n",
+      std::printf("plan %s (sequence %llu, %d poses) for sol %lld: %s%s\n",
                   reply.plan().plan_id().c_str(), U(reply.plan().sequence()), reply.plan().poses(),
-                  L(reply.plan().sol()), reply.plan().state().c_str());
+                  L(reply.plan().sol()), reply.plan().state().c_str(),
+                  withdraw->parsed() ? " (withdrawn)" : "");
     } else {
       std::printf("proposal %lld rejected\n", L(proposal_id));
     }

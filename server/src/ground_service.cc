@@ -265,6 +265,20 @@ grpc::Status GroundServiceImpl::Decide(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+grpc::Status GroundServiceImpl::Withdraw(grpc::ServerContext* context,
+                                         const v1::WithdrawRequest* request,
+                                         v1::DecideReply* reply) {
+  grpc::Status refusal;
+  auto user = Caller(context, {Role::kPlanner}, "withdraw plans", &refusal);
+  if (!user.ok()) return refusal;
+  auto plan = planner_->Withdraw(*user, request->sequence(), request->reason());
+  if (!plan.ok()) return ToGrpc(plan.status());
+  auto view = views_->View(*plan);
+  if (!view.ok()) return ToGrpc(view.status());
+  *reply->mutable_plan() = ToProto(*view);
+  return grpc::Status::OK;
+}
+
 grpc::Status GroundServiceImpl::PlanCalibration(grpc::ServerContext* context,
                                                 const v1::CalibrationRequest* request,
                                                 v1::DecideReply* reply) {

@@ -172,6 +172,19 @@ Status Planner::Reject(const GroundUser& user, int64_t proposal_id, const std::s
   return store_->Reject(proposal_id, user.name, reason);
 }
 
+StatusOr<GroundPlan> Planner::Withdraw(const GroundUser& user, uint64_t sequence,
+                                       const std::string& reason) {
+  VGM_RETURN_IF_ERROR(CheckDisplayText("reason", reason, 1, kMaxReasonChars));
+  {
+    std::lock_guard uplink_lock(uplink_mutex_);
+    VGM_RETURN_IF_ERROR(
+        store_->WithdrawPlan(sequence, user.name, "withdrawn by " + user.name + ": " + reason));
+  }
+  VGM_ASSIGN_OR_RETURN(auto stored, store_->FindPlan(sequence));
+  VGM_CHECK(stored.has_value());
+  return *stored;
+}
+
 void Planner::Uplink(const GroundPlan& plan) {
   // The approving call and the background sync may both try a fresh plan: one uplinks it, the
   // other finds it no longer "signed" (a second uplink would come back as a replay).

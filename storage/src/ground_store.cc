@@ -918,6 +918,27 @@ class SqliteGroundStore final : public GroundStore {
     return plan;
   }
 
+  Status WithdrawPlan(uint64_t sequence, const std::string& user, const std::string& why) override {
+    std::lock_guard lock(mutex_);
+    return db_.Transaction([&]() -> Status {
+      VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("UPDATE plans SET state = 'rejected', "
+                                               "rover_reason = ? WHERE sequence = ? AND "
+                                               "state = 'signed'"));
+      s.Bind(1, why);
+      s.Bind(2, static_cast<int64_t>(sequence));
+      VGM_RETURN_IF_ERROR(s.Run());
+      if (db_.Changes() == 0) {
+        VGM_ASSIGN_OR_RETURN(auto q, db_.Prepare("SELECT state FROM plans WHERE sequence = ?"));
+        q.Bind(1, static_cast<int64_t>(sequence));
+        VGM_ASSIGN_OR_RETURN(bool row, q.Step());
+        if (!row) return NotFound("plan " + std::to_string(sequence) + ": no such plan");
+        return Conflict("plan " + std::to_string(sequence) + " is " + q.Text(0) +
+                        ": only a plan the rover has not received (signed) can be withdrawn");
+      }
+      return AuditLocked(user, "withdraw", "plan " + std::to_string(sequence) + ": " + why);
+    });
+  }
+
   Status UpdatePlanState(uint64_t sequence, PlanState state,
                          const std::string& rover_reason) override {
     std::lock_guard lock(mutex_);

@@ -109,6 +109,48 @@ TEST_F(PlannerTest, AnUnreachableRoverLeavesThePlanSignedUntilTheNextSync) {
   EXPECT_EQ(link_.uplinked.size(), 2u);
 }
 
+TEST_F(PlannerTest, APlanNotYetUplinkedCanBeWithdrawnAndIsNeverSent) {
+  ASSERT_TRUE(planner_->ApproveCalibration(pat_, 3, "heard").ok());
+  link_.uplinked.clear();
+  link_.reachable = false;
+  const auto plan = planner_->ApproveCalibration(pat_, 4, "sweep");
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  ASSERT_EQ(plan->state, PlanState::kSigned);
+  const auto withdrawn = planner_->Withdraw(pat_, plan->sequence, "wrong sol");
+  ASSERT_TRUE(withdrawn.ok()) << withdrawn.status().message();
+  EXPECT_EQ(withdrawn->state, PlanState::kRejected);
+  EXPECT_EQ(withdrawn->rover_reason, "withdrawn by pat: wrong sol");
+  // Back in contact: nothing is sent, and the sol is free for another approval.
+  link_.reachable = true;
+  ASSERT_TRUE(planner_->UplinkPending().ok());
+  EXPECT_EQ(link_.uplinked.size(), 1u);  // only the failed attempt while out of contact
+  const auto again = planner_->ApproveCalibration(pat_, 4, "the right one");
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_GT(again->sequence, plan->sequence);
+  EXPECT_EQ(again->state, PlanState::kPending);
+  bool audited = false;
+  const std::vector<AuditRecord> audit = *store_->AuditAfter(0, 1000);
+  for (const AuditRecord& r : audit) {
+    audited |=
+        r.action == "withdraw" && r.user == "pat" &&
+        r.detail == "plan " + std::to_string(plan->sequence) + ": withdrawn by pat: wrong sol";
+  }
+  EXPECT_TRUE(audited);
+}
+
+TEST_F(PlannerTest, APlanTheRoverHoldsCannotBeWithdrawn) {
+  const auto plan = planner_->ApproveCalibration(pat_, 3, "sweep");
+  ASSERT_TRUE(plan.ok());
+  ASSERT_EQ(plan->state, PlanState::kPending);
+  const auto refused = planner_->Withdraw(pat_, plan->sequence, "too late");
+  EXPECT_EQ(refused.status().code(), StatusCode::kConflict);
+  EXPECT_NE(refused.status().message().find("is pending: only a plan the rover has not received"),
+            std::string::npos)
+      << refused.status().message();
+  EXPECT_EQ(planner_->Withdraw(pat_, 999, "none").status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(StateOf(plan->sequence), PlanState::kPending);
+}
+
 TEST_F(PlannerTest, TheApprovalWindowCountsFromTheRoversSolAsLastHeardBeforeARestart) {
   link_.status.set_sol(40);
   ASSERT_TRUE(planner_->ApproveCalibration(pat_, 40, "heard at sol 40").ok());

@@ -56,7 +56,7 @@ struct GroundConfig {
     int chunk_bytes = static_cast<int>(rpc::kDefaultChunkBytes);
     int timeout_ms = 30000;
   } downlink;
-  int rpc_timeout_ms = 10000;           // uplink and status calls to the rover
+  int rpc_timeout_ms = 10000;  // uplink and status calls to the rover
   // Expensive calls computing at once (proposals, matching, sync); 0: every core but one.
   int heavy_work_slots = 0;
   int64_t plan_lifetime_s = 2 * 88775;  // a signed plan expires this long after approval

@@ -36,6 +36,8 @@ class GroundServiceImpl final : public v1::GroundService::Service {
                       v1::DecideReply* reply) override;
   grpc::Status PlanCalibration(grpc::ServerContext* context, const v1::CalibrationRequest* request,
                                v1::DecideReply* reply) override;
+  grpc::Status Withdraw(grpc::ServerContext* context, const v1::WithdrawRequest* request,
+                        v1::DecideReply* reply) override;
   grpc::Status GetTimeline(grpc::ServerContext* context, const v1::TimelineRequest* request,
                            v1::Timeline* reply) override;
   grpc::Status GetTargetHistory(grpc::ServerContext* context, const v1::TargetRequest* request,

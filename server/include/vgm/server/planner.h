@@ -50,6 +50,13 @@ class Planner {
   StatusOr<GroundPlan> ApproveCalibration(const GroundUser& user, int64_t sol,
                                           const std::string& reason);
   Status Reject(const GroundUser& user, int64_t proposal_id, const std::string& reason);
+  // Withdraws an approved plan the rover has not received (still "signed", while the rover is
+  // out of contact, say): it will never be uplinked and its sol is free for another approval.
+  // Serialised with the uplink, so a plan is either sent or withdrawn, never both. The rover
+  // cannot run it: its bytes never leave ground.db, and every later plan has a higher sequence,
+  // below which the rover refuses any (out of order).
+  StatusOr<GroundPlan> Withdraw(const GroundUser& user, uint64_t sequence,
+                                const std::string& reason);
   // Uplinks every plan still only signed (a lost reply, an unreachable rover).
   Status UplinkPending();
 

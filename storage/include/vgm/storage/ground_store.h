@@ -274,6 +274,11 @@ class GroundStore {
   // plan per sol, unique sequences.
   virtual StatusOr<GroundPlan> Approve(int64_t proposal_id, int64_t sol,
                                        const ApprovalDecision& decide) = 0;
+  // A plan still "signed" (never acknowledged by the rover) becomes "rejected" with `why`, and
+  // the audit records who withdrew it, in one transaction; kConflict naming its state when it
+  // has gone further, kNotFound when there is no such plan.
+  virtual Status WithdrawPlan(uint64_t sequence, const std::string& user,
+                              const std::string& why) = 0;
   virtual Status UpdatePlanState(uint64_t sequence, PlanState state,
                                  const std::string& rover_reason) = 0;
   virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;  // by sol
