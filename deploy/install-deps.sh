@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3 python3-numpy python3-mrcal
   systemd  # systemd-analyze verifies deploy/systemd's units in the tests
+  openssl  # deploy/make-certs.sh: the TLS certificates of the stack and its tests
 )
 
 missing=()
