@@ -3,21 +3,18 @@
 #include <grpcpp/security/credentials.h>
 #include <grpcpp/security/server_credentials.h>
 
-#include <fstream>
-#include <sstream>
+#include "vgm/io/text.h"
 
 namespace vgm {
 namespace {
 
 StatusOr<std::string> ReadPem(const std::string& path, const std::string& field) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return InvalidInput(field + ": cannot read '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (text.str().find("-----BEGIN ") == std::string::npos) {
+  std::optional<std::string> text = ReadFile(path);
+  if (!text) return InvalidInput(field + ": cannot read '" + path + "'");
+  if (text->find("-----BEGIN ") == std::string::npos) {
     return InvalidInput(field + ": '" + path + "' is not a PEM file (no -----BEGIN line)");
   }
-  return text.str();
+  return *std::move(text);
 }
 
 std::string HostOf(const std::string& address) {

@@ -85,7 +85,7 @@ Status Rover::Start() {
       RefusalTally& tally = refusals_[refusal];
       tally.suppressed = *count;
       tally.last_reason = "(before the daemon restarted)";
-      tally.last_unix_ms = UnixMs();
+      tally.window_start_ms = tally.last_unix_ms = UnixMs();
       FlushRefusals(refusal, &tally);
     }
   }
@@ -199,6 +199,12 @@ void Rover::FlushAllRefusals(bool window_ended_only) {
   }
 }
 
+std::string Rover::WrongRover(const v1::PlanBody& body) const {
+  if (body.rover_id() == config_.rover_id) return "";
+  return "wrong rover: the plan is for '" + body.rover_id() + "', this rover is '" +
+         config_.rover_id + "'";
+}
+
 Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const {
   if (body.has_clear_fault()) return Status::Ok();
   if (!body.has_move() && !body.has_sweep()) return InvalidInput("the plan has no command");
@@ -224,10 +230,8 @@ v1::UplinkReply Rover::Uplink(const v1::SignedPlan& signed_plan) {
                   "sequence 0: plan sequences start at 1");
   }
   // Another rover's plan: its sequence is of that rover's series, not to be taken here.
-  if (body->rover_id() != config_.rover_id) {
-    return Reject(nullptr, sequence, v1::UPLINK_REFUSAL_WRONG_ROVER,
-                  "wrong rover: the plan is for '" + body->rover_id() + "', this rover is '" +
-                      config_.rover_id + "'");
+  if (const std::string wrong = WrongRover(*body); !wrong.empty()) {
+    return Reject(nullptr, sequence, v1::UPLINK_REFUSAL_WRONG_ROVER, wrong);
   }
   StatusOr<std::optional<StoredPlan>> existing = store_->FindPlan(sequence);
   StatusOr<uint64_t> highest = store_->HighestSequence();
@@ -534,10 +538,8 @@ void Rover::Execute(StoredPlan plan) {
     Finish(&plan, PlanState::kRejected, "stored plan: " + body.status().message());
     return;
   }
-  if (body->rover_id() != config_.rover_id) {  // the identity configured since it came
-    Finish(&plan, PlanState::kRejected,
-           "wrong rover: the plan is for '" + body->rover_id() + "', this rover is '" +
-               config_.rover_id + "'");
+  if (const std::string wrong = WrongRover(*body); !wrong.empty()) {  // reconfigured since
+    Finish(&plan, PlanState::kRejected, wrong);
     return;
   }
   if (UnixMs() > body->expires_unix_ms()) {

@@ -14,6 +14,13 @@ std::string PeerHost(const std::string& peer) {
   return colon != std::string::npos && colon != scheme ? peer.substr(0, colon) : peer;
 }
 
+std::string WhyUnauthenticated(const std::string& certificate, const std::string& token) {
+  if (!token.empty()) return "unknown token";
+  if (!certificate.empty())
+    return "certificate '" + certificate + "' names no user and no token was sent";
+  return "no credential: present a client certificate or send 'authorization: Bearer TOKEN'";
+}
+
 Access::Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits limits,
                std::function<int64_t()> now_ms)
     : users_(std::move(users)),
@@ -61,11 +68,8 @@ std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
     std::lock_guard lock(mutex_);
     ++failed_auth_[peer].refusals;
   }
-  const std::string why = !token.empty()        ? std::string("unknown token")
-                          : certificate.empty() ? std::string("no token")
-                                                : "certificate '" + certificate +
-                                                      "' names no user and no token was sent";
-  Record("auth " + peer, "-", "unauthenticated", why + " from " + peer);
+  Record("auth " + peer, "-", "unauthenticated",
+         WhyUnauthenticated(certificate, token) + " from " + peer);
   return std::nullopt;
 }
 

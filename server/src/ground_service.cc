@@ -152,12 +152,7 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
     return InvalidInput("locked out");
   }
   if (!user) {
-    *refusal = {grpc::StatusCode::UNAUTHENTICATED,
-                !token.empty() ? "unknown token"
-                : !certificate.empty()
-                    ? "certificate '" + certificate + "' names no user and no token was sent"
-                    : "no credential: present a client certificate or send "
-                      "'authorization: Bearer TOKEN'"};
+    *refusal = {grpc::StatusCode::UNAUTHENTICATED, WhyUnauthenticated(certificate, token)};
     return InvalidInput("unauthenticated");
   }
   if (roles.size() != 0 && std::find(roles.begin(), roles.end(), user->role) == roles.end()) {
@@ -242,6 +237,15 @@ grpc::Status GroundServiceImpl::ListProposals(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+grpc::Status GroundServiceImpl::PlanReply(const StatusOr<GroundPlan>& plan,
+                                          v1::DecideReply* reply) {
+  if (!plan.ok()) return ToGrpc(plan.status());
+  auto view = views_->View(*plan);
+  if (!view.ok()) return ToGrpc(view.status());
+  *reply->mutable_plan() = ToProto(*view);
+  return grpc::Status::OK;
+}
+
 grpc::Status GroundServiceImpl::Decide(grpc::ServerContext* context,
                                        const v1::DecideRequest* request, v1::DecideReply* reply) {
   grpc::Status refusal;
@@ -249,11 +253,9 @@ grpc::Status GroundServiceImpl::Decide(grpc::ServerContext* context,
                      request->approve() ? "approve proposals" : "reject proposals", &refusal);
   if (!user.ok()) return refusal;
   if (request->approve()) {
-    auto plan = planner_->Approve(*user, request->proposal_id(), request->sol(), request->reason());
-    if (!plan.ok()) return ToGrpc(plan.status());
-    auto view = views_->View(*plan);
-    if (!view.ok()) return ToGrpc(view.status());
-    *reply->mutable_plan() = ToProto(*view);
+    const grpc::Status planned = PlanReply(
+        planner_->Approve(*user, request->proposal_id(), request->sol(), request->reason()), reply);
+    if (!planned.ok()) return planned;
   } else {
     const Status rejected = planner_->Reject(*user, request->proposal_id(), request->reason());
     if (!rejected.ok()) return ToGrpc(rejected);
@@ -271,12 +273,7 @@ grpc::Status GroundServiceImpl::Withdraw(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kPlanner}, "withdraw plans", &refusal);
   if (!user.ok()) return refusal;
-  auto plan = planner_->Withdraw(*user, request->sequence(), request->reason());
-  if (!plan.ok()) return ToGrpc(plan.status());
-  auto view = views_->View(*plan);
-  if (!view.ok()) return ToGrpc(view.status());
-  *reply->mutable_plan() = ToProto(*view);
-  return grpc::Status::OK;
+  return PlanReply(planner_->Withdraw(*user, request->sequence(), request->reason()), reply);
 }
 
 grpc::Status GroundServiceImpl::PlanCalibration(grpc::ServerContext* context,
@@ -285,12 +282,7 @@ grpc::Status GroundServiceImpl::PlanCalibration(grpc::ServerContext* context,
   grpc::Status refusal;
   auto user = Caller(context, {Role::kPlanner}, "approve a calibration sweep", &refusal);
   if (!user.ok()) return refusal;
-  auto plan = planner_->ApproveCalibration(*user, request->sol(), request->reason());
-  if (!plan.ok()) return ToGrpc(plan.status());
-  auto view = views_->View(*plan);
-  if (!view.ok()) return ToGrpc(view.status());
-  *reply->mutable_plan() = ToProto(*view);
-  return grpc::Status::OK;
+  return PlanReply(planner_->ApproveCalibration(*user, request->sol(), request->reason()), reply);
 }
 
 grpc::Status GroundServiceImpl::GetTimeline(grpc::ServerContext* context,

@@ -470,20 +470,12 @@ class SqliteGroundStore final : public GroundStore {
 
   Status NoteRoverSol(int64_t sol) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s,
-                         db_.Prepare("INSERT INTO meta (key, value) VALUES ('rover_sol', ?) ON "
-                                     "CONFLICT (key) DO UPDATE SET value = excluded.value"));
-    s.Bind(1, sol);
-    return s.Run();
+    return db_.SetMeta("rover_sol", sol);
   }
 
   Status ProbeWritable() override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO meta (key, value) VALUES "
-                                             "('health_probe_unix_ms', ?) ON CONFLICT (key) DO "
-                                             "UPDATE SET value = excluded.value"));
-    s.Bind(1, UnixMs());
-    return s.Run();
+    return db_.SetMeta("health_probe_unix_ms", UnixMs());
   }
 
   StatusOr<std::optional<int64_t>> LastRoverSol() override {

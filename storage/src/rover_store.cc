@@ -224,12 +224,7 @@ class SqliteRoverStore final : public RoverStore {
 
   Status SetValue(const std::string& key, int64_t value) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s,
-                         db_.Prepare("INSERT INTO meta (key, value) VALUES (?, ?) "
-                                     "ON CONFLICT(key) DO UPDATE SET value=excluded.value"));
-    s.Bind(1, key);
-    s.Bind(2, value);
-    return s.Run();
+    return db_.SetMeta(key, value);
   }
 
  private:

@@ -178,6 +178,15 @@ class Database {
     return status;
   }
 
+  // Both databases keep small integers in a `meta (key, value)` table: sets one.
+  Status SetMeta(const std::string& key, int64_t value) {
+    VGM_ASSIGN_OR_RETURN(auto s, Prepare("INSERT INTO meta (key, value) VALUES (?, ?) ON "
+                                         "CONFLICT (key) DO UPDATE SET value = excluded.value"));
+    s.Bind(1, key);
+    s.Bind(2, value);
+    return s.Run();
+  }
+
  private:
   Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
   sqlite3* db_;

@@ -71,6 +71,8 @@ class Rover {
   v1::UplinkReply Reject(const StoredPlan* plan, uint64_t sequence, v1::UplinkRefusal refusal,
                          const std::string& reason);
   Status CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>* poses) const;
+  // Why a plan signed for another rover_id is not this rover's; empty when it is.
+  std::string WrongRover(const v1::PlanBody& body) const;
 
   void ExecutorLoop();
   void Step();

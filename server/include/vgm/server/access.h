@@ -64,4 +64,8 @@ class Access {
 // "ipv4:127.0.0.1:5123" -> "ipv4:127.0.0.1": the caller's host, as gRPC names its peer.
 std::string PeerHost(const std::string& peer);
 
+// Why a caller with this certificate name and token (either may be empty) names no user: what
+// the audit records and the caller is told.
+std::string WhyUnauthenticated(const std::string& certificate, const std::string& token);
+
 }  // namespace vgm

@@ -61,6 +61,8 @@ class GroundServiceImpl final : public v1::GroundService::Service {
   StatusOr<GroundUser> Caller(grpc::ServerContext* context, std::initializer_list<Role> roles,
                               const std::string& action, grpc::Status* refusal);
   grpc::Status FillStatus(const GroundUser& user, v1::GroundStatus* reply);
+  // The plan a decision made (or the refusal), as the reply shows it.
+  grpc::Status PlanReply(const StatusOr<GroundPlan>& plan, v1::DecideReply* reply);
   // A heavy-work slot until the call's deadline, or the status to return without one.
   std::optional<HeavyWork::Slot> Heavy(grpc::ServerContext* context, grpc::Status* refusal);
 

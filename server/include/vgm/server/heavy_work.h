@@ -42,8 +42,6 @@ class HeavyWork {
   void Release();
 
   const int slots_;
-  // A mutex and a condition variable rather than std::counting_semaphore: libstdc++'s timed
-  // semaphore wait backs off in steps that serialised 200 proposals into 6.6 s instead of 0.4.
   std::mutex mutex_;
   std::condition_variable freed_;
   int free_;
