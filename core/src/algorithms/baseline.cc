@@ -123,26 +123,26 @@ Status PlainDhTuneAlgorithm::FitModel(const NominalSystem& nominal,
   SetTrainingPoses(nominal, train, options);
   const int n = nominal.arm.NumJoints();
   std::vector<double> params = ArmToParams(nominal.arm);
-  std::vector<Eigen::Vector3d> p_stereo;
+  std::vector<Eigen::Vector3d> p_stereo_Rover;
   for (size_t i = 0; i < train.size(); ++i) {
     const auto point =
         Triangulate(nominal.left, nominal.right, train[i].uv_left, train[i].uv_right, 0.0);
     if (!point.ok()) {
       return point.status().WithContext("plain DHTune: training row " + std::to_string(i));
     }
-    p_stereo.push_back(point->p_Rover);
+    p_stereo_Rover.push_back(point->p_Rover);
   }
   auto rms_mm = [&](const ArmModel& arm) {
     const DhChain chain(arm);
     double sum = 0;
     for (size_t i = 0; i < train.size(); ++i)
-      sum += (chain.ToolPosition(train[i].q) - p_stereo[i]).squaredNorm();
+      sum += (chain.ToolPosition(train[i].q) - p_stereo_Rover[i]).squaredNorm();
     return train.empty() ? 0.0 : 1000 * std::sqrt(sum / static_cast<double>(train.size()));
   };
   if (!train.empty()) {
     ceres::Problem problem;
     for (size_t i = 0; i < train.size(); ++i) {
-      problem.AddResidualBlock(WorkspaceMismatch::Create(n, train[i].q, p_stereo[i]), nullptr,
+      problem.AddResidualBlock(WorkspaceMismatch::Create(n, train[i].q, p_stereo_Rover[i]), nullptr,
                                params.data());
     }
     std::vector<int> base(kArmBaseParams);
