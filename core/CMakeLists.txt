@@ -31,6 +31,7 @@ target_link_libraries(vgm_geometry PUBLIC Eigen3::Eigen
 vgm_add_warnings(vgm_geometry)
 
 add_library(vgm_imaging
+  src/imaging/blurred_saddle.cc
   src/imaging/detect.cc
   src/imaging/epipolar_match.cc
   src/imaging/fiducial.cc

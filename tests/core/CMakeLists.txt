@@ -15,6 +15,7 @@ add_executable(core_tests
   baseline_test.cc
   fiducial_test.cc
   render_test.cc
+  blurred_saddle_test.cc
   detect_test.cc
   image_test.cc
 )

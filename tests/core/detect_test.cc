@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <random>
 
 #include "imaging_fixtures.h"
@@ -152,8 +153,12 @@ TEST(DetectFiducial, AllowsForAShadowEdgeAcrossThePlateOrRefuses) {
       EXPECT_LT(t.error(), 0.1) << offset_mm << " mm, " << angle << " rad";
     }
   }
-  EXPECT_GE(detected, trials / 3);
-  EXPECT_GE(modelled, 1);
+  std::cout << detected << " of " << trials << " shadowed plates found, " << modelled
+            << " with the shade modelled\n";
+  // A shade edge through the centre's neighbourhood is found with the shade modelled; one that
+  // runs along a boundary line is refused.
+  EXPECT_GE(detected, 2 * trials / 3);
+  EXPECT_GE(modelled, trials / 2);
 }
 
 TEST(DetectFiducial, FindsNothingInImagesWithoutTheFiducial) {

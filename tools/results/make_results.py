@@ -248,8 +248,12 @@ def main():
     clear_found = sum(r["error_px"]["clear"]["count"] for r in sweeps)
     clear_total = sum(r["images"]["clear"] for r in sweeps)
     w(f"\nWith a clear view {clear_found} of {clear_total} plates are found; shadows and occluders "
-      "are refused when the checker model cannot account for them (a shadow edge within two blur "
-      "widths of the centre, or more than 5 % of the fit window unexplained).\n")
+      "are refused when the checker model cannot account for them (a shadow edge that leaves a "
+      "boundary line less than 8 px clear of its blur, or more than 5 % of the fit window "
+      "unexplained). A shade is modelled as one factor behind a blurred straight edge, found from "
+      "the gradients or from what a fit without it leaves over; the pixels where its edge comes "
+      "within its blur of a boundary line, where the blurred product of print and shade is not "
+      "the product of the blurred parts, are left out of the final fit.\n")
 
     # ---- the detector by condition ---------------------------------------------------------
     root = os.path.dirname(os.path.abspath(a.testbed))

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "vgm/imaging/blurred_saddle.h"
 #include "vgm/io/text.h"
 
 namespace vgm {
@@ -44,12 +45,9 @@ constexpr double kMaxOutliers = 0.05;
 // A straight edge off the boundary lines with this share of the gradient energy near the centre
 // is allowed for as a shadow (a false one fits a shade factor near 1 and changes nothing).
 constexpr double kMinShadowEnergy = 0.03;
-constexpr double kMinShadowDistanceSigmas = 2.0;
 constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
-// A shade whose edge passes within this many blur widths of the centre is fitted a second time
-// without the pixels where its edge meets a boundary line...
-constexpr double kRefitShadowSigmas = 6.0;
-constexpr double kMaxShadowShiftPx = 0.2;  // ...and refused if that moves the centre further
+// Each boundary line keeps this length clear of a shade's blurred edge: what measures its place.
+constexpr double kMinClearLinePx = 8.0;
 
 // ChESS ring of radius 5.
 constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
@@ -354,19 +352,29 @@ std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std
   return fit;
 }
 
-// The strongest straight edge in the disk that the boundary lines do not explain, if it holds a
-// tenth of the gradient energy there: a shadow across the plate (or the edge of something else).
-std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, double radius,
+// Whether p lies in the model fit's window: the parallelogram |n_k . (p - c)| <= half_width[k].
+bool InWindow(const Fit& fit, const double half_width[2], const Eigen::Vector2d& p) {
+  const Eigen::Vector2d d = p - fit.c;
+  return std::abs(fit.lines[0].n.dot(d)) <= half_width[0] &&
+         std::abs(fit.lines[1].n.dot(d)) <= half_width[1];
+}
+
+// The strongest straight edge in the model fit's window that the boundary lines do not explain,
+// if it holds a share of the gradient energy there: a shadow across the plate (or the edge of
+// something else). The whole window, since a shade over its corners alone misleads the fit too.
+std::optional<Line> FindShadowEdge(const Region& region, const Fit& fit, const double half_width[2],
                                    double sigma) {
   constexpr int kBins = 180;
   std::vector<Pixel> rest;
   std::array<double, kBins> histogram{};
   double total = 0;
+  const double radius =
+      std::hypot(half_width[0], half_width[1]) / std::max(std::sin(fit.angle), 0.2);
   for (int v = int(std::ceil(fit.c.y() - radius)); v <= int(std::floor(fit.c.y() + radius)); ++v) {
     for (int u = int(std::ceil(fit.c.x() - radius)); u <= int(std::floor(fit.c.x() + radius));
          ++u) {
       const Eigen::Vector2d p(u, v);
-      if ((p - fit.c).squaredNorm() > radius * radius) continue;
+      if (!InWindow(fit, half_width, p) || !region.Inside(u, v, 2)) continue;
       const Eigen::Vector2d g = region.Gradient(u, v);
       const Pixel pixel{p, g, g.squaredNorm(), region.Angle(u, v)};
       total += pixel.weight;
@@ -449,9 +457,10 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 
 // The final estimate: the blurred checker fitted to the raw pixels by least squares, the
 // maximum-likelihood centre under Gaussian noise. Near a saddle the image is
-//   I(p) = L(p) [a0 + a . p + (b0 + b . p) erf(d1 / (sqrt2 s)) erf(d2 / (sqrt2 s))],
+//   I(p) = L(p) [a0 + a . p + (b0 + b . p) S(d1 / s, d2 / s)],
 // d_k = n_k . (p - c): light that varies linearly over the window (a, b), two boundary lines
-// through c with normals at phi_1, phi_2 and a Gaussian blur s. L is 1, or, when the line fit
+// through c with normals at phi_1, phi_2, a Gaussian blur s and S the blurred sign pattern
+// (BlurSaddle). L is 1, or, when the line fit
 // saw a shadow edge, 1 - (1 - f) Phi(d_s / s) with d_s = n_s . p - rho_s: the same blur, one
 // factor f for everything in the shade, so that the shade cannot take up a boundary line's
 // reversal. The six light terms are solved linearly inside each Gauss-Newton step on
@@ -460,39 +469,39 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 // full scale are left out (clipped, they bound the light from below but do not measure it).
 //
 // The blurred product of print and shade is the product of the blurred parts only where one of
-// them is constant over the blur: where a shade's edge passes near the centre, Verify fits a
-// second time with the edge held and the pixels where it meets a boundary line left out, and
-// refuses when the two centres disagree (the shade, not the print, would decide the answer).
+// them is constant over the blur, which fails wherever the shade's edge crosses a boundary line
+// (anywhere in the window, not only near the centre). So once the first fit has placed a real
+// shade's edge, the final fit holds that edge and leaves out the pixels where it comes within its
+// blur of a boundary line: everywhere else the product model is exact, wherever the edge runs.
 class SaddleModelFit {
  public:
+  enum class Shade {
+    kNone,     // no shadow edge
+    kProduct,  // the shade as a blurred step times the blurred print (locates its edge)
+    kMasked,   // the product with its edge held and the crossings with the lines left out
+  };
+  // How far from a shade's edge its blur (then the pixel's own width) still varies.
+  static double BandHalfWidth(double sigma) { return 3.0 * sigma + 1.5; }
   // The window is the parallelogram |n_k . (p - c)| <= half_width[k] around the lines' crossing,
   // which follows the plate's own shape however foreshortened.
-  // With `mask_shadow` the shadow edge is held where `fit` has it and the pixels where it passes
-  // near a boundary line are left out.
   SaddleModelFit(const Region& region, const Fit& fit, const double half_width[2], double sigma,
-                 bool mask_shadow = false)
-      : origin_(fit.c), frozen_shadow_(mask_shadow && fit.shadow) {
+                 Shade shade, double shade_factor = 0.5)
+      : origin_(fit.c), shade_(fit.shadow ? shade : Shade::kNone) {
     const Eigen::Vector2d& c = fit.c;
     const double sin_angle = std::max(std::sin(fit.angle), 0.2);
     const double reach = std::hypot(half_width[0], half_width[1]) / sin_angle;
-    const double near_edge = 2.5 * sigma + 1.0;  // where a blurred edge still mixes with another
+    const double band = BandHalfWidth(sigma);
     for (int v = int(std::ceil(c.y() - reach)); v <= int(std::floor(c.y() + reach)); ++v) {
       for (int u = int(std::ceil(c.x() - reach)); u <= int(std::floor(c.x() + reach)); ++u) {
-        const Eigen::Vector2d d = Eigen::Vector2d(u, v) - c;
-        if (std::abs(fit.lines[0].n.dot(d)) > half_width[0] ||
-            std::abs(fit.lines[1].n.dot(d)) > half_width[1] || !region.Inside(u, v, 0)) {
-          continue;
-        }
+        if (!InWindow(fit, half_width, Eigen::Vector2d(u, v)) || !region.Inside(u, v, 0)) continue;
         // A pixel at full scale says only that the light was at least that: it is left out
         // rather than fitted as if it had been measured.
         if (region.Raw(u, v) >= 1.0) continue;
-        // Where the shadow edge passes near a boundary line the blurred product is not the
-        // product of the blurred parts: those pixels are left out.
-        if (frozen_shadow_) {
-          const Eigen::Vector2d p(u, v);
-          if (std::abs(fit.shadow->n.dot(p) - fit.shadow->rho) < near_edge &&
-              (std::abs(fit.lines[0].n.dot(d)) < near_edge ||
-               std::abs(fit.lines[1].n.dot(d)) < near_edge)) {
+        if (shade_ == Shade::kMasked) {
+          const double d_s = fit.shadow->n.dot(Eigen::Vector2d(u, v)) - fit.shadow->rho;
+          const Eigen::Vector2d d = Eigen::Vector2d(u, v) - c;
+          if (std::abs(d_s) < band &&
+              (std::abs(fit.lines[0].n.dot(d)) < band || std::abs(fit.lines[1].n.dot(d)) < band)) {
             continue;
           }
         }
@@ -502,12 +511,13 @@ class SaddleModelFit {
       }
     }
     weight_.assign(x_.size(), 1.0);
-    theta_.resize(fit.shadow ? 8 : 5);
+    theta_.resize(shade_ == Shade::kNone ? 5 : 8);
     theta_.head<5>() << 0, 0, std::atan2(fit.lines[0].n.y(), fit.lines[0].n.x()),
         std::atan2(fit.lines[1].n.y(), fit.lines[1].n.x()), std::log(sigma);
-    if (fit.shadow) {
+    if (shade_ != Shade::kNone) {
       const Line& edge = *fit.shadow;
-      theta_.tail<3>() << std::atan2(edge.n.y(), edge.n.x()), edge.rho - edge.n.dot(c), 0.5;
+      theta_.tail<3>() << std::atan2(edge.n.y(), edge.n.x()), edge.rho - edge.n.dot(c),
+          shade_factor;
     }
   }
 
@@ -516,23 +526,25 @@ class SaddleModelFit {
                   Eigen::MatrixXd* jacobian) const {
     const Eigen::Index n = Eigen::Index(x_.size());
     const Eigen::Index m = theta.size();
-    const bool shadow = m == 8;
+    const bool product = shade_ != Shade::kNone;
     const double c1 = std::cos(theta[2]), s1 = std::sin(theta[2]);
     const double c2 = std::cos(theta[3]), s2 = std::sin(theta[3]);
     const double k = 1.0 / (std::sqrt(2.0) * std::exp(theta[4]));
-    const double g = 2.0 / std::sqrt(M_PI) * k;
-    const double cs = shadow ? std::cos(theta[5]) : 0, ss = shadow ? std::sin(theta[5]) : 0;
-    const double f = shadow ? theta[7] : 1.0;
-    Eigen::Matrix<double, Eigen::Dynamic, 6> basis(n, 6);
+    const double inv_s = std::exp(-theta[4]);
+    // n1 . n2 and its derivative: d rho / d phi_1 = -sin(phi_1 - phi_2) = -d rho / d phi_2.
+    const double rho = std::clamp(c1 * c2 + s1 * s2, -0.999, 0.999);
+    const double sin12 = std::sin(theta[2] - theta[3]);
+    const double cs = product ? std::cos(theta[5]) : 0, ss = product ? std::sin(theta[5]) : 0;
+    const double f = product ? theta[7] : 1.0;
+    Eigen::Matrix<double, Eigen::Dynamic, 6> unlit_basis(n, 6), basis(n, 6);
     Eigen::MatrixXd dsaddle(n, 5), dlight(n, 4);  // dlight: d L / d(log s, phi_s, rho_s, f)
-    Eigen::VectorXd light_factor(n);
     for (Eigen::Index i = 0; i < n; ++i) {
       const double dx = x_[i] - theta[0], dy = y_[i] - theta[1];
       const double d1 = c1 * dx + s1 * dy, d2 = c2 * dx + s2 * dy;
-      const double e1 = std::erf(k * d1), e2 = std::erf(k * d2);
-      const double saddle = e1 * e2;
+      const BlurredSaddle blurred = BlurSaddle(d1 * inv_s, d2 * inv_s, rho);
+      const double saddle = blurred.value;
       double light = 1.0;
-      if (shadow) {
+      if (product) {
         const double z = k * (cs * x_[i] + ss * y_[i] - theta[6]);
         const double phi = 0.5 * (1 + std::erf(z));
         const double dphi = std::exp(-z * z) / std::sqrt(M_PI);  // d Phi / dz
@@ -544,16 +556,16 @@ class SaddleModelFit {
           dlight(i, 3) = phi;
         }
       }
-      light_factor[i] = light;
-      basis.row(i) << light, light * x_[i], light * y_[i], light * saddle, light * x_[i] * saddle,
-          light * y_[i] * saddle;
+      unlit_basis.row(i) << 1, x_[i], y_[i], saddle, x_[i] * saddle, y_[i] * saddle;
+      basis.row(i) = light * unlit_basis.row(i);
       if (jacobian) {
-        const double de1 = light * g * std::exp(-k * k * d1 * d1) * e2;  // dI/dd1 per amplitude
-        const double de2 = light * g * std::exp(-k * k * d2 * d2) * e1;
+        const double de1 = light * blurred.d_a * inv_s;  // dI/dd1 per amplitude
+        const double de2 = light * blurred.d_b * inv_s;
+        const double de_rho = light * blurred.d_rho;
         dsaddle(i, 0) = -de1 * c1 - de2 * c2;
         dsaddle(i, 1) = -de1 * s1 - de2 * s2;
-        dsaddle(i, 2) = de1 * (-s1 * dx + c1 * dy);
-        dsaddle(i, 3) = de2 * (-s2 * dx + c2 * dy);
+        dsaddle(i, 2) = de1 * (-s1 * dx + c1 * dy) - de_rho * sin12;
+        dsaddle(i, 3) = de2 * (-s2 * dx + c2 * dy) + de_rho * sin12;
         dsaddle(i, 4) = -(de1 * d1 + de2 * d2);
       }
     }
@@ -573,8 +585,8 @@ class SaddleModelFit {
       for (Eigen::Index i = 0; i < n; ++i) {
         const double amplitude = light[3] + light[4] * x_[i] + light[5] * y_[i];
         jacobian->row(i).head<5>() = -amplitude * dsaddle.row(i);
-        if (shadow) {
-          const double unlit = model[i] / light_factor[i];  // the bracket, before the shade
+        const double unlit = unlit_basis.row(i).dot(light);  // the bracket, before the shade
+        if (product) {
           (*jacobian)(i, 4) -= dlight(i, 0) * unlit;
           for (int j = 0; j < 3; ++j) (*jacobian)(i, 5 + j) = -dlight(i, 1 + j) * unlit;
         }
@@ -602,7 +614,7 @@ class SaddleModelFit {
           Eigen::MatrixXd a = jtj;
           a.diagonal() = a.diagonal() * (1 + lambda) + Eigen::VectorXd::Constant(m, 1e-12);
           Eigen::VectorXd g = jtr;
-          if (frozen_shadow_) {
+          if (shade_ == Shade::kMasked) {  // the edge stays where the mask was drawn
             for (int j : {5, 6}) {
               a.row(j).setZero();
               a.col(j).setZero();
@@ -612,7 +624,7 @@ class SaddleModelFit {
           }
           const Eigen::VectorXd delta = -a.ldlt().solve(g);
           Eigen::VectorXd trial = theta_ + delta;
-          if (m == 8) trial[7] = std::clamp(trial[7], 0.0, 1.0);  // shade dims, never brightens
+          if (m > 5) trial[m - 1] = std::clamp(trial[m - 1], 0.0, 1.0);  // a shade only dims
           const double trial_cost = Evaluate(trial, &r_trial, nullptr);
           if (trial_cost <= cost) {
             converged = delta.head<2>().norm() < 1e-7;
@@ -640,14 +652,9 @@ class SaddleModelFit {
   }
 
   Eigen::Vector2d Centre() const { return origin_ + theta_.head<2>(); }
-  bool shadow() const { return theta_.size() == 8 && theta_[7] <= kMaxShadowFactor; }
-  // How far the fitted shadow edge passes from the fitted centre, in blur sigmas.
-  double ShadowDistanceSigmas() const {
-    if (theta_.size() != 8 || theta_[7] > kMaxShadowFactor) return 1e300;  // no shade to speak of
-    const double d = std::cos(theta_[5]) * theta_[0] + std::sin(theta_[5]) * theta_[1] - theta_[6];
-    return std::abs(d) / std::exp(theta_[4]);
-  }
-  // The fitted shadow edge in image coordinates, normal into the shade.
+  // Whether the product fit found a real shade (a false edge fits a factor near 1).
+  bool shadow() const { return shade_ != Shade::kNone && theta_[7] <= kMaxShadowFactor; }
+  // The product fit's shadow edge in image coordinates, normal into the shade.
   Line ShadowEdge() const {
     Line edge;
     edge.n = Eigen::Vector2d(std::cos(theta_[5]), std::sin(theta_[5]));
@@ -656,6 +663,7 @@ class SaddleModelFit {
     return edge;
   }
   double Sigma() const { return std::exp(theta_[4]); }
+  double ShadeFactor() const { return theta_.size() > 5 ? theta_[theta_.size() - 1] : 1.0; }
   // Bright over dark quadrant level at the centre, in the same light (infinite if dark <= 0).
   double PrintContrast() const {
     Eigen::VectorXd r;
@@ -664,6 +672,73 @@ class SaddleModelFit {
     return mean - half > 0 ? (mean + half) / (mean - half) : 1e300;
   }
   double RobustRms() const { return robust_rms_; }
+  // A straight shade edge read from what a fit without one left over: the pixels' ratio of
+  // measured to modelled light, split by the straight line that best separates a dim side from
+  // a bright one (least within-side variance, pixels weighted by their modelled light squared
+  // since a dark pixel's ratio is noisy). The gradients miss a shade whose edge runs over dark
+  // squares or clips the window's corners; the ratio does not. Normal into the dim side.
+  std::optional<Line> ShadeEdgeFromResiduals() const {
+    const size_t n = x_.size();
+    if (n < 30 || residuals_.size() != Eigen::Index(n)) return std::nullopt;
+    // Near a boundary line the ratio says more about the blur than about the light, and a split
+    // along a line would take the print for a shade: both are left out.
+    const double near_line = BandHalfWidth(Sigma());
+    std::vector<double> q(n), w(n);
+    for (size_t i = 0; i < n; ++i) {
+      const double modelled = value_[i] - residuals_[Eigen::Index(i)];
+      bool clear = modelled > 0;
+      for (int k : {2, 3}) {
+        const double d =
+            std::cos(theta_[k]) * (x_[i] - theta_[0]) + std::sin(theta_[k]) * (y_[i] - theta_[1]);
+        clear = clear && std::abs(d) >= near_line;
+      }
+      w[i] = clear ? modelled * modelled : 0;
+      q[i] = clear ? value_[i] / modelled : 1;
+    }
+    double best = 1e300, best_angle = 0, best_t = 0;
+    bool dim_below = true;
+    std::vector<std::pair<double, size_t>> order(n);
+    for (int step = 0; step < 180; ++step) {
+      const double angle = step * M_PI / 180, ca = std::cos(angle), sa = std::sin(angle);
+      if (AngleDistance(angle, theta_[2]) < 0.5 * kMinLineAngle ||
+          AngleDistance(angle, theta_[3]) < 0.5 * kMinLineAngle) {
+        continue;
+      }
+      for (size_t i = 0; i < n; ++i) order[i] = {ca * x_[i] + sa * y_[i], i};
+      std::sort(order.begin(), order.end());
+      double sw = 0, sq = 0, sqq = 0, tw = 0, tq = 0, tqq = 0;
+      for (size_t i = 0; i < n; ++i) {
+        tw += w[i];
+        tq += w[i] * q[i];
+        tqq += w[i] * q[i] * q[i];
+      }
+      // Each side keeps a tenth of the pixels: a split at the rim fits a few odd pixels.
+      for (size_t k = 0; k + 1 < n; ++k) {
+        const size_t i = order[k].second;
+        sw += w[i];
+        sq += w[i] * q[i];
+        sqq += w[i] * q[i] * q[i];
+        if (k + 1 < n / 10 || n - k - 1 < n / 10 || !(sw > 0) || !(tw - sw > 0)) continue;
+        const double sse = (sqq - sq * sq / sw) + ((tqq - sqq) - (tq - sq) * (tq - sq) / (tw - sw));
+        if (sse < best) {
+          best = sse;
+          best_angle = angle;
+          best_t = 0.5 * (order[k].first + order[k + 1].first);
+          dim_below = sq / sw < (tq - sq) / (tw - sw);
+        }
+      }
+    }
+    if (!(best < 1e300)) return std::nullopt;
+    Line edge;
+    edge.n = Eigen::Vector2d(std::cos(best_angle), std::sin(best_angle));
+    edge.rho = best_t + edge.n.dot(origin_);
+    if (dim_below) {
+      edge.n = -edge.n;
+      edge.rho = -edge.rho;
+    }
+    edge.d = Eigen::Vector2d(-edge.n.y(), edge.n.x());
+    return edge;
+  }
   // The share of the window's pixels the final fit misses by more than `threshold`.
   double OutlierFraction(double threshold) const {
     Eigen::Index outliers = 0;
@@ -674,7 +749,7 @@ class SaddleModelFit {
 
  private:
   Eigen::Vector2d origin_;
-  bool frozen_shadow_ = false;
+  Shade shade_ = Shade::kNone;
   std::vector<double> x_, y_, value_, weight_;
   Eigen::VectorXd theta_;
   Eigen::VectorXd residuals_;
@@ -835,43 +910,67 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "the quadrants are too small or too foreshortened here to fit the checker";
     return std::nullopt;
   }
-  fit->shadow = FindShadowEdge(region, *fit, std::max(half_width[0], half_width[1]), sigma_guess);
-  SaddleModelFit first(region, *fit, half_width, sigma_guess);
-  if (!first.Solve()) {
-    *why = "the checker model does not fit the pixels around the centre";
-    return std::nullopt;
+  fit->shadow = FindShadowEdge(region, *fit, half_width, sigma_guess);
+  const double outlier_threshold = 3 * out.noise + kModelError * contrast;
+  std::optional<SaddleModelFit> product;  // replaced if a shade is found in its residuals
+  product.emplace(region, *fit, half_width, sigma_guess, SaddleModelFit::Shade::kProduct);
+  const bool first_solved = product->Solve();
+  // A shade the gradients missed leaves its mark in the residuals: look for its edge there.
+  if (first_solved && !product->shadow() &&
+      product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
+    if (std::optional<Line> edge = product->ShadeEdgeFromResiduals()) {
+      Fit with_edge = *fit;
+      with_edge.shadow = edge;
+      SaddleModelFit retry(region, with_edge, half_width, product->Sigma(),
+                           SaddleModelFit::Shade::kProduct);
+      if (retry.Solve() && retry.shadow()) {
+        *fit = with_edge;
+        product.emplace(std::move(retry));
+      }
+    }
   }
-  // Near the centre a shadow edge and the boundary lines blur into each other in a way the
-  // product model only approximates, and the centre trades off against the edge: refuse.
-  if (first.ShadowDistanceSigmas() < kMinShadowDistanceSigmas) {
-    *why = "a shadow edge crosses the plate within " + FormatDouble(kMinShadowDistanceSigmas) +
-           " blur widths of the centre";
-    return std::nullopt;
-  }
-  // A real shade near the centre: fit again with its edge held where the first fit put it and
-  // the pixels where it meets a boundary line left out, since there the blurred product is not
-  // the product of the blurred parts and the centre would trade off against the edge.
-  std::optional<SaddleModelFit> second;
-  if (first.shadow() && first.ShadowDistanceSigmas() < kRefitShadowSigmas) {
-    fit->shadow = first.ShadowEdge();
-    fit->c = first.Centre();
-    second.emplace(region, *fit, half_width, first.Sigma(), /*mask_shadow=*/true);
-    if (!second->Solve()) {
+  const SaddleModelFit& first = *product;
+  // A real shade (or one whose product fit failed): the masked fit, with the edge where the
+  // product fit put it (else where the gradients did), measures the centre. The crossings it
+  // leaves out must leave each boundary line measurable: a shade edge along a line, or through
+  // the centre of a small window, takes the line's pixels with it, and there print and shade
+  // cannot be told apart.
+  std::optional<SaddleModelFit> masked;
+  if (fit->shadow && (!first_solved || first.shadow())) {
+    if (first_solved) {
+      fit->shadow = first.ShadowEdge();
+      fit->c = first.Centre();
+    }
+    const double sigma = first_solved ? first.Sigma() : sigma_guess;
+    const double band = SaddleModelFit::BandHalfWidth(sigma);
+    const double reach =
+        std::hypot(half_width[0], half_width[1]) / std::max(std::sin(fit->angle), 0.2);
+    for (const Line& line : fit->lines) {
+      double clear_px = 0;  // length of the line in the window and outside the shade's blur
+      for (double t = -reach; t <= reach; t += 0.25) {
+        const Eigen::Vector2d p = fit->c + t * line.d;
+        clear_px += 0.25 * (InWindow(*fit, half_width, p) &&
+                            std::abs(fit->shadow->n.dot(p) - fit->shadow->rho) >= band);
+      }
+      if (clear_px < kMinClearLinePx) {
+        *why = "a shadow edge covers a boundary line: " + FormatDouble(std::round(clear_px)) +
+               " px of it clear of the shade's blur (< " + FormatDouble(kMinClearLinePx) + " px)";
+        return std::nullopt;
+      }
+    }
+    masked.emplace(region, *fit, half_width, sigma, SaddleModelFit::Shade::kMasked,
+                   first_solved ? first.ShadeFactor() : 0.5);
+    if (!masked->Solve()) {
       *why = "the checker model does not fit the pixels around the centre and its shadow";
       return std::nullopt;
     }
-  }
-  // The two fits differ only by how the pixels where the edges mix are treated; where that
-  // moves the centre by more than a detection's error, the shade decides the answer: refuse.
-  if (second && (second->Centre() - first.Centre()).norm() > kMaxShadowShiftPx) {
-    *why = "a shadow edge near the centre moves the fitted centre by " +
-           FormatDouble((second->Centre() - first.Centre()).norm()) + " px (> " +
-           FormatDouble(kMaxShadowShiftPx) + " px)";
+  } else if (!first_solved) {
+    *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
   }
-  const SaddleModelFit& model = second ? *second : first;
+  const SaddleModelFit& model = masked ? *masked : first;
   out.uv = model.Centre();
-  out.shadow_edge = model.shadow();
+  out.shadow_edge = masked.has_value();
   out.edge_sigma_px = model.Sigma();
   out.print_contrast = model.PrintContrast();
   if (out.edge_sigma_px > kMaxEdgeSigmaPx) {
@@ -886,7 +985,7 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     return std::nullopt;
   }
   out.fit_rms = model.RobustRms();
-  const double outliers = model.OutlierFraction(3 * out.noise + kModelError * contrast);
+  const double outliers = model.OutlierFraction(outlier_threshold);
   if (outliers > kMaxOutliers) {
     *why = FormatDouble(std::round(100 * outliers)) +
            " % of the pixels around the centre do not fit the checker (> " +

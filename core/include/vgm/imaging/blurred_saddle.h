@@ -1,0 +1,21 @@
+// The blur of a checker's sign pattern, the model the detector fits at a saddle.
+#pragma once
+
+namespace vgm {
+
+// sgn(d1) sgn(d2) blurred by an isotropic Gaussian of sigma s, at a = d1 / s, b = d2 / s, for
+// boundary lines whose unit normals have n1 . n2 = rho (|rho| < 1): E[sgn(a + u1) sgn(b + u2)]
+// with u1, u2 standard normal and corr(u1, u2) = rho, which is 4 Phi2(a, b; rho) - 2 Phi(a) -
+// 2 Phi(b) + 1. For rho = 0 it is the product of two erfs; otherwise it differs from that by
+// Drezner and Wesolowsky's integral (2 / pi) int_0^asin(rho) exp(-(a^2 + b^2 - 2 a b sin t) /
+// (2 cos^2 t)) dt, taken by 12-point Gauss-Legendre. Exact for lines at any angle, so that a
+// window which is not point-symmetric about the centre (pixels left out near a shadow's edge,
+// clipped pixels) does not pull the fitted centre.
+struct BlurredSaddle {
+  double value = 0;
+  double d_a = 0, d_b = 0, d_rho = 0;  // its partial derivatives
+};
+
+BlurredSaddle BlurSaddle(double a, double b, double rho);
+
+}  // namespace vgm
