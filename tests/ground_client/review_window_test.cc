@@ -13,6 +13,7 @@
 #include "support/proc_stats.h"
 #include "support/rover_harness.h"
 #include "vgm/camera/projection.h"
+#include "vgm/io/text.h"
 #include "vgm/review/main_window.h"
 
 namespace vgm {
@@ -331,10 +332,11 @@ TEST_F(ReviewWindow, TheSheetCommandDrawsATargetsPage) {
   const int64_t id = targets.targets(targets.targets_size() - 1).id();
   for (const char* name : {"sheet.png", "sheet.pdf"}) {
     const std::string out = (rover_->dir() / name).string();
+    const std::string log = out + ".log";
     const std::string command = "VGM_TOKEN=token-val-viewer " + std::string(VGM_REVIEW_BINARY) +
                                 " --server " + ground_->address() + " --sheet " +
-                                std::to_string(id) + " --out " + out + " >/dev/null 2>&1";
-    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+                                std::to_string(id) + " --out " + out + " >" + log + " 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command << "\n" << ReadFile(log).value_or("");
     ASSERT_TRUE(std::filesystem::exists(out));
     EXPECT_GT(std::filesystem::file_size(out), 20000u) << name;
   }
