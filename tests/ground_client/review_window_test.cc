@@ -3,6 +3,7 @@
 // $VGM_SCREENSHOT_DIR when it is set (docs/review.md shows them).
 #include <gtest/gtest.h>
 
+#include <QComboBox>
 #include <QLineEdit>
 #include <QPushButton>
 #include <QSpinBox>
@@ -398,6 +399,54 @@ TEST_F(ReviewWindow, AnUnreachableServerIsSaidAndTheWindowStaysLive) {
   ASSERT_TRUE(WaitUntil([&] { return window.Idle(); }, 10000));
   EXPECT_TRUE(window.message().contains("unreachable") || window.message().contains("in time"))
       << window.message().toStdString();
+}
+
+// Its own ground server, whose rover is out of contact: an approved plan stays signed.
+TEST(ReviewWithdraw, APlannerWithdrawsAPlanTheRoverHasNotReceivedThroughTheButton) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("vgm_review_withdraw_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  GroundHarness ground(dir, GenerateKeyPair());
+  ground.WriteGrid({0.75, 0.87}, {-0.22, -0.10}, {0.07});
+  nlohmann::json config = ground.Config("127.0.0.1:1");
+  config["rpc_timeout_ms"] = 1000;
+  ASSERT_EQ(ground.Start(config), "");
+  v1::CalibrationRequest calibrate;
+  calibrate.set_sol(2);
+  calibrate.set_reason("before the pass");
+  v1::DecideReply approved;
+  const grpc::Status planned =
+      ground.stub().PlanCalibration(GroundHarness::As("pat").get(), calibrate, &approved);
+  ASSERT_TRUE(planned.ok()) << planned.error_code() << " " << planned.error_message() << "\n"
+                            << ground.process().Log();
+  ASSERT_EQ(approved.plan().state(), "signed");
+
+  review::ImageCache cache(size_t{16} << 20);
+  review::GroundApi api(ground.address(), testing::GroundUsers().at("pat").second, 20000);
+  review::MainWindow window(&api, &cache, 0);
+  window.show();
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle(); }, 30000));
+  auto* withdrawable = window.findChild<QComboBox*>("withdrawable");
+  auto* withdraw = window.findChild<QPushButton*>("withdraw");
+  ASSERT_NE(withdrawable, nullptr);
+  ASSERT_NE(withdraw, nullptr);
+  ASSERT_EQ(withdrawable->count(), 1);
+  EXPECT_TRUE(withdrawable->itemText(0).contains(QString::fromStdString(approved.plan().plan_id())))
+      << withdrawable->itemText(0).toStdString();
+  window.findChild<QLineEdit*>("reason")->setText("the pass was lost");
+  QTest::mouseClick(withdraw, Qt::LeftButton);
+  ASSERT_TRUE(
+      WaitUntil([&] { return window.Idle() && window.message().contains("withdrawn"); }, 30000))
+      << window.message().toStdString();
+  EXPECT_TRUE(window.message().contains("sol 2 is free again")) << window.message().toStdString();
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle() && withdrawable->count() == 0; }, 30000));
+  EXPECT_FALSE(withdraw->isEnabled());
+  v1::Timeline timeline;
+  ASSERT_TRUE(ground.stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok());
+  ASSERT_EQ(timeline.plans_size(), 1);
+  EXPECT_EQ(timeline.plans(0).state(), "rejected");
+  EXPECT_EQ(timeline.plans(0).rover_reason(), "withdrawn by pat: the pass was lost");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

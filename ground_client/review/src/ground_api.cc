@@ -99,6 +99,13 @@ Reply<v1::DecideReply> GroundApi::Calibrate(int64_t sol, const std::string& reas
   return Call(&v1::GroundService::Stub::PlanCalibration, request);
 }
 
+Reply<v1::DecideReply> GroundApi::Withdraw(uint64_t sequence, const std::string& reason) {
+  v1::WithdrawRequest request;
+  request.set_sequence(sequence);
+  request.set_reason(reason);
+  return Call(&v1::GroundService::Stub::Withdraw, request);
+}
+
 Reply<v1::Timeline> GroundApi::Timeline() {
   return Call(&v1::GroundService::Stub::GetTimeline, v1::TimelineRequest());
 }

@@ -309,6 +309,20 @@ void MainWindow::ZoomToTarget() {
 
 void MainWindow::FillTables() {
   filling_ = true;
+  if (withdrawable_) {
+    const QVariant chosen = withdrawable_->currentData();
+    withdrawable_->clear();
+    for (const v1::Plan& p : data_.plans) {
+      if (p.state() != "signed") continue;
+      withdrawable_->addItem(
+          QString("sol %1 · %2 (sequence %3)").arg(p.sol()).arg(Q(p.plan_id())).arg(p.sequence()),
+          QVariant::fromValue<qulonglong>(p.sequence()));
+      if (chosen.isValid() && chosen.toULongLong() == p.sequence()) {
+        withdrawable_->setCurrentIndex(withdrawable_->count() - 1);
+      }
+    }
+    withdraw_->setEnabled(withdrawable_->count() > 0);
+  }
   pairs_->clear();
   const auto pairs = PairsOf(data_.images);
   for (auto it = pairs.rbegin(); it != pairs.rend(); ++it) {
@@ -411,6 +425,11 @@ void MainWindow::BuildRolePanels(const std::string& role) {
     reject_->setObjectName("reject");
     calibrate_ = new QPushButton("Plan calibration sweep for sol", box);
     calibrate_->setObjectName("calibrate");
+    // An approved plan not yet uplinked (the rover out of contact) can still be withdrawn.
+    withdrawable_ = new QComboBox(box);
+    withdrawable_->setObjectName("withdrawable");
+    withdraw_ = new QPushButton("Withdraw plan", box);
+    withdraw_->setObjectName("withdraw");
     auto* buttons = new QHBoxLayout();
     buttons->addWidget(approve_);
     buttons->addWidget(reject_);
@@ -418,10 +437,13 @@ void MainWindow::BuildRolePanels(const std::string& role) {
     form->addRow("reason", reason_);
     form->addRow(buttons);
     form->addRow(calibrate_);
+    form->addRow("not uplinked", withdrawable_);
+    form->addRow(withdraw_);
     layout->addWidget(box);
     connect(approve_, &QPushButton::clicked, this, [this] { Decide(true); });
     connect(reject_, &QPushButton::clicked, this, [this] { Decide(false); });
     connect(calibrate_, &QPushButton::clicked, this, &MainWindow::Calibrate);
+    connect(withdraw_, &QPushButton::clicked, this, &MainWindow::Withdraw);
   }
 }
 
@@ -578,6 +600,29 @@ void MainWindow::Decide(bool approve) {
         } else {
           ShowMessage(QString("proposal %1 rejected").arg(proposal), false);
         }
+        Reload();
+      });
+}
+
+void MainWindow::Withdraw() {
+  if (withdrawable_->count() == 0) {
+    ShowMessage("no approved plan is waiting for uplink", true);
+    return;
+  }
+  const uint64_t sequence = withdrawable_->currentData().toULongLong();
+  const std::string reason = reason_->text().toStdString();
+  RunAsync<Reply<v1::DecideReply>>(
+      [this, sequence, reason] { return api_->Withdraw(sequence, reason); },
+      [this, sequence](Reply<v1::DecideReply> reply) {
+        if (!reply.ok()) {
+          ShowFailure(QString("withdrawal of sequence %1 refused").arg(sequence), reply.status);
+          return;
+        }
+        ShowMessage(QString("withdrawn: plan %1 (sequence %2); sol %3 is free again")
+                        .arg(Q(reply.value.plan().plan_id()))
+                        .arg(reply.value.plan().sequence())
+                        .arg(reply.value.plan().sol()),
+                    false);
         Reload();
       });
 }

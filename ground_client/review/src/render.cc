@@ -367,9 +367,9 @@ void DrawTimelineTable(QPainter& painter, const QRectF& area, const std::vector<
     colors.push_back(kInk);
   }
   DrawTable(painter, area,
-            {"sol", "plan", "algorithm", "state", "predicted (mm)", "achieved (mm)",
-             "pred. / ach. (px)", "approved by: reason"},
-            rows, {0.05, 0.2, 0.1, 0.09, 0.11, 0.11, 0.1, 0.24}, colors);
+            {"sol", "plan", "algorithm", "state", "pred. (mm)", "ach. (mm)", "pred. / ach. (px)",
+             "approved by: reason"},
+            rows, {0.05, 0.17, 0.1, 0.09, 0.1, 0.1, 0.14, 0.25}, colors);
 }
 
 void DrawSheet(QPainter& painter, const QRectF& page, const ReviewData& data) {
@@ -441,9 +441,14 @@ void DrawSheet(QPainter& painter, const QRectF& page, const ReviewData& data) {
   const double row2_h = inner.height() * 0.22;
   DrawProposalTable(painter, QRectF(inner.left(), y, inner.width() * 0.6 - 8, row2_h),
                     data.proposals);
+  // The sheet is one target's: its chart shows that target's moves, as its timeline does.
+  std::vector<v1::Plan> target_plans;
+  for (const v1::Plan& p : data.plans) {
+    if (!data.target || p.target_id() == data.target->id()) target_plans.push_back(p);
+  }
   DrawResidualChart(painter,
                     QRectF(inner.left() + inner.width() * 0.6, y, inner.width() * 0.4, row2_h),
-                    data.plans);
+                    target_plans);
   y += row2_h + line;
 
   // Row 3: the target's timeline.

@@ -47,6 +47,7 @@ class GroundApi {
   Reply<v1::DecideReply> Decide(int64_t proposal_id, bool approve, int64_t sol,
                                 const std::string& reason);
   Reply<v1::DecideReply> Calibrate(int64_t sol, const std::string& reason);
+  Reply<v1::DecideReply> Withdraw(uint64_t sequence, const std::string& reason);
   Reply<v1::Timeline> Timeline();
   Reply<v1::AuditLog> AuditNewest(int limit);
   // Every image record, page by page.

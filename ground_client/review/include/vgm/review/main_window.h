@@ -77,6 +77,7 @@ class MainWindow : public QMainWindow {
   void Propose();
   void Decide(bool approve);
   void Calibrate();
+  void Withdraw();
   void RefreshOverlays();
   void FillTables();
 
@@ -120,6 +121,8 @@ class MainWindow : public QMainWindow {
   QPushButton* approve_ = nullptr;
   QPushButton* reject_ = nullptr;
   QPushButton* calibrate_ = nullptr;
+  QComboBox* withdrawable_ = nullptr;  // approved plans the rover has not received
+  QPushButton* withdraw_ = nullptr;
   QTimer* timer_ = nullptr;
   bool filling_ = false;  // tables being filled: selection signals are ours
 };
