@@ -929,6 +929,20 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       }
     }
   }
+  // A shade the fit finds not real (f > 0.9) is dropped: its three parameters would only lend
+  // the model freedom to explain texture.
+  if (first_solved && fit->shadow && !product->shadow()) {
+    Fit without = *fit;
+    without.shadow.reset();
+    SaddleModelFit plain(region, without, half_width, product->Sigma(),
+                         SaddleModelFit::Shade::kNone);
+    if (!plain.Solve()) {
+      *why = "the checker model does not fit the pixels around the centre";
+      return std::nullopt;
+    }
+    *fit = without;
+    product.emplace(std::move(plain));
+  }
   const SaddleModelFit& first = *product;
   // A real shade (or one whose product fit failed): the masked fit, with the edge where the
   // product fit put it (else where the gradients did), measures the centre. The crossings it
