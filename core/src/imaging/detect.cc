@@ -534,6 +534,7 @@ class SaddleModelFit {
     // n1 . n2 and its derivative: d rho / d phi_1 = -sin(phi_1 - phi_2) = -d rho / d phi_2.
     const double rho = std::clamp(c1 * c2 + s1 * s2, -0.999, 0.999);
     const double sin12 = std::sin(theta[2] - theta[3]);
+    const SaddleBlur blur(rho);
     const double cs = product ? std::cos(theta[5]) : 0, ss = product ? std::sin(theta[5]) : 0;
     const double f = product ? theta[7] : 1.0;
     Eigen::Matrix<double, Eigen::Dynamic, 6> unlit_basis(n, 6), basis(n, 6);
@@ -541,7 +542,7 @@ class SaddleModelFit {
     for (Eigen::Index i = 0; i < n; ++i) {
       const double dx = x_[i] - theta[0], dy = y_[i] - theta[1];
       const double d1 = c1 * dx + s1 * dy, d2 = c2 * dx + s2 * dy;
-      const BlurredSaddle blurred = BlurSaddle(d1 * inv_s, d2 * inv_s, rho);
+      const BlurredSaddle blurred = blur(d1 * inv_s, d2 * inv_s);
       const double saddle = blurred.value;
       double light = 1.0;
       if (product) {

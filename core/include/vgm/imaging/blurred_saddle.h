@@ -1,6 +1,8 @@
 // The blur of a checker's sign pattern, the model the detector fits at a saddle.
 #pragma once
 
+#include <array>
+
 namespace vgm {
 
 // sgn(d1) sgn(d2) blurred by an isotropic Gaussian of sigma s, at a = d1 / s, b = d2 / s, for
@@ -14,6 +16,18 @@ namespace vgm {
 struct BlurredSaddle {
   double value = 0;
   double d_a = 0, d_b = 0, d_rho = 0;  // its partial derivatives
+};
+
+// The same for many (a, b) at one rho, with what depends on rho alone computed once.
+class SaddleBlur {
+ public:
+  static constexpr int kNodes = 12;
+  explicit SaddleBlur(double rho);
+  BlurredSaddle operator()(double a, double b) const;
+
+ private:
+  double rho_, root_;
+  std::array<double, kNodes> sin_t_, half_sec2_, weight_;
 };
 
 BlurredSaddle BlurSaddle(double a, double b, double rho);
