@@ -161,6 +161,22 @@ TEST(DetectFiducial, AllowsForAShadowEdgeAcrossThePlateOrRefuses) {
   EXPECT_GE(modelled, trials / 2);
 }
 
+// A rendered view (vgm simulate data/testbed --images --seed 1, grid pose 64, right hazcam)
+// where a faint edge nearly along a boundary line fitted as a shade (f 0.89) and, once the
+// crossings were left out, pulled the centre 0.64 px along that line. The plate centre's exact
+// image through the true camera is (181.882, 289.143).
+TEST(DetectFiducial, AShadeThatIsNotRealDoesNotMoveTheCentre) {
+  const auto image = ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/weak_false_shade.png");
+  ASSERT_TRUE(image.ok()) << image.status().message();
+  const Eigen::Vector2d truth(181.882, 289.143);
+  const auto found = DetectFiducial(image.value(), {truth, 40.0});
+  if (found.ok()) {
+    EXPECT_LT((found->uv - truth).norm(), 0.1) << found->uv.transpose();
+  } else {
+    EXPECT_EQ(found.status().code(), StatusCode::kNoSolution);
+  }
+}
+
 TEST(DetectFiducial, FindsNothingInImagesWithoutTheFiducial) {
   const CameraModel camera = testing::Pinhole();
   std::mt19937_64 rng(17);

@@ -930,19 +930,16 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       }
     }
   }
-  // A shade the fit finds not real (f > 0.9) is dropped: its three parameters would only lend
-  // the model freedom to explain texture.
-  if (first_solved && fit->shadow && !product->shadow()) {
-    Fit without = *fit;
-    without.shadow.reset();
-    SaddleModelFit plain(region, without, half_width, product->Sigma(),
-                         SaddleModelFit::Shade::kNone);
-    if (!plain.Solve()) {
-      *why = "the checker model does not fit the pixels around the centre";
-      return std::nullopt;
-    }
-    *fit = without;
-    product.emplace(std::move(plain));
+  // A shade a fit finds not real (f > 0.9) is dropped and the checker fitted without it: its
+  // parameters would only lend the model freedom to explain texture or a light gradient.
+  auto drop_shade = [&](double sigma) {
+    fit->shadow.reset();
+    product.emplace(region, *fit, half_width, sigma, SaddleModelFit::Shade::kNone);
+    return product->Solve();
+  };
+  if (first_solved && fit->shadow && !product->shadow() && !drop_shade(product->Sigma())) {
+    *why = "the checker model does not fit the pixels around the centre";
+    return std::nullopt;
   }
   const SaddleModelFit& first = *product;
   // A real shade (or one whose product fit failed): the masked fit, with the edge where the
@@ -979,11 +976,20 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       *why = "the checker model does not fit the pixels around the centre and its shadow";
       return std::nullopt;
     }
+    // The shade measured where the product model is exact may prove not real after all.
+    if (!masked->shadow()) {
+      const double masked_sigma = masked->Sigma();
+      masked.reset();
+      if (!drop_shade(masked_sigma)) {
+        *why = "the checker model does not fit the pixels around the centre";
+        return std::nullopt;
+      }
+    }
   } else if (!first_solved) {
     *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
   }
-  const SaddleModelFit& model = masked ? *masked : first;
+  const SaddleModelFit& model = masked ? *masked : *product;
   out.uv = model.Centre();
   out.shadow_edge = masked.has_value();
   out.edge_sigma_px = model.Sigma();
