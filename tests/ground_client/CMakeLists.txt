@@ -6,8 +6,10 @@ add_executable(review_tests render_test.cc review_data_test.cc qt_main.cc)
 target_link_libraries(review_tests PRIVATE vgm::review GTest::gtest)
 target_compile_definitions(review_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 vgm_add_warnings(review_tests)
-# Under the sanitizers, Qt's own process-lifetime allocations are not leaks of ours (lsan.supp).
-set(VGM_QT_LSAN "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+# Under the sanitizers, Qt's own process-lifetime allocations are not leaks of ours (lsan.supp);
+# intercept_tls_get_addr=0 keeps LeakSanitizer's tracer from faulting on Qt's plugins' dynamic
+# TLS at exit (deploy/test.sh says why), also when this ctest is run on its own.
+set(VGM_QT_LSAN "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:intercept_tls_get_addr=0")
 gtest_discover_tests(review_tests PROPERTIES LABELS client
                      ENVIRONMENT "QT_QPA_PLATFORM=offscreen;${VGM_QT_LSAN}" DISCOVERY_TIMEOUT 60)
 
