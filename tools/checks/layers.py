@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Checks that vgm's includes follow docs/architecture.md's arrows: every core library shares one
-include directory, so the compiler cannot refuse an include that points up a layer; this does.
+the core libraries have include folders of their own, so the compiler refuses an include that
+points up a core layer; the other trees share include paths through their links, and this checks
+every tree (the core's too, so that a misplaced header is caught).
 usage: layers.py SOURCE_DIR   (exit 1 listing each include that breaks a rule)"""
 import os
 import re
@@ -45,7 +47,7 @@ def main():
     problems = []
     files = []
     trees = [(base + folder, library) for folder, library in CORE.items()
-             for base in ("core/include/vgm/", "core/src/")] + TREES
+             for base in (f"core/{library}/include/vgm/", f"core/{library}/src/")] + TREES
     for tree, library in trees:
         for root, _, names in os.walk(os.path.join(top, tree)):
             for name in names:

@@ -1,5 +1,5 @@
-// Lets the camera and stereo templates branch on the value of a ceres::Jet. Private to core/src:
-// Ceres types stay out of the public headers.
+// Lets the camera and stereo templates branch on the value of a ceres::Jet. Private to core
+// (geometry/ceres/, the vgm_jet_glue target): Ceres types stay out of the public headers.
 #pragma once
 
 #include <ceres/jet.h>
