@@ -21,10 +21,10 @@ std::string WhyUnauthenticated(const std::string& certificate, const std::string
   return "no credential: present a client certificate or send 'authorization: Bearer TOKEN'";
 }
 
-Access::Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits limits,
+Access::Access(std::vector<GroundUser> users, AuditRepository* audit, AccessLimits limits,
                std::function<int64_t()> now_ms)
     : users_(std::move(users)),
-      store_(store),
+      audit_(audit),
       limits_(limits),
       now_ms_(now_ms ? std::move(now_ms) : [] {
         return std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -102,7 +102,7 @@ void Access::Record(const std::string& key, const std::string& user, const std::
 void Access::Write(const std::string& user, const std::string& action, const std::string& detail) {
   std::cerr << "vgm-groundd: " << action << ": " << detail << std::endl;
   // The refusal stands whether or not it could be recorded; a store that refuses is said.
-  const Status audited = store_->Audit(user, action, detail);
+  const Status audited = audit_->Audit(user, action, detail);
   if (!audited.ok()) std::cerr << "vgm-groundd: audit: " << audited.message() << std::endl;
 }
 

@@ -18,18 +18,19 @@ constexpr size_t kBatchRecords = 16;
 
 }  // namespace
 
-DownlinkIntake::DownlinkIntake(GroundStore* store, RoverLink* link, GroundConfig::Downlink config)
-    : store_(store), link_(link), config_(config) {}
+DownlinkIntake::DownlinkIntake(DownlinkRepository* downlink, RoverLink* link,
+                               GroundConfig::Downlink config)
+    : downlink_(downlink), link_(link), config_(config) {}
 
 Status DownlinkIntake::Pull(Pulled* pulled) {
-  VGM_ASSIGN_OR_RETURN(const uint64_t after, store_->DownlinkCursor());
+  VGM_ASSIGN_OR_RETURN(const uint64_t after, downlink_->DownlinkCursor());
 
   DownlinkBatch batch;
   batch.cursor = after;
   size_t pending = 0;
   auto commit = [&]() -> Status {
     if (pending == 0) return Status::Ok();
-    VGM_RETURN_IF_ERROR(store_->StoreDownlink(batch));
+    VGM_RETURN_IF_ERROR(downlink_->StoreDownlink(batch));
     pulled->records += static_cast<int>(pending);
     pulled->images += static_cast<int>(batch.images.size());
     batch.images.clear();

@@ -19,6 +19,7 @@
 #include "vgm/rpc/tls.h"
 #include "vgm/server/ground.h"
 #include "vgm/server/ground_service.h"
+#include "vgm/storage/ground_store.h"
 
 namespace {
 
@@ -98,18 +99,22 @@ int main(int argc, char** argv) {
   const std::unique_ptr<vgm::RoverLink> link = vgm::ConnectRoverLink(
       config->rover, *rover_credentials, config->rpc_timeout_ms, config->downlink.timeout_ms);
   vgm::RoverWatch watch;
-  vgm::DownlinkIntake intake(db, link.get(), config->downlink);
-  vgm::Observer observer(db, *nominal, config->detector.radius_px, config->detector.sigma_px);
+  vgm::DownlinkIntake intake(&db->downlink(), link.get(), config->downlink);
+  vgm::Observer observer(&db->observations(), *nominal, config->detector.radius_px,
+                         config->detector.sigma_px);
   vgm::FitOptions fit;
   fit.sigma_px = config->detector.sigma_px;
-  vgm::ModelBank bank(db, *nominal, config->algorithms, fit);
-  vgm::Targeting targeting(db, *nominal, config->stereo_match);
-  vgm::Planner planner(db, &bank, link.get(), &watch, *key, std::move(*poses),
+  vgm::ModelBank bank(&db->observations(), &db->models(), &db->plans(), *nominal,
+                      config->algorithms, fit);
+  vgm::Targeting targeting(&db->observations(), &db->targets(), *nominal, config->stereo_match);
+  vgm::Planner planner(&db->downlink(), &db->observations(), &db->targets(), &db->plans(), &bank,
+                       link.get(), &watch, *key, std::move(*poses),
                        {.plan_lifetime_s = config->plan_lifetime_s,
                         .approval_window_sols = config->approval_window_sols,
                         .rover_id = config->rover_id});
-  vgm::Views views(db, *nominal, &bank, &watch);
-  vgm::Access access(config->users, db);
+  vgm::Views views(&db->downlink(), &db->observations(), &db->targets(), &db->plans(), &db->audit(),
+                   *nominal, &bank, &watch);
+  vgm::Access access(config->users, &db->audit());
   vgm::Ground ground(link.get(), &watch, &intake, &observer, &bank, &planner,
                      config->downlink.poll_ms);
   if (auto started = ground.Start(); !started.ok()) return Fail(started);

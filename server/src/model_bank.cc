@@ -4,16 +4,19 @@
 
 namespace vgm {
 
-ModelBank::ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms,
-                     FitOptions fit)
-    : store_(store),
+ModelBank::ModelBank(ObservationRepository* observations, ModelRepository* models,
+                     PlanRepository* plans, NominalSystem nominal,
+                     std::vector<std::string> algorithms, FitOptions fit)
+    : observations_(observations),
+      stored_models_(models),
+      plans_(plans),
       nominal_(std::move(nominal)),
       algorithms_(std::move(algorithms)),
       fit_(std::move(fit)) {}
 
 Status ModelBank::Load() {
-  VGM_ASSIGN_OR_RETURN(const auto stored, store_->CurrentModels());
-  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(0));
+  VGM_ASSIGN_OR_RETURN(const auto stored, stored_models_->CurrentModels());
+  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, observations_->Samples(0));
   for (const std::string& name : algorithms_) {
     const auto it = stored.find(name);
     if (it == stored.end()) continue;  // RefitIfNeeded fits it
@@ -50,7 +53,7 @@ StatusOr<std::shared_ptr<const FittedModel>> ModelBank::Fit(
   row.residual_before = report.residual_before;
   row.residual_after = report.residual_after;
   row.residual_unit = report.residual_unit;
-  VGM_ASSIGN_OR_RETURN(row.id, store_->InsertModel(row, "groundd"));
+  VGM_ASSIGN_OR_RETURN(row.id, stored_models_->InsertModel(row, "groundd"));
   auto fitted = std::make_shared<FittedModel>();
   fitted->row = row;
   fitted->algorithm = std::move(algorithm);
@@ -58,7 +61,7 @@ StatusOr<std::shared_ptr<const FittedModel>> ModelBank::Fit(
 }
 
 StatusOr<bool> ModelBank::RefitIfNeeded() {
-  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(0));
+  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, observations_->Samples(0));
   // A sweep whose poses are coming in (some are, its outcome is not): refit once, when its last
   // pose is in, rather than after every pull (each refit is a model row and seconds of CPU). A
   // sweep not yet begun (approved for a later sol) holds nothing back.
@@ -70,7 +73,7 @@ StatusOr<bool> ModelBank::RefitIfNeeded() {
   if (have_all) {
     std::set<uint64_t> arriving;
     for (const StoredSample& s : samples) arriving.insert(s.plan_sequence);
-    VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
+    VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->Plans());
     for (const GroundPlan& plan : plans) {
       if (plan.kind == "calibration" && !IsFinal(plan.state) && arriving.count(plan.sequence)) {
         return false;

@@ -8,9 +8,9 @@
 
 namespace vgm {
 
-Observer::Observer(GroundStore* store, NominalSystem nominal, double search_radius_px,
-                   double sigma_px)
-    : store_(store),
+Observer::Observer(ObservationRepository* observations, NominalSystem nominal,
+                   double search_radius_px, double sigma_px)
+    : observations_(observations),
       nominal_(std::move(nominal)),
       search_radius_px_(search_radius_px),
       sigma_px_(sigma_px) {}
@@ -20,7 +20,8 @@ StatusOr<int> Observer::ObserveNew() {
   const DhChain chain(nominal_.arm);
   int observed = 0;
   while (true) {
-    VGM_ASSIGN_OR_RETURN(const std::vector<PoseToObserve> poses, store_->PosesToObserve(kPage));
+    VGM_ASSIGN_OR_RETURN(const std::vector<PoseToObserve> poses,
+                         observations_->PosesToObserve(kPage));
     for (const PoseToObserve& pose : poses) VGM_RETURN_IF_ERROR(ObservePose(chain, pose));
     observed += static_cast<int>(poses.size());
     if (poses.size() < kPage) return observed;
@@ -78,7 +79,7 @@ Status Observer::ObservePose(const DhChain& chain, const PoseToObserve& pose) {
       o.correction = *cv;
     }
   }
-  return store_->StoreObservation(o);
+  return observations_->StoreObservation(o);
 }
 
 }  // namespace vgm

@@ -41,9 +41,14 @@ Status CheckApproval(const ApprovalFacts& facts, int64_t sol) {
   return Status::Ok();
 }
 
-Planner::Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
-                 SecretKey key, std::vector<Eigen::VectorXd> calibration, PlanPolicy policy)
-    : store_(store),
+Planner::Planner(DownlinkRepository* downlink, ObservationRepository* observations,
+                 TargetRepository* targets, PlanRepository* plans, const ModelBank* bank,
+                 RoverLink* link, RoverWatch* watch, SecretKey key,
+                 std::vector<Eigen::VectorXd> calibration, PlanPolicy policy)
+    : downlink_(downlink),
+      observations_(observations),
+      targets_(targets),
+      plans_(plans),
       bank_(bank),
       link_(link),
       watch_(watch),
@@ -52,9 +57,9 @@ Planner::Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, Rov
       policy_(std::move(policy)) {}
 
 StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, int64_t target_id) {
-  VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(target_id));
+  VGM_ASSIGN_OR_RETURN(const auto target, targets_->FindTarget(target_id));
   if (!target) return NotFound("no target " + std::to_string(target_id));
-  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> observed, store_->Samples(target_id));
+  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> observed, observations_->Samples(target_id));
   const std::vector<Sample> online = SamplesOf(observed);
   std::vector<StoredProposal> proposals;
   for (const std::string& name : bank_->algorithms()) {
@@ -78,7 +83,7 @@ StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, i
     proposals.push_back(std::move(p));
   }
   VGM_ASSIGN_OR_RETURN(const std::vector<int64_t> ids,
-                       store_->InsertProposals(proposals, user.name));
+                       targets_->InsertProposals(proposals, user.name));
   for (size_t i = 0; i < ids.size(); ++i) proposals[i].id = ids[i];
   return proposals;
 }
@@ -95,9 +100,9 @@ StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval
   // it was never heard from).
   int64_t rover_sol = view.sol;
   if (view.reachable) {
-    VGM_RETURN_IF_ERROR(store_->NoteRoverSol(view.sol));
+    VGM_RETURN_IF_ERROR(downlink_->NoteRoverSol(view.sol));
   } else {
-    VGM_ASSIGN_OR_RETURN(const std::optional<int64_t> heard, store_->LastRoverSol());
+    VGM_ASSIGN_OR_RETURN(const std::optional<int64_t> heard, downlink_->LastRoverSol());
     rover_sol = std::max(rover_sol, heard.value_or(0));
   }
   if (approval.sol < 0 || approval.sol - rover_sol > policy_.approval_window_sols) {
@@ -136,9 +141,9 @@ StatusOr<GroundPlan> Planner::ApprovePlan(const GroundUser& user, const Approval
     return plan;
   };
   VGM_ASSIGN_OR_RETURN(GroundPlan plan,
-                       store_->Approve(approval.proposal_id, approval.sol, decide));
+                       plans_->Approve(approval.proposal_id, approval.sol, decide));
   Uplink(plan);
-  VGM_ASSIGN_OR_RETURN(auto stored, store_->FindPlan(plan.sequence));
+  VGM_ASSIGN_OR_RETURN(auto stored, plans_->FindPlan(plan.sequence));
   VGM_CHECK(stored.has_value());
   return *stored;
 }
@@ -169,7 +174,7 @@ StatusOr<GroundPlan> Planner::ApproveCalibration(const GroundUser& user, int64_t
 
 Status Planner::Reject(const GroundUser& user, int64_t proposal_id, const std::string& reason) {
   VGM_RETURN_IF_ERROR(CheckDisplayText("reason", reason, 1, kMaxReasonChars));
-  return store_->Reject(proposal_id, user.name, reason);
+  return plans_->Reject(proposal_id, user.name, reason);
 }
 
 StatusOr<GroundPlan> Planner::Withdraw(const GroundUser& user, uint64_t sequence,
@@ -178,9 +183,9 @@ StatusOr<GroundPlan> Planner::Withdraw(const GroundUser& user, uint64_t sequence
   {
     std::lock_guard uplink_lock(uplink_mutex_);
     VGM_RETURN_IF_ERROR(
-        store_->WithdrawPlan(sequence, user.name, "withdrawn by " + user.name + ": " + reason));
+        plans_->WithdrawPlan(sequence, user.name, "withdrawn by " + user.name + ": " + reason));
   }
-  VGM_ASSIGN_OR_RETURN(auto stored, store_->FindPlan(sequence));
+  VGM_ASSIGN_OR_RETURN(auto stored, plans_->FindPlan(sequence));
   VGM_CHECK(stored.has_value());
   return *stored;
 }
@@ -189,7 +194,7 @@ void Planner::Uplink(const GroundPlan& plan) {
   // The approving call and the background sync may both try a fresh plan: one uplinks it, the
   // other finds it no longer "signed" (a second uplink would come back as a replay).
   std::lock_guard uplink_lock(uplink_mutex_);
-  const auto current = store_->FindPlan(plan.sequence);
+  const auto current = plans_->FindPlan(plan.sequence);
   if (!current.ok() || !current->has_value() || (*current)->state != PlanState::kSigned) return;
   v1::SignedPlan signed_plan;
   VGM_CHECK(signed_plan.ParseFromString(plan.signed_plan));  // the ground's own bytes
@@ -208,12 +213,12 @@ void Planner::Uplink(const GroundPlan& plan) {
     watch_->NoteError("uplink of " + plan.plan_id + ": " + state.status().message());
     return;
   }
-  const Status stored = store_->UpdatePlanState(plan.sequence, *state, reply.plan().reason());
+  const Status stored = plans_->UpdatePlanState(plan.sequence, *state, reply.plan().reason());
   if (!stored.ok()) std::cerr << "vgm-groundd: " << stored.message() << std::endl;
 }
 
 Status Planner::UplinkPending() {
-  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->Plans());
   for (const GroundPlan& plan : plans) {
     if (plan.state == PlanState::kSigned) Uplink(plan);
   }

@@ -23,13 +23,14 @@ std::string Px(const Eigen::Vector2d& uv) {
 
 }  // namespace
 
-Targeting::Targeting(GroundStore* store, NominalSystem nominal, GroundConfig::StereoMatch match)
-    : store_(store), nominal_(std::move(nominal)), match_(match) {}
+Targeting::Targeting(ObservationRepository* observations, TargetRepository* targets,
+                     NominalSystem nominal, GroundConfig::StereoMatch match)
+    : observations_(observations), targets_(targets), nominal_(std::move(nominal)), match_(match) {}
 
 StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const DesignateArgs& args) {
   VGM_RETURN_IF_ERROR(CheckName("name", args.name, kMaxTargetName));
   // Names differ by more than case: "Rock 1" and "rock 1" are one rock to a person.
-  VGM_ASSIGN_OR_RETURN(const std::vector<GroundTarget> existing, store_->Targets());
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundTarget> existing, targets_->Targets());
   for (const GroundTarget& t : existing) {
     if (t.name.size() == args.name.size() &&
         std::equal(t.name.begin(), t.name.end(), args.name.begin(), [](char a, char b) {
@@ -53,7 +54,8 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
     target.uv_right = *args.uv_right;
     // The pair it was read from, when named, goes into the target's history; it must exist.
     if (args.image_plan != 0) {
-      VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(args.image_plan, args.image_pose, "left"));
+      VGM_ASSIGN_OR_RETURN(auto image,
+                           observations_->FindImage(args.image_plan, args.image_pose, "left"));
       if (!image) {
         return NotFound("image: plan " + std::to_string(args.image_plan) + " pose " +
                         std::to_string(args.image_pose) + " has no downlinked image");
@@ -97,7 +99,7 @@ StatusOr<GroundTarget> Targeting::Designate(const GroundUser& user, const Design
     return NoSolution(text);
   }
   target.p_Rover = point->p_Rover;
-  VGM_ASSIGN_OR_RETURN(target.id, store_->InsertTarget(target));
+  VGM_ASSIGN_OR_RETURN(target.id, targets_->InsertTarget(target));
   return target;
 }
 
@@ -112,7 +114,7 @@ StatusOr<MatchView> Targeting::Match(const Eigen::Vector2d& uv_left, uint64_t im
   view.image_plan = image_plan;
   view.image_pose = image_pose;
   if (image_plan == 0) {
-    VGM_ASSIGN_OR_RETURN(auto newest, store_->NewestPair());
+    VGM_ASSIGN_OR_RETURN(auto newest, observations_->NewestPair());
     if (!newest) return NoSolution("no downlinked stereo pair to match the left pixel in");
     std::tie(view.image_plan, view.image_pose) = *newest;
   }
@@ -121,7 +123,8 @@ StatusOr<MatchView> Targeting::Match(const Eigen::Vector2d& uv_left, uint64_t im
   GrayImage images[2];
   const char* names[2] = {"left", "right"};
   for (int k = 0; k < 2; ++k) {
-    VGM_ASSIGN_OR_RETURN(auto image, store_->FindImage(view.image_plan, view.image_pose, names[k]));
+    VGM_ASSIGN_OR_RETURN(auto image,
+                         observations_->FindImage(view.image_plan, view.image_pose, names[k]));
     if (!image) return NotFound(where + ": no " + std::string(names[k]) + " image");
     if (!image->ok) {
       return InvalidInput(where + ": the " + std::string(names[k]) + " image was refused (" +

@@ -7,9 +7,17 @@
 
 namespace vgm {
 
-Views::Views(GroundStore* store, NominalSystem nominal, const ModelBank* bank,
-             const RoverWatch* watch)
-    : store_(store), nominal_(std::move(nominal)), bank_(bank), watch_(watch) {}
+Views::Views(DownlinkRepository* downlink, ObservationRepository* observations,
+             TargetRepository* targets, PlanRepository* plans, AuditRepository* audit,
+             NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch)
+    : downlink_(downlink),
+      observations_(observations),
+      targets_(targets),
+      plans_(plans),
+      audit_(audit),
+      nominal_(std::move(nominal)),
+      bank_(bank),
+      watch_(watch) {}
 
 StatusOr<PlanView> Views::View(const GroundPlan& plan) {
   PlanView view;
@@ -17,7 +25,7 @@ StatusOr<PlanView> Views::View(const GroundPlan& plan) {
   view.plan.signed_plan.clear();
   if (plan.kind == "calibration") view.algorithm = "calibration";
   if (plan.proposal_id != 0) {
-    VGM_ASSIGN_OR_RETURN(const auto proposal, store_->FindProposal(plan.proposal_id));
+    VGM_ASSIGN_OR_RETURN(const auto proposal, targets_->FindProposal(plan.proposal_id));
     if (proposal) {
       view.algorithm = proposal->algorithm;
       view.predicted_residual_mm = proposal->predicted_residual_mm;
@@ -28,10 +36,10 @@ StatusOr<PlanView> Views::View(const GroundPlan& plan) {
       }
     }
   }
-  VGM_ASSIGN_OR_RETURN(view.progress, store_->Progress(plan.sequence));
+  VGM_ASSIGN_OR_RETURN(view.progress, observations_->Progress(plan.sequence));
   if (plan.kind != "move" || plan.target_id == 0) return view;
-  VGM_ASSIGN_OR_RETURN(const auto target, store_->FindTarget(plan.target_id));
-  VGM_ASSIGN_OR_RETURN(const auto sample, store_->SampleOf(plan.sequence, 0));
+  VGM_ASSIGN_OR_RETURN(const auto target, targets_->FindTarget(plan.target_id));
+  VGM_ASSIGN_OR_RETURN(const auto sample, observations_->SampleOf(plan.sequence, 0));
   if (!target || !sample) return view;
   view.achieved_px = 0.5 * ((sample->sample.uv_left - target->uv_left).norm() +
                             (sample->sample.uv_right - target->uv_right).norm());
@@ -42,7 +50,7 @@ StatusOr<PlanView> Views::View(const GroundPlan& plan) {
 }
 
 StatusOr<std::vector<PlanView>> Views::Timeline() {
-  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, store_->Plans());
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->Plans());
   std::vector<PlanView> views;
   for (const GroundPlan& plan : plans) {
     VGM_ASSIGN_OR_RETURN(PlanView view, View(plan));
@@ -51,31 +59,31 @@ StatusOr<std::vector<PlanView>> Views::Timeline() {
   return views;
 }
 
-StatusOr<std::vector<GroundTarget>> Views::Targets() { return store_->Targets(); }
+StatusOr<std::vector<GroundTarget>> Views::Targets() { return targets_->Targets(); }
 StatusOr<std::optional<GroundTarget>> Views::FindTarget(int64_t id) {
-  return store_->FindTarget(id);
+  return targets_->FindTarget(id);
 }
 StatusOr<std::vector<StoredProposal>> Views::Proposals(int64_t target_id) {
-  return store_->Proposals(target_id);
+  return targets_->Proposals(target_id);
 }
 StatusOr<std::optional<StoredProposal>> Views::FindProposal(int64_t id) {
-  return store_->FindProposal(id);
+  return targets_->FindProposal(id);
 }
 StatusOr<std::vector<StoredDecision>> Views::Decisions(int64_t target_id) {
-  return store_->Decisions(target_id);
+  return plans_->Decisions(target_id);
 }
 StatusOr<int> Views::ObservedPoses(int64_t target_id) {
-  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, store_->Samples(target_id));
+  VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, observations_->Samples(target_id));
   return static_cast<int>(samples.size());
 }
-StatusOr<GroundCounts> Views::Counts() { return store_->Counts(); }
-StatusOr<uint64_t> Views::DownlinkCursor() { return store_->DownlinkCursor(); }
+StatusOr<GroundCounts> Views::Counts() { return observations_->Counts(); }
+StatusOr<uint64_t> Views::DownlinkCursor() { return downlink_->DownlinkCursor(); }
 StatusOr<std::vector<AuditRecord>> Views::Audit(int64_t after_id, int limit, bool newest) {
   if (limit < 1 || limit > kMaxAuditPage) {
     return InvalidInput("limit: " + std::to_string(limit) + " is not in 1.." +
                         std::to_string(kMaxAuditPage));
   }
-  return newest ? store_->AuditNewest(limit) : store_->AuditAfter(after_id, limit);
+  return newest ? audit_->AuditNewest(limit) : audit_->AuditAfter(after_id, limit);
 }
 
 std::optional<PngSize> ReadPngSize(const std::string& head) {
@@ -101,7 +109,7 @@ StatusOr<std::vector<GroundImageInfo>> Views::Images(int64_t after_id, int limit
     return InvalidInput("limit: " + std::to_string(limit) + " is not in 1.." +
                         std::to_string(kMaxImagePage));
   }
-  return store_->ListImages(after_id, limit, plan_sequence);
+  return observations_->ListImages(after_id, limit, plan_sequence);
 }
 
 StatusOr<std::optional<GroundImage>> Views::Image(uint64_t plan_sequence, int pose_index,
@@ -109,7 +117,7 @@ StatusOr<std::optional<GroundImage>> Views::Image(uint64_t plan_sequence, int po
   if (camera != "left" && camera != "right") {
     return InvalidInput("camera: '" + camera + "' is not left or right");
   }
-  return store_->FindImage(plan_sequence, pose_index, camera);
+  return observations_->FindImage(plan_sequence, pose_index, camera);
 }
 
 }  // namespace vgm

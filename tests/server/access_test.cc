@@ -17,9 +17,9 @@ class AccessTest : public ::testing::Test {
     access_ = std::make_unique<Access>(
         std::vector<GroundUser>{{"pat", Role::kPlanner, Sha256Hex("pat-token"), "pat-laptop"},
                                 {"val", Role::kViewer, Sha256Hex("val-token"), ""}},
-        store_.get(), AccessLimits{60000, 5, 20}, [this] { return now_ms_; });
+        &store_->audit(), AccessLimits{60000, 5, 20}, [this] { return now_ms_; });
   }
-  std::vector<AuditRecord> Audit() { return *store_->AuditAfter(0, 100000); }
+  std::vector<AuditRecord> Audit() { return *store_->audit().AuditAfter(0, 100000); }
 
   int64_t now_ms_ = 1000000;
   std::unique_ptr<GroundStore> store_;
@@ -94,6 +94,36 @@ TEST_F(AccessTest, AVerifiedCertificateNamesItsUserAndOutranksAToken) {
   ASSERT_FALSE(audit.empty());
   EXPECT_NE(audit.back().detail.find("certificate 'stranger' names no user"), std::string::npos)
       << audit.back().detail;
+}
+
+// An audit log that refuses every write (a full disk), in memory: what the repository split lets a
+// part be tested against without a database.
+class RefusingAuditLog final : public AuditRepository {
+ public:
+  Status Audit(const std::string&, const std::string& action, const std::string&) override {
+    attempts.push_back(action);
+    return Internal("ground.db: database or disk is full");
+  }
+  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t, int) override {
+    return std::vector<AuditRecord>{};
+  }
+  StatusOr<std::vector<AuditRecord>> AuditNewest(int) override {
+    return std::vector<AuditRecord>{};
+  }
+  std::vector<std::string> attempts;
+};
+
+TEST(AccessWithoutAnAuditLog, ARefusalStandsWhenItCannotBeRecorded) {
+  RefusingAuditLog log;
+  Access access({{"pat", Role::kPlanner, Sha256Hex("pat-token"), ""}}, &log,
+                AccessLimits{60000, 2, 20}, [] { return int64_t{5}; });
+  bool locked = true;
+  EXPECT_FALSE(access.Authenticate("", "guess", "ipv4:10.0.0.9", &locked).has_value());
+  EXPECT_FALSE(locked);
+  // The log's refusal does not turn the refusal into a pass, nor lose the next one.
+  EXPECT_FALSE(access.Authenticate("", "guess", "ipv4:10.0.0.9", &locked).has_value());
+  EXPECT_EQ(access.Authenticate("", "pat-token", "ipv4:10.0.0.9", &locked)->name, "pat");
+  EXPECT_EQ(log.attempts, (std::vector<std::string>{"unauthenticated", "unauthenticated"}));
 }
 
 }  // namespace

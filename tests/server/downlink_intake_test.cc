@@ -17,7 +17,7 @@ class DownlinkIntakeTest : public ::testing::Test {
     ASSERT_NE(store_, nullptr);
     GroundConfig::Downlink config;
     config.chunk_bytes = 1024;
-    intake_ = std::make_unique<DownlinkIntake>(store_.get(), &link_, config);
+    intake_ = std::make_unique<DownlinkIntake>(&store_->downlink(), &link_, config);
   }
   // One PNG as the rover sends it: chunks of 100 bytes under one cursor, each stating the
   // SHA-256 of `stated` (the image itself unless a test damages it).
@@ -68,8 +68,8 @@ TEST_F(DownlinkIntakeTest, StoresWholeImagesReadingsAndOutcomes) {
   ASSERT_TRUE(intake_->Pull(&pulled).ok());
   EXPECT_EQ(pulled.records, 3);
   EXPECT_EQ(pulled.images, 1);
-  EXPECT_EQ(*store_->DownlinkCursor(), 3u);
-  const auto image = store_->FindImage(1, 0, "left");
+  EXPECT_EQ(*store_->downlink().DownlinkCursor(), 3u);
+  const auto image = store_->observations().FindImage(1, 0, "left");
   ASSERT_TRUE(image.ok() && image->has_value());
   EXPECT_TRUE((*image)->ok);
   EXPECT_EQ((*image)->png, Png());
@@ -88,12 +88,12 @@ TEST_F(DownlinkIntakeTest, ADamagedImageIsFetchedAgainThenKeptAsRefused) {
     EXPECT_NE(status.message().find("downlink record 1: checksum mismatch"), std::string::npos)
         << status.message();
     EXPECT_NE(status.message().find("fetching it again"), std::string::npos);
-    EXPECT_EQ(*store_->DownlinkCursor(), 0u);  // not past it: it comes again
+    EXPECT_EQ(*store_->downlink().DownlinkCursor(), 0u);  // not past it: it comes again
   }
   DownlinkIntake::Pulled pulled;
   ASSERT_TRUE(intake_->Pull(&pulled).ok());
-  EXPECT_EQ(*store_->DownlinkCursor(), 1u);
-  const auto image = store_->FindImage(1, 0, "left");
+  EXPECT_EQ(*store_->downlink().DownlinkCursor(), 1u);
+  const auto image = store_->observations().FindImage(1, 0, "left");
   ASSERT_TRUE(image.ok() && image->has_value());
   EXPECT_FALSE((*image)->ok);
   EXPECT_NE((*image)->reason.find("(after 3 downlinks)"), std::string::npos) << (*image)->reason;
@@ -105,7 +105,7 @@ TEST_F(DownlinkIntakeTest, AWholeImageThatDoesNotDecodeIsRefusedAtOnce) {
   AddImage(1, "right", junk, junk);
   DownlinkIntake::Pulled pulled;
   ASSERT_TRUE(intake_->Pull(&pulled).ok());
-  const auto image = store_->FindImage(1, 0, "right");
+  const auto image = store_->observations().FindImage(1, 0, "right");
   ASSERT_TRUE(image.ok() && image->has_value());
   EXPECT_FALSE((*image)->ok);
   EXPECT_EQ(link_.downlinks, 1);
@@ -122,7 +122,7 @@ TEST_F(DownlinkIntakeTest, AnOutcomeInAStateVgmV1DoesNotDefineStopsThePull) {
   EXPECT_EQ(
       status.message(),
       "downlink record 1: the rover reported plan 4 in state 9, which vgm.v1 does not define");
-  EXPECT_EQ(*store_->DownlinkCursor(), 0u);
+  EXPECT_EQ(*store_->downlink().DownlinkCursor(), 0u);
 }
 
 }  // namespace

@@ -17,21 +17,24 @@ class ModelBankTest : public ::testing::Test {
     auto nominal = ReadNominalSystem(VGM_SOURCE_DIR "/data/testbed");
     ASSERT_TRUE(nominal.ok()) << nominal.status().message();
     nominal_ = *nominal;
-    bank_ = std::make_unique<ModelBank>(store_.get(), nominal_, std::vector<std::string>{"flight"});
+    bank_ =
+        std::make_unique<ModelBank>(&store_->observations(), &store_->models(), &store_->plans(),
+                                    nominal_, std::vector<std::string>{"flight"});
   }
   // A calibration sweep approved for `sol`, still pending on the rover.
   uint64_t Sweep(int64_t sol) {
-    auto plan = store_->Approve(0, sol, [sol](const ApprovalFacts& facts) -> StatusOr<GroundPlan> {
-      GroundPlan p;
-      p.sequence = facts.highest_sequence + 1;
-      p.sol = sol;
-      p.plan_id = "sweep-" + std::to_string(p.sequence);
-      p.kind = "calibration";
-      p.approved_by = "pat";
-      p.reason = "test";
-      p.state = PlanState::kPending;
-      return p;
-    });
+    auto plan =
+        store_->plans().Approve(0, sol, [sol](const ApprovalFacts& facts) -> StatusOr<GroundPlan> {
+          GroundPlan p;
+          p.sequence = facts.highest_sequence + 1;
+          p.sol = sol;
+          p.plan_id = "sweep-" + std::to_string(p.sequence);
+          p.kind = "calibration";
+          p.approved_by = "pat";
+          p.reason = "test";
+          p.state = PlanState::kPending;
+          return p;
+        });
     EXPECT_TRUE(plan.ok()) << plan.status().message();
     return plan->sequence;
   }
@@ -50,8 +53,8 @@ class ModelBankTest : public ::testing::Test {
       image.png = "png";
       batch.images.push_back(image);
     }
-    ASSERT_TRUE(store_->StoreDownlink(batch).ok());
-    const auto poses = store_->PosesToObserve(8);
+    ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
+    const auto poses = store_->observations().PosesToObserve(8);
     ASSERT_TRUE(poses.ok() && !poses->empty());
     Observation o;
     o.plan_sequence = sequence;
@@ -63,7 +66,7 @@ class ModelBankTest : public ::testing::Test {
     sample.pose_index = pose;
     sample.sample = {q, o.left.uv, o.right.uv};
     o.sample = sample;
-    ASSERT_TRUE(store_->StoreObservation(o).ok());
+    ASSERT_TRUE(store_->observations().StoreObservation(o).ok());
   }
 
   std::unique_ptr<GroundStore> store_;
@@ -80,7 +83,7 @@ TEST_F(ModelBankTest, ASweepNotYetBegunDoesNotHoldTheRefitBack) {
   ASSERT_NO_FATAL_FAILURE(Observed(first, 0));
   // Its poses are coming in and its outcome is not: wait for the rest.
   EXPECT_FALSE(*bank_->RefitIfNeeded());
-  ASSERT_TRUE(store_->UpdatePlanState(first, PlanState::kExecuted, "").ok());
+  ASSERT_TRUE(store_->plans().UpdatePlanState(first, PlanState::kExecuted, "").ok());
   Sweep(1000000000000000);  // approved for sol 10^15
   EXPECT_TRUE(*bank_->RefitIfNeeded());
   EXPECT_EQ(bank_->Get("flight")->row.sample_count, 1);
@@ -91,8 +94,10 @@ TEST_F(ModelBankTest, FitsWithTheConfiguredDetectorSigma) {
   // through the cameras, so it scales with the stated sigma the bank was given.
   FitOptions coarse;
   coarse.sigma_px = 1.0;
-  ModelBank fine_bank(store_.get(), nominal_, {"flight"});
-  ModelBank coarse_bank(store_.get(), nominal_, {"flight"}, coarse);
+  ModelBank fine_bank(&store_->observations(), &store_->models(), &store_->plans(), nominal_,
+                      {"flight"});
+  ModelBank coarse_bank(&store_->observations(), &store_->models(), &store_->plans(), nominal_,
+                        {"flight"}, coarse);
   ASSERT_TRUE(fine_bank.RefitIfNeeded().ok());
   ASSERT_TRUE(coarse_bank.RefitIfNeeded().ok());
   const Eigen::Vector3d p_Rover =

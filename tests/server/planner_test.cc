@@ -18,13 +18,16 @@ class PlannerTest : public ::testing::Test {
     keys_ = GenerateKeyPair();
     link_.status.set_sol(3);
     link_.status.set_highest_sequence(6);
-    bank_ = std::make_unique<ModelBank>(store_.get(), NominalSystem{}, std::vector<std::string>{});
+    bank_ =
+        std::make_unique<ModelBank>(&store_->observations(), &store_->models(), &store_->plans(),
+                                    NominalSystem{}, std::vector<std::string>{});
     calibration_ = {Eigen::VectorXd::Constant(5, 0.1), Eigen::VectorXd::Constant(5, 0.2)};
     planner_ =
-        std::make_unique<Planner>(store_.get(), bank_.get(), &link_, &watch_, keys_.secret_key,
+        std::make_unique<Planner>(&store_->downlink(), &store_->observations(), &store_->targets(),
+                                  &store_->plans(), bank_.get(), &link_, &watch_, keys_.secret_key,
                                   calibration_, PlanPolicy{3600, 2, "test-rover"});
   }
-  PlanState StateOf(uint64_t sequence) { return (*store_->FindPlan(sequence))->state; }
+  PlanState StateOf(uint64_t sequence) { return (*store_->plans().FindPlan(sequence))->state; }
 
   testing::FakeRoverLink link_;
   RoverWatch watch_;
@@ -74,7 +77,7 @@ TEST_F(PlannerTest, APassedSolOrAMissingReasonIsRefusedBeforeAnythingIsSigned) {
                 .message(),
             "reason: longer than 500 characters");
   EXPECT_TRUE(link_.uplinked.empty());
-  EXPECT_TRUE(store_->Plans()->empty());
+  EXPECT_TRUE(store_->plans().Plans()->empty());
 }
 
 // The rover's reply is read from its refusal code: a replay (an earlier uplink whose reply was
@@ -129,7 +132,7 @@ TEST_F(PlannerTest, APlanNotYetUplinkedCanBeWithdrawnAndIsNeverSent) {
   EXPECT_GT(again->sequence, plan->sequence);
   EXPECT_EQ(again->state, PlanState::kPending);
   bool audited = false;
-  const std::vector<AuditRecord> audit = *store_->AuditAfter(0, 1000);
+  const std::vector<AuditRecord> audit = *store_->audit().AuditAfter(0, 1000);
   for (const AuditRecord& r : audit) {
     audited |=
         r.action == "withdraw" && r.user == "pat" &&
@@ -157,7 +160,8 @@ TEST_F(PlannerTest, TheApprovalWindowCountsFromTheRoversSolAsLastHeardBeforeARes
   // A restarted ground (a new watch) with the rover out of contact.
   RoverWatch fresh;
   link_.reachable = false;
-  Planner restarted(store_.get(), bank_.get(), &link_, &fresh, keys_.secret_key, calibration_,
+  Planner restarted(&store_->downlink(), &store_->observations(), &store_->targets(),
+                    &store_->plans(), bank_.get(), &link_, &fresh, keys_.secret_key, calibration_,
                     PlanPolicy{3600, 2, "test-rover"});
   EXPECT_TRUE(restarted.ApproveCalibration(pat_, 42, "two ahead").ok());
   EXPECT_EQ(restarted.ApproveCalibration(pat_, 43, "three ahead").status().message(),
@@ -169,17 +173,17 @@ TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
   StoredModel model;
   model.algorithm = "hips";
   model.report_json = "{}";
-  const int64_t old_model = *store_->InsertModel(model, "test");
+  const int64_t old_model = *store_->models().InsertModel(model, "test");
   GroundTarget target;
   target.name = "rock";
-  const int64_t target_id = *store_->InsertTarget(target);
+  const int64_t target_id = *store_->targets().InsertTarget(target);
   StoredProposal p;
   p.target_id = target_id;
   p.algorithm = "hips";
   p.model_id = old_model;
   p.q = Eigen::VectorXd::Constant(5, 0.25);
-  const int64_t stale = store_->InsertProposals({p}, "sam")->front();
-  const int64_t refit = *store_->InsertModel(model, "test");
+  const int64_t stale = store_->targets().InsertProposals({p}, "sam")->front();
+  const int64_t refit = *store_->models().InsertModel(model, "test");
   const auto refused = planner_->Approve(pat_, stale, 4, "go");
   EXPECT_EQ(refused.status().code(), StatusCode::kConflict);
   EXPECT_EQ(refused.status().message(), "stale: proposal " + std::to_string(stale) +
@@ -188,13 +192,13 @@ TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
                                             std::to_string(refit) + "): propose again");
 
   p.model_id = refit;
-  const int64_t current = store_->InsertProposals({p}, "sam")->front();
+  const int64_t current = store_->targets().InsertProposals({p}, "sam")->front();
   const auto approved = planner_->Approve(pat_, current, 4, "go");
   ASSERT_TRUE(approved.ok()) << approved.status().message();
   EXPECT_EQ(approved->plan_id, "sol4-move-7");
   EXPECT_EQ(planner_->Approve(pat_, current, 5, "again").status().message(),
             "proposal " + std::to_string(current) + " is already approved");
-  const int64_t other = store_->InsertProposals({p}, "sam")->front();
+  const int64_t other = store_->targets().InsertProposals({p}, "sam")->front();
   EXPECT_EQ(planner_->Approve(pat_, other, 4, "same sol").status().message(),
             "sol 4 already has plan sol4-move-7 approved by pat");
   EXPECT_EQ(planner_->Approve(pat_, 999, 5, "none").status().code(), StatusCode::kNotFound);

@@ -44,7 +44,7 @@ class GroundStoreTest : public ::testing::Test {
     m.algorithm = algorithm;
     m.files["arm.json"] = "{}";
     m.report_json = "{}";
-    auto id = store_->InsertModel(m, "test");
+    auto id = store_->models().InsertModel(m, "test");
     EXPECT_TRUE(id.ok());
     return *id;
   }
@@ -52,7 +52,7 @@ class GroundStoreTest : public ::testing::Test {
     GroundTarget t;
     t.name = name;
     t.designated_by = "sam";
-    auto id = store_->InsertTarget(t);
+    auto id = store_->targets().InsertTarget(t);
     EXPECT_TRUE(id.ok()) << id.status().message();
     return *id;
   }
@@ -63,7 +63,7 @@ class GroundStoreTest : public ::testing::Test {
     p.model_id = model;
     p.q = Eigen::VectorXd::Constant(5, 0.25);
     p.predicted_residual_mm = 0.5;
-    auto ids = store_->InsertProposals({p}, "sam");
+    auto ids = store_->targets().InsertProposals({p}, "sam");
     EXPECT_TRUE(ids.ok());
     return ids->front();
   }
@@ -95,14 +95,14 @@ TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
   batch.cursor = 3;
   batch.images = {Image(1, 0, "left", 2), Image(1, 0, "right", 3)};
   batch.readings = {{1, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.1), 7}};
-  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
-  ASSERT_TRUE(store_->StoreDownlink(batch).ok());  // a replayed pull
+  ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
+  ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());  // a replayed pull
   batch.cursor = 1;
   batch.images.clear();
-  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
-  EXPECT_EQ(*store_->DownlinkCursor(), 3u);
-  EXPECT_EQ(store_->Counts()->images, 2);
-  const auto poses = store_->PosesToObserve(10);
+  ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
+  EXPECT_EQ(*store_->downlink().DownlinkCursor(), 3u);
+  EXPECT_EQ(store_->observations().Counts()->images, 2);
+  const auto poses = store_->observations().PosesToObserve(10);
   ASSERT_TRUE(poses.ok());
   ASSERT_EQ(poses->size(), 1u);
   EXPECT_EQ((*poses)[0].left.png, Image(1, 0, "left", 2).png);
@@ -112,9 +112,9 @@ TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
   o.plan_sequence = 1;
   o.left = {(*poses)[0].left.id, true, {10.5, 20.25}, 0.9, ""};
   o.right = {(*poses)[0].right.id, false, {0, 0}, 0, "fiducial not found: no candidate"};
-  ASSERT_TRUE(store_->StoreObservation(o).ok());
-  EXPECT_TRUE(store_->PosesToObserve(10)->empty());
-  EXPECT_EQ(store_->Counts()->detections_refused, 1);
+  ASSERT_TRUE(store_->observations().StoreObservation(o).ok());
+  EXPECT_TRUE(store_->observations().PosesToObserve(10)->empty());
+  EXPECT_EQ(store_->observations().Counts()->detections_refused, 1);
 }
 
 TEST_F(GroundStoreTest, ApprovalReadsTheFactsInItsTransactionAndStoresTheDecision) {
@@ -122,7 +122,7 @@ TEST_F(GroundStoreTest, ApprovalReadsTheFactsInItsTransactionAndStoresTheDecisio
   const int64_t target = Target("rock");
   const int64_t a = Proposal(target, hips);
   ApprovalFacts facts;
-  auto first = store_->Approve(a, 4, Accept(4, &facts));
+  auto first = store_->plans().Approve(a, 4, Accept(4, &facts));
   ASSERT_TRUE(first.ok()) << first.status().message();
   ASSERT_TRUE(facts.proposal.has_value());
   EXPECT_EQ(facts.proposal->id, a);
@@ -130,37 +130,37 @@ TEST_F(GroundStoreTest, ApprovalReadsTheFactsInItsTransactionAndStoresTheDecisio
   EXPECT_EQ(facts.observed_poses, 0);
   EXPECT_FALSE(facts.sol_holder.has_value());
   EXPECT_EQ(facts.highest_sequence, 0u);
-  EXPECT_EQ((*store_->FindProposal(a))->status, "approved");
-  ASSERT_EQ(store_->Decisions(target)->size(), 1u);
-  EXPECT_EQ((*store_->FindPlan(first->sequence))->signed_plan, "signed 1");
+  EXPECT_EQ((*store_->targets().FindProposal(a))->status, "approved");
+  ASSERT_EQ(store_->plans().Decisions(target)->size(), 1u);
+  EXPECT_EQ((*store_->plans().FindPlan(first->sequence))->signed_plan, "signed 1");
 
   // The next approval for the sol sees who holds it and the refit.
   const int64_t refit = Model("hips");
   const int64_t b = Proposal(target, hips);
-  ASSERT_TRUE(store_
-                  ->Approve(b, 4,
-                            [&](const ApprovalFacts& f) -> StatusOr<GroundPlan> {
-                              facts = f;
-                              return Conflict("refused");
-                            })
+  ASSERT_TRUE(store_->plans()
+                  .Approve(b, 4,
+                           [&](const ApprovalFacts& f) -> StatusOr<GroundPlan> {
+                             facts = f;
+                             return Conflict("refused");
+                           })
                   .status()
                   .code() == StatusCode::kConflict);
   ASSERT_TRUE(facts.sol_holder.has_value());
   EXPECT_EQ(facts.sol_holder->plan_id, "plan-1");
   EXPECT_EQ(facts.current_model_id, refit);
   EXPECT_EQ(facts.highest_sequence, 1u);
-  EXPECT_EQ((*store_->FindProposal(b))->status, "open");  // a refusal keeps nothing
-  EXPECT_EQ(store_->Plans()->size(), 1u);
+  EXPECT_EQ((*store_->targets().FindProposal(b))->status, "open");  // a refusal keeps nothing
+  EXPECT_EQ(store_->plans().Plans()->size(), 1u);
 }
 
 // The database's own guard, whatever a caller decides: one live plan per sol.
 TEST_F(GroundStoreTest, OneLivePlanPerSolAndRejectedPlansFreeTheirSol) {
-  ASSERT_TRUE(store_->Approve(0, 4, Accept(4)).ok());
-  EXPECT_FALSE(store_->Approve(0, 4, Accept(4)).ok());
-  EXPECT_EQ(store_->Plans()->size(), 1u);
-  ASSERT_TRUE(store_->UpdatePlanState(1, PlanState::kRejected, "fault protection").ok());
+  ASSERT_TRUE(store_->plans().Approve(0, 4, Accept(4)).ok());
+  EXPECT_FALSE(store_->plans().Approve(0, 4, Accept(4)).ok());
+  EXPECT_EQ(store_->plans().Plans()->size(), 1u);
+  ASSERT_TRUE(store_->plans().UpdatePlanState(1, PlanState::kRejected, "fault protection").ok());
   ApprovalFacts facts;
-  auto again = store_->Approve(0, 4, Accept(4, &facts));
+  auto again = store_->plans().Approve(0, 4, Accept(4, &facts));
   ASSERT_TRUE(again.ok()) << again.status().message();
   EXPECT_FALSE(facts.sol_holder.has_value());
   EXPECT_EQ(again->sequence, 2u);
@@ -169,10 +169,10 @@ TEST_F(GroundStoreTest, OneLivePlanPerSolAndRejectedPlansFreeTheirSol) {
 TEST_F(GroundStoreTest, ADecidedProposalCannotBeRejectedTwice) {
   const int64_t target = Target("rock");
   const int64_t current = Proposal(target, Model("hips"));
-  ASSERT_TRUE(store_->Reject(current, "pat", "too close to the wheel").ok());
-  const Status again = store_->Reject(current, "quinn", "no");
+  ASSERT_TRUE(store_->plans().Reject(current, "pat", "too close to the wheel").ok());
+  const Status again = store_->plans().Reject(current, "quinn", "no");
   EXPECT_EQ(again.code(), StatusCode::kConflict);
-  const auto decisions = store_->Decisions(target);
+  const auto decisions = store_->plans().Decisions(target);
   ASSERT_EQ(decisions->size(), 1u);
   EXPECT_EQ((*decisions)[0].reason, "too close to the wheel");
 }
@@ -189,16 +189,16 @@ TEST_F(GroundStoreTest, ImagesAreListedInPagesWithTheirPlanAndDetection) {
   batch.images.push_back(Image(9, 0, "left", 7));
   batch.readings = {{4, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), 7}};
   batch.cursor = 7;
-  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
-  const auto poses = store_->PosesToObserve(1);
+  ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
+  const auto poses = store_->observations().PosesToObserve(1);
   ASSERT_TRUE(poses.ok() && poses->size() == 1) << poses.status().message();
   Observation o;
   o.plan_sequence = 4;
   o.left = {(*poses)[0].left.id, true, {10.5, 20.25}, 0.9, ""};
   o.right = {(*poses)[0].right.id, false, {0, 0}, 0, "no candidate"};
-  ASSERT_TRUE(store_->StoreObservation(o).ok());
+  ASSERT_TRUE(store_->observations().StoreObservation(o).ok());
 
-  const auto first = store_->ListImages(0, 4, 0);
+  const auto first = store_->observations().ListImages(0, 4, 0);
   ASSERT_TRUE(first.ok()) << first.status().message();
   ASSERT_EQ(first->size(), 4u);
   EXPECT_EQ((*first)[0].plan_sequence, 4u);
@@ -210,10 +210,10 @@ TEST_F(GroundStoreTest, ImagesAreListedInPagesWithTheirPlanAndDetection) {
   EXPECT_DOUBLE_EQ((*first)[0].detection->uv.y(), 20.25);
   EXPECT_FALSE((*first)[1].detection->found);
   EXPECT_FALSE((*first)[2].detection.has_value());  // not observed yet
-  const auto rest = store_->ListImages(first->back().id, 4, 0);
+  const auto rest = store_->observations().ListImages(first->back().id, 4, 0);
   ASSERT_TRUE(rest.ok());
   EXPECT_EQ(rest->size(), 3u);
-  const auto only9 = store_->ListImages(0, 100, 9);
+  const auto only9 = store_->observations().ListImages(0, 100, 9);
   ASSERT_TRUE(only9.ok());
   ASSERT_EQ(only9->size(), 1u);
   EXPECT_EQ((*only9)[0].camera, "left");
@@ -238,20 +238,20 @@ TEST_F(GroundStoreTest, AProposalKeepsItsPredictedFiducial) {
   none.q.resize(0);
   none.predicted.reset();
   none.note = "out of reach";
-  const auto ids = store_->InsertProposals({p, none}, "sam");
+  const auto ids = store_->targets().InsertProposals({p, none}, "sam");
   ASSERT_TRUE(ids.ok());
-  const auto read = store_->FindProposal(ids->front());
+  const auto read = store_->targets().FindProposal(ids->front());
   ASSERT_TRUE(read.ok() && read->has_value());
   ASSERT_TRUE((*read)->predicted.has_value());
   EXPECT_EQ((*read)->predicted->p_Rover, f.p_Rover);
   EXPECT_EQ((*read)->predicted->covariance_m2, f.covariance_m2);
   EXPECT_EQ((*read)->predicted->left.uv, f.left.uv);
   EXPECT_EQ((*read)->predicted->right.covariance_px2, f.right.covariance_px2);
-  EXPECT_FALSE((*store_->FindProposal(ids->back()))->predicted.has_value());
+  EXPECT_FALSE((*store_->targets().FindProposal(ids->back()))->predicted.has_value());
   ASSERT_EQ(
       Sql("UPDATE proposals SET predicted = '1,2,3' WHERE id = " + std::to_string(ids->front())),
       SQLITE_OK);
-  const auto damaged = store_->FindProposal(ids->front());
+  const auto damaged = store_->targets().FindProposal(ids->front());
   ASSERT_FALSE(damaged.ok());
   EXPECT_NE(damaged.status().message().find("column 'predicted': 3 numbers, not 22"),
             std::string::npos)
@@ -266,7 +266,7 @@ TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
             SQLITE_OK);
   auto reopened = GroundStore::Open(path_);
   ASSERT_TRUE(reopened.ok()) << reopened.status().message();
-  const auto read = (*reopened)->FindProposal(proposal);
+  const auto read = (*reopened)->targets().FindProposal(proposal);
   ASSERT_TRUE(read.ok() && read->has_value()) << read.status().message();
   EXPECT_FALSE((*read)->predicted.has_value());
   EXPECT_NEAR((*read)->predicted_residual_mm, 0.5, 1e-15);
@@ -280,7 +280,7 @@ TEST_F(GroundStoreTest, ADamagedFileIsRefusedWhenOpened) {
     batch.images.push_back(image);
   }
   batch.cursor = 40;
-  ASSERT_TRUE(store_->StoreDownlink(batch).ok());
+  ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
   for (int i = 0; i < 30; ++i) Target("rock " + std::to_string(i));
   store_.reset();  // closes: the WAL is checkpointed into the file
   ASSERT_FALSE(std::filesystem::exists(path_ + "-wal") &&
@@ -304,20 +304,20 @@ TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {
   const int64_t hips = Model("hips");
   const int64_t target = Target("rock");
   const int64_t proposal = Proposal(target, hips);
-  ASSERT_TRUE(store_->Approve(proposal, 3, Accept(3)).ok());
+  ASSERT_TRUE(store_->plans().Approve(proposal, 3, Accept(3)).ok());
   ASSERT_EQ(Sql("UPDATE proposals SET q = '0.25,oops' WHERE id = " + std::to_string(proposal)),
             SQLITE_OK);
-  const auto read = store_->FindProposal(proposal);
+  const auto read = store_->targets().FindProposal(proposal);
   ASSERT_FALSE(read.ok());
   EXPECT_EQ(read.status().message(), "ground.db: table proposals, row " + std::to_string(proposal) +
                                          ": column 'q': 'oops' is not a finite number");
   ASSERT_EQ(Sql("UPDATE plans SET state = 'lost'"), SQLITE_OK);
-  const auto plans = store_->Plans();
+  const auto plans = store_->plans().Plans();
   ASSERT_FALSE(plans.ok());
   EXPECT_EQ(plans.status().message(),
             "ground.db: table plans, row 1: column 'state': 'lost' is not a plan state");
   ASSERT_EQ(Sql("UPDATE models SET files = '{not json'"), SQLITE_OK);
-  const auto models = store_->CurrentModels();
+  const auto models = store_->models().CurrentModels();
   ASSERT_FALSE(models.ok());
   EXPECT_NE(models.status().message().find("table models, row 1: column 'files'"),
             std::string::npos)
@@ -342,30 +342,31 @@ TEST_F(GroundStoreTest, TargetNamesAreUnique) {
   (void)Target("rock");
   GroundTarget again;
   again.name = "rock";
-  EXPECT_EQ(store_->InsertTarget(again).status().code(), StatusCode::kConflict);
+  EXPECT_EQ(store_->targets().InsertTarget(again).status().code(), StatusCode::kConflict);
 }
 
 TEST_F(GroundStoreTest, AuditLogIsAppendOnly) {
-  ASSERT_TRUE(store_->Audit("pat", "note", "first").ok());
+  ASSERT_TRUE(store_->audit().Audit("pat", "note", "first").ok());
   store_.reset();
   EXPECT_NE(Sql("UPDATE audit SET detail = 'forged'"), SQLITE_OK);
   EXPECT_NE(Sql("DELETE FROM audit"), SQLITE_OK);
   store_ = GroundStore::Open(path_).value();
-  const auto entries = store_->AuditAfter(0, 1000);
+  const auto entries = store_->audit().AuditAfter(0, 1000);
   ASSERT_EQ(entries->size(), 1u);
   EXPECT_EQ((*entries)[0].detail, "first");
 }
 
 TEST_F(GroundStoreTest, TheAuditLogIsReadInPages) {
-  for (int i = 1; i <= 7; ++i) ASSERT_TRUE(store_->Audit("pat", "note", std::to_string(i)).ok());
-  const auto first = store_->AuditAfter(0, 3);
+  for (int i = 1; i <= 7; ++i)
+    ASSERT_TRUE(store_->audit().Audit("pat", "note", std::to_string(i)).ok());
+  const auto first = store_->audit().AuditAfter(0, 3);
   ASSERT_TRUE(first.ok());
   ASSERT_EQ(first->size(), 3u);
   EXPECT_EQ((*first)[2].detail, "3");
-  const auto next = store_->AuditAfter((*first)[2].id, 3);
+  const auto next = store_->audit().AuditAfter((*first)[2].id, 3);
   ASSERT_EQ(next->size(), 3u);
   EXPECT_EQ((*next)[0].detail, "4");
-  const auto newest = store_->AuditNewest(2);
+  const auto newest = store_->audit().AuditNewest(2);
   ASSERT_EQ(newest->size(), 2u);
   EXPECT_EQ((*newest)[0].detail, "6");  // oldest first within the page
   EXPECT_EQ((*newest)[1].detail, "7");
@@ -386,7 +387,7 @@ TEST_F(GroundStoreTest, ReopeningKeepsTheSchemaAndData) {
   store_.reset();
   auto reopened = GroundStore::Open(path_);
   ASSERT_TRUE(reopened.ok()) << reopened.status().message();
-  EXPECT_EQ((*reopened)->Targets()->size(), 1u);
+  EXPECT_EQ((*reopened)->targets().Targets()->size(), 1u);
 }
 
 }  // namespace

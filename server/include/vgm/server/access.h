@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "vgm/server/config.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
@@ -27,7 +27,7 @@ struct AccessLimits {
 class Access {
  public:
   // now_ms: a monotonic clock (tests pass their own).
-  Access(std::vector<GroundUser> users, GroundStore* store, AccessLimits limits = {},
+  Access(std::vector<GroundUser> users, AuditRepository* audit, AccessLimits limits = {},
          std::function<int64_t()> now_ms = {});
 
   // The user the caller's verified client certificate names (`certificate`: its common name,
@@ -53,7 +53,7 @@ class Access {
   void Write(const std::string& user, const std::string& action, const std::string& detail);
 
   const std::vector<GroundUser> users_;
-  GroundStore* store_;
+  AuditRepository* audit_;
   const AccessLimits limits_;
   const std::function<int64_t()> now_ms_;
   std::mutex mutex_;

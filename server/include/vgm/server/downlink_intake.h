@@ -9,7 +9,7 @@
 
 #include "vgm/server/config.h"
 #include "vgm/server/rover_link.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
@@ -17,7 +17,7 @@ class DownlinkIntake {
  public:
   static constexpr int kMaxImageAttempts = 3;
 
-  DownlinkIntake(GroundStore* store, RoverLink* link, GroundConfig::Downlink config);
+  DownlinkIntake(DownlinkRepository* downlink, RoverLink* link, GroundConfig::Downlink config);
 
   struct Pulled {
     int records = 0;  // committed this pull
@@ -27,7 +27,7 @@ class DownlinkIntake {
   Status Pull(Pulled* pulled);
 
  private:
-  GroundStore* store_;
+  DownlinkRepository* downlink_;
   RoverLink* link_;
   const GroundConfig::Downlink config_;
   std::map<uint64_t, int> damaged_attempts_;  // by cursor

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "vgm/algorithms/algorithm.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
@@ -22,8 +22,8 @@ struct FittedModel {
 class ModelBank {
  public:
   // fit: how every algorithm is fit (the detector's stated sigma, above all).
-  ModelBank(GroundStore* store, NominalSystem nominal, std::vector<std::string> algorithms,
-            FitOptions fit = {});
+  ModelBank(ObservationRepository* observations, ModelRepository* models, PlanRepository* plans,
+            NominalSystem nominal, std::vector<std::string> algorithms, FitOptions fit = {});
 
   // The stored models, refit on their own samples (the fits are deterministic).
   Status Load();
@@ -41,7 +41,9 @@ class ModelBank {
   StatusOr<std::shared_ptr<const FittedModel>> Fit(const std::string& name,
                                                    const std::vector<StoredSample>& samples);
 
-  GroundStore* store_;
+  ObservationRepository* observations_;
+  ModelRepository* stored_models_;
+  PlanRepository* plans_;
   const NominalSystem nominal_;
   const std::vector<std::string> algorithms_;
   const FitOptions fit_;

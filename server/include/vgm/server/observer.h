@@ -4,21 +4,22 @@
 #pragma once
 
 #include "vgm/io/dataset.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
 class Observer {
  public:
   // sigma_px: the detector's stated accuracy, for the correction vectors' covariance.
-  Observer(GroundStore* store, NominalSystem nominal, double search_radius_px, double sigma_px);
+  Observer(ObservationRepository* observations, NominalSystem nominal, double search_radius_px,
+           double sigma_px);
   // The number of poses observed.
   StatusOr<int> ObserveNew();
 
  private:
   Status ObservePose(const DhChain& chain, const PoseToObserve& pose);
 
-  GroundStore* store_;
+  ObservationRepository* observations_;
   const NominalSystem nominal_;
   const double search_radius_px_;
   const double sigma_px_;

@@ -12,7 +12,7 @@
 #include "vgm/server/config.h"
 #include "vgm/server/model_bank.h"
 #include "vgm/server/rover_link.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
@@ -41,8 +41,10 @@ struct PlanPolicy {
 
 class Planner {
  public:
-  Planner(GroundStore* store, const ModelBank* bank, RoverLink* link, RoverWatch* watch,
-          SecretKey key, std::vector<Eigen::VectorXd> calibration, PlanPolicy policy);
+  Planner(DownlinkRepository* downlink, ObservationRepository* observations,
+          TargetRepository* targets, PlanRepository* plans, const ModelBank* bank, RoverLink* link,
+          RoverWatch* watch, SecretKey key, std::vector<Eigen::VectorXd> calibration,
+          PlanPolicy policy);
 
   StatusOr<std::vector<StoredProposal>> Propose(const GroundUser& user, int64_t target_id);
   StatusOr<GroundPlan> Approve(const GroundUser& user, int64_t proposal_id, int64_t sol,
@@ -73,7 +75,10 @@ class Planner {
                                    const CommandFor& command);
   void Uplink(const GroundPlan& plan);
 
-  GroundStore* store_;
+  DownlinkRepository* downlink_;
+  ObservationRepository* observations_;
+  TargetRepository* targets_;
+  PlanRepository* plans_;
   const ModelBank* bank_;
   RoverLink* link_;
   RoverWatch* watch_;

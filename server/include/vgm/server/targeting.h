@@ -7,7 +7,7 @@
 #include "vgm/imaging/epipolar_match.h"
 #include "vgm/io/dataset.h"
 #include "vgm/server/config.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
@@ -33,14 +33,16 @@ constexpr size_t kMaxTargetName = 64;
 
 class Targeting {
  public:
-  Targeting(GroundStore* store, NominalSystem nominal, GroundConfig::StereoMatch match);
+  Targeting(ObservationRepository* observations, TargetRepository* targets, NominalSystem nominal,
+            GroundConfig::StereoMatch match);
   StatusOr<GroundTarget> Designate(const GroundUser& user, const DesignateArgs& args);
   // A bad pixel or pair is an error; a pair without an unambiguous match is a MatchView whose
   // `match` says why.
   StatusOr<MatchView> Match(const Eigen::Vector2d& uv_left, uint64_t image_plan, int image_pose);
 
  private:
-  GroundStore* store_;
+  ObservationRepository* observations_;
+  TargetRepository* targets_;
   const NominalSystem nominal_;
   const GroundConfig::StereoMatch match_;
 };

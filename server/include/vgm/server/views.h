@@ -5,7 +5,7 @@
 #include "vgm/io/dataset.h"
 #include "vgm/server/model_bank.h"
 #include "vgm/server/rover_link.h"
-#include "vgm/storage/ground_store.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
@@ -30,7 +30,9 @@ std::optional<PngSize> ReadPngSize(const std::string& head);
 
 class Views {
  public:
-  Views(GroundStore* store, NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch);
+  Views(DownlinkRepository* downlink, ObservationRepository* observations,
+        TargetRepository* targets, PlanRepository* plans, AuditRepository* audit,
+        NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch);
 
   StatusOr<PlanView> View(const GroundPlan& plan);
   StatusOr<std::vector<PlanView>> Timeline();
@@ -56,7 +58,11 @@ class Views {
   RoverView Rover() const { return watch_->view(); }
 
  private:
-  GroundStore* store_;
+  DownlinkRepository* downlink_;
+  ObservationRepository* observations_;
+  TargetRepository* targets_;
+  PlanRepository* plans_;
+  AuditRepository* audit_;
   const NominalSystem nominal_;
   const ModelBank* bank_;
   const RoverWatch* watch_;

@@ -5,215 +5,21 @@
 // append-only audit log. Each downlink batch commits with its cursor in one transaction, so a
 // server killed at any instant restarts where the last commit left off with nothing lost and
 // nothing twice; every write is one BEGIN IMMEDIATE transaction of prepared statements.
+//
+// GroundStore owns the file and its one connection and hands out a repository per kind of
+// record (ground_repositories.h); main.cc gives each part of the server the ones it uses.
 #pragma once
 
-#include <Eigen/Core>
-#include <cstdint>
-#include <functional>
-#include <map>
 #include <memory>
-#include <optional>
 #include <string>
-#include <vector>
 
-#include "vgm/common/plan_state.h"
 #include "vgm/common/status.h"
-#include "vgm/io/dataset.h"
-#include "vgm/stereo/correction_vector.h"
-#include "vgm/stereo/predicted_fiducial.h"
+#include "vgm/storage/ground_records.h"
+#include "vgm/storage/ground_repositories.h"
 
 namespace vgm {
 
-struct GroundImage {
-  int64_t id = 0;  // assigned by the store
-  uint64_t plan_sequence = 0;
-  int pose_index = 0;
-  std::string camera;  // "left" or "right"
-  uint64_t cursor = 0;
-  std::string sha256;  // as the rover stated it
-  std::string png;
-  bool ok = true;  // false: kept, but refused (checksum, size or decoding); reason says why
-  std::string reason;
-  int64_t received_unix_ms = 0;
-};
-
-struct GroundReading {
-  uint64_t plan_sequence = 0;
-  int pose_index = 0;
-  Eigen::VectorXd q_commanded, q_measured;
-  int64_t unix_ms = 0;
-};
-
-struct GroundOutcome {
-  uint64_t cursor = 0;
-  uint64_t plan_sequence = 0;
-  PlanState state = PlanState::kPending;  // the rover's five
-  std::string reason;
-  int poses_done = 0;
-  int poses_total = 0;
-  int64_t unix_ms = 0;
-};
-
-// What one pull brought, up to and including `cursor`.
-struct DownlinkBatch {
-  uint64_t cursor = 0;
-  std::vector<GroundImage> images;
-  std::vector<GroundReading> readings;
-  std::vector<GroundOutcome> outcomes;
-};
-
-struct DetectionRecord {
-  int64_t image_id = 0;
-  bool found = false;
-  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-  double confidence = 0;
-  std::string reason;  // why not found
-};
-
-// An image's record without its bytes, with its plan and its detection: what a list shows.
-struct GroundImageInfo {
-  int64_t id = 0;
-  uint64_t plan_sequence = 0;
-  int pose_index = 0;
-  std::string camera;
-  bool ok = true;
-  std::string reason;
-  int64_t bytes = 0;
-  std::string png_head;  // the PNG's first 33 bytes (signature and IHDR: size and depth)
-  int64_t received_unix_ms = 0;
-  int64_t sol = -1;       // of its plan (-1: a plan the ground did not make)
-  std::string plan_kind;  // calibration, move, or empty
-  int64_t target_id = 0;
-  std::optional<DetectionRecord> detection;
-};
-
-// A downlinked pose whose two images have not been through the detector yet.
-struct PoseToObserve {
-  uint64_t plan_sequence = 0;
-  int pose_index = 0;
-  int64_t target_id = 0;  // of the plan; 0 for calibration
-  std::string plan_kind;  // calibration, move, or empty for a plan the ground did not make
-  GroundReading reading;
-  GroundImage left, right;
-};
-
-struct StoredSample {
-  int64_t id = 0;
-  uint64_t plan_sequence = 0;
-  int pose_index = 0;
-  int64_t target_id = 0;  // 0: calibration (trains the models); else that target's online pose
-  Sample sample;
-};
-
-// The samples themselves, in order, for a fit or an online proposal.
-std::vector<Sample> SamplesOf(const std::vector<StoredSample>& stored);
-
-// The workspace correction vector of a sample (EPEC's raw data): P_kin - P_vis at P_vis.
-struct Observation {
-  uint64_t plan_sequence = 0;
-  int pose_index = 0;
-  DetectionRecord left, right;
-  std::optional<StoredSample> sample;          // when both were found
-  std::optional<CorrectionVector> correction;  // stored without its covariance (from the sample)
-};
-
-struct StoredModel {
-  int64_t id = 0;
-  std::string algorithm;
-  int sample_count = 0;
-  int64_t last_sample_id = 0;                // trained on the calibration samples with id <= this
-  std::map<std::string, std::string> files;  // the standard files (docs/interfaces.md §5)
-  std::string report_json;                   // fit.json
-  double residual_before = 0, residual_after = 0;
-  std::string residual_unit;
-  int64_t created_unix_ms = 0;
-};
-
-struct GroundTarget {
-  int64_t id = 0;
-  std::string name;
-  Eigen::Vector2d uv_left = Eigen::Vector2d::Zero(), uv_right = Eigen::Vector2d::Zero();
-  double correlation_score = 0;  // 0 when both pixels were designated
-  std::string designated_by;
-  uint64_t image_plan = 0;
-  int image_pose = 0;
-  Eigen::Vector3d p_Rover = Eigen::Vector3d::Zero();  // flight triangulation
-  int64_t created_unix_ms = 0;
-};
-
-struct StoredProposal {
-  int64_t id = 0;
-  int64_t target_id = 0;
-  std::string algorithm;
-  int64_t model_id = 0;
-  int online_samples = 0;
-  Eigen::VectorXd q;  // empty when there is no joint command (note says why)
-  double predicted_residual_mm = 0;
-  std::string status = "open";  // open, approved, rejected
-  std::string note;
-  int64_t created_unix_ms = 0;
-  std::optional<PredictedFiducial> predicted;  // absent without a joint command
-};
-
-struct StoredDecision {
-  int64_t proposal_id = 0;
-  std::string user;
-  bool approve = false;
-  std::string reason;
-  int64_t unix_ms = 0;
-};
-
-struct GroundPlan {
-  uint64_t sequence = 0;
-  int64_t sol = 0;
-  std::string plan_id;
-  std::string kind;  // calibration, move
-  int64_t proposal_id = 0;
-  int64_t target_id = 0;
-  std::string approved_by;
-  std::string reason;
-  std::string signed_plan;               // the bytes uplinked
-  PlanState state = PlanState::kSigned;  // signed, then uplinked or the rover's states
-  std::string rover_reason;
-  int poses = 0;
-  int64_t created_unix_ms = 0;
-};
-
-// How far a plan has come, from the downlink: poses the rover reports done (of its total), poses
-// with both images on the ground, poses done with (both images through the detector or
-// refused), and the ones with the fiducial found in both (samples).
-struct PlanProgress {
-  int poses_done = 0;
-  int poses_total = 0;
-  int poses_downlinked = 0;
-  int poses_observed = 0;
-  int poses_detected = 0;
-};
-
-struct AuditRecord {
-  int64_t id = 0;
-  int64_t unix_ms = 0;
-  std::string user;
-  std::string action;
-  std::string detail;
-};
-
-struct GroundCounts {
-  int images = 0, images_refused = 0, samples = 0, detections_refused = 0;
-};
-
-// What an approval is decided on, read inside the approval's transaction so that nothing can
-// change between the decision and its record.
-struct ApprovalFacts {
-  int64_t proposal_id = 0;                 // as asked; 0 for a calibration sweep
-  std::optional<StoredProposal> proposal;  // that proposal, if it exists
-  int64_t current_model_id = 0;            // the newest model of its algorithm (0: none)
-  int observed_poses = 0;                  // its target's observed poses now
-  std::optional<GroundPlan> sol_holder;    // a live (not rejected) plan already in the sol
-  uint64_t highest_sequence = 0;           // of every stored plan
-};
-// The caller's rules turn the facts into the plan to store, signed, or a refusal.
-using ApprovalDecision = std::function<StatusOr<GroundPlan>(const ApprovalFacts&)>;
+struct GroundDatabase;
 
 class GroundStore {
  public:
@@ -221,76 +27,31 @@ class GroundStore {
   // naming the file when it cannot be opened or has a schema newer than this build knows.
   static StatusOr<std::unique_ptr<GroundStore>> Open(const std::string& path);
   static int SchemaVersion();
-  virtual ~GroundStore() = default;
+  ~GroundStore();
+  GroundStore(const GroundStore&) = delete;
+  GroundStore& operator=(const GroundStore&) = delete;
 
-  // Downlink: the records and the new cursor in one transaction; records already stored
-  // (same plan, pose and camera) are ignored, outcomes update their plan's state.
-  virtual Status StoreDownlink(const DownlinkBatch& batch) = 0;
-  virtual StatusOr<uint64_t> DownlinkCursor() = 0;
-  // The rover's sol as last heard (kept across restarts: approvals are checked against it while
-  // the rover is out of contact).
-  virtual Status NoteRoverSol(int64_t sol) = 0;
-  virtual StatusOr<std::optional<int64_t>> LastRoverSol() = 0;
+  DownlinkRepository& downlink() { return *downlink_; }
+  ObservationRepository& observations() { return *observations_; }
+  ModelRepository& models() { return *models_; }
+  TargetRepository& targets() { return *targets_; }
+  PlanRepository& plans() { return *plans_; }
+  AuditRepository& audit() { return *audit_; }
+
   // A small committed write (the meta row health_probe_unix_ms): whether the database still
   // takes writes, for the server's health.
-  virtual Status ProbeWritable() = 0;
-  // The oldest `limit` of them, with their images (a page: a backlog is not held at once).
-  virtual StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) = 0;
-  virtual Status StoreObservation(const Observation& observation) = 0;
-  virtual StatusOr<std::optional<GroundImage>> FindImage(uint64_t plan_sequence, int pose_index,
-                                                         const std::string& camera) = 0;
-  // A page of image records (no bytes) with id > after_id, by id; plan_sequence 0: any plan.
-  virtual StatusOr<std::vector<GroundImageInfo>> ListImages(int64_t after_id, int limit,
-                                                            uint64_t plan_sequence) = 0;
-  // The newest pose with both images accepted.
-  virtual StatusOr<std::optional<std::pair<uint64_t, int>>> NewestPair() = 0;
+  Status ProbeWritable();
 
-  virtual StatusOr<std::vector<StoredSample>> Samples(int64_t target_id) = 0;
-  virtual StatusOr<std::optional<StoredSample>> SampleOf(uint64_t plan_sequence,
-                                                         int pose_index) = 0;
-  virtual StatusOr<int> CorrectionVectorCount() = 0;
+ private:
+  explicit GroundStore(std::unique_ptr<GroundDatabase> database);
 
-  virtual StatusOr<int64_t> InsertModel(const StoredModel& model, const std::string& user) = 0;
-  // The newest model of each algorithm.
-  virtual StatusOr<std::map<std::string, StoredModel>> CurrentModels() = 0;
-
-  // kConflict when the name is taken.
-  virtual StatusOr<int64_t> InsertTarget(const GroundTarget& target) = 0;
-  virtual StatusOr<std::vector<GroundTarget>> Targets() = 0;
-  virtual StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id) = 0;
-
-  virtual StatusOr<std::vector<int64_t>> InsertProposals(
-      const std::vector<StoredProposal>& proposals, const std::string& user) = 0;
-  virtual StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id) = 0;  // 0: all
-  virtual StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) = 0;
-  virtual StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id) = 0;
-
-  // A rejection with its reason; kConflict when the proposal was already decided.
-  virtual Status Reject(int64_t proposal_id, const std::string& user,
-                        const std::string& reason) = 0;
-  // In one transaction: reads the facts for the proposal (0: none) and the sol, asks `decide`,
-  // and stores the plan it returns with the proposal marked approved, the decision and an audit
-  // row; a refusal from `decide` stores nothing. The database keeps its own guard: one live
-  // plan per sol, unique sequences.
-  virtual StatusOr<GroundPlan> Approve(int64_t proposal_id, int64_t sol,
-                                       const ApprovalDecision& decide) = 0;
-  // A plan still "signed" (never acknowledged by the rover) becomes "rejected" with `why`, and
-  // the audit records who withdrew it, in one transaction; kConflict naming its state when it
-  // has gone further, kNotFound when there is no such plan.
-  virtual Status WithdrawPlan(uint64_t sequence, const std::string& user,
-                              const std::string& why) = 0;
-  virtual Status UpdatePlanState(uint64_t sequence, PlanState state,
-                                 const std::string& rover_reason) = 0;
-  virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;  // by sol
-  virtual StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) = 0;
-
-  virtual Status Audit(const std::string& user, const std::string& action,
-                       const std::string& detail) = 0;
-  // At most `limit` entries with id > after_id, by id; or the newest `limit`, by id.
-  virtual StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id, int limit) = 0;
-  virtual StatusOr<std::vector<AuditRecord>> AuditNewest(int limit) = 0;
-  virtual StatusOr<GroundCounts> Counts() = 0;
-  virtual StatusOr<PlanProgress> Progress(uint64_t plan_sequence) = 0;
+  std::unique_ptr<GroundDatabase> database_;
+  std::unique_ptr<DownlinkRepository> downlink_;
+  std::unique_ptr<ObservationRepository> observations_;
+  std::unique_ptr<ModelRepository> models_;
+  std::unique_ptr<TargetRepository> targets_;
+  std::unique_ptr<PlanRepository> plans_;
+  std::unique_ptr<AuditRepository> audit_;
 };
 
 }  // namespace vgm
