@@ -70,6 +70,54 @@ TEST(CahvoreProject, MatchesCmodOnEveryModelType) {
   }
 }
 
+// ProjectToPixels runs CAHVORE four points at a time; each result must be the one-point one, to
+// the bit, and each refusal the same refusal: points in view, behind, on the axis, at the
+// centre, far off to the side, and a count that leaves a tail.
+TEST(ProjectToPixels, EqualsOnePointAtATimeBitForBit) {
+  std::vector<Case> cases = AllModels();
+  Case sine = cases[1];
+  sine.name = "vw_general_negative_linearity";
+  sine.model.linearity = -0.4;
+  cases.push_back(sine);
+  Case still = cases[1];
+  still.name = "vw_general_without_pupil_motion";
+  still.model.e.setZero();
+  cases.push_back(still);
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::vector<Eigen::Vector3d> points = PointsInView(c, 4001, 7);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> box(-3.0, 3.0);
+    for (int i = 0; i < 2000; ++i) {
+      points.push_back(c.model.c + Eigen::Vector3d(box(rng), box(rng), box(rng)));
+    }
+    const Eigen::Vector3d axis = c.model.kind == CameraModelKind::kCahv ? c.model.a : c.model.o;
+    for (double t : {-1.0, 0.0, 1e-9, 0.5, 2.0}) points.push_back(c.model.c + t * axis);
+    Eigen::Matrix3Xd p_Rover(3, static_cast<Eigen::Index>(points.size()));
+    for (size_t i = 0; i < points.size(); ++i)
+      p_Rover.col(static_cast<Eigen::Index>(i)) = points[i];
+    Eigen::Matrix2Xd uv;
+    std::vector<CameraResult> results;
+    const int failures = ProjectToPixels(c.model, p_Rover, &uv, &results);
+    double params[kMaxCameraParams];
+    c.model.ToParams(params);
+    int refused = 0, differ = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+      Eigen::Vector2d one;
+      const CameraResult result =
+          ProjectToPixel(c.model.kind, params, points[i].data(), one.data());
+      refused += result != CameraResult::kOk;
+      ASSERT_EQ(results[i], result) << "point " << i;
+      if (result == CameraResult::kOk) {
+        differ += uv.col(static_cast<Eigen::Index>(i)) != one;
+      }
+    }
+    EXPECT_EQ(differ, 0) << "projections not bit for bit the one-point ones";
+    EXPECT_EQ(failures, refused);
+    EXPECT_GT(refused, 0);  // the off-nominal points did reach the refusals
+  }
+}
+
 TEST(CahvoreProject, MatchesCmodNearTheFisheyeEdgeAndCloseToTheCamera) {
   // The edges and corners of the VW fisheye's 1024 x 1024 image (beyond 90 deg from the axis
   // for the type-2 model) at 10 cm to 1 m. There the pupil has moved by up to 1.5 cm; closer
