@@ -1,6 +1,7 @@
 // vgm-groundd: the ground server. Stores the downlink in ground.db, detects, fits, proposes,
 // and signs and uplinks what rover planners approve; serves vgm.v1.GroundService.
 //
+// `vgm-groundd CONFIG --backup FILE` copies its database, even while a server runs on it.
 // `vgm-groundd CONFIG --keygen` creates the ground's Ed25519 key pair (the public half goes to
 // the rover's configuration) and exits. Otherwise it prints one line when ready:
 // "vgm-groundd ready grpc=HOST:PORT".
@@ -66,8 +67,13 @@ int main(int argc, char** argv) {
   CLI::App app{"vgm-groundd: the ground server (docs/ground.md)"};
   std::string config_path;
   bool keygen = false;
+  std::string backup;
   app.add_option("config", config_path, "the server's configuration (JSON)")->required();
   app.add_flag("--keygen", keygen, "create the signing key pair named in the configuration, exit");
+  app.add_option("--backup", backup,
+                 "copy the configuration's database to this new file (safe while a server runs "
+                 "on it: a consistent snapshot, integrity-checked), exit")
+      ->excludes("--keygen");
   if (auto exit = vgm::ParseCommandLine<CLI::ParseError>(app, argc, argv)) return *exit;
 
   auto config = vgm::ReadGroundConfig(config_path);
@@ -76,6 +82,15 @@ int main(int argc, char** argv) {
     if (auto made = KeyGen(*config); !made.ok()) return Fail(made);
     std::cout << "vgm-groundd: wrote " << config->secret_key << " and " << config->public_key
               << std::endl;
+    return 0;
+  }
+  if (!backup.empty()) {
+    auto store = vgm::GroundStore::Open(config->database);
+    if (!store.ok()) return Fail(store.status());
+    const auto pages = (*store)->Backup(backup);
+    if (!pages.ok()) return Fail(pages.status());
+    std::cout << "vgm-groundd: backed up " << config->database << " to " << backup << " (" << *pages
+              << " pages, integrity ok)" << std::endl;
     return 0;
   }
   auto nominal = vgm::ReadNominalSystem(config->nominal);

@@ -1,5 +1,6 @@
 #include "vgm/storage/ground_store.h"
 
+#include <filesystem>
 #include <mutex>
 
 #include "ground_repositories_sqlite.h"
@@ -41,6 +42,7 @@ int GroundStore::SchemaVersion() { return static_cast<int>(ground_rows::Migratio
 StatusOr<std::unique_ptr<GroundStore>> GroundStore::Open(const std::string& path) {
   VGM_ASSIGN_OR_RETURN(sqlite::Database db, sqlite::Database::Open(path));
   VGM_RETURN_IF_ERROR(Migrate(db));
+  VGM_RETURN_IF_ERROR(db.CheckSchema(Migrate));
   return std::unique_ptr<GroundStore>(
       new GroundStore(std::make_unique<GroundDatabase>(std::move(db))));
 }
@@ -55,6 +57,14 @@ GroundStore::GroundStore(std::unique_ptr<GroundDatabase> database)
       audit_(MakeSqliteAuditRepository(database_.get())) {}
 
 GroundStore::~GroundStore() = default;
+
+StatusOr<int> GroundStore::Backup(const std::string& path) {
+  if (std::filesystem::exists(path)) {
+    return InvalidInput(path + ": exists; a backup is written to a new file, never over one");
+  }
+  std::lock_guard lock(database_->mutex);
+  return database_->db.BackupTo(path);
+}
 
 Status GroundStore::ProbeWritable() {
   std::lock_guard lock(database_->mutex);

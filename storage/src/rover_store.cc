@@ -111,6 +111,10 @@ class SqliteRoverStore final : public RoverStore {
     return Status::Ok();
   }
 
+  Status CheckSchema() {
+    return db_.CheckSchema([](sqlite::Database& reference) { return reference.Exec(kSchema); });
+  }
+
   Status InsertPlan(const StoredPlan& plan, const std::vector<OutboxRecord>& records) override {
     std::lock_guard lock(mutex_);
     return db_.Transaction([&]() -> Status {
@@ -266,6 +270,7 @@ StatusOr<std::unique_ptr<RoverStore>> RoverStore::Open(const std::string& path) 
   VGM_ASSIGN_OR_RETURN(sqlite::Database db, sqlite::Database::Open(path));
   auto store = std::make_unique<SqliteRoverStore>(std::move(db));
   VGM_RETURN_IF_ERROR(store->Migrate());
+  VGM_RETURN_IF_ERROR(store->CheckSchema());
   return std::unique_ptr<RoverStore>(std::move(store));
 }
 

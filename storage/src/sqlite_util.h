@@ -4,6 +4,7 @@
 #include <sqlite3.h>
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -176,6 +177,73 @@ class Database {
     if (status.ok()) status = Exec("COMMIT");
     if (!status.ok()) (void)Exec("ROLLBACK");
     return status;
+  }
+
+  // The schema's objects (tables, indexes, triggers, views), "type name" -> their SQL text.
+  StatusOr<std::map<std::string, std::string>> SchemaObjects() {
+    VGM_ASSIGN_OR_RETURN(auto s, Prepare("SELECT type || ' ' || name, COALESCE(sql, '') FROM "
+                                         "sqlite_master WHERE name NOT LIKE 'sqlite_%'"));
+    std::map<std::string, std::string> objects;
+    while (true) {
+      VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+      if (!row) break;
+      objects[s.Text(0)] = s.Text(1);
+    }
+    return objects;
+  }
+
+  // Whether this database's schema is exactly the one `build` makes in an empty database (the
+  // migrations of its version): a table that is missing, added or altered by hand is refused
+  // by name, before any call would trip over it.
+  Status CheckSchema(const std::function<Status(Database&)>& build) {
+    VGM_ASSIGN_OR_RETURN(Database reference, Open(":memory:"));
+    VGM_RETURN_IF_ERROR(build(reference));
+    VGM_ASSIGN_OR_RETURN(const auto expected, reference.SchemaObjects());
+    VGM_ASSIGN_OR_RETURN(const auto found, SchemaObjects());
+    for (const auto& [name, sql] : expected) {
+      const auto it = found.find(name);
+      if (it == found.end()) return InvalidInput(path_ + ": schema check: " + name + " is missing");
+      if (it->second != sql) {
+        return InvalidInput(path_ + ": schema check: " + name + " differs from this version's (" +
+                            sql + "), found (" + it->second + ")");
+      }
+    }
+    for (const auto& [name, sql] : found) {
+      if (!expected.count(name)) {
+        return InvalidInput(path_ + ": schema check: " + name + " is not part of this schema");
+      }
+    }
+    return Status::Ok();
+  }
+
+  // Copies the whole database to a new file at `path` with SQLite's online backup, in one step:
+  // one read transaction of the source, so the copy is a consistent snapshot while other
+  // connections go on writing (WAL readers do not block writers). The copy then passes
+  // PRAGMA integrity_check or is reported. Returns the pages copied.
+  StatusOr<int> BackupTo(const std::string& path) {
+    sqlite3* raw = nullptr;
+    const int rc =
+        sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+    Database copy(raw, path);
+    if (rc != SQLITE_OK) {
+      return InvalidInput(
+          path + ": cannot create the backup: " + (raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc)));
+    }
+    sqlite3_backup* backup = sqlite3_backup_init(raw, "main", db_, "main");
+    if (backup == nullptr) return InvalidInput(path + ": backup: " + sqlite3_errmsg(raw));
+    const int step = sqlite3_backup_step(backup, -1);
+    const int pages = sqlite3_backup_pagecount(backup);
+    sqlite3_backup_finish(backup);
+    if (step != SQLITE_DONE) {
+      return InvalidInput(path + ": backup of " + path_ + " failed: " + sqlite3_errstr(step));
+    }
+    VGM_ASSIGN_OR_RETURN(auto check, copy.Prepare("PRAGMA integrity_check"));
+    VGM_ASSIGN_OR_RETURN(bool row, check.Step());
+    if (!row || check.Text(0) != "ok") {
+      return Internal(path + ": the backup fails its integrity check: " +
+                      (row ? check.Text(0) : std::string("no answer")));
+    }
+    return pages;
   }
 
   // Both databases keep small integers in a `meta (key, value)` table: sets one.

@@ -15,6 +15,7 @@
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/image.h"
 #include "vgm/io/dataset.h"
+#include "vgm/io/text.h"
 
 namespace vgm {
 namespace {
@@ -228,6 +229,59 @@ TEST_F(GroundOffNominal, EachRoleDoesOnlyItsPart) {
   int denied = 0;
   for (const auto& e : audit.entries()) denied += e.action() == "denied";
   EXPECT_EQ(denied, 4);  // pat and val designating, sam approving twice
+}
+
+// `vgm-groundd CONFIG --backup FILE` while the server runs and science keeps designating: the copy
+// passes integrity_check and holds the targets designated before it began; a second backup to
+// the same file is refused, not written over.
+TEST_F(GroundOffNominal, AnOnlineBackupWhileTheServerWritesIsCompleteAndChecked) {
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  v1::Target target;
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(
+        Designate("sam", Pixels("before " + std::to_string(i), {0.87, -0.10, 0.04}), &target).ok());
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> during{0};
+  std::thread science([&] {
+    while (!stop) {
+      const auto rock = Pixels("during " + std::to_string(during.load()), {0.87, -0.10, 0.04});
+      if (Designate("sam", rock, &target).ok()) ++during;
+    }
+  });
+  while (during < 3) std::this_thread::yield();
+  const std::string copy = (dir_ / "backup.db").string();
+  const std::string command =
+      std::string(VGM_GROUNDD_BINARY) + " " + (dir_ / "ground.json").string() + " --backup " + copy;
+  const int first =
+      std::system((command + " > " + (dir_ / "backup.log").string() + " 2>&1").c_str());
+  const int second =
+      std::system((command + " > " + (dir_ / "again.log").string() + " 2>&1").c_str());
+  stop = true;
+  science.join();
+  ASSERT_EQ(first, 0) << ReadFile((dir_ / "backup.log").string()).value_or("");
+  EXPECT_NE(ReadFile((dir_ / "backup.log").string()).value_or("").find("integrity ok"),
+            std::string::npos);
+  EXPECT_EQ(WEXITSTATUS(second), 2);
+  EXPECT_NE(ReadFile((dir_ / "again.log").string()).value_or("").find("exists"), std::string::npos);
+
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(copy.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  auto scalar = [db](const char* sql) {
+    sqlite3_stmt* s = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK);
+    EXPECT_EQ(sqlite3_step(s), SQLITE_ROW);
+    std::string value(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)));
+    sqlite3_finalize(s);
+    return value;
+  };
+  EXPECT_EQ(scalar("PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(scalar("SELECT COUNT(*) FROM targets WHERE name LIKE 'before %'"), "5");
+  const int copied_during =
+      std::stoi(scalar("SELECT COUNT(*) FROM targets WHERE name LIKE 'during %'"));
+  EXPECT_GE(copied_during, 3);
+  EXPECT_LE(copied_during, during.load());
+  sqlite3_close(db);
 }
 
 TEST_F(GroundOffNominal, TwoPlannersApprovingTheSameSolExactlyOneWins) {

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 namespace vgm {
 namespace {
@@ -298,6 +300,72 @@ TEST_F(GroundStoreTest, ADamagedFileIsRefusedWhenOpened) {
   ASSERT_FALSE(reopened.ok());
   EXPECT_NE(reopened.status().message().find("integrity check failed"), std::string::npos)
       << reopened.status().message();
+}
+
+TEST_F(GroundStoreTest, ASchemaChangedByHandIsRefusedByName) {
+  store_.reset();
+  // Each a database whose version number is right but whose tables are not its version's.
+  const std::vector<std::pair<std::string, std::string>> edits = {
+      {"DROP INDEX proposals_by_target", "index proposals_by_target is missing"},
+      {"ALTER TABLE targets ADD COLUMN colour TEXT", "table targets differs"},
+      {"CREATE TABLE notes (x)", "table notes is not part of this schema"},
+  };
+  const std::string pristine = path_ + ".pristine";
+  std::filesystem::copy_file(path_, pristine, std::filesystem::copy_options::overwrite_existing);
+  for (const auto& [sql, said] : edits) {
+    SCOPED_TRACE(sql);
+    std::filesystem::copy_file(pristine, path_, std::filesystem::copy_options::overwrite_existing);
+    ASSERT_EQ(Sql(sql), SQLITE_OK);
+    const auto reopened = GroundStore::Open(path_);
+    ASSERT_FALSE(reopened.ok());
+    EXPECT_NE(reopened.status().message().find("schema check: " + said), std::string::npos)
+        << reopened.status().message();
+  }
+  std::filesystem::copy_file(pristine, path_, std::filesystem::copy_options::overwrite_existing);
+  EXPECT_TRUE(GroundStore::Open(path_).ok());
+}
+
+// An online backup while another connection (as vgm-groundd's would be) keeps writing: each copy
+// opens as a ground database (quick_check, schema check), passes integrity_check, and holds a
+// consistent prefix of the writes: never fewer rows than before it began, never more than after.
+TEST_F(GroundStoreTest, ABackupTakenWhileAnotherConnectionWritesIsAConsistentSnapshot) {
+  auto writer_store = GroundStore::Open(path_);
+  ASSERT_TRUE(writer_store.ok()) << writer_store.status().message();
+  std::atomic<int> written{0};
+  std::atomic<bool> stop{false};
+  std::thread writer([&] {
+    while (!stop) {
+      ASSERT_TRUE((*writer_store)->audit().Audit("pat", "note", std::string(500, 'x')).ok());
+      ++written;
+    }
+  });
+  int previous = 0;
+  for (int i = 0; i < 8; ++i) {
+    while (written < (i + 1) * 40) std::this_thread::yield();
+    const std::string copy = path_ + ".backup" + std::to_string(i);
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(copy + suffix);
+    const int before = written;
+    const auto pages = store_->Backup(copy);
+    const int after = written;
+    ASSERT_TRUE(pages.ok()) << pages.status().message();
+    EXPECT_GT(*pages, 0);
+    auto restored = GroundStore::Open(copy);
+    ASSERT_TRUE(restored.ok()) << restored.status().message();
+    const auto rows = (*restored)->audit().AuditAfter(0, 1000000);
+    ASSERT_TRUE(rows.ok());
+    const int count = static_cast<int>(rows->size());
+    EXPECT_GE(count, before);
+    EXPECT_LE(count, after);
+    EXPECT_GE(count, previous);
+    previous = count;
+    // Never over an existing file.
+    const auto again = store_->Backup(copy);
+    ASSERT_FALSE(again.ok());
+    EXPECT_NE(again.status().message().find("exists"), std::string::npos);
+  }
+  stop = true;
+  writer.join();
+  EXPECT_GT(previous, 0);
 }
 
 TEST_F(GroundStoreTest, ADamagedRowIsAnErrorNamingTableRowAndColumn) {

@@ -111,6 +111,21 @@ TEST_F(RoverStoreTest, RefusesAnUnknownSchemaVersion) {
       << store.status().message();
 }
 
+// CREATE TABLE IF NOT EXISTS keeps a table of the same name whatever its columns: the schema
+// check is what refuses one that is not this version's.
+TEST_F(RoverStoreTest, RefusesATableThatIsNotThisVersions) {
+  ASSERT_TRUE(RoverStore::Open(path_).ok());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "ALTER TABLE outbox ADD COLUMN extra TEXT", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  auto store = RoverStore::Open(path_);
+  ASSERT_FALSE(store.ok());
+  EXPECT_NE(store.status().message().find("schema check: table outbox differs"), std::string::npos)
+      << store.status().message();
+}
+
 TEST_F(RoverStoreTest, KeepsUnsignedSequencesInOrderAcrossTwoToTheSixtyThree) {
   constexpr uint64_t kTop = std::numeric_limits<uint64_t>::max();
   constexpr uint64_t kAbove = (uint64_t{1} << 63) + 7;

@@ -24,7 +24,8 @@ struct GroundDatabase;
 class GroundStore {
  public:
   // Opens (creating and migrating to the current schema) the database at path; kInvalidInput
-  // naming the file when it cannot be opened or has a schema newer than this build knows.
+  // naming the file when it cannot be opened, fails PRAGMA quick_check, has a schema newer than
+  // this build knows, or a schema other than its version's (a table missing or altered).
   static StatusOr<std::unique_ptr<GroundStore>> Open(const std::string& path);
   static int SchemaVersion();
   ~GroundStore();
@@ -37,6 +38,10 @@ class GroundStore {
   TargetRepository& targets() { return *targets_; }
   PlanRepository& plans() { return *plans_; }
   AuditRepository& audit() { return *audit_; }
+
+  // Copies the database, while it is in use, to a new file at `path` (a consistent snapshot,
+  // checked with PRAGMA integrity_check); the pages copied. kInvalidInput when `path` exists.
+  StatusOr<int> Backup(const std::string& path);
 
   // A small committed write (the meta row health_probe_unix_ms): whether the database still
   // takes writes, for the server's health.
