@@ -73,6 +73,21 @@ std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
   return std::nullopt;
 }
 
+bool Access::Admit(const GroundUser& user, int64_t* retry_ms) {
+  {
+    std::lock_guard lock(mutex_);
+    Window& w = calls_[user.name];
+    const int64_t now = now_ms_();
+    if (now - w.start_ms >= limits_.window_ms) w = {now, 0};
+    if (++w.refusals <= limits_.calls_per_window) return true;
+    *retry_ms = w.start_ms + limits_.window_ms - now;
+  }
+  Record("user " + user.name, user.name, "rate limited",
+         "user '" + user.name + "' made more than " + std::to_string(limits_.calls_per_window) +
+             " calls in " + std::to_string(limits_.window_ms / 1000) + " s");
+  return false;
+}
+
 void Access::AuditRefusal(const GroundUser& user, const std::string& message) {
   Record("user " + user.name, user.name, "denied", message);
 }

@@ -89,6 +89,8 @@ Status ReadConfig(const json& root, const std::string& file, GroundConfig* c) {
   VGM_RETURN_IF_ERROR(top.String("public_key", &c->public_key));
   VGM_RETURN_IF_ERROR(top.Number("rpc_timeout_ms", &c->rpc_timeout_ms, 100, 600000));
   VGM_RETURN_IF_ERROR(top.Number("heavy_work_slots", &c->heavy_work_slots, 0, 1024));
+  VGM_RETURN_IF_ERROR(
+      top.Number("calls_per_minute_per_user", &c->calls_per_minute_per_user, 1, 1000000));
   VGM_RETURN_IF_ERROR(top.Number("plan_lifetime_s", &c->plan_lifetime_s, 1, 1e9));
   VGM_RETURN_IF_ERROR(top.Number("approval_window_sols", &c->approval_window_sols, 0, 1000));
   VGM_RETURN_IF_ERROR(top.String("rover_id", &c->rover_id));

@@ -155,6 +155,13 @@ StatusOr<GroundUser> GroundServiceImpl::Caller(grpc::ServerContext* context,
     *refusal = {grpc::StatusCode::UNAUTHENTICATED, WhyUnauthenticated(certificate, token)};
     return InvalidInput("unauthenticated");
   }
+  int64_t retry_ms = 0;
+  if (!access_->Admit(*user, &retry_ms)) {
+    *refusal = {grpc::StatusCode::RESOURCE_EXHAUSTED,
+                "user '" + user->name + "' has used this minute's calls: try again in " +
+                    std::to_string((retry_ms + 999) / 1000) + " s"};
+    return InvalidInput("rate limited");
+  }
   if (roles.size() != 0 && std::find(roles.begin(), roles.end(), user->role) == roles.end()) {
     std::string allowed;
     for (Role r : roles) allowed += (allowed.empty() ? "" : " or ") + ToString(r);

@@ -129,7 +129,8 @@ int main(int argc, char** argv) {
                         .rover_id = config->rover_id});
   vgm::Views views(&db->downlink(), &db->observations(), &db->targets(), &db->plans(), &db->audit(),
                    *nominal, &bank, &watch);
-  vgm::Access access(config->users, &db->audit());
+  vgm::Access access(config->users, &db->audit(),
+                     {.calls_per_window = config->calls_per_minute_per_user});
   vgm::Ground ground(link.get(), &watch, &intake, &observer, &bank, &planner,
                      config->downlink.poll_ms);
   if (auto started = ground.Start(); !started.ok()) return Fail(started);

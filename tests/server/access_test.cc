@@ -72,6 +72,34 @@ TEST_F(AccessTest, AViewersRefusedCallsAreAuditedWithoutAFlood) {
   EXPECT_EQ(Audit().size(), 5u);
 }
 
+TEST_F(AccessTest, EachUserHasABudgetOfCallsPerMinuteWhateverTheirAddress) {
+  Access access({{"pat", Role::kPlanner, Sha256Hex("pat-token"), ""},
+                 {"val", Role::kViewer, Sha256Hex("val-token"), ""}},
+                &store_->audit(), AccessLimits{60000, 5, 20, 10}, [this] { return now_ms_; });
+  const GroundUser pat{"pat", Role::kPlanner, "", ""};
+  const GroundUser val{"val", Role::kViewer, "", ""};
+  int64_t retry_ms = 0;
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(access.Admit(pat, &retry_ms)) << i;
+  now_ms_ += 15000;
+  EXPECT_FALSE(access.Admit(pat, &retry_ms));
+  EXPECT_EQ(retry_ms, 45000);
+  EXPECT_TRUE(access.Admit(val, &retry_ms));  // another identity keeps its own budget
+  for (int i = 0; i < 500; ++i) EXPECT_FALSE(access.Admit(pat, &retry_ms));
+  // Refused calls are audited like any refusal: the first few, then their count.
+  const auto audit = Audit();
+  ASSERT_EQ(audit.size(), 5u);
+  EXPECT_EQ(audit[0].action, "rate limited");
+  EXPECT_NE(audit[0].detail.find("more than 10 calls in 60 s"), std::string::npos)
+      << audit[0].detail;
+  now_ms_ += 45000;  // the next minute
+  EXPECT_TRUE(access.Admit(pat, &retry_ms));
+  now_ms_ += 15000;  // the refusals' own minute (from the first refusal) ends too
+  access.AuditRefusal(pat, "one more");  // the count of the window before is written first
+  const auto later = Audit();
+  ASSERT_GE(later.size(), 6u);
+  EXPECT_NE(later[5].detail.find("496 more refusals"), std::string::npos) << later[5].detail;
+}
+
 TEST(PeerHost, DropsThePort) {
   EXPECT_EQ(PeerHost("ipv4:127.0.0.1:5123"), "ipv4:127.0.0.1");
   EXPECT_EQ(PeerHost("ipv6:[::1]:5123"), "ipv6:[::1]");

@@ -284,6 +284,26 @@ TEST_F(GroundOffNominal, AnOnlineBackupWhileTheServerWritesIsCompleteAndChecked)
   sqlite3_close(db);
 }
 
+// One identity's flood is refused with RESOURCE_EXHAUSTED once its minute's calls are used, and
+// names when to try again; another identity is served meanwhile.
+TEST_F(GroundOffNominal, AUsersCallsBeyondTheirBudgetAreRefusedOthersAreServed) {
+  nlohmann::json config = ground_->Config(rover_.address());
+  config["calls_per_minute_per_user"] = 20;
+  ASSERT_EQ(ground_->Start(config), "");
+  int served = 0;
+  grpc::Status last;
+  for (int i = 0; i < 30; ++i) {
+    v1::TargetList targets;
+    last = ground_->stub().ListTargets(GroundHarness::As("val").get(), {}, &targets);
+    served += last.ok();
+  }
+  EXPECT_EQ(served, 20);
+  EXPECT_EQ(last.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(last.error_message().find("try again in"), std::string::npos) << last.error_message();
+  v1::TargetList targets;
+  EXPECT_TRUE(ground_->stub().ListTargets(GroundHarness::As("sam").get(), {}, &targets).ok());
+}
+
 TEST_F(GroundOffNominal, TwoPlannersApprovingTheSameSolExactlyOneWins) {
   ASSERT_NO_FATAL_FAILURE(StartGround());
   v1::Target target;

@@ -2,7 +2,8 @@
 // leave a trace without letting a caller flood it: a known user's refused call and a failed
 // authentication are audited and logged, the first few per caller and minute one by one, the
 // rest as a count; a peer whose tokens keep failing is refused outright for the rest of the
-// minute, so tokens cannot be guessed at the server's speed.
+// minute, so tokens cannot be guessed at the server's speed; and each user has a budget of calls
+// per minute, whatever address they call from.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +23,7 @@ struct AccessLimits {
   int64_t window_ms = 60000;
   int audited_per_window = 5;       // refusals per caller recorded one by one, per window
   int failed_auth_per_window = 20;  // failed authentications per peer before it is refused
+  int calls_per_window = 3000;      // calls per authenticated user before they are refused
 };
 
 class Access {
@@ -40,6 +42,10 @@ class Access {
                                          const std::string& peer, bool* locked_out);
   // A known user's call their role does not allow.
   void AuditRefusal(const GroundUser& user, const std::string& message);
+  // Counts one call of an authenticated user against their budget for this window: true while
+  // within it. A call beyond it is refused (and audited like any refusal, coalesced), and
+  // *retry_ms says when the window ends.
+  bool Admit(const GroundUser& user, int64_t* retry_ms);
 
  private:
   struct Window {
@@ -58,6 +64,7 @@ class Access {
   const std::function<int64_t()> now_ms_;
   std::mutex mutex_;
   std::map<std::string, Window> refusals_;     // by user or peer
+  std::map<std::string, Window> calls_;        // by user: `refusals` counts their calls
   std::map<std::string, Window> failed_auth_;  // by peer
 };
 

@@ -59,6 +59,9 @@ struct GroundConfig {
   int rpc_timeout_ms = 10000;  // uplink and status calls to the rover
   // Expensive calls computing at once (proposals, matching, sync); 0: every core but one.
   int heavy_work_slots = 0;
+  // Calls one user (one identity, whatever its address) may make per minute; more are refused
+  // with RESOURCE_EXHAUSTED until the minute ends, so one identity cannot take the server.
+  int calls_per_minute_per_user = 3000;
   int64_t plan_lifetime_s = 2 * 88775;  // a signed plan expires this long after approval
   // An approval is for the rover's current sol or one of the next this many (a plan for a later
   // sol would expire before it: keep plan_lifetime_s at least this many sols).
