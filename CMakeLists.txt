@@ -14,10 +14,15 @@ endif()
 option(VGM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VGM_BUILD_TESTS "Build the tests" ON)
 option(VGM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(VGM_FUZZ "Build tests/fuzz's targets as libFuzzer programs (clang; deploy/fuzz.sh)" OFF)
+option(VGM_WERROR "Warnings are errors (off only for another compiler's build: deploy/fuzz.sh)" ON)
 
 # Warnings are errors for vgm's own code; third-party headers are included as SYSTEM.
 set(VGM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
-    -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion -Werror)
+    -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion)
+if(VGM_WERROR)
+  list(APPEND VGM_WARNINGS -Werror)
+endif()
 if(VGM_SANITIZE)
   # Under ASan, Eigen switches to its own aligned malloc (it checks __SANITIZE_ADDRESS__), while
   # Debian's libceres was built without: a matrix Ceres frees would then come from the other

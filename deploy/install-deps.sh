@@ -15,6 +15,8 @@ PACKAGES=(
   systemd  # systemd-analyze verifies deploy/systemd's units in the tests
   openssl  # deploy/make-certs.sh: the TLS certificates of the stack and its tests
 )
+# Extra packages a script needs beyond these (deploy/fuzz.sh: clang and its fuzzer runtime).
+PACKAGES+=("$@")
 
 missing=()
 for p in "${PACKAGES[@]}"; do

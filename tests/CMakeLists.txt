@@ -6,9 +6,10 @@ add_subdirectory(storage)
 add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(ground_client)
+add_subdirectory(fuzz)
 
-# The includes follow docs/architecture.md's arrows (the core's libraries share one include
-# directory, so only this can refuse an include that points up a layer).
+# The includes follow docs/architecture.md's arrows (the compiler refuses an include up a core
+# layer; this checks the libraries above the core too, and names the line).
 add_test(NAME LayersFollowTheArrows
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/checks/layers.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(LayersFollowTheArrows PROPERTIES LABELS tools TIMEOUT 60)

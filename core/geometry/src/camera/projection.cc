@@ -18,6 +18,11 @@ using M4 = long long __attribute__((vector_size(32)));
 // the end of the file, hence for the whole file) does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
 #define VGM_LANES __attribute__((always_inline)) inline
+#if defined(__clang__)
+#define VGM_CLONES  // clang refuses the helpers' vectors across clones: one baseline version
+#else
+#define VGM_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
 
 VGM_LANES V4 Splat(double x) { return V4{x, x, x, x}; }
 VGM_LANES V4 Abs(V4 x) { return x < 0.0 ? -x : x; }
@@ -74,10 +79,8 @@ VGM_LANES V4 TanFirstQuadrant4(V4 x) {
 
 // Projects the four points p (3 x 4, column-major) into uv (2 x 4); returns the lanes that must
 // be projected on their own (bit i: point i), whose uv is left unspecified.
-__attribute__((target_clones("avx2", "default"))) unsigned ProjectCahvore4(const double* m,
-                                                                           bool pupil_moves,
-                                                                           const double* p,
-                                                                           double* uv) {
+VGM_CLONES unsigned ProjectCahvore4(const double* m, bool pupil_moves, const double* p,
+                                    double* uv) {
   using internal::kPi;
   const double* c = m + kParamC;
   const double* a = m + kParamA;
@@ -155,6 +158,7 @@ __attribute__((target_clones("avx2", "default"))) unsigned ProjectCahvore4(const
   return lanes;
 }
 #undef VGM_LANES
+#undef VGM_CLONES
 
 }  // namespace
 

@@ -1,0 +1,28 @@
+# Fuzz targets for every reader that meets outside bytes (docs/security.md). In the ordinary
+# build each is linked with replay_main.cc and ctest replays its corpus (corpus/<target>/),
+# under the sanitizers in the ASan build; with -DVGM_FUZZ=ON (clang) each is a libFuzzer
+# program: deploy/fuzz.sh SECONDS builds and runs them all.
+set(VGM_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+function(vgm_fuzz_target name)
+  if(VGM_FUZZ)
+    add_executable(fuzz_${name} fuzz_${name}.cc)
+    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(fuzz_${name} fuzz_${name}.cc replay_main.cc)
+    add_test(NAME Fuzz.${name}.ReplaysItsCorpus
+             COMMAND fuzz_${name} ${VGM_FUZZ_CORPUS}/${name})
+    set_tests_properties(Fuzz.${name}.ReplaysItsCorpus PROPERTIES LABELS fuzz TIMEOUT 120)
+  endif()
+  target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
+  target_compile_definitions(fuzz_${name} PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  vgm_add_warnings(fuzz_${name})
+endfunction()
+
+vgm_fuzz_target(camera_model vgm::geometry)
+vgm_fuzz_target(arm_model vgm::geometry)
+vgm_fuzz_target(samples vgm::geometry)
+vgm_fuzz_target(png vgm::imaging)
+vgm_fuzz_target(signed_plan vgm::plan)
+vgm_fuzz_target(ground_config vgm::server)
+vgm_fuzz_target(rover_config vgm::rover)
