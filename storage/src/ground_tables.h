@@ -1,9 +1,9 @@
-// What every repository of ground.db shares: the one connection, its lock, and the writes more
-// than one of them makes (an audit row, a plan's state, a decision). Each public method of a
-// repository takes the lock once and runs one transaction; the *Locked helpers expect it held.
+// What every repository of ground.db shares: the one connection, its lock, and what more than
+// one of them does (an audit row, a plan's state, a proposal's row, the id just inserted). Each
+// public method of a repository takes the lock once and runs one transaction; the *Locked helpers
+// expect it held.
 #pragma once
 
-#include <cstdio>
 #include <mutex>
 #include <string>
 
@@ -23,34 +23,12 @@ class GroundTables {
  protected:
   explicit GroundTables(GroundDatabase* database) : mutex_(database->mutex), db_(database->db) {}
 
-  static std::string Fixed(double x) {
-    char text[32];
-    std::snprintf(text, sizeof(text), "%.3f", x);
-    return text;
-  }
-
   int64_t LastId() {
     auto s = db_.Prepare("SELECT last_insert_rowid()");
     VGM_CHECK(s.ok());
     const auto row = s->Step();
     VGM_CHECK(row.ok() && *row);
     return s->Int(0);
-  }
-
-  StatusOr<int> CountLocked(const std::string& sql) {
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(sql));
-    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-    VGM_CHECK(row);
-    return static_cast<int>(s.Int(0));
-  }
-
-  StatusOr<GroundImage> ImageById(int64_t id) {
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + ground_rows::kImageColumns +
-                                             " FROM images WHERE id = ?"));
-    s.Bind(1, id);
-    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-    VGM_CHECK(row);
-    return ground_rows::ReadImage(s);
   }
 
   StatusOr<std::optional<StoredProposal>> FindProposalLocked(int64_t id) {
@@ -62,27 +40,6 @@ class GroundTables {
     if (!row) return std::optional<StoredProposal>();
     VGM_ASSIGN_OR_RETURN(StoredProposal proposal, ground_rows::ReadProposal(s));
     return std::optional<StoredProposal>(std::move(proposal));
-  }
-
-  Status SetProposalStatus(int64_t id, const std::string& status) {
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("UPDATE proposals SET status = ? WHERE id = ?"));
-    s.Bind(1, status);
-    s.Bind(2, id);
-    return s.Run();
-  }
-
-  Status InsertDecision(int64_t proposal_id, int64_t target_id, const std::string& user,
-                        bool approve, const std::string& reason) {
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO decisions (proposal_id, target_id, "
-                                             "user, approve, reason, unix_ms) VALUES "
-                                             "(?,?,?,?,?,?)"));
-    s.Bind(1, proposal_id);
-    s.Bind(2, target_id);
-    s.Bind(3, user);
-    s.Bind(4, int64_t{approve ? 1 : 0});
-    s.Bind(5, reason);
-    s.Bind(6, UnixMs());
-    return s.Run();
   }
 
   Status UpdatePlanStateLocked(uint64_t sequence, PlanState state,

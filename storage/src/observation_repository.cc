@@ -233,6 +233,23 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
                          CountLocked("SELECT COUNT(*) FROM detections WHERE found = 0"));
     return c;
   }
+
+ private:
+  StatusOr<int> CountLocked(const std::string& sql) {
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(sql));
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    VGM_CHECK(row);
+    return static_cast<int>(s.Int(0));
+  }
+
+  StatusOr<GroundImage> ImageById(int64_t id) {
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + ground_rows::kImageColumns +
+                                             " FROM images WHERE id = ?"));
+    s.Bind(1, id);
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    VGM_CHECK(row);
+    return ground_rows::ReadImage(s);
+  }
 };
 
 }  // namespace

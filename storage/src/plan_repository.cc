@@ -152,6 +152,28 @@ class SqlitePlanRepository final : public PlanRepository, GroundTables {
     VGM_ASSIGN_OR_RETURN(GroundPlan plan, ReadPlan(s));
     return std::optional<GroundPlan>(std::move(plan));
   }
+
+ private:
+  Status SetProposalStatus(int64_t id, const std::string& status) {
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("UPDATE proposals SET status = ? WHERE id = ?"));
+    s.Bind(1, status);
+    s.Bind(2, id);
+    return s.Run();
+  }
+
+  Status InsertDecision(int64_t proposal_id, int64_t target_id, const std::string& user,
+                        bool approve, const std::string& reason) {
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("INSERT INTO decisions (proposal_id, target_id, "
+                                             "user, approve, reason, unix_ms) VALUES "
+                                             "(?,?,?,?,?,?)"));
+    s.Bind(1, proposal_id);
+    s.Bind(2, target_id);
+    s.Bind(3, user);
+    s.Bind(4, int64_t{approve ? 1 : 0});
+    s.Bind(5, reason);
+    s.Bind(6, UnixMs());
+    return s.Run();
+  }
 };
 
 }  // namespace

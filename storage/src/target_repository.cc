@@ -1,3 +1,5 @@
+#include <cstdio>
+
 #include "ground_repositories_sqlite.h"
 
 namespace vgm {
@@ -114,6 +116,13 @@ class SqliteTargetRepository final : public TargetRepository, GroundTables {
   StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) override {
     std::lock_guard lock(mutex_);
     return FindProposalLocked(id);
+  }
+
+ private:
+  static std::string Fixed(double x) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.3f", x);
+    return text;
   }
 };
 
