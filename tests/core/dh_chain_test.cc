@@ -252,6 +252,16 @@ TEST(ArmModelRead, RejectsMalformedFilesNamingTheField) {
   ExpectRejected(FormatArmModel(eight), "got 8");
 }
 
+// Found by tests/fuzz (fuzz_arm_model): a number beyond a double's range made the JSON parser throw
+// out_of_range, which nothing caught.
+TEST(ArmModelRead, ANumberBeyondADoublesRangeIsAnErrorNotACrash) {
+  const auto arm = ParseArmModel("777777767e7777777", "arm.json");
+  ASSERT_FALSE(arm.ok());
+  EXPECT_NE(arm.status().message().find("arm.json: not valid JSON"), std::string::npos)
+      << arm.status().message();
+  EXPECT_FALSE(ParseArmModel(R"({"name": "x", "joints": [{"a": 1e999}]})", "arm.json").ok());
+}
+
 TEST(ArmModelRead, NamesTheFileItCannotRead) {
   const auto arm = ReadArmModel("/nonexistent/arm.json");
   ASSERT_FALSE(arm.ok());

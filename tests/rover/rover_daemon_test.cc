@@ -489,6 +489,68 @@ TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
   EXPECT_EQ(down.readings.size(), 2u);
 }
 
+// Fault injection: vgm-roverd killed (-9) at a random moment of a three-pose plan, VGM_FAULT_KILLS
+// times (20 here; deploy/fault_injection.sh runs hundreds), each time in a new sol. After each
+// restart, against the testbed's own count of motions started: no motion started twice (an
+// interrupted plan is aborted, never resumed), every completed pose downlinked exactly once and
+// in order, and every plan with exactly one outcome.
+TEST_F(RoverDaemonTest, KilledAtRandomMomentsNoMotionRepeatsAndEveryPlanHasOneOutcome) {
+  const char* env = std::getenv("VGM_FAULT_KILLS");
+  const int kills = env != nullptr ? std::atoi(env) : 20;
+  ASSERT_GT(kills, 0);
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 4.0, .watchdog_ms = 0}));
+  const std::vector<Eigen::VectorXd> sweep = {Presenting({0.87, -0.16, 0.04}),
+                                              Presenting({0.87, -0.04, 0.04}),
+                                              Presenting({0.87, -0.16, 0.04})};
+  std::mt19937 rng(20261217);
+  std::uniform_int_distribution<int> delay_ms(0, 700);
+  uint64_t cursor = 0;
+  int aborted = 0, executed = 0;
+  for (int i = 1; i <= kills; ++i) {
+    SCOPED_TRACE("kill " + std::to_string(i));
+    const uint64_t moves_before = Truth().moves_started();
+    const v1::PlanRecord accepted = Uplink(WithSweep(Body(static_cast<uint64_t>(i), i), sweep));
+    ASSERT_EQ(accepted.state(), v1::PLAN_STATE_PENDING) << accepted.reason();
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
+    harness_->roverd().Kill(SIGKILL);
+    ASSERT_NO_FATAL_FAILURE(StartRoverd(Config()));
+    const v1::PlanRecord final_state = WaitFinal(static_cast<uint64_t>(i), 30000);
+    ASSERT_TRUE(final_state.state() == v1::PLAN_STATE_EXECUTED ||
+                final_state.state() == v1::PLAN_STATE_ABORTED)
+        << final_state.reason();
+    // A motion the kill cut short counts as started with no pose recorded for it.
+    const int done = final_state.poses_done();
+    const uint64_t moves = Truth().moves_started() - moves_before;
+    if (final_state.state() == v1::PLAN_STATE_EXECUTED) {
+      ++executed;
+      EXPECT_EQ(done, 3);
+      EXPECT_EQ(moves, 3u) << "a pose was moved to twice";
+    } else {
+      ++aborted;
+      EXPECT_NE(final_state.reason().find("interrupted"), std::string::npos)
+          << final_state.reason();
+      EXPECT_GE(moves, static_cast<uint64_t>(done));
+      EXPECT_LE(moves, static_cast<uint64_t>(done) + 1) << "the interrupted plan was resumed";
+    }
+    const Downlinked down = Downlink(cursor);
+    cursor = down.last_cursor;
+    std::vector<int> poses;
+    for (const auto& reading : down.readings) {
+      EXPECT_EQ(reading.plan_sequence(), static_cast<uint64_t>(i));
+      poses.push_back(reading.pose_index());
+    }
+    ASSERT_EQ(static_cast<int>(poses.size()), done);
+    for (int k = 0; k < done; ++k) EXPECT_EQ(poses[static_cast<size_t>(k)], k);
+    ASSERT_EQ(down.outcomes.size(), 1u);
+    EXPECT_EQ(down.outcomes.begin()->first, static_cast<uint64_t>(i));
+    EXPECT_EQ(down.outcomes.begin()->second.size(), 1u);
+    ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  }
+  std::cout << kills << " kills: " << aborted << " plans interrupted, " << executed
+            << " executed in full" << std::endl;
+  EXPECT_GT(aborted, 0);  // the kills did land mid-plan
+}
+
 TEST_F(RoverDaemonTest, AdvanceSolRefusedOnAutomaticClock) {
   ASSERT_NO_FATAL_FAILURE(StartTestbed());
   json config = Config();

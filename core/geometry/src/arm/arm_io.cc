@@ -77,7 +77,7 @@ StatusOr<ArmModel> ParseArmModel(const std::string& text, const std::string& sou
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number out of range
     return InvalidInput(source + ": not valid JSON: " + e.what());
   }
   JsonReader reader(source);

@@ -13,7 +13,7 @@ StatusOr<std::vector<Eigen::Vector3d>> ReadGrid(const std::string& path) {
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // syntax, or a number out of range
     return InvalidInput(path + ": not valid JSON: " + e.what());
   }
   std::vector<double> axes[3];

@@ -103,7 +103,7 @@ inline StatusOr<nlohmann::json> ReadJsonFile(const std::string& path) {
   if (!in) return InvalidInput("cannot read the configuration " + path);
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // syntax, or a number out of range
     return InvalidInput(path + ": not JSON: " + e.what());
   }
 }
