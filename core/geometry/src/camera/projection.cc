@@ -7,10 +7,10 @@ namespace {
 
 // ---- CAHVORE in blocks of four points ---------------------------------------------------------
 // ProjectToPixel's double path for CAHVORE, the same operations in the same order on four
-// points at once (GCC vector extensions; an AVX2 clone is chosen at load time where the CPU has
-// it), so that each result is bit for bit the one-point result. A lane that would leave the
-// common path (a cmod error, the small-angle branch, a Newton update large enough to need cos
-// and sin) is handed back and projected on its own.
+// points at once (GCC vector extensions; with GCC an AVX2 clone is chosen at load time where
+// the CPU has it), so that each result is bit for bit the one-point result. A lane that would
+// leave the common path (a cmod error, the small-angle branch, a Newton update large enough to
+// need cos and sin) is handed back and projected on its own.
 using V4 = double __attribute__((vector_size(32)));
 using M4 = long long __attribute__((vector_size(32)));
 // The helpers are inlined into each clone of ProjectCahvore4, so that the AVX2 one is AVX2
