@@ -41,9 +41,9 @@ std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
     Window& w = failed_auth_[peer];
     const int64_t now = now_ms_();
     if (now - w.start_ms >= limits_.window_ms) w = {now, 0};
-    if (w.refusals >= limits_.failed_auth_per_window) {
+    if (w.count >= limits_.failed_auth_per_window) {
       *locked_out = true;
-      ++w.refusals;
+      ++w.count;
     }
   }
   if (*locked_out) {
@@ -66,7 +66,7 @@ std::optional<GroundUser> Access::Authenticate(const std::string& certificate,
   }
   {
     std::lock_guard lock(mutex_);
-    ++failed_auth_[peer].refusals;
+    ++failed_auth_[peer].count;
   }
   Record("auth " + peer, "-", "unauthenticated",
          WhyUnauthenticated(certificate, token) + " from " + peer);
@@ -79,7 +79,7 @@ bool Access::Admit(const GroundUser& user, int64_t* retry_ms) {
     Window& w = calls_[user.name];
     const int64_t now = now_ms_();
     if (now - w.start_ms >= limits_.window_ms) w = {now, 0};
-    if (++w.refusals <= limits_.calls_per_window) return true;
+    if (++w.count <= limits_.calls_per_window) return true;
     *retry_ms = w.start_ms + limits_.window_ms - now;
   }
   Record("user " + user.name, user.name, "rate limited",
@@ -101,10 +101,10 @@ void Access::Record(const std::string& key, const std::string& user, const std::
     Window& w = refusals_[key];
     const int64_t now = now_ms_();
     if (now - w.start_ms >= limits_.window_ms) {
-      beyond = std::max(0, w.refusals - limits_.audited_per_window);
+      beyond = std::max(0, w.count - limits_.audited_per_window);
       w = {now, 0};
     }
-    write = ++w.refusals <= limits_.audited_per_window;
+    write = ++w.count <= limits_.audited_per_window;
   }
   if (beyond > 0) {
     Write(user, action,

@@ -123,16 +123,10 @@ class Database {
                                   "PRAGMA foreign_keys=ON;")
                             .WithContext(path));
     // A damaged file is refused at start, not at the first call that reads the damaged page.
-    VGM_ASSIGN_OR_RETURN(auto check, database.Prepare("PRAGMA quick_check(5)"));
-    std::string problems;
-    while (true) {
-      auto row = check.Step();
-      if (!row.ok())
-        return InvalidInput(path + ": integrity check failed: " + row.status().message());
-      if (!*row) break;
-      const std::string line = check.Text(0);
-      if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
-    }
+    auto checked = database.IntegrityProblems("PRAGMA quick_check(5)");
+    if (!checked.ok())
+      return InvalidInput(path + ": integrity check failed: " + checked.status().message());
+    const std::string& problems = *checked;
     if (!problems.empty()) {
       return InvalidInput(path +
                           ": integrity check failed (restore it from a backup): " + problems);
@@ -177,6 +171,20 @@ class Database {
     if (status.ok()) status = Exec("COMMIT");
     if (!status.ok()) (void)Exec("ROLLBACK");
     return status;
+  }
+
+  // What an integrity pragma (quick_check, integrity_check) reports other than "ok", joined with
+  // "; "; empty for a sound file.
+  StatusOr<std::string> IntegrityProblems(const std::string& pragma) {
+    VGM_ASSIGN_OR_RETURN(auto check, Prepare(pragma));
+    std::string problems;
+    while (true) {
+      VGM_ASSIGN_OR_RETURN(bool row, check.Step());
+      if (!row) break;
+      const std::string line = check.Text(0);
+      if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
+    }
+    return problems;
   }
 
   // The schema's objects (tables, indexes, triggers, views), "type name" -> their SQL text.
@@ -237,11 +245,10 @@ class Database {
     if (step != SQLITE_DONE) {
       return InvalidInput(path + ": backup of " + path_ + " failed: " + sqlite3_errstr(step));
     }
-    VGM_ASSIGN_OR_RETURN(auto check, copy.Prepare("PRAGMA integrity_check"));
-    VGM_ASSIGN_OR_RETURN(bool row, check.Step());
-    if (!row || check.Text(0) != "ok") {
-      return Internal(path + ": the backup fails its integrity check: " +
-                      (row ? check.Text(0) : std::string("no answer")));
+    VGM_ASSIGN_OR_RETURN(const std::string problems,
+                         copy.IntegrityProblems("PRAGMA integrity_check"));
+    if (!problems.empty()) {
+      return Internal(path + ": the backup fails its integrity check: " + problems);
     }
     return pages;
   }

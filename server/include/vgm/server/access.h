@@ -50,7 +50,7 @@ class Access {
  private:
   struct Window {
     int64_t start_ms = 0;
-    int refusals = 0;  // in this window
+    int count = 0;  // refusals (or, in calls_, calls) in this window
   };
   // Counts one refusal for `key`; audits it (user, action, detail) while under the per-window
   // allowance, and when a window ends with refusals beyond it, a row with their count.
@@ -64,7 +64,7 @@ class Access {
   const std::function<int64_t()> now_ms_;
   std::mutex mutex_;
   std::map<std::string, Window> refusals_;     // by user or peer
-  std::map<std::string, Window> calls_;        // by user: `refusals` counts their calls
+  std::map<std::string, Window> calls_;        // by user
   std::map<std::string, Window> failed_auth_;  // by peer
 };
 
