@@ -350,5 +350,87 @@ TEST(OnlineForms, NeverGetWorseStepAfterStep) {
   }
 }
 
+TEST(OnlineOracle, WithoutTrajectoryErrorsEveryStepMissesTheSame) {
+  // The oracle commands the same pose at every step: only the execution's trajectory errors can
+  // change its miss from one step to the next.
+  const auto steady = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 29);
+  OnlineOptions options;
+  options.sizes = {10};
+  options.targets = 10;
+  options.algorithms = {"epec"};
+  const OnlineTrace oracle =
+      EvaluateOnline(steady.dataset, steady.dataset_truth, options).value().oracle;
+  ASSERT_EQ(oracle.true_mm.size(), 4u);
+  for (size_t k = 1; k < 4; ++k) EXPECT_EQ(oracle.true_mm[k], oracle.true_mm[0]) << k;
+
+  const auto all = testing::Simulate("all", 29);
+  const OnlineTrace moved = EvaluateOnline(all.dataset, all.dataset_truth, options).value().oracle;
+  bool differs = false;
+  for (size_t k = 1; k < 4; ++k) differs = differs || moved.true_mm[k] != moved.true_mm[0];
+  EXPECT_TRUE(differs) << "40 executions with 10 % trajectory errors and none seen";
+}
+
+TEST(OnlineForms, AfterTwoStepsWithinOneAndAHalfTimesThatStepsFloor) {
+  const auto data = testing::Simulate("all", 30);
+  OnlineOptions options;
+  options.sizes = {50};
+  options.targets = 20;
+  options.algorithms = {"hips", "epec", "dhtune", "epec-interp", "joint"};
+  const OnlineEvaluation online = EvaluateOnline(data.dataset, data.dataset_truth, options).value();
+  const double floor = online.oracle.MeanPerIteration()[2];
+  for (const std::string& name : options.algorithms) {
+    EXPECT_LE(online.traces.at(name)[0].MeanPerIteration()[2], 1.5 * floor) << name;
+  }
+}
+
+TEST(FitReport, GivesEachTrainingRowItsResidualWhoseRmsIsTheFits) {
+  auto data = testing::Simulate("all", 31);
+  data.dataset.train.resize(30);
+  data.dataset.train[4].uv_left += Eigen::Vector2d(20.0, 0.0);  // a grossly wrong detection
+  for (const std::string& name : CandidateAlgorithms()) {
+    SCOPED_TRACE(name);
+    auto algorithm = MakeAlgorithm(name).value();
+    ASSERT_TRUE(algorithm->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+    const FitReport& report = algorithm->report();
+    const std::vector<double>& each = report.sample_residuals;
+    ASSERT_EQ(each.size(), data.dataset.train.size());
+    // The wrong row is the worst fitted, by far (px: its reprojection; mm: its vector's miss).
+    const auto worst = std::max_element(each.begin(), each.end()) - each.begin();
+    if (name != "flight") EXPECT_EQ(worst, 4);
+    if (report.residual_unit == "px") {
+      double sum = 0;
+      for (double r : each) sum += r * r;
+      EXPECT_NEAR(std::sqrt(sum / static_cast<double>(each.size())), report.residual_after,
+                  1e-9 * report.residual_after);
+    } else {
+      // EPEC's after is over the rows it kept: the RMS of the others' residuals.
+      double sum = 0;
+      int kept = 0;
+      for (size_t i = 0; i < each.size(); ++i) {
+        const auto& down = report.downweighted;
+        if (std::find(down.begin(), down.end(), static_cast<int>(i)) != down.end()) continue;
+        sum += each[i] * each[i];
+        ++kept;
+      }
+      EXPECT_NEAR(std::sqrt(sum / kept), report.residual_after, 1e-9 * report.residual_after);
+    }
+  }
+}
+
+TEST(OnlineHips, CorrectsWhatItsCamerasCannotHoldFromTheOnlinePoses) {
+  // Arm-side errors only: no camera model holds them, so static HIPS sits well above the floor;
+  // the refit model's own mismatch at the online poses brings the command to it.
+  const auto data = testing::Simulate("joint_offsets,link_lengths,twists,quantization,detection", 32);
+  OnlineOptions options;
+  options.sizes = {50};
+  options.targets = 10;
+  options.algorithms = {"hips"};
+  const OnlineEvaluation online = EvaluateOnline(data.dataset, data.dataset_truth, options).value();
+  const std::vector<double> floor = online.oracle.MeanPerIteration();
+  const std::vector<double> steps = online.traces.at("hips")[0].MeanPerIteration();
+  EXPECT_GT(steps[0], 1.5 * floor[0]) << "static HIPS is expected above the floor here";
+  EXPECT_LT(steps[2], 1.25 * floor[2]);
+}
+
 }  // namespace
 }  // namespace vgm

@@ -341,6 +341,9 @@ TEST_F(VgmScienceCli, EvaluatePrintsBothMetricsAndWritesJson) {
   const CliRun online = Vgm("evaluate " + dataset_ + " --online --sizes 10 --algorithms hips,epec");
   ASSERT_EQ(online.exit_code, 0) << online.err;
   EXPECT_NE(online.out.find("step 4"), std::string::npos) << online.out;
+  EXPECT_NE(online.out.find("floor (oracle)"), std::string::npos) << online.out;
+  const CliRun stray = Vgm("evaluate " + dataset_ + " --targets 3");
+  EXPECT_EQ(stray.exit_code, 2) << "--targets without --online";
   const CliRun bad = Vgm("evaluate " + dataset_ + " --sizes 1,60");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("60 is outside 0..50"), std::string::npos) << bad.err;

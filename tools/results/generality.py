@@ -15,6 +15,7 @@ ALGORITHMS = ["flight", "hips", "epec", "dhtune", "epec-interp", "joint"]
 # vgm's HIPS and DHTune must never be worse than; EPEC is the paper's nearest vector already.
 BASELINES = {"hips": "hips-plain", "dhtune": "dhtune-plain"}
 SIZES = [10, 25, 50]
+ONLINE_TARGETS = 10
 ARM_SIDE = "joint_offsets,link_lengths,twists,base,quantization,detection"
 CAMERA_SIDE = "camera,mount,quantization,detection"
 # (label, --errors, --forms)
@@ -52,7 +53,7 @@ def one(vgm, data_root, work, testbed, errors, forms, seed, online, auto):
     if online:
         path = os.path.join(ds, "generality_online.json")
         run([vgm, "evaluate", ds, "--algorithms", "hips,epec,dhtune,epec-interp,joint", "--sizes",
-             "50", "--online", "--json", path])
+             "50", "--online", "--targets", str(ONLINE_TARGETS), "--json", path])
         with open(path) as f:
             out["online"] = json.load(f)
     if auto:
@@ -227,17 +228,44 @@ def section(vgm, data_root, work, seeds, w):
       f"{within} of {total} data sets (worst {worst[0]:.2f}x: {worst[1]}).\n")
 
     # ---- online ---------------------------------------------------------------------------------
+    online_algs = ["hips", "epec", "dhtune", "epec-interp", "joint"]
     w("### Online, every testbed (default forms, 50 training points)\n")
-    w("Four targets per seed; true miss (mm) per step, mean over targets and seeds; in brackets "
-      "step 3 (after two online steps) over the floor.\n")
-    w("| testbed | floor | " + " | ".join(["hips", "epec", "dhtune", "epec-interp", "joint"]) + " |")
-    w("|---|---|---|---|---|---|---|")
+    w(f"{ONLINE_TARGETS} targets per seed; true miss (mm) per step, mean over targets and seeds. Each "
+      "step executes on the truth with the trajectory generator's errors (10 % of moves), so each "
+      "step has its own floor: the oracle's command for the same targets executed with the same "
+      "noise (its first column). In brackets, step 3 (after two online steps) over that step's "
+      "floor (target ≤ 1.5).\n")
+    w("| testbed | floor per step | " + " | ".join(online_algs) + " |")
+    w("|---|---|" + "---|" * len(online_algs))
+    online_over, online_worse, online_total = [], [], 0
     for t in TESTBEDS:
-        fl = floor(t, FORMS[0][0])
+        runs = [r[(t, FORMS[0][0], s)]["online"] for s in seeds]
+        oracle = [sum((x["oracle"]["true_mm"][k] for x in runs), []) for k in range(4)]
+        fl = [mean(v) for v in oracle]
         cells = []
-        for a in ["hips", "epec", "dhtune", "epec-interp", "joint"]:
-            steps = [mean([r[(t, FORMS[0][0], s)]["online"]["online"][a]["50"]["mean_true_mm"][k]
-                           for s in seeds]) for k in range(4)]
-            cells.append(" → ".join(f"{x:.2f}" for x in steps) + f" ({steps[2] / fl:.2f})")
-        w(f"| {t} | {fl:.3f} | " + " | ".join(cells) + " |")
+        for a in online_algs:
+            miss = [sum((x["online"][a]["50"]["true_mm"][k] for x in runs), []) for k in range(4)]
+            steps = [mean(v) for v in miss]
+            ratio = steps[2] / fl[2]
+            cells.append(" → ".join(f"{x:.2f}" for x in steps) + f" ({ratio:.2f})")
+            if ratio > 1.5:
+                online_over.append(f"{t} {a} {ratio:.2f}")
+            # Never worse step after step: each target's excess over the oracle at the same step,
+            # compared with the previous step's, within two standard errors of the mean change.
+            for k in range(1, 4):
+                online_total += 1
+                d = [(m1 - o1) - (m0 - o0) for m0, m1, o0, o1 in
+                     zip(miss[k - 1], miss[k], oracle[k - 1], oracle[k])]
+                se = statistics.stdev(d) / math.sqrt(len(d))
+                if mean(d) > 2 * se:
+                    online_worse.append(f"{t} {a} step {k} → {k + 1}: +{mean(d):.3f} mm (SE {se:.3f})")
+        w(f"| {t} | " + " → ".join(f"{x:.2f}" for x in fl) + " | " + " | ".join(cells) + " |")
+    w("")
+    w(f"- **≤ 1.5x the floor after two online steps**: {len(TESTBEDS) * len(online_algs) - len(online_over)} "
+      f"of {len(TESTBEDS) * len(online_algs)}" + (f"; over: {', '.join(online_over)}." if online_over else "."))
+    w(f"- **Never worse step after step** (excess over the step's floor, within two standard "
+      f"errors): {online_total - len(online_worse)} of {online_total} steps"
+      + (":" if online_worse else "."))
+    for x in online_worse:
+        w(f"  - {x}")
     w("")

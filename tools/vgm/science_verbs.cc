@@ -156,6 +156,7 @@ Status EvaluateOnlineStudy(const Dataset& dataset, const std::optional<DatasetTr
   OnlineOptions online;
   online.sizes = evaluate.sizes;
   online.seed = evaluate.seed;
+  online.targets = options.targets;
   if (!options.algorithms.empty()) online.algorithms = evaluate.algorithms;
   VGM_ASSIGN_OR_RETURN(const OnlineEvaluation result, EvaluateOnline(dataset, *truth, online));
   out << "vgm evaluate --online: " << dataset.dir << ", " << online.targets
@@ -176,6 +177,13 @@ Status EvaluateOnlineStudy(const Dataset& dataset, const std::optional<DatasetTr
           {"mean_true_mm", means}, {"true_mm", trace.true_mm}, {"target_rows", trace.target_rows}};
     }
   }
+  out << "floor (oracle)   ";
+  const std::vector<double> floor = result.oracle.MeanPerIteration();
+  for (double m : floor) out << Fmt("%10.3f", m);
+  out << "\n";
+  json["oracle"] = {{"mean_true_mm", floor},
+                    {"true_mm", result.oracle.true_mm},
+                    {"target_rows", result.oracle.target_rows}};
   if (!options.json_path.empty())
     VGM_RETURN_IF_ERROR(WriteTextFile(options.json_path, json.dump(2) + "\n"));
   return Status::Ok();

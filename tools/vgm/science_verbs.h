@@ -42,6 +42,7 @@ struct EvaluateVerbOptions {
   uint64_t seed = 1;
   std::string json_path;
   bool online = false;  // the online study (Figs. 7 and 8) instead of the static one
+  int targets = 4;      // the online study's test targets
 };
 Status Evaluate(const EvaluateVerbOptions& options, std::ostream& out);
 

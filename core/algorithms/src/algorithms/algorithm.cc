@@ -150,15 +150,21 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
   VGM_ASSIGN_OR_RETURN(const StereoPoint point, Triangulate(models_.left, models_.right, uv_left,
                                                             uv_right, detection_sigma_px_));
   out.p_target_Rover = point.p_Rover;
-  out.p_command_Rover = point.p_Rover + Correction(point.p_Rover);
+  const Eigen::Vector3d online =
+      online_residual_ ? online_residual_->cv_Rover : Eigen::Vector3d::Zero();
+  out.p_command_Rover = point.p_Rover + Correction(point.p_Rover) + online;
   const DhChain chain(models_.arm);
   const Eigen::VectorXd reference =
       ReferencePose(pose_positions_Rover_, poses_, out.p_command_Rover, chain.MidRange());
   VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
+  // Online, what is left of the model's error is the residual estimate's uncertainty.
+  const double s2 = prediction_scale_ * prediction_scale_;
   const Eigen::Matrix3d covariance =
-      prediction_scale_ * prediction_scale_ * (point.covariance + ModelCovariance(out));
+      online_residual_ ? Eigen::Matrix3d(s2 * point.covariance + online_residual_->covariance)
+                       : Eigen::Matrix3d(s2 * (point.covariance + ModelCovariance(out)));
   out.predicted_residual_mm = 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
-  const Eigen::Vector3d p_seen_Rover = ModelToolPosition(out.q) - Correction(point.p_Rover);
+  const Eigen::Vector3d p_seen_Rover =
+      ModelToolPosition(out.q) - Correction(point.p_Rover) - online;
   if (auto predicted = PredictFiducial(models_.left, models_.right, p_seen_Rover, covariance);
       predicted.ok()) {
     out.predicted = *predicted;
@@ -218,6 +224,38 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> local, MakeAlgorithm(Name()));
   VGM_RETURN_IF_ERROR(local->Fit(nominal_, samples, options));
   local->prediction_scale_ = prediction_scale_;
+
+  // A model that cannot hold the errors (HIPS's cameras against an arm's) still misses at the
+  // online poses after the refit, and would miss the target by as much: the paper's reason
+  // online HIPS converges is that end-effector and target, seen through the same models, carry
+  // the same error. So the refit model's kinematic-minus-visual mismatch at the online poses
+  // is a measurement (detection noise) of its error at the target, and the error the model
+  // predicts for itself there is the prior (zero mean): their Kalman combination corrects the
+  // command, as much as the data show and no more (no correction where the model fits).
+  VGM_ASSIGN_OR_RETURN(const StereoPoint at_target,
+                       Triangulate(local->models_.left, local->models_.right, uv_left, uv_right,
+                                   local->detection_sigma_px_));
+  VGM_ASSIGN_OR_RETURN(const Proposal refit, local->Propose(uv_left, uv_right));
+  // The prior: the miss the refit model predicts for itself (calibrated by cross-validation).
+  const double s2 = prediction_scale_ * prediction_scale_;
+  const Eigen::Matrix3d prior = s2 * (at_target.covariance + local->ModelCovariance(refit));
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  for (const Sample& s : online) {
+    VGM_ASSIGN_OR_RETURN(const StereoPoint seen,
+                         Triangulate(local->models_.left, local->models_.right, s.uv_left,
+                                     s.uv_right, local->detection_sigma_px_));
+    const Eigen::Vector3d mismatch =
+        local->ModelToolPosition(s.q) - local->Correction(seen.p_Rover) - seen.p_Rover;
+    const Eigen::Matrix3d w = seen.covariance.inverse();
+    information += w;
+    weighted += w * mismatch;
+  }
+  // The online poses' mean mismatch's detection noise, calibrated as the prediction is.
+  const Eigen::Matrix3d noise = s2 * information.inverse();
+  const Eigen::Matrix3d gain = prior * (prior + noise).inverse();
+  local->online_residual_ = CorrectionVector{
+      at_target.p_Rover, gain * (information.inverse() * weighted), prior - gain * prior};
   return local->Propose(uv_left, uv_right);
 }
 
@@ -229,6 +267,7 @@ ModelFiles VgmAlgorithm::Files() const {
   j["residual_unit"] = report_.residual_unit;
   j["residual_before"] = report_.residual_before;
   j["residual_after"] = report_.residual_after;
+  j["sample_residuals"] = report_.sample_residuals;
   j["downweighted_samples"] = report_.downweighted;
   j["downweighted_reasons"] = report_.downweighted_reasons;
   if (report_.robust_scale_px > 0) {
@@ -267,6 +306,16 @@ double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vec
     }
   }
   return count ? std::sqrt(sum / count) : 0.0;
+}
+
+std::vector<double> SampleReprojections(const NominalSystem& system,
+                                        const std::vector<Eigen::Vector3d>& points,
+                                        const std::vector<Sample>& samples) {
+  std::vector<double> out;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    out.push_back(RmsReprojection(system, {points[i]}, {samples[i]}));
+  }
+  return out;
 }
 
 double StereoResidualNorm(const NominalSystem& system, const Eigen::Vector3d& p_Rover,

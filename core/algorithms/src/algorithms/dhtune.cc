@@ -127,6 +127,7 @@ Status DhTuneAlgorithm::FitModel(const NominalSystem& nominal, const std::vector
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(nominal, p_after, train);
+  report_.sample_residuals = SampleReprojections(nominal, p_after, train);
   std::vector<double> per_sample;
   for (size_t i = 0; i < train.size(); ++i) {
     per_sample.push_back(StereoResidualNorm(nominal, p_after[i], train[i]));

@@ -66,9 +66,14 @@ Status EpecInterpAlgorithm::FitModel(const NominalSystem& nominal, const std::ve
       const Eigen::MatrixX3d alpha = inverse * rest;
       // Leave-one-out residuals of kernel ridge regression in closed form: alpha_i / inv_ii.
       double loo = 0;
-      for (int i = 0; i < n; ++i) loo += (alpha.row(i) / inverse(i, i)).squaredNorm();
+      std::vector<double> each;
+      for (int i = 0; i < n; ++i) {
+        each.push_back(1000 * (alpha.row(i) / inverse(i, i)).norm());
+        loo += (alpha.row(i) / inverse(i, i)).squaredNorm();
+      }
       if (loo < best) {
         best = loo;
+        report_.sample_residuals = std::move(each);
         length_scale_ = length;
         ridge_ = ridge;
         weights_ = alpha;
@@ -76,6 +81,13 @@ Status EpecInterpAlgorithm::FitModel(const NominalSystem& nominal, const std::ve
     }
   }
   report_.residual_after = 1000 * std::sqrt(best / n);  // leave-one-out, as EPEC reports it
+  // The rows EPEC left out of the table were not fit: their residual is the model's prediction.
+  if (!std::isfinite(best)) return Status::Ok();  // no kernel fit: EPEC's residuals stand
+  for (int row : report_.downweighted) {
+    const CorrectionVector& cv = measured()[static_cast<size_t>(row)];
+    report_.sample_residuals.insert(report_.sample_residuals.begin() + row,
+                                    1000 * (Correction(cv.p_vis_Rover) - cv.cv_Rover).norm());
+  }
   return Status::Ok();
 }
 

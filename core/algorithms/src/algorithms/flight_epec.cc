@@ -33,8 +33,10 @@ Status FlightAlgorithm::FitModel(const NominalSystem& nominal, const std::vector
   report_.algorithm = Name();
   report_.sample_count = static_cast<int>(train.size());
   report_.residual_unit = "px";
-  report_.residual_before = RmsReprojection(nominal, NominalFk(nominal, train), train);
+  const std::vector<Eigen::Vector3d> p_nominal = NominalFk(nominal, train);
+  report_.residual_before = RmsReprojection(nominal, p_nominal, train);
   report_.residual_after = report_.residual_before;
+  report_.sample_residuals = SampleReprojections(nominal, p_nominal, train);
   // The flight standard's error is its models' mismatch, and the training samples measure it:
   // the RMS of |P_kin - P_vis| (EPEC's raw correction vectors).
   double sum = 0;
@@ -61,6 +63,7 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
   models_ = nominal;
   SetTrainingPoses(nominal, train, options);
   table_.clear();
+  measured_.clear();
   const std::vector<Eigen::Vector3d> p_kin = NominalFk(nominal, train);
   std::vector<CorrectionVector> all;
   std::vector<double> sigma_m;  // each vector's expected noise from detection (1 sigma)
@@ -101,6 +104,7 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
                    sorted.end());
   const double field_m = sorted.empty() ? 0.0 : 1.126 * sorted[sorted.size() / 2];
+  std::vector<size_t> table_rows;  // the training row of each table entry
   for (size_t i = 0; i < all.size(); ++i) {
     const double scale_m = std::max(sigma_m[i], field_m);
     if (deviation_m[i] > options.robust_sigmas * scale_m) {
@@ -113,27 +117,36 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
       report_.downweighted_reasons.push_back(text);
     } else {
       table_.push_back(all[i]);
+      table_rows.push_back(i);
     }
   }
   report_.algorithm = Name();
   report_.sample_count = static_cast<int>(train.size());
   report_.residual_unit = "mm";
   // Before: the raw visual-kinematic mismatch. After: leave-one-out, how well each vector is
-  // predicted by its nearest neighbour (0 with one sample: nothing to compare).
+  // predicted by its nearest other kept one (0 with one sample: nothing to compare); a row left
+  // out of the table is predicted by its nearest kept vector, as a target would be.
   double before = 0, after = 0;
-  for (size_t i = 0; i < table_.size(); ++i) {
-    before += table_[i].cv_Rover.squaredNorm();
+  for (size_t i = 0; i < all.size(); ++i) {
     double nearest = std::numeric_limits<double>::infinity();
     Eigen::Vector3d predicted = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < table_.size(); ++k) {
-      const double d = (table_[k].p_vis_Rover - table_[i].p_vis_Rover).norm();
-      if (k != i && d < nearest) {
+      const double d = (table_[k].p_vis_Rover - all[i].p_vis_Rover).norm();
+      if (table_rows[k] != i && d < nearest) {
         nearest = d;
         predicted = table_[k].cv_Rover;
       }
     }
-    if (table_.size() > 1) after += (predicted - table_[i].cv_Rover).squaredNorm();
+    const bool kept = std::find(table_rows.begin(), table_rows.end(), i) != table_rows.end();
+    const bool compared = std::isfinite(nearest);
+    if (kept) {
+      before += all[i].cv_Rover.squaredNorm();
+      if (compared) after += (predicted - all[i].cv_Rover).squaredNorm();
+    }
+    report_.sample_residuals.push_back(compared ? 1000 * (predicted - all[i].cv_Rover).norm()
+                                                : 0.0);
   }
+  measured_ = std::move(all);
   const double n = static_cast<double>(std::max<size_t>(table_.size(), 1));
   report_.residual_before = 1000 * std::sqrt(before / n);
   report_.residual_after = 1000 * std::sqrt(after / n);

@@ -153,6 +153,7 @@ Status HipsAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
   report_.robust_scale_source = "left " + FormatPx(left.sigma_px) + ", right " +
                                 FormatPx(right.sigma_px) + ": " + left.scale_source;
   report_.residual_after = RmsReprojection(models_, points, train);
+  report_.sample_residuals = SampleReprojections(models_, points, train);
   return Status::Ok();
 }
 

@@ -165,6 +165,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   report_.residual_unit = "px";
   report_.residual_before = RmsReprojection(nominal, p_before, train);
   report_.residual_after = RmsReprojection(models_, p_after, train);
+  report_.sample_residuals = SampleReprojections(models_, p_after, train);
   std::vector<double> per_sample;
   for (size_t i = 0; i < train.size(); ++i) {
     per_sample.push_back(StereoResidualNorm(models_, p_after[i], train[i]));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -78,6 +79,37 @@ void ScoreCommand(const NominalSystem& nominal, const DhChain& nominal_chain,
   }
 }
 
+// The oracle: triangulate with the true cameras, invert the true arm (droop and backlash
+// included). What is left is detection noise and encoder quantisation (and, when a command is
+// executed, the trajectory generator's errors).
+class Oracle {
+ public:
+  Oracle(const Dataset& dataset, const SimulatedTruth& truth)
+      : truth_(truth), chain_(dataset.nominal.arm) {
+    for (const Sample& s : dataset.train) {
+      train_positions_.push_back(chain_.ToolPosition(s.q));
+      train_poses_.push_back(s.q);
+    }
+  }
+
+  StatusOr<Eigen::VectorXd> Command(const Eigen::Vector2d& uv_left,
+                                    const Eigen::Vector2d& uv_right) const {
+    VGM_ASSIGN_OR_RETURN(const StereoPoint point, Triangulate(truth_.truth().left,
+                                                              truth_.truth().right, uv_left,
+                                                              uv_right, 0.0));
+    // The same redundancy rule as the algorithms: the nearest training poses.
+    const Eigen::VectorXd reference =
+        ReferencePose(train_positions_, train_poses_, point.p_Rover, chain_.MidRange());
+    return truth_.SolveTrue(point.p_Rover, reference);
+  }
+
+ private:
+  const SimulatedTruth& truth_;
+  DhChain chain_;
+  std::vector<Eigen::Vector3d> train_positions_;
+  std::vector<Eigen::VectorXd> train_poses_;
+};
+
 }  // namespace
 
 std::vector<int> NestedOrder(int train_count, uint64_t seed) {
@@ -139,27 +171,11 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
     }
   }
   if (truth != nullptr) {
-    // The oracle: triangulate with the true cameras, invert the true arm (droop and backlash
-    // included). What is left is detection noise and encoder quantisation.
+    const Oracle oracle(dataset, *truth);
     Accumulator acc;
-    std::vector<Eigen::Vector3d> train_positions;
-    std::vector<Eigen::VectorXd> train_poses;
-    for (const Sample& s : dataset.train) {
-      train_positions.push_back(nominal_chain.ToolPosition(s.q));
-      train_poses.push_back(s.q);
-    }
     for (size_t t = 0; t < dataset.test.size(); ++t) {
       const Sample& test = dataset.test[t];
-      auto point =
-          Triangulate(truth->truth().left, truth->truth().right, test.uv_left, test.uv_right, 0.0);
-      if (!point.ok()) {
-        ++acc.failed;
-        continue;
-      }
-      // The same redundancy rule as the algorithms: the nearest training poses.
-      const Eigen::VectorXd reference =
-          ReferencePose(train_positions, train_poses, point->p_Rover, nominal_chain.MidRange());
-      auto q = truth->SolveTrue(point->p_Rover, reference);
+      auto q = oracle.Command(test.uv_left, test.uv_right);
       if (!q.ok()) {
         ++acc.failed;
         continue;
@@ -200,6 +216,36 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
   for (int k = 0; k < options.targets; ++k) {
     rows.push_back(options.targets == 1 ? 0 : k * (test_count - 1) / (options.targets - 1));
   }
+  // Each target's steps: propose (from the online samples so far), execute on the truth, observe.
+  // The same execution and detection noise for every algorithm, and the oracle, at a given step.
+  using Propose = std::function<StatusOr<Eigen::VectorXd>(const Sample& target,
+                                                          const std::vector<Sample>& online)>;
+  auto run = [&](const std::string& name, int size, const Propose& propose) -> StatusOr<OnlineTrace> {
+    OnlineTrace trace;
+    trace.size = size;
+    trace.target_rows = rows;
+    trace.true_mm.assign(static_cast<size_t>(options.iterations), {});
+    for (int row : rows) {
+      const Sample& target = dataset.test[static_cast<size_t>(row)];
+      const Eigen::Vector3d& p_goal = truth.p_test_Rover[static_cast<size_t>(row)];
+      std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(row));
+      std::vector<Sample> online;
+      for (int it = 0; it < options.iterations; ++it) {
+        auto q = propose(target, online);
+        if (!q.ok()) {
+          return q.status().WithContext(name + " online step " + std::to_string(it + 1) +
+                                        " for test row " + std::to_string(row + 1));
+        }
+        const Execution execution = truth.model.Execute(*q, rng);
+        trace.true_mm[static_cast<size_t>(it)].push_back(1000 *
+                                                         (execution.p_Rover - p_goal).norm());
+        auto seen = truth.model.Observe(execution, rng, 0.0);
+        if (!seen.ok()) return seen.status().WithContext("online observation");
+        online.push_back(*seen);
+      }
+    }
+    return trace;
+  };
   const std::vector<int> order = NestedOrder(train_count, options.seed);
   OnlineEvaluation out;
   for (const std::string& name : options.algorithms) {
@@ -207,33 +253,25 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
       const std::vector<Sample> subset = NestedSubset(dataset.train, order, size);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
-      OnlineTrace trace;
-      trace.size = size;
-      trace.target_rows = rows;
-      trace.true_mm.assign(static_cast<size_t>(options.iterations), {});
-      for (int row : rows) {
-        const Sample& target = dataset.test[static_cast<size_t>(row)];
-        const Eigen::Vector3d& p_goal = truth.p_test_Rover[static_cast<size_t>(row)];
-        // The same execution and detection noise for every algorithm at a given step.
-        std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(row));
-        std::vector<Sample> online;
-        for (int it = 0; it < options.iterations; ++it) {
-          auto proposal = algorithm->ProposeOnline(target.uv_left, target.uv_right, online);
-          if (!proposal.ok()) {
-            return proposal.status().WithContext(name + " online step " + std::to_string(it + 1) +
-                                                 " for test row " + std::to_string(row + 1));
-          }
-          const Execution execution = truth.model.Execute(proposal->q, rng);
-          trace.true_mm[static_cast<size_t>(it)].push_back(1000 *
-                                                           (execution.p_Rover - p_goal).norm());
-          auto seen = truth.model.Observe(execution, rng, 0.0);
-          if (!seen.ok()) return seen.status().WithContext("online observation");
-          online.push_back(*seen);
-        }
-      }
-      out.traces[name].push_back(trace);
+      VGM_ASSIGN_OR_RETURN(
+          OnlineTrace trace,
+          run(name, size, [&](const Sample& target, const std::vector<Sample>& online)
+                  -> StatusOr<Eigen::VectorXd> {
+            VGM_ASSIGN_OR_RETURN(const Proposal proposal,
+                                 algorithm->ProposeOnline(target.uv_left, target.uv_right, online));
+            return proposal.q;
+          }));
+      out.traces[name].push_back(std::move(trace));
     }
   }
+  // The oracle needs no online sample: at each step it commands the same pose, and what it misses
+  // by is what that step's execution adds (a trajectory error) to the static floor.
+  const Oracle oracle(dataset, truth.model);
+  VGM_ASSIGN_OR_RETURN(out.oracle,
+                       run("oracle", train_count,
+                           [&](const Sample& target, const std::vector<Sample>&) {
+                             return oracle.Command(target.uv_left, target.uv_right);
+                           }));
   return out;
 }
 

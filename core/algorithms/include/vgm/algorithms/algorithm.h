@@ -15,6 +15,7 @@
 #include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
 #include "vgm/stereo/predicted_fiducial.h"
+#include "vgm/stereo/correction_vector.h"
 
 namespace vgm {
 
@@ -46,6 +47,9 @@ struct FitReport {
   double residual_before = 0;
   double residual_after = 0;
   std::string residual_unit;
+  // Each training row's part of residual_after, in the same unit (its RMS is residual_after):
+  // which samples the model fits well and which it does not.
+  std::vector<double> sample_residuals;
   std::vector<int> downweighted;  // training rows (0-based) the robust loss discounted
   std::vector<std::string> downweighted_reasons;  // one per downweighted row: its residual
   // The residual scale (px per component) that whitened the samples and set the robust loss,
@@ -96,8 +100,10 @@ class VgmAlgorithm {
   virtual StatusOr<Proposal> Propose(const Eigen::Vector2d& uv_left,
                                      const Eigen::Vector2d& uv_right) const;
   // The online form: `online` holds the poses already executed for this target, newest last.
-  // By default (HIPS, DHTune) the model is refit with the samples re-weighted toward the
-  // target (the paper's Section 2.1.2); EPEC overrides it. With no online samples it is Propose.
+  // By default (HIPS, DHTune, joint) the model is refit with the samples re-weighted toward the
+  // target (the paper's Section 2.1.2), and what the refit model still gets wrong at the online
+  // poses corrects the command (see ProposeOnline); EPEC overrides it. With no online samples
+  // it is Propose.
   virtual StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left,
                                            const Eigen::Vector2d& uv_right,
                                            const std::vector<Sample>& online) const;
@@ -160,6 +166,9 @@ class VgmAlgorithm {
  private:
   std::vector<Eigen::Vector3d> pose_positions_Rover_;  // nominal FK of each training pose
   std::vector<Eigen::VectorXd> poses_;
+  // Set only on ProposeOnline's local model: its kinematic-minus-visual mismatch at the target
+  // estimated from the online poses, added to the command, with its covariance (m^2).
+  std::optional<CorrectionVector> online_residual_;
 };
 
 // "flight", "hips", "epec", "dhtune", "epec-interp", "joint", "auto".
@@ -193,5 +202,10 @@ std::string FormatPx(double px);
 // RMS over samples of the reprojection error of p_i (px, both cameras).
 double RmsReprojection(const NominalSystem& system, const std::vector<Eigen::Vector3d>& points,
                        const std::vector<Sample>& samples);
+// Each sample's reprojection error of p_i (px, RMS over the cameras that see it): the RMS of
+// these is RmsReprojection's.
+std::vector<double> SampleReprojections(const NominalSystem& system,
+                                        const std::vector<Eigen::Vector3d>& points,
+                                        const std::vector<Sample>& samples);
 
 }  // namespace vgm

@@ -21,6 +21,8 @@ class EpecAlgorithm : public VgmAlgorithm {
   StatusOr<Proposal> ProposeOnline(const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right,
                                    const std::vector<Sample>& online) const override;
   const std::vector<CorrectionVector>& table() const { return table_; }
+  // Every training row's vector, kept in the table or not (report().downweighted).
+  const std::vector<CorrectionVector>& measured() const { return measured_; }
 
  protected:
   Eigen::Vector3d Correction(const Eigen::Vector3d& p_target_Rover) const override;
@@ -31,6 +33,7 @@ class EpecAlgorithm : public VgmAlgorithm {
  private:
   std::optional<CorrectionVector> online_cv_;  // set only inside ProposeOnline's copy
   std::vector<CorrectionVector> table_;
+  std::vector<CorrectionVector> measured_;
 };
 
 }  // namespace vgm

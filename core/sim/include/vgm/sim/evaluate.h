@@ -69,6 +69,8 @@ struct OnlineTrace {
 
 struct OnlineEvaluation {
   std::map<std::string, std::vector<OnlineTrace>> traces;  // algorithm -> one per size
+  // The true models' command executed with the same noise at each step: each step's floor.
+  OnlineTrace oracle;
 };
 
 StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetTruth& truth,
