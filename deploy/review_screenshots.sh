@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The screenshots in docs/review/: the window tests' (a fresh calibration, a click designation,
-# an approval, a lost race) and the window and sheet on the sol story of deploy/stack.sh.
+# a refused match, an approval, a lost race) and the window and sheet on the sol story of deploy/stack.sh.
 # Offscreen, no display needed. Expects a build in BUILD_DIR (default build/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,7 +9,7 @@ out=docs/review
 mkdir -p "$out"
 export QT_QPA_PLATFORM=offscreen
 VGM_SCREENSHOT_DIR="$PWD/$out" "$build/tests/ground_client/review_window_tests" \
-  --gtest_filter='*Designates*:*Approval*:*Drawn*' >/dev/null
+  --gtest_filter='*Designates*:*Refused*:*Approval*:*Drawn*' >/dev/null
 rm -rf "$build/stack-shots"  # no stale tokens.env from an earlier run
 STACK_DIR="$build/stack-shots" bash deploy/stack.sh --keep >"$build/stack-shots.log" 2>&1 &
 stack=$!

@@ -8,6 +8,16 @@
 namespace vgm {
 namespace {
 
+void ToWire(const StoredModel& m, v1::Model* out) {
+  out->set_id(m.id);
+  out->set_algorithm(m.algorithm);
+  out->set_sample_count(m.sample_count);
+  out->set_residual_before(m.residual_before);
+  out->set_residual_after(m.residual_after);
+  out->set_residual_unit(m.residual_unit);
+  out->set_created_unix_ms(m.created_unix_ms);
+}
+
 v1::Pixel ToPixel(const Eigen::Vector2d& uv) {
   v1::Pixel p;
   p.set_u(uv.x());
@@ -355,16 +365,7 @@ grpc::Status GroundServiceImpl::FillStatus(const GroundUser& user, v1::GroundSta
   reply->set_images_refused(counts->images_refused);
   reply->set_samples(counts->samples);
   reply->set_detections_refused(counts->detections_refused);
-  for (const StoredModel& m : views_->Models()) {
-    v1::Model* out = reply->add_models();
-    out->set_id(m.id);
-    out->set_algorithm(m.algorithm);
-    out->set_sample_count(m.sample_count);
-    out->set_residual_before(m.residual_before);
-    out->set_residual_after(m.residual_after);
-    out->set_residual_unit(m.residual_unit);
-    out->set_created_unix_ms(m.created_unix_ms);
-  }
+  for (const StoredModel& m : views_->Models()) ToWire(m, reply->add_models());
   return grpc::Status::OK;
 }
 
@@ -486,6 +487,39 @@ grpc::Status GroundServiceImpl::MatchStereo(grpc::ServerContext* context,
   reply->set_range_m(view->result.range_m);
   if (view->p_Rover) {
     for (int k = 0; k < 3; ++k) reply->add_p_rover((*view->p_Rover)[k]);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status GroundServiceImpl::GetModelResiduals(grpc::ServerContext* context,
+                                                  const v1::ModelResidualsRequest* request,
+                                                  v1::ModelResidualsList* reply) {
+  grpc::Status refusal;
+  if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  auto models = views_->FittedModels(request->algorithm());
+  if (!models.ok()) return ToGrpc(models.status());
+  for (const auto& fitted : *models) {
+    v1::ModelResiduals* out = reply->add_models();
+    ToWire(fitted->row, out->mutable_model());
+    const FitReport& report = fitted->algorithm->report();
+    // Rows the algorithm does not report one by one (none today) are left without a residual
+    // rather than paired with the wrong sample.
+    if (report.sample_residuals.size() != fitted->samples.size()) continue;
+    for (size_t i = 0; i < fitted->samples.size(); ++i) {
+      const StoredSample& s = fitted->samples[i];
+      v1::SampleResidual* r = out->add_samples();
+      r->set_sample_id(s.id);
+      r->set_plan(s.plan_sequence);
+      r->set_pose(s.pose_index);
+      r->set_residual(report.sample_residuals[i]);
+      const auto& down = report.downweighted;
+      const auto it = std::find(down.begin(), down.end(), static_cast<int>(i));
+      if (it != down.end()) {
+        r->set_downweighted(true);
+        const size_t k = static_cast<size_t>(it - down.begin());
+        if (k < report.downweighted_reasons.size()) r->set_reason(report.downweighted_reasons[k]);
+      }
+    }
   }
   return grpc::Status::OK;
 }

@@ -30,6 +30,7 @@ Status ModelBank::Load() {
     auto fitted = std::make_shared<FittedModel>();
     fitted->row = it->second;
     fitted->algorithm = std::move(algorithm);
+    fitted->samples = std::move(used);
     std::lock_guard lock(mutex_);
     models_[name] = std::move(fitted);
   }
@@ -57,6 +58,7 @@ StatusOr<std::shared_ptr<const FittedModel>> ModelBank::Fit(
   auto fitted = std::make_shared<FittedModel>();
   fitted->row = row;
   fitted->algorithm = std::move(algorithm);
+  fitted->samples = samples;
   return std::shared_ptr<const FittedModel>(std::move(fitted));
 }
 

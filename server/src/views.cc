@@ -120,4 +120,21 @@ StatusOr<std::optional<GroundImage>> Views::Image(uint64_t plan_sequence, int po
   return observations_->FindImage(plan_sequence, pose_index, camera);
 }
 
+StatusOr<std::vector<std::shared_ptr<const FittedModel>>> Views::FittedModels(
+    const std::string& algorithm) const {
+  const std::vector<std::string>& names = bank_->algorithms();
+  if (!algorithm.empty() && std::find(names.begin(), names.end(), algorithm) == names.end()) {
+    return NotFound("algorithm '" + algorithm + "' is not configured on this server");
+  }
+  std::vector<std::shared_ptr<const FittedModel>> out;
+  for (const std::string& name : names) {
+    if (!algorithm.empty() && name != algorithm) continue;
+    if (auto model = bank_->Get(name)) out.push_back(std::move(model));
+  }
+  if (!algorithm.empty() && out.empty()) {
+    return NotFound("algorithm '" + algorithm + "' has no model yet (no calibration samples)");
+  }
+  return out;
+}
+
 }  // namespace vgm

@@ -41,7 +41,11 @@ add_dependencies(ground_bench vgm-testbed vgm-roverd vgm-groundd)
 vgm_add_warnings(ground_bench)
 
 add_executable(review_bench review_bench.cc)
-target_link_libraries(review_bench PRIVATE vgm::review vgm::core benchmark::benchmark)
-target_compile_definitions(review_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(review_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+target_link_libraries(review_bench PRIVATE vgm::review vgm::storage vgm::plan vgm::core
+                      nlohmann_json::nlohmann_json benchmark::benchmark)
+target_compile_definitions(review_bench PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           VGM_GROUNDD_BINARY="$<TARGET_FILE:vgm-groundd>")
+target_include_directories(review_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core
+                           ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(review_bench vgm-groundd)
 vgm_add_warnings(review_bench)

@@ -1,12 +1,19 @@
 // The review client's cost of opening a stereo pair: PNG decode, the 12-bit contrast stretch,
 // and drawing both panels with every overlay, on the long5 testbed's 1024x1024 cameras with a
-// 16-bit rendering. (The network fetch is the ground bench's.)
+// 16-bit rendering; and the same with both images fetched from a real vgm-groundd over
+// loopback gRPC (FetchImage's 1 MiB chunks, reassembled and checked as the app does).
 #include <benchmark/benchmark.h>
 
 #include <QGuiApplication>
 #include <cstdlib>
 
+#include <filesystem>
+#include <thread>
+
 #include "imaging_fixtures.h"
+#include "support/ground_harness.h"
+#include "vgm/review/ground_api.h"
+#include "vgm/storage/ground_store.h"
 #include "vgm/imaging/render.h"
 #include "vgm/io/dataset.h"
 #include "vgm/review/render.h"
@@ -56,36 +63,112 @@ const Pair& LongPair() {
   return pair;
 }
 
+// Decodes, stretches and draws both images with the overlays, as the window opens a pair.
+void OpenPair(const Pair& pair, const std::string& left_png, const std::string& right_png,
+              QImage* canvas) {
+  static const std::vector<QPointF> curve = [] {
+    std::vector<QPointF> c;
+    for (int i = 0; i < 200; ++i) c.emplace_back(300 + i, 512 + 0.01 * i * i);
+    return c;
+  }();
+  review::ReviewData data = pair.data;
+  review::StereoPair stereo;
+  for (int k = 0; k < 2; ++k) {
+    const std::string& png = k == 0 ? left_png : right_png;
+    QImage raw;
+    raw.loadFromData(reinterpret_cast<const uchar*>(png.data()), static_cast<int>(png.size()),
+                     "PNG");
+    (k == 0 ? stereo.left : stereo.right) = {raw, review::StretchForDisplay(raw)};
+  }
+  data.pair = stereo;
+  QPainter painter(canvas);
+  for (int k = 0; k < 2; ++k) {
+    const QImage& display = k == 0 ? data.pair->left.display : data.pair->right.display;
+    review::PanelOverlay overlay = review::OverlayFor(data, k == 1);
+    if (k == 1) overlay.curve = curve;
+    review::DrawPanel(painter, QRectF(0, 0, 1000, 1000), display,
+                      review::ViewTransform::Fit(display.size(), QSizeF(1000, 1000)), overlay);
+  }
+  painter.end();
+  benchmark::DoNotOptimize(canvas->bits());
+}
+
 void BM_OpenPairWithOverlays(benchmark::State& state) {
   const Pair& pair = LongPair();
   QImage canvas(1000, 1000, QImage::Format_RGB32);
-  std::vector<QPointF> curve;
-  for (int i = 0; i < 200; ++i) curve.emplace_back(300 + i, 512 + 0.01 * i * i);
-  for (auto _ : state) {
-    review::ReviewData data = pair.data;
-    review::StereoPair stereo;
-    for (int k = 0; k < 2; ++k) {
-      const std::string& png = k == 0 ? pair.left_png : pair.right_png;
-      QImage raw;
-      raw.loadFromData(reinterpret_cast<const uchar*>(png.data()), static_cast<int>(png.size()),
-                       "PNG");
-      (k == 0 ? stereo.left : stereo.right) = {raw, review::StretchForDisplay(raw)};
-    }
-    data.pair = stereo;
-    QPainter painter(&canvas);
-    for (int k = 0; k < 2; ++k) {
-      const QImage& display = k == 0 ? data.pair->left.display : data.pair->right.display;
-      review::PanelOverlay overlay = review::OverlayFor(data, k == 1);
-      if (k == 1) overlay.curve = curve;
-      review::DrawPanel(painter, QRectF(0, 0, 1000, 1000), display,
-                        review::ViewTransform::Fit(display.size(), QSizeF(1000, 1000)), overlay);
-    }
-    painter.end();
-    benchmark::DoNotOptimize(canvas.bits());
-  }
+  for (auto _ : state) OpenPair(pair, pair.left_png, pair.right_png, &canvas);
   state.SetLabel("2 x 1024x1024 16-bit PNG: decode, stretch, draw with 7 proposals");
 }
 BENCHMARK(BM_OpenPairWithOverlays)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A real vgm-groundd (long5's nominal models, no rover: out of contact) whose database holds
+// the pair as a downlink would have stored it.
+class PairServer {
+ public:
+  PairServer() : dir_(std::filesystem::temp_directory_path() /
+                      ("vgm_review_bench_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    const Pair& pair = LongPair();
+    {
+      auto store = GroundStore::Open((dir_ / "ground.db").string());
+      VGM_CHECK(store.ok());
+      DownlinkBatch batch;
+      batch.cursor = 2;
+      for (const char* camera : {"left", "right"}) {
+        GroundImage image;
+        image.plan_sequence = kPlan;
+        image.camera = camera;
+        image.cursor = batch.images.size() + 1;
+        image.png = camera == std::string("left") ? pair.left_png : pair.right_png;
+        image.sha256 = Sha256Hex(image.png);
+        batch.images.push_back(image);
+      }
+      VGM_CHECK((*store)->downlink().StoreDownlink(batch).ok());
+    }
+    ground_ = std::make_unique<testing::GroundHarness>(dir_, GenerateKeyPair());
+    ground_->WriteGrid({0.9, 1.0}, {-0.1, 0.1}, {0.0, 0.1});
+    nlohmann::json config = ground_->Config("127.0.0.1:9");
+    config["nominal"] = std::string(VGM_SOURCE_DIR) + "/data/long5";
+    const std::string error = ground_->Start(config);
+    if (!error.empty()) std::fprintf(stderr, "review_bench: %s\n", error.c_str());
+    VGM_CHECK(error.empty());
+    // Let it detect the fiducial in both (its own work is not the client's).
+    for (int i = 0; i < 200 && ground_->Sync().images() < 2; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    api_ = std::make_unique<review::GroundApi>(
+        ground_->address(), testing::GroundUsers().at("val").second, 20000);
+  }
+  ~PairServer() {
+    ground_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  review::GroundApi& api() { return *api_; }
+  static constexpr uint64_t kPlan = 7;
+
+ private:
+  std::filesystem::path dir_;
+  std::unique_ptr<testing::GroundHarness> ground_;
+  std::unique_ptr<review::GroundApi> api_;
+};
+
+void BM_FetchAndOpenPairWithOverlays(benchmark::State& state) {
+  static PairServer server;
+  const Pair& pair = LongPair();
+  QImage canvas(1000, 1000, QImage::Format_RGB32);
+  for (auto _ : state) {
+    auto left = server.api().FetchImage(PairServer::kPlan, 0, "left");
+    auto right = server.api().FetchImage(PairServer::kPlan, 0, "right");
+    if (!left.ok() || !right.ok()) {
+      state.SkipWithError("FetchImage failed");
+      break;
+    }
+    OpenPair(pair, left.value, right.value, &canvas);
+  }
+  state.SetLabel("the same, both PNGs fetched from vgm-groundd over loopback gRPC first");
+}
+BENCHMARK(BM_FetchAndOpenPairWithOverlays)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_StretchForDisplay(benchmark::State& state) {
   const Pair& pair = LongPair();

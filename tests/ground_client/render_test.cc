@@ -160,6 +160,55 @@ ReviewData SyntheticReview() {
   return d;
 }
 
+// Where pixels near a colour lie (centroid, in image pixels) and how many there are.
+std::pair<QPointF, int> ColourCentroid(const QImage& image, const QColor& color) {
+  double sx = 0, sy = 0;
+  int n = 0;
+  for (int y = 0; y < image.height(); ++y) {
+    for (int x = 0; x < image.width(); ++x) {
+      const QColor c = image.pixelColor(x, y);
+      if (std::abs(c.red() - color.red()) + std::abs(c.green() - color.green()) +
+              std::abs(c.blue() - color.blue()) <
+          40) {
+        sx += x;
+        sy += y;
+        ++n;
+      }
+    }
+  }
+  return {n ? QPointF(sx / n, sy / n) : QPointF(), n};
+}
+
+TEST(ModelChart, DrawsEachSampleWhereItsResidualIsAndRingsTheDownweighted) {
+  v1::GroundStatus status;
+  status.set_samples(6);
+  v1::ModelResiduals hips;
+  hips.mutable_model()->set_algorithm("hips");
+  hips.mutable_model()->set_residual_unit("px");
+  hips.mutable_model()->set_residual_before(3.0);
+  hips.mutable_model()->set_residual_after(0.9);
+  for (int k = 0; k < 6; ++k) {
+    v1::SampleResidual* r = hips.add_samples();
+    r->set_sample_id(k + 1);
+    r->set_residual(k == 5 ? 2.0 : 0.1 + 0.05 * k);  // the last sample fits worst, down-weighted
+    r->set_downweighted(k == 5);
+  }
+  QImage chart(900, 300, QImage::Format_RGB32);
+  chart.fill(Qt::white);
+  {
+    QPainter painter(&chart);
+    DrawModelChart(painter, QRectF(0, 0, chart.width(), chart.height()), status, {hips});
+  }
+  if (const char* dir = std::getenv("VGM_SCREENSHOT_DIR")) chart.save(QString(dir) + "/model_chart.png");
+  const auto [dots, dot_pixels] = ColourCentroid(chart, AlgorithmColor("hips"));
+  const auto [ring, ring_pixels] = ColourCentroid(chart, kDownweightedColor);
+  ASSERT_GT(dot_pixels, 20);
+  ASSERT_GT(ring_pixels, 10) << "the down-weighted sample has no ring";
+  // The ring is on the last sample (right of the dots' mean) and the worst (above it).
+  EXPECT_GT(ring.x(), dots.x() + 100);
+  EXPECT_LT(ring.y(), dots.y() - 5);
+}
+
 TEST(Sheet, MatchesTheGoldenImage) {
   QImage sheet(1754, 1240, QImage::Format_RGB32);
   {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <QComboBox>
+#include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
 #include <QSpinBox>
@@ -195,6 +196,57 @@ TEST_F(ReviewWindow, DraggingTheRightMarkerDesignatesTheDroppedPixel) {
   EXPECT_NEAR(target.right().u(), dropped.x(), 1e-9);
   EXPECT_NEAR(target.right().v(), dropped.y(), 1e-9);
   EXPECT_EQ(target.correlation_score(), 0);  // placed by hand, not matched
+}
+
+TEST_F(ReviewWindow, ARefusedMatchIsSaidInRedWithTheServersReasonAndLeavesAHandleToDrag) {
+  auto window = Open("sam");
+  const uint64_t plan = window->data().pair->plan;
+  const int pose = window->data().pair->pose;
+  // A left pixel the server refuses to match (too little texture, or two peaks), and so do its
+  // neighbours a pixel away (the click lands within a pixel of it through the zoom): looked for
+  // on a grid across the image, asked of the server directly.
+  const auto refuses = [&](double u, double v) {
+    v1::MatchRequest request;
+    request.mutable_left()->set_u(u);
+    request.mutable_left()->set_v(v);
+    request.set_image_plan(plan);
+    request.set_image_pose(pose);
+    v1::StereoMatch match;
+    return ground_->stub().MatchStereo(GroundHarness::As("val").get(), request, &match).ok() &&
+           !match.matched() && match.epipolar_curve_size() > 0;
+  };
+  std::optional<QPointF> refused;
+  const int width = window->data().pair->left.raw.width();
+  const int height = window->data().pair->left.raw.height();
+  for (int y = 40; y < height - 40 && !refused; y += 37) {
+    for (int x = 40; x < width - 40 && !refused; x += 41) {
+      if (refuses(x, y) && refuses(x - 1, y) && refuses(x + 1, y) && refuses(x, y - 1) &&
+          refuses(x, y + 1)) {
+        refused = QPointF(x, y);
+      }
+    }
+  }
+  ASSERT_TRUE(refused.has_value()) << "every grid pixel of the pair matched";
+  review::ImageView* left = window->left_view();
+  review::ViewTransform view;
+  view.zoom = 1.5;
+  view.origin = *refused - QPointF(left->width() / 2.0, left->height() / 2.0) / view.zoom;
+  left->SetView(view);
+  const QPoint at = left->ToWidget(*refused).toPoint();
+  QTest::mouseClick(left, Qt::LeftButton, Qt::NoModifier, at);
+  ASSERT_TRUE(WaitUntil([&] { return window->Idle() && window->match().has_value(); }, 20000));
+  ASSERT_FALSE(window->match()->matched());
+  const QLabel* label = window->findChild<QLabel*>("match_label");
+  ASSERT_NE(label, nullptr);
+  EXPECT_TRUE(label->text().startsWith("no unambiguous match: ")) << label->text().toStdString();
+  EXPECT_TRUE(label->text().contains(QString::fromStdString(window->match()->refusal())));
+  EXPECT_TRUE(label->styleSheet().contains("#b00020")) << "not said in red";
+  EXPECT_FALSE(window->match()->refusal().empty());
+  // A handle on the epipolar curve to drag onto the rock.
+  ASSERT_TRUE(window->right_view()->handle().has_value());
+  const v1::Pixel& mid = window->match()->epipolar_curve(window->match()->epipolar_curve_size() / 2);
+  EXPECT_LT(QLineF(*window->right_view()->handle(), QPointF(mid.u(), mid.v())).length(), 1e-9);
+  Screenshot(window.get(), "refused_match");
 }
 
 TEST_F(ReviewWindow, AViewerHasNoButtonsToDecideOrDesignate) {
@@ -402,6 +454,124 @@ TEST_F(ReviewWindow, AnUnreachableServerIsSaidAndTheWindowStaysLive) {
 }
 
 // Its own ground server, whose rover is out of contact: an approved plan stays signed.
+// The app open on a stack that keeps working: each sol a rock is designated, the lowest
+// predicted proposal approved and executed, its images downlinked; the window reloads on its
+// timer and is moved to the newest pair and target. Its resident memory must level off (the
+// image cache is bounded; what grows with the database is small). VGM_REVIEW_SOAK_S sets how
+// long (ctest: 40 s; deploy/review_soak.sh runs an hour), VGM_REVIEW_SOAK_CSV where each sol's
+// RSS goes.
+TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
+  const char* seconds_env = std::getenv("VGM_REVIEW_SOAK_S");
+  const int seconds = seconds_env ? std::atoi(seconds_env) : 40;
+  ASSERT_GT(seconds, 0);
+  constexpr size_t kCacheBytes = size_t{8} << 20;
+  review::ImageCache cache(kCacheBytes);
+  review::GroundApi api(ground_->address(), testing::GroundUsers().at("val").second, 20000);
+  review::MainWindow window(&api, &cache, 500);
+  window.show();
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle() && window.data().pair.has_value(); }, 30000));
+  std::FILE* csv = nullptr;
+  if (const char* path = std::getenv("VGM_REVIEW_SOAK_CSV")) {
+    csv = std::fopen(path, "w");
+    if (csv) std::fprintf(csv, "elapsed_s,sol,images,rss_kb,cache_bytes\n");
+  }
+  const NominalSystem& nominal = rover_->nominal();
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed_s = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::vector<std::pair<double, long>> rss;  // (elapsed s, kB) after each sol
+  for (int k = 0; elapsed_s() < seconds; ++k) {
+    // The next sol no plan has taken (earlier tests approved some).
+    const int64_t rover_sol = rover_->GetStatus().sol();
+    int64_t sol = rover_sol + 1;
+    {
+      v1::Timeline timeline;
+      const grpc::Status listed =
+          ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline);
+      ASSERT_TRUE(listed.ok()) << listed.error_message();
+      for (const v1::Plan& plan : timeline.plans()) sol = std::max(sol, plan.sol() + 1);
+    }
+    const Eigen::Vector3d p(0.78 + 0.05 * (k % 4), -0.19 + 0.05 * ((k / 4) % 4),
+                            -0.02 + 0.04 * (k % 3));
+    v1::Target rock;
+    ASSERT_TRUE(ground_->stub()
+                    .Designate(GroundHarness::As("sam").get(),
+                               GroundHarness::PixelsOf("soak rock " + std::to_string(k),
+                                                       nominal.left, nominal.right, p),
+                               &rock)
+                    .ok());
+    const v1::ProposalList proposals = ground_->Propose(rock.id());
+    const v1::Proposal* best = nullptr;
+    for (const v1::Proposal& candidate : proposals.proposals()) {
+      if (candidate.q_rad_size() == 0) continue;
+      if (!best || candidate.predicted_residual_mm() < best->predicted_residual_mm())
+        best = &candidate;
+    }
+    ASSERT_NE(best, nullptr);
+    v1::DecideRequest decide;
+    decide.set_proposal_id(best->id());
+    decide.set_approve(true);
+    decide.set_sol(sol);
+    decide.set_reason("soak: lowest predicted residual");
+    v1::DecideReply approved;
+    const grpc::Status decided =
+        ground_->stub().Decide(GroundHarness::As("pat").get(), decide, &approved);
+    ASSERT_TRUE(decided.ok()) << decided.error_message();
+    // The ground uplinks it on its next pull; then the rover's sol begins and it executes.
+    (void)ground_->Sync();
+    ASSERT_TRUE(rover_->AdvanceSol(sol - rover_sol).ok());
+    const uint64_t sequence = approved.plan().sequence();
+    // Polled every 250 ms: every user has a call budget (Access), and the window spends its own.
+    auto last_poll = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+    ASSERT_TRUE(WaitUntil(
+        [&] {
+          if (std::chrono::steady_clock::now() - last_poll < std::chrono::milliseconds(250))
+            return false;
+          last_poll = std::chrono::steady_clock::now();
+          v1::Timeline timeline;
+          (void)ground_->Sync();
+          if (!ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok())
+            return false;
+          for (const v1::Plan& plan : timeline.plans()) {
+            if (plan.sequence() == sequence)
+              return plan.state() == "executed" && plan.poses_downlinked() == plan.poses();
+          }
+          return false;
+        },
+        60000))
+        << "sol " << sol << " plan " << sequence;
+    ASSERT_TRUE(WaitUntil([&] { return window.Idle(); }, 20000));
+    const auto pairs = review::PairsOf(window.data().images);
+    if (!pairs.empty()) window.SelectPair(pairs.back().first, pairs.back().second);
+    window.SelectTarget(rock.id());
+    ASSERT_TRUE(WaitUntil([&] { return window.Idle(); }, 20000));
+    ASSERT_LE(cache.bytes(), kCacheBytes);
+    rss.emplace_back(elapsed_s(), testing::StatusKb(::getpid(), "VmRSS"));
+    if (csv) {
+      std::fprintf(csv, "%.1f,%lld,%zu,%ld,%zu\n", rss.back().first, static_cast<long long>(sol),
+                   window.data().images.size(), rss.back().second, cache.bytes());
+      std::fflush(csv);
+    }
+  }
+  if (csv) std::fclose(csv);
+  ASSERT_GE(rss.size(), 4u) << "too few sols to judge";
+  // Levelling off: the second half's peak against the first half's.
+  long early = 0, late = 0;
+  for (size_t i = 0; i < rss.size(); ++i) {
+    long& peak = i < rss.size() / 2 ? early : late;
+    peak = std::max(peak, rss[i].second);
+  }
+  std::printf("%zu sols in %.0f s: RSS %ld kB after the first, peak %ld kB in the first half, "
+              "%ld kB in the second\n",
+              rss.size(), elapsed_s(), rss.front().second, early, late);
+#if defined(__SANITIZE_ADDRESS__)
+  (void)late;  // quarantine: see MemoryStaysBoundedOverManyPairs
+#else
+  EXPECT_LT(late - early, 8 * 1024);
+#endif
+}
+
 TEST(ReviewWithdraw, APlannerWithdrawsAPlanTheRoverHasNotReceivedThroughTheButton) {
   const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
                                     ("vgm_review_withdraw_" + std::to_string(::getpid()));

@@ -1,5 +1,6 @@
 // The whole sol cycle on loopback: vgm-testbed, vgm-roverd and vgm-groundd as real processes,
 // driven through GroundService as the science team and the rover planners would.
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -127,6 +128,41 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
     if (model.algorithm() == "hips") {
       EXPECT_LT(model.residual_after(), model.residual_before());
     }
+  }
+  // Each model's residual at every calibration sample, for the calibration chart: one per
+  // sample, in sample order, their RMS the model's (pixel fits; EPEC's is over the rows it kept).
+  {
+    v1::ModelResidualsList list;
+    status = ground_->stub().GetModelResiduals(GroundHarness::As("val").get(),
+                                               v1::ModelResidualsRequest(), &list);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_EQ(list.models_size(), after_sweep.models_size());
+    for (const v1::ModelResiduals& m : list.models()) {
+      SCOPED_TRACE(m.model().algorithm());
+      ASSERT_EQ(m.samples_size(), after_sweep.samples());
+      double sum = 0;
+      int kept = 0;
+      for (int k = 0; k < m.samples_size(); ++k) {
+        if (k > 0) {
+          EXPECT_GT(m.samples(k).sample_id(), m.samples(k - 1).sample_id());
+        }
+        EXPECT_EQ(m.samples(k).plan(), approved.plan().sequence());
+        EXPECT_GE(m.samples(k).residual(), 0.0);
+        if (m.samples(k).downweighted()) {
+          EXPECT_FALSE(m.samples(k).reason().empty());
+          if (m.model().residual_unit() == "mm") continue;
+        }
+        sum += m.samples(k).residual() * m.samples(k).residual();
+        ++kept;
+      }
+      EXPECT_NEAR(std::sqrt(sum / kept), m.model().residual_after(),
+                  1e-9 + 1e-9 * m.model().residual_after());
+    }
+    v1::ModelResidualsRequest unknown;
+    unknown.set_algorithm("nonesuch");
+    status = ground_->stub().GetModelResiduals(GroundHarness::As("val").get(), unknown, &list);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND) << status.error_message();
+    EXPECT_NE(status.error_message().find("nonesuch"), std::string::npos);
   }
 
   // Designation by stereo correlation on the last calibration pair: the right pixel found along

@@ -198,16 +198,21 @@ def main():
     w("Four test targets per seed (rows spread through the shuffled test set); step 1 is the "
       "static proposal, each later step adds the previous step's executed and observed pose "
       "(execution includes trajectory-generator errors). True residual (mm), mean over targets "
-      "and seeds. The paper's Fig. 7 (50 training points): EPEC 4.59 → 0.23 mm, HIPS 0.77 → "
-      "0.06 mm in one to two extra iterations.\n")
+      "and seeds. The floor row is the oracle's command for the same targets executed with the "
+      "same noise at each step (a trajectory error raises it and every algorithm alike). The "
+      "paper's Fig. 7 (50 training points): EPEC 4.59 → 0.23 mm, HIPS 0.77 → 0.06 mm in one to "
+      "two extra iterations.\n")
     w("| algorithm | training size | step 1 | step 2 | step 3 | step 4 |")
     w("|---|---|---|---|---|---|")
     for alg in online_algs:
         for n in SIZES:
             steps = [mean([r["online"][alg][str(n)]["mean_true_mm"][k] for r in onl]) for k in range(4)]
             w(f"| {alg} | {n} | " + " | ".join(f"{x:.3f}" for x in steps) + " |")
+    steps = [mean([r["oracle"]["mean_true_mm"][k] for r in onl]) for k in range(4)]
+    w("| floor (oracle, each step) | | " + " | ".join(f"{x:.3f}" for x in steps) + " |")
     w("")
-    w(f"Floor (true, static oracle, all sources): {floor_true:.3f} mm.\n")
+    w(f"Floor (true, static oracle over the whole test set, all sources, no execution noise): "
+      f"{floor_true:.3f} mm.\n")
     hips_mix = mean([r["algorithms"]["hips"]["50"]["mean_mm"] for r in mix])
     # ---- the fiducial detector -------------------------------------------------------------
     sweep_poses, sweep_blank = 200, 100
@@ -361,11 +366,12 @@ def main():
       "keeps `joint` above the floor with all sources on: the samples do not record the approach "
       "direction, so no model of them can hold it.")
     w("- **Online**, every algorithm reaches the floor's neighbourhood after one or two online "
-      "steps. Later steps do not keep improving: every algorithm sees the same random stream of "
-      "trajectory-generator errors (10 % of moves, up to 0.3°, as the paper's Section 3.2.1 "
-      "observed on its arm), which here put more of them in step 4 (so does every testbed of "
-      "the generality study: the same stream). Online EPEC combines the table's correction with "
-      "every vector measured at the target (docs/science.md). HIPS and "
+      "steps. Later steps do not keep improving: every algorithm and the oracle see the same "
+      "random stream of trajectory-generator errors (10 % of moves, up to 0.3°, as the paper's "
+      "Section 3.2.1 observed on its arm), which here put more of them in step 4; the per-step "
+      "floor shows it. Online EPEC combines the table's correction with every vector measured "
+      "at the target, and online HIPS, DHTune and joint correct their refit's command by its "
+      "mismatch at the online poses (docs/science.md). HIPS and "
       "EPEC do not reach the paper's 0.06 and 0.23 mm: those are image-plane residuals below the "
       "0.1 px detector's own resolution, while these are true workspace residuals, which cannot "
       "go below the detection noise's floor.")

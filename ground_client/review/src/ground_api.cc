@@ -117,6 +117,10 @@ Reply<v1::AuditLog> GroundApi::AuditNewest(int limit) {
   return Call(&v1::GroundService::Stub::GetAudit, request);
 }
 
+Reply<v1::ModelResidualsList> GroundApi::ModelResiduals() {
+  return Call(&v1::GroundService::Stub::GetModelResiduals, v1::ModelResidualsRequest());
+}
+
 Reply<std::vector<v1::ImageInfo>> GroundApi::Images(uint64_t plan) {
   Reply<std::vector<v1::ImageInfo>> r;
   v1::ListImagesRequest request;

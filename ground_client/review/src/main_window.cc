@@ -131,7 +131,7 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
           [this](QPainter& p, const QRectF& r) { DrawResidualChart(p, r, data_.plans); }, tabs),
       "Residual over sols");
   tabs->addTab(
-      new DrawnWidget([this](QPainter& p, const QRectF& r) { DrawModelChart(p, r, data_.status); },
+      new DrawnWidget([this](QPainter& p, const QRectF& r) { DrawModelChart(p, r, data_.status, data_.residuals); },
                       tabs),
       "Calibration");
   audit_ = MakeTable({"id", "time", "user", "action", "detail"}, tabs);

@@ -311,42 +311,84 @@ void DrawResidualChart(QPainter& painter, const QRectF& area, const std::vector<
   painter.restore();
 }
 
-void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatus& status) {
+void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatus& status,
+                    const std::vector<v1::ModelResiduals>& residuals) {
   painter.save();
+  painter.setRenderHint(QPainter::Antialiasing, true);
   const QFontMetricsF metrics(painter.font());
   painter.setPen(kInk);
   painter.drawText(QPointF(area.left(), area.top() + metrics.ascent()),
-                   QString("calibration residual per model (%1 samples): before / after the fit")
+                   QString("calibration residual of each sample per model (%1 samples; "
+                           "dashed: the fit's RMS; dark ring: down-weighted)")
                        .arg(status.samples()));
-  const double row = metrics.height() * 1.6;
-  double y = area.top() + metrics.height() + 6;
-  // One scale per unit: px and mm bars are not compared.
-  std::map<std::string, double> x_max;
-  for (const v1::Model& m : status.models()) {
-    x_max[m.residual_unit()] = std::max(x_max[m.residual_unit()], m.residual_before());
+  // One scale per unit: px and mm models are not compared.
+  std::map<std::string, double> y_max;
+  size_t n_max = 1;
+  for (const v1::ModelResiduals& m : residuals) {
+    double& top = y_max[m.model().residual_unit()];
+    top = std::max(top, m.model().residual_after());
+    for (const v1::SampleResidual& r : m.samples()) top = std::max(top, r.residual());
+    n_max = std::max(n_max, static_cast<size_t>(m.samples_size()));
   }
   const double label_w = metrics.horizontalAdvance("epec-interp ") + 4;
-  const double bar_w =
-      area.width() - label_w - metrics.horizontalAdvance("0000.000 px → 0000.000 px");
-  for (const v1::Model& m : status.models()) {
-    if (y + row > area.bottom()) break;
-    const QColor color = AlgorithmColor(m.algorithm());
+  const double text_w = metrics.horizontalAdvance("0000.000 → 0000.000 px  ");
+  const double row = std::max(metrics.height() * 3.0, 36.0);
+  const double strip_w = area.width() - label_w - text_w;
+  double y = area.top() + metrics.height() + 8;
+  for (const v1::ModelResiduals& m : residuals) {
+    if (y + row > area.bottom() - metrics.height()) break;
+    const v1::Model& model = m.model();
+    const QColor color = AlgorithmColor(model.algorithm());
+    const QRectF strip(area.left() + label_w, y + 3, strip_w, row - 6);
     painter.setPen(color);
     painter.drawText(QRectF(area.left(), y, label_w, row), Qt::AlignVCenter,
-                     QString::fromStdString(m.algorithm()));
-    const double unit_max = x_max[m.residual_unit()];
-    const double scale = unit_max > 0 ? bar_w / unit_max : 0;
-    painter.fillRect(QRectF(area.left() + label_w, y + 2, m.residual_before() * scale, row / 2 - 2),
-                     color.lighter(170));
-    painter.fillRect(
-        QRectF(area.left() + label_w, y + row / 2, m.residual_after() * scale, row / 2 - 2), color);
+                     QString::fromStdString(model.algorithm()));
+    painter.setPen(kGrid);
+    painter.setBrush(Qt::NoBrush);
+    painter.drawRect(strip);
+    const QString unit = QString::fromStdString(model.residual_unit());
+    const double top = y_max[model.residual_unit()] * 1.1;
+    const auto to_y = [&](double value) {
+      return strip.bottom() - (top > 0 ? value / top : 0) * strip.height();
+    };
     painter.setPen(kInk);
-    const QString unit = QString::fromStdString(m.residual_unit());
-    painter.drawText(QRectF(area.left() + label_w + bar_w + 6, y, area.width(), row),
-                     Qt::AlignVCenter,
-                     Fixed(m.residual_before(), 3) + " " + unit + " → " +
-                         Fixed(m.residual_after(), 3) + " " + unit);
+    painter.drawText(QRectF(strip.left() + 3, strip.top(), strip.width(), metrics.height()),
+                     Qt::AlignLeft | Qt::AlignTop, Fixed(top, 3) + " " + unit);
+    // The fit's RMS, then each sample by arrival (the same x for sample k in every row).
+    painter.setPen(QPen(color, 1.0, Qt::DashLine));
+    painter.drawLine(QPointF(strip.left(), to_y(model.residual_after())),
+                     QPointF(strip.right(), to_y(model.residual_after())));
+    const double step = strip.width() / static_cast<double>(n_max);
+    for (int k = 0; k < m.samples_size(); ++k) {
+      const v1::SampleResidual& r = m.samples(k);
+      const QPointF at(strip.left() + (k + 0.5) * step, to_y(r.residual()));
+      painter.setPen(Qt::NoPen);
+      painter.setBrush(color);
+      painter.drawEllipse(at, 2.5, 2.5);
+      if (r.downweighted()) {
+        painter.setPen(QPen(kDownweightedColor, 1.5));
+        painter.setBrush(Qt::NoBrush);
+        painter.drawEllipse(at, 5.5, 5.5);
+      }
+    }
+    if (m.samples_size() == 0) {
+      painter.setPen(kInk);
+      painter.drawText(strip, Qt::AlignCenter, "no per-sample residuals");
+    }
+    painter.setPen(kInk);
+    painter.drawText(QRectF(strip.right() + 6, y, text_w, row), Qt::AlignVCenter,
+                     Fixed(model.residual_before(), 3) + " → " + Fixed(model.residual_after(), 3) +
+                         " " + unit);
     y += row;
+  }
+  if (residuals.empty()) {
+    painter.drawText(area, Qt::AlignCenter, "no model has been fitted yet");
+  } else {
+    painter.setPen(kInk);
+    painter.drawText(QRectF(area.left() + label_w, y, strip_w, metrics.height()),
+                     Qt::AlignHCenter | Qt::AlignTop,
+                     QString("sample 1 … %1, in arrival order; right: RMS before → after the fit")
+                         .arg(n_max));
   }
   painter.restore();
 }

@@ -149,6 +149,9 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
   auto status = api.Status();
   if (!status.ok()) return fail(status.status);
   d.status = status.value;
+  auto residuals = api.ModelResiduals();
+  if (!residuals.ok()) return fail(residuals.status);
+  d.residuals.assign(residuals.value.models().begin(), residuals.value.models().end());
   auto targets = api.Targets();
   if (!targets.ok()) return fail(targets.status);
   d.targets.assign(targets.value.targets().begin(), targets.value.targets().end());

@@ -54,6 +54,9 @@ class GroundServiceImpl final : public v1::GroundService::Service {
                           grpc::ServerWriter<v1::StoredImageChunk>* writer) override;
   grpc::Status MatchStereo(grpc::ServerContext* context, const v1::MatchRequest* request,
                            v1::StereoMatch* reply) override;
+  grpc::Status GetModelResiduals(grpc::ServerContext* context,
+                                 const v1::ModelResidualsRequest* request,
+                                 v1::ModelResidualsList* reply) override;
 
  private:
   // The caller, if their token is known and their role is among `roles` (empty: any role);

@@ -17,6 +17,7 @@ namespace vgm {
 struct FittedModel {
   StoredModel row;
   std::unique_ptr<VgmAlgorithm> algorithm;
+  std::vector<StoredSample> samples;  // what it was fit on, in order (its report's rows)
 };
 
 class ModelBank {

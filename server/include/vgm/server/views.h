@@ -55,6 +55,10 @@ class Views {
   StatusOr<std::optional<GroundImage>> Image(uint64_t plan_sequence, int pose_index,
                                              const std::string& camera);
   std::vector<StoredModel> Models() const { return bank_->Rows(); }
+  // The current model of each configured algorithm (or of one: NOT_FOUND when it is not
+  // configured or has no model yet), with the samples it was fit on.
+  StatusOr<std::vector<std::shared_ptr<const FittedModel>>> FittedModels(
+      const std::string& algorithm) const;
   RoverView Rover() const { return watch_->view(); }
 
  private:

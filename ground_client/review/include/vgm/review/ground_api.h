@@ -50,6 +50,8 @@ class GroundApi {
   Reply<v1::DecideReply> Withdraw(uint64_t sequence, const std::string& reason);
   Reply<v1::Timeline> Timeline();
   Reply<v1::AuditLog> AuditNewest(int limit);
+  // Every current model's residual at each calibration sample.
+  Reply<v1::ModelResidualsList> ModelResiduals();
   // Every image record, page by page.
   Reply<std::vector<v1::ImageInfo>> Images(uint64_t plan = 0);
   // One stored PNG, reassembled from its chunks (offsets checked, at most kMaxImageBytes).

@@ -55,6 +55,9 @@ struct PanelOverlay {
 
 // The colour of an algorithm's overlay, the same in every view.
 QColor AlgorithmColor(const std::string& algorithm);
+// The ring around a calibration sample the fit down-weighted (near black, unlike any
+// algorithm's colour).
+inline const QColor kDownweightedColor(40, 0, 60);
 
 // The overlay of one camera's image: the target's pixel, and each proposal's predicted fiducial
 // with its ellipse (proposals without a joint command have none).
@@ -68,8 +71,10 @@ void DrawProposalTable(QPainter& painter, const QRectF& area,
                        const std::vector<v1::Proposal>& proposals);
 // Achieved residual (mm) over sols per algorithm (filled) with the prediction (hollow).
 void DrawResidualChart(QPainter& painter, const QRectF& area, const std::vector<v1::Plan>& plans);
-// Each calibrated model's residual before and after its fit.
-void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatus& status);
+// Each current model's residual at every calibration sample (a strip per model, samples in
+// arrival order so a column is one sample), the fit's RMS, and its RMS before and after the fit.
+void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatus& status,
+                    const std::vector<v1::ModelResiduals>& residuals);
 // The plans (of one target when target_id != 0): sol, plan, state, predicted and achieved.
 void DrawTimelineTable(QPainter& painter, const QRectF& area, const std::vector<v1::Plan>& plans,
                        int64_t target_id);

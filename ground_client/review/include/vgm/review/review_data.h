@@ -58,6 +58,7 @@ std::vector<std::pair<uint64_t, int>> PairsOf(const std::vector<v1::ImageInfo>& 
 
 struct ReviewData {
   v1::GroundStatus status;  // names the caller and their role
+  std::vector<v1::ModelResiduals> residuals;  // each current model's, at every sample
   std::vector<v1::ImageInfo> images;
   std::optional<StereoPair> pair;
   std::vector<v1::Target> targets;
