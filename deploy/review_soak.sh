@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The review app open on a working stack for MINUTES (default 60): each sol a rock designated,
 # the lowest predicted proposal approved, executed and downlinked, the window reloading on its
-# 500 ms timer and moved to the newest pair and target (ReviewWindow.MemoryLevelsOffOverASolSequence;
+# 1 s timer and moved to the newest pair and target (ReviewWindow.MemoryLevelsOffOverASolSequence;
 # ctest runs it for 40 s). Writes each sol's resident memory to build/review_soak.csv and prints
 # it by tenths of the run.   usage: bash deploy/review_soak.sh [MINUTES]
 set -euo pipefail

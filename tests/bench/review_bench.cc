@@ -64,8 +64,25 @@ const Pair& LongPair() {
 }
 
 // Decodes, stretches and draws both images with the overlays, as the window opens a pair.
+void DrawPair(const Pair& pair, const review::ImageCache::Entry& left,
+              const review::ImageCache::Entry& right, QImage* canvas);
+
 void OpenPair(const Pair& pair, const std::string& left_png, const std::string& right_png,
               QImage* canvas) {
+  review::ImageCache::Entry images[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::string& png = k == 0 ? left_png : right_png;
+    QImage raw;
+    raw.loadFromData(reinterpret_cast<const uchar*>(png.data()), static_cast<int>(png.size()),
+                     "PNG");
+    images[k] = {raw, review::StretchForDisplay(raw)};
+  }
+  DrawPair(pair, images[0], images[1], canvas);
+}
+
+// Draws both stretched images with the overlays.
+void DrawPair(const Pair& pair, const review::ImageCache::Entry& left,
+              const review::ImageCache::Entry& right, QImage* canvas) {
   static const std::vector<QPointF> curve = [] {
     std::vector<QPointF> c;
     for (int i = 0; i < 200; ++i) c.emplace_back(300 + i, 512 + 0.01 * i * i);
@@ -73,13 +90,8 @@ void OpenPair(const Pair& pair, const std::string& left_png, const std::string& 
   }();
   review::ReviewData data = pair.data;
   review::StereoPair stereo;
-  for (int k = 0; k < 2; ++k) {
-    const std::string& png = k == 0 ? left_png : right_png;
-    QImage raw;
-    raw.loadFromData(reinterpret_cast<const uchar*>(png.data()), static_cast<int>(png.size()),
-                     "PNG");
-    (k == 0 ? stereo.left : stereo.right) = {raw, review::StretchForDisplay(raw)};
-  }
+  stereo.left = left;
+  stereo.right = right;
   data.pair = stereo;
   QPainter painter(canvas);
   for (int k = 0; k < 2; ++k) {
@@ -153,10 +165,33 @@ class PairServer {
   std::unique_ptr<review::GroundApi> api_;
 };
 
+PairServer& TheServer() {
+  static PairServer server;  // one for the process, stopped at its exit
+  return server;
+}
+
 void BM_FetchAndOpenPairWithOverlays(benchmark::State& state) {
-  static PairServer server;
+  PairServer& server = TheServer();
   const Pair& pair = LongPair();
   QImage canvas(1000, 1000, QImage::Format_RGB32);
+  review::ImageCache no_cache(0);  // every iteration fetches
+  for (auto _ : state) {
+    // As the window loads a pair (fetched, decoded and stretched at once), then drawn.
+    auto images = review::LoadImages(server.api(), no_cache, PairServer::kPlan, 0);
+    if (!images.ok()) {
+      state.SkipWithError("FetchImage failed");
+      break;
+    }
+    DrawPair(pair, images.value.first, images.value.second, &canvas);
+  }
+  state.SetLabel("2 x 1024x1024 16-bit PNG fetched from vgm-groundd over loopback gRPC, "
+                 "decoded, stretched, drawn with 7 proposals");
+}
+BENCHMARK(BM_FetchAndOpenPairWithOverlays)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_FetchPair(benchmark::State& state) {
+  PairServer& server = TheServer();
+  size_t bytes = 0;
   for (auto _ : state) {
     auto left = server.api().FetchImage(PairServer::kPlan, 0, "left");
     auto right = server.api().FetchImage(PairServer::kPlan, 0, "right");
@@ -164,11 +199,11 @@ void BM_FetchAndOpenPairWithOverlays(benchmark::State& state) {
       state.SkipWithError("FetchImage failed");
       break;
     }
-    OpenPair(pair, left.value, right.value, &canvas);
+    bytes = left.value.size() + right.value.size();
   }
-  state.SetLabel("the same, both PNGs fetched from vgm-groundd over loopback gRPC first");
+  state.SetLabel("both PNGs from vgm-groundd, " + std::to_string(bytes >> 10) + " KiB");
 }
-BENCHMARK(BM_FetchAndOpenPairWithOverlays)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FetchPair)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_StretchForDisplay(benchmark::State& state) {
   const Pair& pair = LongPair();

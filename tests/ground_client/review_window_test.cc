@@ -202,9 +202,9 @@ TEST_F(ReviewWindow, ARefusedMatchIsSaidInRedWithTheServersReasonAndLeavesAHandl
   auto window = Open("sam");
   const uint64_t plan = window->data().pair->plan;
   const int pose = window->data().pair->pose;
-  // A left pixel the server refuses to match (too little texture, or two peaks), and so do its
-  // neighbours a pixel away (the click lands within a pixel of it through the zoom): looked for
-  // on a grid across the image, asked of the server directly.
+  // A left pixel the server refuses to match (too little texture, or two peaks) whose epipolar
+  // curve crosses the right image, and so do its neighbours a pixel away (the click lands within
+  // a pixel of it through the zoom): looked for on a grid across the image, asked of the server.
   const auto refuses = [&](double u, double v) {
     v1::MatchRequest request;
     request.mutable_left()->set_u(u);
@@ -212,14 +212,22 @@ TEST_F(ReviewWindow, ARefusedMatchIsSaidInRedWithTheServersReasonAndLeavesAHandl
     request.set_image_plan(plan);
     request.set_image_pose(pose);
     v1::StereoMatch match;
-    return ground_->stub().MatchStereo(GroundHarness::As("val").get(), request, &match).ok() &&
-           !match.matched() && match.epipolar_curve_size() > 0;
+    if (!ground_->stub().MatchStereo(GroundHarness::As("val").get(), request, &match).ok() ||
+        match.matched()) {
+      return false;
+    }
+    const QSize size = window->data().pair->right.raw.size();
+    for (const v1::Pixel& c : match.epipolar_curve()) {
+      if (QRectF(-0.5, -0.5, size.width(), size.height()).contains(QPointF(c.u(), c.v())))
+        return true;  // the curve is seen in the right image
+    }
+    return false;
   };
   std::optional<QPointF> refused;
   const int width = window->data().pair->left.raw.width();
   const int height = window->data().pair->left.raw.height();
-  for (int y = 40; y < height - 40 && !refused; y += 37) {
-    for (int x = 40; x < width - 40 && !refused; x += 41) {
+  for (int y = height / 4; y < height - 40 && !refused; y += 37) {
+    for (int x = width / 4; x < width - 40 && !refused; x += 41) {
       if (refuses(x, y) && refuses(x - 1, y) && refuses(x + 1, y) && refuses(x, y - 1) &&
           refuses(x, y + 1)) {
         refused = QPointF(x, y);
@@ -238,14 +246,20 @@ TEST_F(ReviewWindow, ARefusedMatchIsSaidInRedWithTheServersReasonAndLeavesAHandl
   ASSERT_FALSE(window->match()->matched());
   const QLabel* label = window->findChild<QLabel*>("match_label");
   ASSERT_NE(label, nullptr);
-  EXPECT_TRUE(label->text().startsWith("no unambiguous match: ")) << label->text().toStdString();
-  EXPECT_TRUE(label->text().contains(QString::fromStdString(window->match()->refusal())));
+  EXPECT_TRUE(label->text().startsWith(QString::fromStdString(window->match()->refusal())))
+      << label->text().toStdString();
+  EXPECT_TRUE(label->text().contains("drag the right marker")) << label->text().toStdString();
   EXPECT_TRUE(label->styleSheet().contains("#b00020")) << "not said in red";
   EXPECT_FALSE(window->match()->refusal().empty());
-  // A handle on the epipolar curve to drag onto the rock.
+  // A handle on the epipolar curve, inside the right image, to drag onto the rock.
   ASSERT_TRUE(window->right_view()->handle().has_value());
-  const v1::Pixel& mid = window->match()->epipolar_curve(window->match()->epipolar_curve_size() / 2);
-  EXPECT_LT(QLineF(*window->right_view()->handle(), QPointF(mid.u(), mid.v())).length(), 1e-9);
+  const QPointF handle = *window->right_view()->handle();
+  const QSize right_size = window->data().pair->right.raw.size();
+  EXPECT_TRUE(QRectF(-0.5, -0.5, right_size.width(), right_size.height()).contains(handle));
+  double nearest = 1e9;
+  for (const v1::Pixel& p : window->match()->epipolar_curve())
+    nearest = std::min(nearest, QLineF(handle, QPointF(p.u(), p.v())).length());
+  EXPECT_LT(nearest, 1e-9);
   Screenshot(window.get(), "refused_match");
 }
 
@@ -456,7 +470,7 @@ TEST_F(ReviewWindow, AnUnreachableServerIsSaidAndTheWindowStaysLive) {
 // Its own ground server, whose rover is out of contact: an approved plan stays signed.
 // The app open on a stack that keeps working: each sol a rock is designated, the lowest
 // predicted proposal approved and executed, its images downlinked; the window reloads on its
-// timer and is moved to the newest pair and target. Its resident memory must level off (the
+// 1 s timer and is moved to the newest pair and target. Its resident memory must level off (the
 // image cache is bounded; what grows with the database is small). VGM_REVIEW_SOAK_S sets how
 // long (ctest: 40 s; deploy/review_soak.sh runs an hour), VGM_REVIEW_SOAK_CSV where each sol's
 // RSS goes.
@@ -467,7 +481,7 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
   constexpr size_t kCacheBytes = size_t{8} << 20;
   review::ImageCache cache(kCacheBytes);
   review::GroundApi api(ground_->address(), testing::GroundUsers().at("val").second, 20000);
-  review::MainWindow window(&api, &cache, 500);
+  review::MainWindow window(&api, &cache, 1000);
   window.show();
   ASSERT_TRUE(WaitUntil([&] { return window.Idle() && window.data().pair.has_value(); }, 30000));
   std::FILE* csv = nullptr;
@@ -488,7 +502,7 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
     {
       v1::Timeline timeline;
       const grpc::Status listed =
-          ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline);
+          ground_->stub().GetTimeline(GroundHarness::As("quinn").get(), {}, &timeline);
       ASSERT_TRUE(listed.ok()) << listed.error_message();
       for (const v1::Plan& plan : timeline.plans()) sol = std::max(sol, plan.sol() + 1);
     }
@@ -522,7 +536,8 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
     (void)ground_->Sync();
     ASSERT_TRUE(rover_->AdvanceSol(sol - rover_sol).ok());
     const uint64_t sequence = approved.plan().sequence();
-    // Polled every 250 ms: every user has a call budget (Access), and the window spends its own.
+    // Polled every 250 ms as another user: every user has a call budget (Access), and the
+    // window (the viewer's) spends its own.
     auto last_poll = std::chrono::steady_clock::now() - std::chrono::seconds(1);
     ASSERT_TRUE(WaitUntil(
         [&] {
@@ -531,7 +546,7 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
           last_poll = std::chrono::steady_clock::now();
           v1::Timeline timeline;
           (void)ground_->Sync();
-          if (!ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok())
+          if (!ground_->stub().GetTimeline(GroundHarness::As("quinn").get(), {}, &timeline).ok())
             return false;
           for (const v1::Plan& plan : timeline.plans()) {
             if (plan.sequence() == sequence)

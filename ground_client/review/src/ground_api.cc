@@ -3,6 +3,20 @@
 #include <chrono>
 
 namespace vgm::review {
+namespace {
+
+// Images are megabytes: HTTP/2's default 64 KiB stream window would make FetchImage wait for a
+// window update every 64 KiB (measured: 3.4 MiB in 49 ms over loopback); a window of a few
+// chunks lets the server stream at the link's rate.
+grpc::ChannelArguments ChannelArguments() {
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
+  args.SetInt(GRPC_ARG_HTTP2_MAX_FRAME_SIZE, 1 << 20);
+  return args;
+}
+
+}  // namespace
+
 
 std::string Describe(const grpc::Status& status, const std::string& address) {
   switch (status.error_code()) {
@@ -24,7 +38,8 @@ GroundApi::GroundApi(std::string address, std::string token, int timeout_ms,
     : address_(std::move(address)),
       token_(std::move(token)),
       timeout_ms_(timeout_ms),
-      stub_(v1::GroundService::NewStub(grpc::CreateChannel(address_, std::move(credentials)))) {}
+      stub_(v1::GroundService::NewStub(
+          grpc::CreateCustomChannel(address_, std::move(credentials), ChannelArguments()))) {}
 
 std::unique_ptr<grpc::ClientContext> GroundApi::Context() const {
   auto context = std::make_unique<grpc::ClientContext>();

@@ -45,6 +45,21 @@ void SetRow(QTableWidget* table, int row, const QStringList& cells) {
 
 }  // namespace
 
+std::optional<QPointF> HandleOnCurve(const v1::StereoMatch& match, QSize image) {
+  std::vector<QPointF> inside, all;
+  for (const v1::Pixel& p : match.epipolar_curve()) {
+    all.emplace_back(p.u(), p.v());
+    // Pixel centres are integers: the image spans -0.5 .. size - 0.5.
+    if (p.u() >= -0.5 && p.v() >= -0.5 && p.u() < image.width() - 0.5 &&
+        p.v() < image.height() - 0.5) {
+      inside.push_back(all.back());
+    }
+  }
+  const std::vector<QPointF>& from = inside.empty() ? all : inside;
+  if (from.empty()) return std::nullopt;
+  return from[from.size() / 2];
+}
+
 void DrawnWidget::paintEvent(QPaintEvent*) {
   QPainter painter(this);
   painter.fillRect(rect(), Qt::white);
@@ -490,14 +505,12 @@ void MainWindow::OnLeftClicked(QPointF uv) {
           match_label_->setStyleSheet("");
           right_view_->SetHandle(QPointF(match_->right().u(), match_->right().v()));
         } else {
-          match_label_->setText("no unambiguous match: " + Q(match_->refusal()) +
-                                " — drag the right marker onto the rock");
+          // The server's reason says what it is ("no match: ...", "ambiguous: ...").
+          match_label_->setText(Q(match_->refusal()) + " — drag the right marker onto the rock");
           match_label_->setStyleSheet("color: #b00020;");
-          // A handle to drag, on the curve's middle.
-          if (match_->epipolar_curve_size() > 0) {
-            const v1::Pixel& mid = match_->epipolar_curve(match_->epipolar_curve_size() / 2);
-            right_view_->SetHandle(QPointF(mid.u(), mid.v()));
-          }
+          // A handle to drag, on the middle of the curve's part inside the right image.
+          const QSize size = data_.pair ? data_.pair->right.raw.size() : QSize();
+          if (auto mid = HandleOnCurve(*match_, size)) right_view_->SetHandle(*mid);
         }
         RefreshOverlays();
       });

@@ -1,5 +1,7 @@
 #include "vgm/review/review_data.h"
 
+#include <future>
+
 #include <algorithm>
 #include <set>
 
@@ -139,6 +141,19 @@ Reply<ImageCache::Entry> LoadImage(GroundApi& api, ImageCache& cache, uint64_t p
   return r;
 }
 
+Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> LoadImages(GroundApi& api,
+                                                                  ImageCache& cache,
+                                                                  uint64_t plan, int pose) {
+  auto right = std::async(std::launch::async,
+                          [&] { return LoadImage(api, cache, plan, pose, "right"); });
+  Reply<ImageCache::Entry> left = LoadImage(api, cache, plan, pose, "left");
+  Reply<ImageCache::Entry> right_image = right.get();
+  Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> r;
+  r.status = !left.ok() ? left.status : right_image.status;
+  if (r.ok()) r.value = {std::move(left.value), std::move(right_image.value)};
+  return r;
+}
+
 Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadRequest& request) {
   Reply<ReviewData> r;
   ReviewData& d = r.value;
@@ -189,12 +204,10 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
       (i.camera() == "left" ? p.left_info : p.right_info) = i;
       p.sol = i.sol();
     }
-    auto left = LoadImage(api, cache, p.plan, p.pose, "left");
-    if (!left.ok()) return fail(left.status);
-    auto right = LoadImage(api, cache, p.plan, p.pose, "right");
-    if (!right.ok()) return fail(right.status);
-    p.left = left.value;
-    p.right = right.value;
+    auto loaded = LoadImages(api, cache, p.plan, p.pose);
+    if (!loaded.ok()) return fail(loaded.status);
+    p.left = std::move(loaded.value.first);
+    p.right = std::move(loaded.value.second);
     d.pair = std::move(p);
   }
   auto timeline = api.Timeline();

@@ -40,6 +40,10 @@ class DrawnWidget : public QWidget {
   std::function<void(QPainter&, const QRectF&)> draw_;
 };
 
+// Where the right ring goes when the server found no match: the middle of the epipolar curve's
+// part inside the right image (of all of it when none is inside).
+std::optional<QPointF> HandleOnCurve(const v1::StereoMatch& match, QSize image);
+
 class MainWindow : public QMainWindow {
   Q_OBJECT
 

@@ -83,5 +83,9 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
 // One image of a pair, from the cache or the server.
 Reply<ImageCache::Entry> LoadImage(GroundApi& api, ImageCache& cache, uint64_t plan, int pose,
                                    const std::string& camera);
+// Both images of a pair, fetched and decoded at once (each call waits mostly on the network).
+Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> LoadImages(GroundApi& api,
+                                                                  ImageCache& cache,
+                                                                  uint64_t plan, int pose);
 
 }  // namespace vgm::review
