@@ -420,7 +420,8 @@ TEST(FitReport, GivesEachTrainingRowItsResidualWhoseRmsIsTheFits) {
 TEST(OnlineHips, CorrectsWhatItsCamerasCannotHoldFromTheOnlinePoses) {
   // Arm-side errors only: no camera model holds them, so static HIPS sits well above the floor;
   // the refit model's own mismatch at the online poses brings the command to it.
-  const auto data = testing::Simulate("joint_offsets,link_lengths,twists,quantization,detection", 32);
+  const auto data =
+      testing::Simulate("joint_offsets,link_lengths,twists,quantization,detection", 32);
   OnlineOptions options;
   options.sizes = {50};
   options.targets = 10;

@@ -193,13 +193,20 @@ TEST(ModelChart, DrawsEachSampleWhereItsResidualIsAndRingsTheDownweighted) {
     r->set_residual(k == 5 ? 2.0 : 0.1 + 0.05 * k);  // the last sample fits worst, down-weighted
     r->set_downweighted(k == 5);
   }
+  v1::ModelResiduals flight;  // first, as the server lists it, in the same unit
+  flight.mutable_model()->set_algorithm("flight");
+  flight.mutable_model()->set_residual_unit("px");
+  flight.mutable_model()->set_residual_before(3.0);
+  flight.mutable_model()->set_residual_after(3.0);
+  for (int k = 0; k < 6; ++k) flight.add_samples()->set_residual(3.0);
   QImage chart(900, 300, QImage::Format_RGB32);
   chart.fill(Qt::white);
   {
     QPainter painter(&chart);
-    DrawModelChart(painter, QRectF(0, 0, chart.width(), chart.height()), status, {hips});
+    DrawModelChart(painter, QRectF(0, 0, chart.width(), chart.height()), status, {flight, hips});
   }
-  if (const char* dir = std::getenv("VGM_SCREENSHOT_DIR")) chart.save(QString(dir) + "/model_chart.png");
+  if (const char* dir = std::getenv("VGM_SCREENSHOT_DIR"))
+    chart.save(QString(dir) + "/model_chart.png");
   const auto [dots, dot_pixels] = ColourCentroid(chart, AlgorithmColor("hips"));
   const auto [ring, ring_pixels] = ColourCentroid(chart, kDownweightedColor);
   ASSERT_GT(dot_pixels, 20);

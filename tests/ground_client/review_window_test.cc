@@ -577,9 +577,10 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
     long& peak = i < rss.size() / 2 ? early : late;
     peak = std::max(peak, rss[i].second);
   }
-  std::printf("%zu sols in %.0f s: RSS %ld kB after the first, peak %ld kB in the first half, "
-              "%ld kB in the second\n",
-              rss.size(), elapsed_s(), rss.front().second, early, late);
+  std::printf(
+      "%zu sols in %.0f s: RSS %ld kB after the first, peak %ld kB in the first half, "
+      "%ld kB in the second\n",
+      rss.size(), elapsed_s(), rss.front().second, early, late);
 #if defined(__SANITIZE_ADDRESS__)
   (void)late;  // quarantine: see MemoryStaysBoundedOverManyPairs
 #else

@@ -1,9 +1,9 @@
 // The whole sol cycle on loopback: vgm-testbed, vgm-roverd and vgm-groundd as real processes,
 // driven through GroundService as the science team and the rover planners would.
-#include <cmath>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <thread>
 
 #include "support/ground_harness.h"

@@ -213,11 +213,13 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("--seed", evaluate.seed, "seed of the nested subsets")
       ->capture_default_str();
   evaluate_cmd->add_option("--json", evaluate.json_path, "also write the results as JSON");
-  auto* online_flag = evaluate_cmd->add_flag("--online", evaluate.online,
-                         "the online study (Figs. 7 and 8): residual per online step, executed "
-                         "on the data set's simulated truth");
-  evaluate_cmd->add_option("--targets", evaluate.targets,
-                           "the online study's test targets, spread through the test set")
+  auto* online_flag =
+      evaluate_cmd->add_flag("--online", evaluate.online,
+                             "the online study (Figs. 7 and 8): residual per online step, executed "
+                             "on the data set's simulated truth");
+  evaluate_cmd
+      ->add_option("--targets", evaluate.targets,
+                   "the online study's test targets, spread through the test set")
       ->capture_default_str()
       ->needs(online_flag);
   evaluate_cmd->callback(run([&] { return vgm::cli::Evaluate(evaluate, std::cout); }));

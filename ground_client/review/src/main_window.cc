@@ -145,10 +145,12 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
       new DrawnWidget(
           [this](QPainter& p, const QRectF& r) { DrawResidualChart(p, r, data_.plans); }, tabs),
       "Residual over sols");
-  tabs->addTab(
-      new DrawnWidget([this](QPainter& p, const QRectF& r) { DrawModelChart(p, r, data_.status, data_.residuals); },
-                      tabs),
-      "Calibration");
+  tabs->addTab(new DrawnWidget(
+                   [this](QPainter& p, const QRectF& r) {
+                     DrawModelChart(p, r, data_.status, data_.residuals);
+                   },
+                   tabs),
+               "Calibration");
   audit_ = MakeTable({"id", "time", "user", "action", "detail"}, tabs);
   audit_->setObjectName("audit");
   tabs->addTab(audit_, "Audit");

@@ -330,30 +330,34 @@ void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatu
     for (const v1::SampleResidual& r : m.samples()) top = std::max(top, r.residual());
     n_max = std::max(n_max, static_cast<size_t>(m.samples_size()));
   }
-  const double label_w = metrics.horizontalAdvance("epec-interp ") + 4;
+  const double label_w = metrics.horizontalAdvance("0000.000 px ") + 4;
   const double text_w = metrics.horizontalAdvance("0000.000 → 0000.000 px  ");
-  const double row = std::max(metrics.height() * 3.0, 36.0);
   const double strip_w = area.width() - label_w - text_w;
   double y = area.top() + metrics.height() + 8;
+  // Every model gets a row (two lines of text at least), three lines' height when there is room.
+  const double room = area.bottom() - metrics.height() - y;
+  const double row = std::clamp(room / static_cast<double>(std::max<size_t>(residuals.size(), 1)),
+                                metrics.height() * 2.2, metrics.height() * 3.0);
   for (const v1::ModelResiduals& m : residuals) {
-    if (y + row > area.bottom() - metrics.height()) break;
+    if (y + row > area.bottom()) break;  // an area too small for every model
     const v1::Model& model = m.model();
     const QColor color = AlgorithmColor(model.algorithm());
     const QRectF strip(area.left() + label_w, y + 3, strip_w, row - 6);
+    const QString unit = QString::fromStdString(model.residual_unit());
+    const double top = y_max[model.residual_unit()] * 1.1;
+    // The name, and under it the strip's full scale.
     painter.setPen(color);
-    painter.drawText(QRectF(area.left(), y, label_w, row), Qt::AlignVCenter,
+    painter.drawText(QRectF(area.left(), y, label_w, row / 2), Qt::AlignBottom,
                      QString::fromStdString(model.algorithm()));
+    painter.setPen(kInk);
+    painter.drawText(QRectF(area.left(), y + row / 2, label_w, row / 2), Qt::AlignTop,
+                     Fixed(top, 3) + " " + unit);
     painter.setPen(kGrid);
     painter.setBrush(Qt::NoBrush);
     painter.drawRect(strip);
-    const QString unit = QString::fromStdString(model.residual_unit());
-    const double top = y_max[model.residual_unit()] * 1.1;
     const auto to_y = [&](double value) {
       return strip.bottom() - (top > 0 ? value / top : 0) * strip.height();
     };
-    painter.setPen(kInk);
-    painter.drawText(QRectF(strip.left() + 3, strip.top(), strip.width(), metrics.height()),
-                     Qt::AlignLeft | Qt::AlignTop, Fixed(top, 3) + " " + unit);
     // The fit's RMS, then each sample by arrival (the same x for sample k in every row).
     painter.setPen(QPen(color, 1.0, Qt::DashLine));
     painter.drawLine(QPointF(strip.left(), to_y(model.residual_after())),
@@ -376,19 +380,19 @@ void DrawModelChart(QPainter& painter, const QRectF& area, const v1::GroundStatu
       painter.drawText(strip, Qt::AlignCenter, "no per-sample residuals");
     }
     painter.setPen(kInk);
-    painter.drawText(QRectF(strip.right() + 6, y, text_w, row), Qt::AlignVCenter,
-                     Fixed(model.residual_before(), 3) + " → " + Fixed(model.residual_after(), 3) +
-                         " " + unit);
+    painter.drawText(
+        QRectF(strip.right() + 6, y, text_w, row), Qt::AlignVCenter,
+        Fixed(model.residual_before(), 3) + " → " + Fixed(model.residual_after(), 3) + " " + unit);
     y += row;
   }
   if (residuals.empty()) {
     painter.drawText(area, Qt::AlignCenter, "no model has been fitted yet");
   } else {
     painter.setPen(kInk);
-    painter.drawText(QRectF(area.left() + label_w, y, strip_w, metrics.height()),
-                     Qt::AlignHCenter | Qt::AlignTop,
-                     QString("sample 1 … %1, in arrival order; right: RMS before → after the fit")
-                         .arg(n_max));
+    painter.drawText(
+        QRectF(area.left() + label_w, y, strip_w, metrics.height()),
+        Qt::AlignHCenter | Qt::AlignTop,
+        QString("sample 1 … %1, in arrival order; right: RMS before → after the fit").arg(n_max));
   }
   painter.restore();
 }

@@ -1,8 +1,7 @@
 #include "vgm/review/review_data.h"
 
-#include <future>
-
 #include <algorithm>
+#include <future>
 #include <set>
 
 namespace vgm::review {
@@ -141,11 +140,10 @@ Reply<ImageCache::Entry> LoadImage(GroundApi& api, ImageCache& cache, uint64_t p
   return r;
 }
 
-Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> LoadImages(GroundApi& api,
-                                                                  ImageCache& cache,
+Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> LoadImages(GroundApi& api, ImageCache& cache,
                                                                   uint64_t plan, int pose) {
-  auto right = std::async(std::launch::async,
-                          [&] { return LoadImage(api, cache, plan, pose, "right"); });
+  auto right =
+      std::async(std::launch::async, [&] { return LoadImage(api, cache, plan, pose, "right"); });
   Reply<ImageCache::Entry> left = LoadImage(api, cache, plan, pose, "left");
   Reply<ImageCache::Entry> right_image = right.get();
   Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> r;

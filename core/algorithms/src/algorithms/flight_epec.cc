@@ -105,6 +105,7 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
                    sorted.end());
   const double field_m = sorted.empty() ? 0.0 : 1.126 * sorted[sorted.size() / 2];
   std::vector<size_t> table_rows;  // the training row of each table entry
+  std::vector<bool> kept(all.size(), false);
   for (size_t i = 0; i < all.size(); ++i) {
     const double scale_m = std::max(sigma_m[i], field_m);
     if (deviation_m[i] > options.robust_sigmas * scale_m) {
@@ -118,6 +119,7 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
     } else {
       table_.push_back(all[i]);
       table_rows.push_back(i);
+      kept[i] = true;
     }
   }
   report_.algorithm = Name();
@@ -137,9 +139,8 @@ Status EpecAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
         predicted = table_[k].cv_Rover;
       }
     }
-    const bool kept = std::find(table_rows.begin(), table_rows.end(), i) != table_rows.end();
     const bool compared = std::isfinite(nearest);
-    if (kept) {
+    if (kept[i]) {
       before += all[i].cv_Rover.squaredNorm();
       if (compared) after += (predicted - all[i].cv_Rover).squaredNorm();
     }

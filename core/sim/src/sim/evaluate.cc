@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <random>
 
@@ -94,9 +94,9 @@ class Oracle {
 
   StatusOr<Eigen::VectorXd> Command(const Eigen::Vector2d& uv_left,
                                     const Eigen::Vector2d& uv_right) const {
-    VGM_ASSIGN_OR_RETURN(const StereoPoint point, Triangulate(truth_.truth().left,
-                                                              truth_.truth().right, uv_left,
-                                                              uv_right, 0.0));
+    VGM_ASSIGN_OR_RETURN(
+        const StereoPoint point,
+        Triangulate(truth_.truth().left, truth_.truth().right, uv_left, uv_right, 0.0));
     // The same redundancy rule as the algorithms: the nearest training poses.
     const Eigen::VectorXd reference =
         ReferencePose(train_positions_, train_poses_, point.p_Rover, chain_.MidRange());
@@ -220,7 +220,8 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
   // The same execution and detection noise for every algorithm, and the oracle, at a given step.
   using Propose = std::function<StatusOr<Eigen::VectorXd>(const Sample& target,
                                                           const std::vector<Sample>& online)>;
-  auto run = [&](const std::string& name, int size, const Propose& propose) -> StatusOr<OnlineTrace> {
+  auto run = [&](const std::string& name, int size,
+                 const Propose& propose) -> StatusOr<OnlineTrace> {
     OnlineTrace trace;
     trace.size = size;
     trace.target_rows = rows;
@@ -253,25 +254,25 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
       const std::vector<Sample> subset = NestedSubset(dataset.train, order, size);
       VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> algorithm, MakeAlgorithm(name));
       VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, subset, options.fit));
-      VGM_ASSIGN_OR_RETURN(
-          OnlineTrace trace,
-          run(name, size, [&](const Sample& target, const std::vector<Sample>& online)
-                  -> StatusOr<Eigen::VectorXd> {
-            VGM_ASSIGN_OR_RETURN(const Proposal proposal,
-                                 algorithm->ProposeOnline(target.uv_left, target.uv_right, online));
-            return proposal.q;
-          }));
+      VGM_ASSIGN_OR_RETURN(OnlineTrace trace,
+                           run(name, size,
+                               [&](const Sample& target,
+                                   const std::vector<Sample>& online) -> StatusOr<Eigen::VectorXd> {
+                                 VGM_ASSIGN_OR_RETURN(const Proposal proposal,
+                                                      algorithm->ProposeOnline(
+                                                          target.uv_left, target.uv_right, online));
+                                 return proposal.q;
+                               }));
       out.traces[name].push_back(std::move(trace));
     }
   }
   // The oracle needs no online sample: at each step it commands the same pose, and what it misses
   // by is what that step's execution adds (a trajectory error) to the static floor.
   const Oracle oracle(dataset, truth.model);
-  VGM_ASSIGN_OR_RETURN(out.oracle,
-                       run("oracle", train_count,
-                           [&](const Sample& target, const std::vector<Sample>&) {
-                             return oracle.Command(target.uv_left, target.uv_right);
-                           }));
+  VGM_ASSIGN_OR_RETURN(
+      out.oracle, run("oracle", train_count, [&](const Sample& target, const std::vector<Sample>&) {
+        return oracle.Command(target.uv_left, target.uv_right);
+      }));
   return out;
 }
 

@@ -14,8 +14,8 @@
 
 #include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
-#include "vgm/stereo/predicted_fiducial.h"
 #include "vgm/stereo/correction_vector.h"
+#include "vgm/stereo/predicted_fiducial.h"
 
 namespace vgm {
 

@@ -57,7 +57,7 @@ struct StereoPair {
 std::vector<std::pair<uint64_t, int>> PairsOf(const std::vector<v1::ImageInfo>& images);
 
 struct ReviewData {
-  v1::GroundStatus status;  // names the caller and their role
+  v1::GroundStatus status;                    // names the caller and their role
   std::vector<v1::ModelResiduals> residuals;  // each current model's, at every sample
   std::vector<v1::ImageInfo> images;
   std::optional<StereoPair> pair;
@@ -84,8 +84,7 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
 Reply<ImageCache::Entry> LoadImage(GroundApi& api, ImageCache& cache, uint64_t plan, int pose,
                                    const std::string& camera);
 // Both images of a pair, fetched and decoded at once (each call waits mostly on the network).
-Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> LoadImages(GroundApi& api,
-                                                                  ImageCache& cache,
+Reply<std::pair<ImageCache::Entry, ImageCache::Entry>> LoadImages(GroundApi& api, ImageCache& cache,
                                                                   uint64_t plan, int pose);
 
 }  // namespace vgm::review
