@@ -7,28 +7,17 @@
 #include <cstdlib>
 #include <set>
 
+#include "drawn_pixels.h"
+
 namespace vgm::review {
 namespace {
 
-// Where a colour was drawn: the centroid of the panel pixels close to it (an ellipse and a dot
-// are symmetric about their centre, so the centroid is the centre), in image pixels.
+// Where a colour was drawn on the panel, in image pixels.
 std::optional<QPointF> DrawnCentre(const QImage& panel, const QColor& color,
                                    const ViewTransform& view) {
-  double sx = 0, sy = 0, n = 0;
-  for (int y = 0; y < panel.height(); ++y) {
-    for (int x = 0; x < panel.width(); ++x) {
-      const QColor c = panel.pixelColor(x, y);
-      const int d = std::abs(c.red() - color.red()) + std::abs(c.green() - color.green()) +
-                    std::abs(c.blue() - color.blue());
-      if (d < 40) {
-        sx += x + 0.5;  // the pixel's centre in panel coordinates
-        sy += y + 0.5;
-        n += 1;
-      }
-    }
-  }
-  if (n < 5) return std::nullopt;
-  return view.ToImage(QPointF(sx / n, sy / n));
+  const testing::Drawn drawn = testing::FindColour(panel, color);
+  if (drawn.pixels < 5) return std::nullopt;
+  return view.ToImage(drawn.centre);
 }
 
 TEST(ViewTransform, MapsPixelCentresAndBack) {
@@ -160,25 +149,6 @@ ReviewData SyntheticReview() {
   return d;
 }
 
-// Where pixels near a colour lie (centroid, in image pixels) and how many there are.
-std::pair<QPointF, int> ColourCentroid(const QImage& image, const QColor& color) {
-  double sx = 0, sy = 0;
-  int n = 0;
-  for (int y = 0; y < image.height(); ++y) {
-    for (int x = 0; x < image.width(); ++x) {
-      const QColor c = image.pixelColor(x, y);
-      if (std::abs(c.red() - color.red()) + std::abs(c.green() - color.green()) +
-              std::abs(c.blue() - color.blue()) <
-          40) {
-        sx += x;
-        sy += y;
-        ++n;
-      }
-    }
-  }
-  return {n ? QPointF(sx / n, sy / n) : QPointF(), n};
-}
-
 TEST(ModelChart, DrawsEachSampleWhereItsResidualIsAndRingsTheDownweighted) {
   v1::GroundStatus status;
   status.set_samples(6);
@@ -207,8 +177,8 @@ TEST(ModelChart, DrawsEachSampleWhereItsResidualIsAndRingsTheDownweighted) {
   }
   if (const char* dir = std::getenv("VGM_SCREENSHOT_DIR"))
     chart.save(QString(dir) + "/model_chart.png");
-  const auto [dots, dot_pixels] = ColourCentroid(chart, AlgorithmColor("hips"));
-  const auto [ring, ring_pixels] = ColourCentroid(chart, kDownweightedColor);
+  const auto [dots, dot_pixels] = testing::FindColour(chart, AlgorithmColor("hips"));
+  const auto [ring, ring_pixels] = testing::FindColour(chart, kDownweightedColor);
   ASSERT_GT(dot_pixels, 20);
   ASSERT_GT(ring_pixels, 10) << "the down-weighted sample has no ring";
   // The ring is on the last sample (right of the dots' mean) and the worst (above it).

@@ -11,6 +11,7 @@
 #include <QTest>
 #include <thread>
 
+#include "drawn_pixels.h"
 #include "support/ground_harness.h"
 #include "support/proc_stats.h"
 #include "support/rover_harness.h"
@@ -367,22 +368,10 @@ TEST_F(ReviewWindow, EachProposalIsDrawnWhereItsModelProjectsItsPredictedPoint) 
         QPainter painter(&panel);
         review::DrawPanel(painter, QRectF(0, 0, 240, 240), black, view, overlay);
       }
-      const QColor color = review::AlgorithmColor(p.algorithm());
-      double sx = 0, sy = 0, n = 0;
-      for (int y = 0; y < panel.height(); ++y) {
-        for (int x = 0; x < panel.width(); ++x) {
-          const QColor c = panel.pixelColor(x, y);
-          if (std::abs(c.red() - color.red()) + std::abs(c.green() - color.green()) +
-                  std::abs(c.blue() - color.blue()) <
-              40) {
-            sx += x + 0.5;
-            sy += y + 0.5;
-            n += 1;
-          }
-        }
-      }
-      ASSERT_GT(n, 5) << p.algorithm();
-      const QPointF drawn = view.ToImage(QPointF(sx / n, sy / n));
+      const review::testing::Drawn found =
+          review::testing::FindColour(panel, review::AlgorithmColor(p.algorithm()));
+      ASSERT_GT(found.pixels, 5) << p.algorithm();
+      const QPointF drawn = view.ToImage(found.centre);
       EXPECT_LT(QLineF(drawn, QPointF(expected.x(), expected.y())).length(), 0.5)
           << p.algorithm() << (right ? " right" : " left");
       ++checked;
