@@ -146,6 +146,34 @@ std::string ProgressLine(const vgm::v1::Plan& p) {
   return line;
 }
 
+// A list command's paging: --after KEY, --limit N (1..1000), --newest.
+struct PageFlags {
+  int64_t after = 0;
+  int limit = 0;
+  bool newest = false;
+};
+
+void AddPageOptions(CLI::App* command, PageFlags* page, const std::string& what,
+                    const std::string& key) {
+  command->add_option("--after", page->after, what + " after this " + key)
+      ->check(CLI::NonNegativeNumber);
+  command->add_option("--limit", page->limit, what + " per page (default 500)")
+      ->check(CLI::Range(1, 1000));
+  command->add_flag("--newest", page->newest, "the newest " + what + " instead");
+}
+
+template <typename Request>
+Request PageRequestOf(const PageFlags& page) {
+  Request request;
+  request.set_limit(page.limit);
+  request.set_newest(page.newest);
+  return request;
+}
+
+void PrintMore(const std::string& command, int64_t next) {
+  if (next != 0) std::printf("(more: vgmctl %s --after %lld)\n", command.c_str(), L(next));
+}
+
 // Polls the timeline until the plan is final and every executed pose is through the detector.
 int Watch(vgm::v1::GroundService::Stub& stub, const Options& o, uint64_t sequence, int timeout_s) {
   const bool tty = isatty(STDOUT_FILENO) != 0;
@@ -155,8 +183,11 @@ int Watch(vgm::v1::GroundService::Stub& stub, const Options& o, uint64_t sequenc
     grpc::ClientContext context;
     context.set_deadline(vgm::DeadlineAfterMs(o.timeout_ms));
     if (!o.token.empty()) context.AddMetadata("authorization", "Bearer " + o.token);
+    vgm::v1::TimelineRequest request;  // the page of one plan: the one after sequence - 1
+    request.set_after_sequence(sequence - 1);
+    request.set_limit(1);
     vgm::v1::Timeline timeline;
-    const grpc::Status result = stub.GetTimeline(&context, {}, &timeline);
+    const grpc::Status result = stub.GetTimeline(&context, request, &timeline);
     if (!result.ok()) return Report(result);
     const vgm::v1::Plan* plan = nullptr;
     for (const auto& p : timeline.plans()) {
@@ -218,7 +249,9 @@ int main(int argc, char** argv) {
   designate->add_option("--image", image, "the stereo pair PLAN:POSE (default: the newest)");
 
   auto* targets = app.add_subcommand("targets", "list the targets");
-  int64_t target_id = 0, proposal_id = 0, sol = 0, after = 0;
+  PageFlags target_page, plan_page, audit_page;
+  AddPageOptions(targets, &target_page, "targets", "id");
+  int64_t target_id = 0, proposal_id = 0, sol = 0;
   std::string reason;
   auto* propose = app.add_subcommand("propose", "compute a proposal per algorithm for a target");
   propose->add_option("target", target_id)->required();
@@ -240,6 +273,7 @@ int main(int argc, char** argv) {
   calibrate->add_option("--sol", sol)->required();
   calibrate->add_option("--reason", reason)->required();
   auto* timeline = app.add_subcommand("timeline", "the sols: plans, states, predicted, achieved");
+  AddPageOptions(timeline, &plan_page, "plans", "sequence");
   uint64_t watch_sequence = 0;
   int watch_timeout_s = 3600;
   auto* watch = app.add_subcommand(
@@ -252,12 +286,7 @@ int main(int argc, char** argv) {
   auto* history = app.add_subcommand("history", "a target's proposals, decisions and plans");
   history->add_option("target", target_id)->required();
   auto* audit = app.add_subcommand("audit", "the audit log");
-  audit->add_option("--after", after, "entries after this id");
-  int audit_limit = 0;
-  bool audit_newest = false;
-  audit->add_option("--limit", audit_limit, "entries per page (default 500)")
-      ->check(CLI::Range(1, 1000));
-  audit->add_flag("--newest", audit_newest, "the newest entries instead");
+  AddPageOptions(audit, &audit_page, "entries", "id");
   std::string rover;
   int64_t sols = 1;
   auto* advance = app.add_subcommand("sim-advance-sol",
@@ -353,13 +382,16 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (targets->parsed()) {
+    auto request = PageRequestOf<vgm::v1::ListTargetsRequest>(target_page);
+    request.set_after_id(target_page.after);
     vgm::v1::TargetList reply;
-    const grpc::Status result = stub->ListTargets(&context, {}, &reply);
+    const grpc::Status result = stub->ListTargets(&context, request, &reply);
     if (!result.ok()) return Report(result);
     if (o.json) {
       PrintJson(reply);
     } else {
       for (const auto& t : reply.targets()) PrintTarget(t);
+      PrintMore("targets", reply.next_after_id());
     }
     return 0;
   }
@@ -414,14 +446,17 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (timeline->parsed()) {
+    auto request = PageRequestOf<vgm::v1::TimelineRequest>(plan_page);
+    request.set_after_sequence(static_cast<uint64_t>(plan_page.after));
     vgm::v1::Timeline reply;
-    const grpc::Status result = stub->GetTimeline(&context, {}, &reply);
+    const grpc::Status result = stub->GetTimeline(&context, request, &reply);
     if (!result.ok()) return Report(result);
     if (o.json) {
       PrintJson(reply);
     } else {
-      std::printf("rover sol %lld\n", L(reply.rover_sol()));
+      std::printf("rover sol %lld, %lld plans\n", L(reply.rover_sol()), L(reply.total()));
       PrintPlans(reply.plans());
+      PrintMore("timeline", static_cast<int64_t>(reply.next_after_sequence()));
     }
     return 0;
   }
@@ -448,10 +483,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (audit->parsed()) {
-    vgm::v1::AuditRequest request;
-    request.set_after_id(after);
-    request.set_limit(audit_limit);
-    request.set_newest(audit_newest);
+    auto request = PageRequestOf<vgm::v1::AuditRequest>(audit_page);
+    request.set_after_id(audit_page.after);
     vgm::v1::AuditLog reply;
     const grpc::Status result = stub->GetAudit(&context, request, &reply);
     if (!result.ok()) return Report(result);
@@ -462,9 +495,7 @@ int main(int argc, char** argv) {
         std::printf("%-5lld %lld %-10s %-14s %s\n", L(e.id()), L(e.unix_ms()), e.user().c_str(),
                     e.action().c_str(), e.detail().c_str());
       }
-      if (reply.next_after_id() != 0) {
-        std::printf("(more: vgmctl audit --after %lld)\n", L(reply.next_after_id()));
-      }
+      PrintMore("audit", reply.next_after_id());
     }
     return 0;
   }

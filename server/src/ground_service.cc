@@ -18,6 +18,20 @@ void ToWire(const StoredModel& m, v1::Model* out) {
   out->set_created_unix_ms(m.created_unix_ms);
 }
 
+// A list request's page; `fallback` when the caller left the limit at 0.
+PageRequest PageOf(int64_t after, int32_t limit, bool newest, int fallback) {
+  return {.after = after, .limit = limit == 0 ? fallback : limit, .newest = newest};
+}
+
+// The key to pass for the next page: only a full page read forward may have one.
+template <typename Row, typename Key>
+int64_t NextAfter(const std::vector<Row>& rows, const PageRequest& page, Key key) {
+  if (page.newest || static_cast<int>(rows.size()) < page.limit || rows.empty()) return 0;
+  return static_cast<int64_t>(key(rows.back()));
+}
+
+constexpr int kDefaultPage = 500;
+
 v1::Pixel ToPixel(const Eigen::Vector2d& uv) {
   v1::Pixel p;
   p.set_u(uv.x());
@@ -208,12 +222,19 @@ grpc::Status GroundServiceImpl::Designate(grpc::ServerContext* context,
 }
 
 grpc::Status GroundServiceImpl::ListTargets(grpc::ServerContext* context,
-                                            const v1::ListTargetsRequest*, v1::TargetList* reply) {
+                                            const v1::ListTargetsRequest* request,
+                                            v1::TargetList* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto targets = views_->Targets();
+  const PageRequest page =
+      PageOf(request->after_id(), request->limit(), request->newest(), kDefaultPage);
+  auto targets = views_->Targets(page);
   if (!targets.ok()) return ToGrpc(targets.status());
+  auto total = views_->TargetCount();
+  if (!total.ok()) return ToGrpc(total.status());
   for (const GroundTarget& t : *targets) *reply->add_targets() = ToProto(t);
+  reply->set_next_after_id(NextAfter(*targets, page, [](const GroundTarget& t) { return t.id; }));
+  reply->set_total(*total);
   return grpc::Status::OK;
 }
 
@@ -303,13 +324,26 @@ grpc::Status GroundServiceImpl::PlanCalibration(grpc::ServerContext* context,
 }
 
 grpc::Status GroundServiceImpl::GetTimeline(grpc::ServerContext* context,
-                                            const v1::TimelineRequest*, v1::Timeline* reply) {
+                                            const v1::TimelineRequest* request,
+                                            v1::Timeline* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto views = views_->Timeline();
+  if (request->after_sequence() > static_cast<uint64_t>(INT64_MAX)) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "after_sequence: " + std::to_string(request->after_sequence()) +
+                " is beyond the ground's sequences (at most 2^63-1)"};
+  }
+  const PageRequest page = PageOf(static_cast<int64_t>(request->after_sequence()), request->limit(),
+                                  request->newest(), kDefaultPage);
+  auto views = views_->Timeline(page);
   if (!views.ok()) return ToGrpc(views.status());
+  auto total = views_->PlanCount();
+  if (!total.ok()) return ToGrpc(total.status());
   for (const PlanView& view : *views) *reply->add_plans() = ToProto(view);
   reply->set_rover_sol(views_->Rover().sol);
+  reply->set_next_after_sequence(static_cast<uint64_t>(
+      NextAfter(*views, page, [](const PlanView& v) { return v.plan.sequence; })));
+  reply->set_total(*total);
   return grpc::Status::OK;
 }
 
@@ -327,7 +361,7 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
   auto proposals = views_->Proposals(request->target_id());
   auto decisions = views_->Decisions(request->target_id());
   auto observed = views_->ObservedPoses(request->target_id());
-  auto views = views_->Timeline();
+  auto views = views_->TargetPlans(request->target_id());
   if (!proposals.ok() || !decisions.ok() || !observed.ok() || !views.ok()) {
     return {grpc::StatusCode::INTERNAL, "ground database: cannot read the target's history"};
   }
@@ -343,9 +377,7 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
     out->set_reason(d.reason);
     out->set_unix_ms(d.unix_ms);
   }
-  for (const PlanView& view : *views) {
-    if (view.plan.target_id == request->target_id()) *reply->add_plans() = ToProto(view);
-  }
+  for (const PlanView& view : *views) *reply->add_plans() = ToProto(view);
   return grpc::Status::OK;
 }
 
@@ -393,13 +425,11 @@ grpc::Status GroundServiceImpl::GetAudit(grpc::ServerContext* context,
                                          const v1::AuditRequest* request, v1::AuditLog* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  constexpr int kDefaultPage = 500;
-  const int limit = request->limit() == 0 ? kDefaultPage : request->limit();
-  auto records = views_->Audit(request->after_id(), limit, request->newest());
+  const PageRequest page =
+      PageOf(request->after_id(), request->limit(), request->newest(), kDefaultPage);
+  auto records = views_->Audit(page);
   if (!records.ok()) return ToGrpc(records.status());
-  if (!request->newest() && static_cast<int>(records->size()) == limit) {
-    reply->set_next_after_id(records->back().id);
-  }
+  reply->set_next_after_id(NextAfter(*records, page, [](const AuditRecord& r) { return r.id; }));
   for (const AuditRecord& r : *records) {
     v1::AuditEntry* out = reply->add_entries();
     out->set_id(r.id);
@@ -416,13 +446,14 @@ grpc::Status GroundServiceImpl::ListImages(grpc::ServerContext* context,
                                            v1::ImageList* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  constexpr int kDefaultPage = 200;
-  const int limit = request->limit() == 0 ? kDefaultPage : request->limit();
-  auto images = views_->Images(request->after_id(), limit, request->plan());
+  constexpr int kDefaultImagePage = 200;
+  const PageRequest page =
+      PageOf(request->after_id(), request->limit(), request->newest(), kDefaultImagePage);
+  auto images = views_->Images(page, request->plan());
   if (!images.ok()) return ToGrpc(images.status());
   for (const GroundImageInfo& i : *images) *reply->add_images() = ToProto(i);
   // A full page may have a next one; the caller learns it is the last from an empty page.
-  if (static_cast<int>(images->size()) == limit) reply->set_next_after_id(images->back().id);
+  reply->set_next_after_id(NextAfter(*images, page, [](const GroundImageInfo& i) { return i.id; }));
   return grpc::Status::OK;
 }
 
@@ -440,7 +471,7 @@ grpc::Status GroundServiceImpl::FetchImage(grpc::ServerContext* context,
   }
   const GroundImage& stored = **image;
   // The image's own record: the one-entry page that starts just before its id.
-  auto infos = views_->Images(stored.id - 1, 1, stored.plan_sequence);
+  auto infos = views_->Images({.after = stored.id - 1, .limit = 1}, stored.plan_sequence);
   if (!infos.ok()) return ToGrpc(infos.status());
   constexpr size_t kChunkBytes = 1 << 20;
   size_t offset = 0;

@@ -7,6 +7,19 @@
 
 namespace vgm {
 
+namespace {
+
+Status CheckPage(const PageRequest& page) {
+  if (page.limit < 1 || page.limit > Views::kMaxPage) {
+    return InvalidInput("limit: " + std::to_string(page.limit) + " is not in 1.." +
+                        std::to_string(Views::kMaxPage));
+  }
+  if (page.after < 0) return InvalidInput("after: " + std::to_string(page.after) + " is negative");
+  return Status::Ok();
+}
+
+}  // namespace
+
 Views::Views(DownlinkRepository* downlink, ObservationRepository* observations,
              TargetRepository* targets, PlanRepository* plans, AuditRepository* audit,
              NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch)
@@ -49,8 +62,9 @@ StatusOr<PlanView> Views::View(const GroundPlan& plan) {
   return view;
 }
 
-StatusOr<std::vector<PlanView>> Views::Timeline() {
-  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->Plans());
+StatusOr<std::vector<PlanView>> Views::Timeline(const PageRequest& page) {
+  VGM_RETURN_IF_ERROR(CheckPage(page));
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->PlansPage(page));
   std::vector<PlanView> views;
   for (const GroundPlan& plan : plans) {
     VGM_ASSIGN_OR_RETURN(PlanView view, View(plan));
@@ -59,7 +73,26 @@ StatusOr<std::vector<PlanView>> Views::Timeline() {
   return views;
 }
 
-StatusOr<std::vector<GroundTarget>> Views::Targets() { return targets_->Targets(); }
+StatusOr<int64_t> Views::PlanCount() { return plans_->PlanCount(); }
+
+StatusOr<std::vector<PlanView>> Views::TargetPlans(int64_t target_id) {
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->Plans());
+  std::vector<PlanView> views;
+  for (const GroundPlan& plan : plans) {
+    if (plan.target_id != target_id) continue;
+    VGM_ASSIGN_OR_RETURN(PlanView view, View(plan));
+    views.push_back(std::move(view));
+  }
+  return views;
+}
+
+StatusOr<std::vector<GroundTarget>> Views::Targets(const PageRequest& page) {
+  VGM_RETURN_IF_ERROR(CheckPage(page));
+  return targets_->TargetsPage(page);
+}
+
+StatusOr<int64_t> Views::TargetCount() { return targets_->TargetCount(); }
+
 StatusOr<std::optional<GroundTarget>> Views::FindTarget(int64_t id) {
   return targets_->FindTarget(id);
 }
@@ -78,12 +111,9 @@ StatusOr<int> Views::ObservedPoses(int64_t target_id) {
 }
 StatusOr<GroundCounts> Views::Counts() { return observations_->Counts(); }
 StatusOr<uint64_t> Views::DownlinkCursor() { return downlink_->DownlinkCursor(); }
-StatusOr<std::vector<AuditRecord>> Views::Audit(int64_t after_id, int limit, bool newest) {
-  if (limit < 1 || limit > kMaxAuditPage) {
-    return InvalidInput("limit: " + std::to_string(limit) + " is not in 1.." +
-                        std::to_string(kMaxAuditPage));
-  }
-  return newest ? audit_->AuditNewest(limit) : audit_->AuditAfter(after_id, limit);
+StatusOr<std::vector<AuditRecord>> Views::Audit(const PageRequest& page) {
+  VGM_RETURN_IF_ERROR(CheckPage(page));
+  return page.newest ? audit_->AuditNewest(page.limit) : audit_->AuditAfter(page.after, page.limit);
 }
 
 std::optional<PngSize> ReadPngSize(const std::string& head) {
@@ -103,13 +133,10 @@ std::optional<PngSize> ReadPngSize(const std::string& head) {
                  static_cast<unsigned char>(head[24])};
 }
 
-StatusOr<std::vector<GroundImageInfo>> Views::Images(int64_t after_id, int limit,
+StatusOr<std::vector<GroundImageInfo>> Views::Images(const PageRequest& page,
                                                      uint64_t plan_sequence) {
-  if (limit < 1 || limit > kMaxImagePage) {
-    return InvalidInput("limit: " + std::to_string(limit) + " is not in 1.." +
-                        std::to_string(kMaxImagePage));
-  }
-  return observations_->ListImages(after_id, limit, plan_sequence);
+  VGM_RETURN_IF_ERROR(CheckPage(page));
+  return observations_->ListImages(page, plan_sequence);
 }
 
 StatusOr<std::optional<GroundImage>> Views::Image(uint64_t plan_sequence, int pose_index,

@@ -4,6 +4,7 @@
 // expect it held.
 #pragma once
 
+#include <algorithm>
 #include <mutex>
 #include <string>
 
@@ -67,6 +68,33 @@ class GroundTables {
     s.Bind(3, action);
     s.Bind(4, detail);
     return s.Run();
+  }
+
+  StatusOr<int> CountLocked(const std::string& sql) {
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(sql));
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    VGM_CHECK(row);
+    return static_cast<int>(s.Int(0));
+  }
+
+  // `select` (ending in a WHERE clause's condition, its own parameters bound by `bind`, the
+  // page's numbered from `first_parameter`) restricted to `page` by `key`: a `newest` page is
+  // read newest first and put back in key order.
+  template <typename Read, typename Bind>
+  auto PageLocked(const std::string& select, const std::string& key, const PageRequest& page,
+                  int first_parameter, Read read, Bind bind)
+      -> decltype(sqlite::Rows(std::declval<sqlite::Statement&>(), read)) {
+    const std::string sql =
+        select + (page.newest ? " ORDER BY " + key + " DESC LIMIT ?"
+                              : " AND " + key + " > ? ORDER BY " + key + " LIMIT ?");
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(sql));
+    bind(s);
+    int at = first_parameter;
+    if (!page.newest) s.Bind(at++, page.after);
+    s.Bind(at, int64_t{page.limit});
+    auto rows = sqlite::Rows(s, read);
+    if (rows.ok() && page.newest) std::reverse(rows->begin(), rows->end());
+    return rows;
   }
 
   std::mutex& mutex_;

@@ -112,47 +112,48 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
     return std::optional<GroundImage>(ReadImage(s));
   }
 
-  StatusOr<std::vector<GroundImageInfo>> ListImages(int64_t after_id, int limit,
+  StatusOr<std::vector<GroundImageInfo>> ListImages(const PageRequest& page,
                                                     uint64_t plan_sequence) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(
-        auto s,
-        db_.Prepare("SELECT i.id, i.plan_sequence, i.pose_index, i.camera, i.ok, i.reason, "
-                    "length(i.png), substr(i.png, 1, 33), i.received_unix_ms, "
-                    "coalesce(p.sol, -1), coalesce(p.kind, ''), coalesce(p.target_id, 0), "
-                    "d.found, d.u, d.v, d.confidence, d.reason "
-                    "FROM images i LEFT JOIN plans p ON p.sequence = i.plan_sequence "
-                    "LEFT JOIN detections d ON d.image_id = i.id "
-                    "WHERE i.id > ? AND (? = 0 OR i.plan_sequence = ?) ORDER BY i.id LIMIT ?"));
-    s.Bind(1, after_id);
-    s.Bind(2, static_cast<int64_t>(plan_sequence));
-    s.Bind(3, static_cast<int64_t>(plan_sequence));
-    s.Bind(4, int64_t{limit});
-    return sqlite::Rows(s, [](sqlite::Statement& r) {
-      GroundImageInfo i;
-      i.id = r.Int(0);
-      i.plan_sequence = static_cast<uint64_t>(r.Int(1));
-      i.pose_index = static_cast<int>(r.Int(2));
-      i.camera = r.Text(3);
-      i.ok = r.Int(4) != 0;
-      i.reason = r.Text(5);
-      i.bytes = r.Int(6);
-      i.png_head = r.Blob(7);
-      i.received_unix_ms = r.Int(8);
-      i.sol = r.Int(9);
-      i.plan_kind = r.Text(10);
-      i.target_id = r.Int(11);
-      if (!r.IsNull(12)) {
-        DetectionRecord d;
-        d.image_id = i.id;
-        d.found = r.Int(12) != 0;
-        d.uv = {r.Double(13), r.Double(14)};
-        d.confidence = r.Double(15);
-        d.reason = r.Text(16);
-        i.detection = d;
-      }
-      return i;
-    });
+    const auto bind = [&](sqlite::Statement& s) {
+      s.Bind(1, static_cast<int64_t>(plan_sequence));
+      s.Bind(2, static_cast<int64_t>(plan_sequence));
+    };
+    return PageLocked(
+        "SELECT i.id, i.plan_sequence, i.pose_index, i.camera, i.ok, i.reason, "
+        "length(i.png), substr(i.png, 1, 33), i.received_unix_ms, "
+        "coalesce(p.sol, -1), coalesce(p.kind, ''), coalesce(p.target_id, 0), "
+        "d.found, d.u, d.v, d.confidence, d.reason "
+        "FROM images i LEFT JOIN plans p ON p.sequence = i.plan_sequence "
+        "LEFT JOIN detections d ON d.image_id = i.id "
+        "WHERE (? = 0 OR i.plan_sequence = ?)",
+        "i.id", page, 3,
+        [](sqlite::Statement& r) {
+          GroundImageInfo i;
+          i.id = r.Int(0);
+          i.plan_sequence = static_cast<uint64_t>(r.Int(1));
+          i.pose_index = static_cast<int>(r.Int(2));
+          i.camera = r.Text(3);
+          i.ok = r.Int(4) != 0;
+          i.reason = r.Text(5);
+          i.bytes = r.Int(6);
+          i.png_head = r.Blob(7);
+          i.received_unix_ms = r.Int(8);
+          i.sol = r.Int(9);
+          i.plan_kind = r.Text(10);
+          i.target_id = r.Int(11);
+          if (!r.IsNull(12)) {
+            DetectionRecord d;
+            d.image_id = i.id;
+            d.found = r.Int(12) != 0;
+            d.uv = {r.Double(13), r.Double(14)};
+            d.confidence = r.Double(15);
+            d.reason = r.Text(16);
+            i.detection = d;
+          }
+          return i;
+        },
+        bind);
   }
 
   StatusOr<std::optional<std::pair<uint64_t, int>>> NewestPair() override {
@@ -235,13 +236,6 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
   }
 
  private:
-  StatusOr<int> CountLocked(const std::string& sql) {
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(sql));
-    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
-    VGM_CHECK(row);
-    return static_cast<int>(s.Int(0));
-  }
-
   StatusOr<GroundImage> ImageById(int64_t id) {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + ground_rows::kImageColumns +
                                              " FROM images WHERE id = ?"));

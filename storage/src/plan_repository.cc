@@ -142,6 +142,18 @@ class SqlitePlanRepository final : public PlanRepository, GroundTables {
     return sqlite::Rows(s, ReadPlan);
   }
 
+  StatusOr<std::vector<GroundPlan>> PlansPage(const PageRequest& page) override {
+    std::lock_guard lock(mutex_);
+    return PageLocked(std::string("SELECT ") + kPlanColumns + " FROM plans WHERE 1", "sequence",
+                      page, 1, ReadPlan, [](sqlite::Statement&) {});
+  }
+
+  StatusOr<int64_t> PlanCount() override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(const int count, CountLocked("SELECT COUNT(*) FROM plans"));
+    return int64_t{count};
+  }
+
   StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kPlanColumns +

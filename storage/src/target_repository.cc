@@ -56,6 +56,18 @@ class SqliteTargetRepository final : public TargetRepository, GroundTables {
     return sqlite::Rows(s, ReadTarget);
   }
 
+  StatusOr<std::vector<GroundTarget>> TargetsPage(const PageRequest& page) override {
+    std::lock_guard lock(mutex_);
+    return PageLocked(std::string("SELECT ") + kTargetColumns + " FROM targets WHERE 1", "id", page,
+                      1, ReadTarget, [](sqlite::Statement&) {});
+  }
+
+  StatusOr<int64_t> TargetCount() override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(const int count, CountLocked("SELECT COUNT(*) FROM targets"));
+    return int64_t{count};
+  }
+
   StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kTargetColumns +

@@ -6,6 +6,7 @@
 #include <QComboBox>
 #include <QLabel>
 #include <QLineEdit>
+#include <QListWidget>
 #include <QPushButton>
 #include <QSpinBox>
 #include <QTest>
@@ -489,9 +490,12 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
     const int64_t rover_sol = rover_->GetStatus().sol();
     int64_t sol = rover_sol + 1;
     {
+      v1::TimelineRequest newest;
+      newest.set_limit(100);
+      newest.set_newest(true);
       v1::Timeline timeline;
       const grpc::Status listed =
-          ground_->stub().GetTimeline(GroundHarness::As("quinn").get(), {}, &timeline);
+          ground_->stub().GetTimeline(GroundHarness::As("quinn").get(), newest, &timeline);
       ASSERT_TRUE(listed.ok()) << listed.error_message();
       for (const v1::Plan& plan : timeline.plans()) sol = std::max(sol, plan.sol() + 1);
     }
@@ -533,9 +537,14 @@ TEST_F(ReviewWindow, MemoryLevelsOffOverASolSequence) {
           if (std::chrono::steady_clock::now() - last_poll < std::chrono::milliseconds(250))
             return false;
           last_poll = std::chrono::steady_clock::now();
+          v1::TimelineRequest this_plan;
+          this_plan.set_after_sequence(sequence - 1);
+          this_plan.set_limit(1);
           v1::Timeline timeline;
           (void)ground_->Sync();
-          if (!ground_->stub().GetTimeline(GroundHarness::As("quinn").get(), {}, &timeline).ok())
+          if (!ground_->stub()
+                   .GetTimeline(GroundHarness::As("quinn").get(), this_plan, &timeline)
+                   .ok())
             return false;
           for (const v1::Plan& plan : timeline.plans()) {
             if (plan.sequence() == sequence)
@@ -621,6 +630,53 @@ TEST(ReviewWithdraw, APlannerWithdrawsAPlanTheRoverHasNotReceivedThroughTheButto
   ASSERT_EQ(timeline.plans_size(), 1);
   EXPECT_EQ(timeline.plans(0).state(), "rejected");
   EXPECT_EQ(timeline.plans(0).rover_reason(), "withdrawn by pat: the pass was lost");
+  std::filesystem::remove_all(dir);
+}
+
+// A mission's targets outgrow any list: the window holds the newest kTargetsShown, says so, and
+// still shows an older target when it is the one asked for.
+TEST(ReviewLists, TheWindowHoldsTheNewestTargetsSaysSoAndStillOpensAnOlderOne) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("vgm_review_lists_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  GroundHarness ground(dir, GenerateKeyPair());
+  ground.WriteGrid({0.75, 0.87}, {-0.22, -0.10}, {0.07});
+  ASSERT_EQ(ground.Start(ground.Config("127.0.0.1:1")), "");
+  const auto nominal = ReadNominalSystem(std::string(VGM_SOURCE_DIR) + "/data/testbed");
+  ASSERT_TRUE(nominal.ok());
+  const int count = review::kTargetsShown + 5;
+  std::vector<int64_t> ids;
+  for (int k = 0; k < count; ++k) {
+    v1::Target target;
+    const Eigen::Vector3d p(0.78 + 0.0005 * k, -0.15, 0.02);
+    const grpc::Status made =
+        ground.stub().Designate(GroundHarness::As("sam").get(),
+                                GroundHarness::PixelsOf("listed rock " + std::to_string(k),
+                                                        nominal->left, nominal->right, p),
+                                &target);
+    ASSERT_TRUE(made.ok()) << k << ": " << made.error_message();
+    ids.push_back(target.id());
+  }
+  review::ImageCache cache(size_t{16} << 20);
+  review::GroundApi api(ground.address(), testing::GroundUsers().at("val").second, 20000);
+  review::MainWindow window(&api, &cache, 0);
+  window.show();
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle() && !window.data().targets.empty(); }, 30000));
+  auto* list = window.findChild<QListWidget*>("targets");
+  auto* label = window.findChild<QLabel*>("targets_label");
+  ASSERT_NE(list, nullptr);
+  ASSERT_NE(label, nullptr);
+  EXPECT_EQ(list->count(), review::kTargetsShown);
+  EXPECT_EQ(window.data().targets.front().id(), ids[5]);
+  EXPECT_TRUE(
+      label->text().contains(QString("newest %1 of %2").arg(review::kTargetsShown).arg(count)))
+      << label->text().toStdString();
+  window.SelectTarget(ids[0]);  // older than the list
+  ASSERT_TRUE(WaitUntil([&] { return window.Idle() && window.data().target.has_value(); }, 30000))
+      << window.message().toStdString();
+  EXPECT_EQ(window.data().target->id(), ids[0]);
+  EXPECT_EQ(list->count(), review::kTargetsShown + 1);
+  EXPECT_EQ(list->currentRow(), 0);
   std::filesystem::remove_all(dir);
 }
 

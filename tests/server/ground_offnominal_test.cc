@@ -334,6 +334,76 @@ TEST_F(GroundOffNominal, TwoPlannersApprovingTheSameSolExactlyOneWins) {
   v1::Timeline timeline;
   ASSERT_TRUE(ground_->stub().GetTimeline(GroundHarness::As("val").get(), {}, &timeline).ok());
   EXPECT_EQ(timeline.plans_size(), 4);
+  EXPECT_EQ(timeline.next_after_sequence(), 0u);  // a short page is the last
+}
+
+// The timeline and the target list grow with the mission: each is read in pages, each page
+// names the key of the next and how many there are; a page beyond 1000 is refused, not cut.
+TEST_F(GroundOffNominal, TheTimelineAndTheTargetsAreReadInPages) {
+  ASSERT_NO_FATAL_FAILURE(StartGround());
+  std::vector<int64_t> ids;
+  for (int k = 0; k < 5; ++k) {
+    v1::Target target;
+    ASSERT_TRUE(Designate("sam",
+                          Pixels("paged rock " + std::to_string(k), {0.80 + 0.02 * k, -0.10, 0.04}),
+                          &target)
+                    .ok());
+    ids.push_back(target.id());
+  }
+  const auto list = [&](int64_t after, int limit, bool newest, v1::TargetList* out) {
+    v1::ListTargetsRequest request;
+    request.set_after_id(after);
+    request.set_limit(limit);
+    request.set_newest(newest);
+    return ground_->stub().ListTargets(GroundHarness::As("val").get(), request, out);
+  };
+  v1::TargetList first, second, newest;
+  ASSERT_TRUE(list(0, 3, false, &first).ok());
+  ASSERT_EQ(first.targets_size(), 3);
+  EXPECT_EQ(first.total(), 5);
+  EXPECT_EQ(first.next_after_id(), ids[2]);
+  ASSERT_TRUE(list(first.next_after_id(), 3, false, &second).ok());
+  ASSERT_EQ(second.targets_size(), 2);
+  EXPECT_EQ(second.targets(0).id(), ids[3]);
+  EXPECT_EQ(second.next_after_id(), 0);
+  ASSERT_TRUE(list(0, 2, true, &newest).ok());
+  ASSERT_EQ(newest.targets_size(), 2);
+  EXPECT_EQ(newest.targets(0).id(), ids[3]);  // in id order within the page
+  EXPECT_EQ(newest.targets(1).id(), ids[4]);
+  v1::TargetList refused;
+  const grpc::Status too_many = list(0, 1001, false, &refused);
+  EXPECT_EQ(too_many.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(too_many.error_message().find("limit: 1001 is not in 1..1000"), std::string::npos)
+      << too_many.error_message();
+
+  for (int k = 0; k < 2; ++k) {
+    const v1::ProposalList proposals = Propose(ids[static_cast<size_t>(k)]);
+    ASSERT_TRUE(Approve("pat", proposals.proposals(1).id(), 2 - k).ok()) << k;
+  }
+  v1::TimelineRequest one;
+  one.set_limit(1);
+  v1::Timeline page;
+  ASSERT_TRUE(ground_->stub().GetTimeline(GroundHarness::As("val").get(), one, &page).ok());
+  ASSERT_EQ(page.plans_size(), 1);
+  EXPECT_EQ(page.total(), 2);
+  EXPECT_EQ(page.plans(0).sol(), 2);  // by sequence: the first approved, for the later sol
+  one.set_after_sequence(page.next_after_sequence());
+  ASSERT_TRUE(ground_->stub().GetTimeline(GroundHarness::As("val").get(), one, &page).ok());
+  ASSERT_EQ(page.plans_size(), 1);
+  EXPECT_EQ(page.plans(0).sol(), 1);
+  std::string out;  // vgmctl reads the same pages and says how to get the next
+  ASSERT_EQ(Vgmctl("--token token-val-viewer targets --limit 3", &out), 0);
+  EXPECT_NE(out.find("(more: vgmctl targets --after " + std::to_string(ids[2]) + ")"),
+            std::string::npos)
+      << out;
+  ASSERT_EQ(Vgmctl("--token token-val-viewer timeline --newest --limit 1", &out), 0);
+  EXPECT_NE(out.find("2 plans"), std::string::npos) << out;
+  EXPECT_EQ(out.find("(more:"), std::string::npos) << out;
+  EXPECT_EQ(Vgmctl("--token token-val-viewer timeline --limit 1001", &out), 2);
+  one.set_after_sequence(uint64_t{1} << 63);
+  const grpc::Status beyond =
+      ground_->stub().GetTimeline(GroundHarness::As("val").get(), one, &page);
+  EXPECT_EQ(beyond.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << beyond.error_message();
 }
 
 TEST_F(GroundOffNominal, TargetsOutOfViewOrReachAreRefusedClearly) {

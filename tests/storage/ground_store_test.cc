@@ -200,7 +200,7 @@ TEST_F(GroundStoreTest, ImagesAreListedInPagesWithTheirPlanAndDetection) {
   o.right = {(*poses)[0].right.id, false, {0, 0}, 0, "no candidate"};
   ASSERT_TRUE(store_->observations().StoreObservation(o).ok());
 
-  const auto first = store_->observations().ListImages(0, 4, 0);
+  const auto first = store_->observations().ListImages({.after = 0, .limit = 4}, 0);
   ASSERT_TRUE(first.ok()) << first.status().message();
   ASSERT_EQ(first->size(), 4u);
   EXPECT_EQ((*first)[0].plan_sequence, 4u);
@@ -212,10 +212,15 @@ TEST_F(GroundStoreTest, ImagesAreListedInPagesWithTheirPlanAndDetection) {
   EXPECT_DOUBLE_EQ((*first)[0].detection->uv.y(), 20.25);
   EXPECT_FALSE((*first)[1].detection->found);
   EXPECT_FALSE((*first)[2].detection.has_value());  // not observed yet
-  const auto rest = store_->observations().ListImages(first->back().id, 4, 0);
+  const auto rest = store_->observations().ListImages({.after = first->back().id, .limit = 4}, 0);
   ASSERT_TRUE(rest.ok());
   EXPECT_EQ(rest->size(), 3u);
-  const auto only9 = store_->observations().ListImages(0, 100, 9);
+  const auto newest = store_->observations().ListImages({.limit = 2, .newest = true}, 0);
+  ASSERT_TRUE(newest.ok());
+  ASSERT_EQ(newest->size(), 2u);  // the last two of the seven, in id order
+  EXPECT_EQ((*newest)[0].id, (*rest)[1].id);
+  EXPECT_EQ((*newest)[1].id, (*rest)[2].id);
+  const auto only9 = store_->observations().ListImages({.limit = 100}, 9);
   ASSERT_TRUE(only9.ok());
   ASSERT_EQ(only9->size(), 1u);
   EXPECT_EQ((*only9)[0].camera, "left");
@@ -438,6 +443,36 @@ TEST_F(GroundStoreTest, TheAuditLogIsReadInPages) {
   ASSERT_EQ(newest->size(), 2u);
   EXPECT_EQ((*newest)[0].detail, "6");  // oldest first within the page
   EXPECT_EQ((*newest)[1].detail, "7");
+}
+
+TEST_F(GroundStoreTest, TargetsAndPlansAreReadInPages) {
+  for (int i = 1; i <= 5; ++i) (void)Target("rock " + std::to_string(i));
+  // Sequences 1..4 for sols 9, 8, 7, 6: a page follows the sequence, not the sol.
+  for (int sol = 9; sol >= 6; --sol) ASSERT_TRUE(store_->plans().Approve(0, sol, Accept(sol)).ok());
+  const auto first = store_->targets().TargetsPage({.after = 0, .limit = 2});
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_EQ(first->size(), 2u);
+  EXPECT_EQ((*first)[1].name, "rock 2");
+  const auto next = store_->targets().TargetsPage({.after = (*first)[1].id, .limit = 2});
+  ASSERT_EQ(next->size(), 2u);
+  EXPECT_EQ((*next)[0].name, "rock 3");
+  const auto newest = store_->targets().TargetsPage({.after = 1, .limit = 2, .newest = true});
+  ASSERT_EQ(newest->size(), 2u);
+  EXPECT_EQ((*newest)[0].name, "rock 4");  // `after` ignored, oldest first within the page
+  EXPECT_EQ((*newest)[1].name, "rock 5");
+  EXPECT_EQ(*store_->targets().TargetCount(), 5);
+
+  const auto plans = store_->plans().PlansPage({.after = 1, .limit = 2});
+  ASSERT_TRUE(plans.ok()) << plans.status().message();
+  ASSERT_EQ(plans->size(), 2u);
+  EXPECT_EQ((*plans)[0].sequence, 2u);
+  EXPECT_EQ((*plans)[1].sol, 7);
+  const auto last = store_->plans().PlansPage({.limit = 3, .newest = true});
+  ASSERT_EQ(last->size(), 3u);
+  EXPECT_EQ((*last)[0].sequence, 2u);
+  EXPECT_EQ((*last)[2].sequence, 4u);
+  EXPECT_TRUE(store_->plans().PlansPage({.after = 4, .limit = 10})->empty());
+  EXPECT_EQ(*store_->plans().PlanCount(), 4);
 }
 
 TEST_F(GroundStoreTest, RefusesADatabaseFromANewerServer) {

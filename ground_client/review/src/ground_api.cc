@@ -55,8 +55,14 @@ Reply<v1::GroundStatus> GroundApi::Sync() {
   return Call(&v1::GroundService::Stub::Sync, v1::SyncRequest());
 }
 
-Reply<v1::TargetList> GroundApi::Targets() {
-  return Call(&v1::GroundService::Stub::ListTargets, v1::ListTargetsRequest());
+Reply<v1::TargetList> GroundApi::Targets(const v1::ListTargetsRequest& page) {
+  return Call(&v1::GroundService::Stub::ListTargets, page);
+}
+
+Reply<v1::TargetHistory> GroundApi::History(int64_t target_id) {
+  v1::TargetRequest request;
+  request.set_target_id(target_id);
+  return Call(&v1::GroundService::Stub::GetTargetHistory, request);
 }
 
 Reply<v1::ProposalList> GroundApi::Proposals(int64_t target_id) {
@@ -120,8 +126,8 @@ Reply<v1::DecideReply> GroundApi::Withdraw(uint64_t sequence, const std::string&
   return Call(&v1::GroundService::Stub::Withdraw, request);
 }
 
-Reply<v1::Timeline> GroundApi::Timeline() {
-  return Call(&v1::GroundService::Stub::GetTimeline, v1::TimelineRequest());
+Reply<v1::Timeline> GroundApi::Timeline(const v1::TimelineRequest& page) {
+  return Call(&v1::GroundService::Stub::GetTimeline, page);
 }
 
 Reply<v1::AuditLog> GroundApi::AuditNewest(int limit) {
@@ -148,6 +154,17 @@ Reply<std::vector<v1::ImageInfo>> GroundApi::Images(uint64_t plan) {
     if (page.value.next_after_id() == 0) return r;
     request.set_after_id(page.value.next_after_id());
   }
+}
+
+Reply<std::vector<v1::ImageInfo>> GroundApi::NewestImages(int limit) {
+  v1::ListImagesRequest request;
+  request.set_limit(limit);
+  request.set_newest(true);
+  Reply<std::vector<v1::ImageInfo>> r;
+  const Reply<v1::ImageList> page = Call(&v1::GroundService::Stub::ListImages, request);
+  r.status = page.status;
+  r.value.assign(page.value.images().begin(), page.value.images().end());
+  return r;
 }
 
 Reply<std::string> GroundApi::FetchImage(uint64_t plan, int pose, const std::string& camera) {

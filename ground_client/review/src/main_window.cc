@@ -112,7 +112,9 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
 
   side_ = new QWidget(this);
   auto* side = new QVBoxLayout(side_);
-  side->addWidget(new QLabel("<b>Targets</b>", side_));
+  targets_label_ = new QLabel("<b>Targets</b>", side_);
+  targets_label_->setObjectName("targets_label");
+  side->addWidget(targets_label_);
   targets_ = new QListWidget(side_);
   targets_->setObjectName("targets");
   side->addWidget(targets_, 1);
@@ -134,6 +136,7 @@ MainWindow::MainWindow(GroundApi* api, ImageCache* cache, int refresh_ms, QWidge
   top->setSizes({1000, 500});  // the images are what a person looks at
 
   auto* tabs = new QTabWidget(this);
+  tabs_ = tabs;
   tabs->setObjectName("tabs");
   timeline_ = MakeTable(
       {"sol", "seq", "plan", "kind", "algorithm", "state", "poses", "predicted (mm)",
@@ -353,6 +356,11 @@ void MainWindow::FillTables() {
       pairs_->setCurrentIndex(pairs_->count() - 1);
     }
   }
+  const auto newest_of = [](int64_t total, int limit) {
+    return total > limit ? QString(" (newest %1 of %2)").arg(limit).arg(total) : QString();
+  };
+  targets_label_->setText("<b>Targets</b>" + newest_of(data_.targets_total, kTargetsShown));
+  tabs_->setTabText(0, "Timeline" + newest_of(data_.plans_total, kPlansShown));
   targets_->clear();
   for (const v1::Target& t : data_.targets) {
     targets_->addItem(QString("%1  %2  (by %3%4)")

@@ -165,12 +165,27 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
   auto residuals = api.ModelResiduals();
   if (!residuals.ok()) return fail(residuals.status);
   d.residuals.assign(residuals.value.models().begin(), residuals.value.models().end());
-  auto targets = api.Targets();
+  v1::ListTargetsRequest newest_targets;
+  newest_targets.set_limit(kTargetsShown);
+  newest_targets.set_newest(true);
+  auto targets = api.Targets(newest_targets);
   if (!targets.ok()) return fail(targets.status);
   d.targets.assign(targets.value.targets().begin(), targets.value.targets().end());
+  d.targets_total = targets.value.total();
   if (request.target_id != 0) {
     for (const v1::Target& t : d.targets) {
       if (t.id() == request.target_id) d.target = t;
+    }
+    if (!d.target) {  // older than the newest: the page of one, after the id before it
+      v1::ListTargetsRequest one;
+      one.set_after_id(request.target_id - 1);
+      one.set_limit(1);
+      auto older = api.Targets(one);
+      if (!older.ok()) return fail(older.status);
+      if (older.value.targets_size() == 1 && older.value.targets(0).id() == request.target_id) {
+        d.target = older.value.targets(0);
+        d.targets.insert(d.targets.begin(), *d.target);
+      }
     }
     if (!d.target) {
       return fail({grpc::StatusCode::NOT_FOUND, "no target " + std::to_string(request.target_id)});
@@ -184,14 +199,20 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
     }
     for (auto& [name, p] : newest) d.proposals.push_back(p);
   }
-  auto images = api.Images();
+  auto images = api.NewestImages(kImagesShown);
   if (!images.ok()) return fail(images.status);
   d.images = std::move(images.value);
   std::optional<std::pair<uint64_t, int>> pair = request.pair;
-  const auto pairs = PairsOf(d.images);
   if (!pair && d.target && d.target->image_plan() != 0) {
     pair = std::pair{d.target->image_plan(), d.target->image_pose()};
   }
+  if (pair && std::none_of(d.images.begin(), d.images.end(),
+                           [&](const v1::ImageInfo& i) { return i.plan() == pair->first; })) {
+    auto older = api.Images(pair->first);  // an older pair's records
+    if (!older.ok()) return fail(older.status);
+    d.images.insert(d.images.begin(), older.value.begin(), older.value.end());
+  }
+  const auto pairs = PairsOf(d.images);
   if (!pair && !pairs.empty()) pair = pairs.back();
   if (pair) {
     StereoPair p;
@@ -208,9 +229,25 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
     p.right = std::move(loaded.value.second);
     d.pair = std::move(p);
   }
-  auto timeline = api.Timeline();
+  v1::TimelineRequest newest_plans;
+  newest_plans.set_limit(kPlansShown);
+  newest_plans.set_newest(true);
+  auto timeline = api.Timeline(newest_plans);
   if (!timeline.ok()) return fail(timeline.status);
   d.plans.assign(timeline.value.plans().begin(), timeline.value.plans().end());
+  d.plans_total = timeline.value.total();
+  if (d.target) {  // the target's own plans, however old (its sheet shows them all)
+    auto history = api.History(d.target->id());
+    if (!history.ok()) return fail(history.status);
+    std::set<uint64_t> shown;
+    for (const v1::Plan& p : d.plans) shown.insert(p.sequence());
+    for (const v1::Plan& p : history.value.plans()) {
+      if (!shown.count(p.sequence())) d.plans.push_back(p);
+    }
+  }
+  std::sort(d.plans.begin(), d.plans.end(), [](const v1::Plan& a, const v1::Plan& b) {
+    return std::pair{a.sol(), a.sequence()} < std::pair{b.sol(), b.sequence()};
+  });
   if (request.audit) {
     auto audit = api.AuditNewest(kAuditShown);
     if (!audit.ok()) return fail(audit.status);

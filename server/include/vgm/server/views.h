@@ -35,8 +35,16 @@ class Views {
         NominalSystem nominal, const ModelBank* bank, const RoverWatch* watch);
 
   StatusOr<PlanView> View(const GroundPlan& plan);
-  StatusOr<std::vector<PlanView>> Timeline();
-  StatusOr<std::vector<GroundTarget>> Targets();
+  // Every list is read in pages (limit 1..kMaxPage), so that no reply grows with the mission;
+  // a page beyond the limit is refused, not cut.
+  static constexpr int kMaxPage = 1000;
+  // A page of the plans by sequence, each with what it achieved; and how many there are.
+  StatusOr<std::vector<PlanView>> Timeline(const PageRequest& page);
+  StatusOr<int64_t> PlanCount();
+  // One target's plans, by sol.
+  StatusOr<std::vector<PlanView>> TargetPlans(int64_t target_id);
+  StatusOr<std::vector<GroundTarget>> Targets(const PageRequest& page);
+  StatusOr<int64_t> TargetCount();
   StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id);
   StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id);  // 0: all
   StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id);
@@ -45,13 +53,9 @@ class Views {
   StatusOr<int> ObservedPoses(int64_t target_id);
   StatusOr<GroundCounts> Counts();
   StatusOr<uint64_t> DownlinkCursor();
-  // A page of the audit log (limit 1..kMaxAuditPage): after an id, or the newest.
-  static constexpr int kMaxAuditPage = 1000;
-  StatusOr<std::vector<AuditRecord>> Audit(int64_t after_id, int limit, bool newest);
-  // A page of image records (limit 1..kMaxImagePage), and one image with its bytes.
-  static constexpr int kMaxImagePage = 1000;
-  StatusOr<std::vector<GroundImageInfo>> Images(int64_t after_id, int limit,
-                                                uint64_t plan_sequence);
+  StatusOr<std::vector<AuditRecord>> Audit(const PageRequest& page);
+  // A page of image records (plan_sequence 0: every plan's), and one image with its bytes.
+  StatusOr<std::vector<GroundImageInfo>> Images(const PageRequest& page, uint64_t plan_sequence);
   StatusOr<std::optional<GroundImage>> Image(uint64_t plan_sequence, int pose_index,
                                              const std::string& camera);
   std::vector<StoredModel> Models() const { return bank_->Rows(); }

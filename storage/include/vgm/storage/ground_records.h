@@ -183,6 +183,14 @@ struct PlanProgress {
   int poses_detected = 0;
 };
 
+// A page of a list, by its key (an id, or a plan's sequence): the first `limit` rows whose key
+// is after `after`, or, with `newest`, the last `limit` rows (`after` ignored); by key either way.
+struct PageRequest {
+  int64_t after = 0;
+  int limit = 0;
+  bool newest = false;
+};
+
 struct AuditRecord {
   int64_t id = 0;
   int64_t unix_ms = 0;

@@ -38,8 +38,8 @@ class ObservationRepository {
   virtual Status StoreObservation(const Observation& observation) = 0;
   virtual StatusOr<std::optional<GroundImage>> FindImage(uint64_t plan_sequence, int pose_index,
                                                          const std::string& camera) = 0;
-  // A page of image records (no bytes) with id > after_id, by id; plan_sequence 0: any plan.
-  virtual StatusOr<std::vector<GroundImageInfo>> ListImages(int64_t after_id, int limit,
+  // A page of image records (no bytes) by id; plan_sequence 0: any plan.
+  virtual StatusOr<std::vector<GroundImageInfo>> ListImages(const PageRequest& page,
                                                             uint64_t plan_sequence) = 0;
   // The newest pose with both images accepted.
   virtual StatusOr<std::optional<std::pair<uint64_t, int>>> NewestPair() = 0;
@@ -67,6 +67,8 @@ class TargetRepository {
   // kConflict when the name is taken.
   virtual StatusOr<int64_t> InsertTarget(const GroundTarget& target) = 0;
   virtual StatusOr<std::vector<GroundTarget>> Targets() = 0;
+  virtual StatusOr<std::vector<GroundTarget>> TargetsPage(const PageRequest& page) = 0;  // by id
+  virtual StatusOr<int64_t> TargetCount() = 0;
   virtual StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id) = 0;
   virtual StatusOr<std::vector<int64_t>> InsertProposals(
       const std::vector<StoredProposal>& proposals, const std::string& user) = 0;
@@ -95,7 +97,9 @@ class PlanRepository {
                               const std::string& why) = 0;
   virtual Status UpdatePlanState(uint64_t sequence, PlanState state,
                                  const std::string& rover_reason) = 0;
-  virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;  // by sol
+  virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;                             // by sol
+  virtual StatusOr<std::vector<GroundPlan>> PlansPage(const PageRequest& page) = 0;  // by sequence
+  virtual StatusOr<int64_t> PlanCount() = 0;
   virtual StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) = 0;
 };
 

@@ -37,7 +37,8 @@ class GroundApi {
 
   Reply<v1::GroundStatus> Status();
   Reply<v1::GroundStatus> Sync();
-  Reply<v1::TargetList> Targets();
+  Reply<v1::TargetList> Targets(const v1::ListTargetsRequest& page);
+  Reply<v1::TargetHistory> History(int64_t target_id);
   Reply<v1::ProposalList> Proposals(int64_t target_id);
   Reply<v1::ProposalList> Propose(int64_t target_id);
   Reply<v1::StereoMatch> Match(double u, double v, uint64_t image_plan, int image_pose);
@@ -48,12 +49,13 @@ class GroundApi {
                                 const std::string& reason);
   Reply<v1::DecideReply> Calibrate(int64_t sol, const std::string& reason);
   Reply<v1::DecideReply> Withdraw(uint64_t sequence, const std::string& reason);
-  Reply<v1::Timeline> Timeline();
+  Reply<v1::Timeline> Timeline(const v1::TimelineRequest& page);
   Reply<v1::AuditLog> AuditNewest(int limit);
   // Every current model's residual at each calibration sample.
   Reply<v1::ModelResidualsList> ModelResiduals();
-  // Every image record, page by page.
-  Reply<std::vector<v1::ImageInfo>> Images(uint64_t plan = 0);
+  // Every image record of one plan, page by page; the newest `limit` of every plan's.
+  Reply<std::vector<v1::ImageInfo>> Images(uint64_t plan);
+  Reply<std::vector<v1::ImageInfo>> NewestImages(int limit);
   // One stored PNG, reassembled from its chunks (offsets checked, at most kMaxImageBytes).
   static constexpr size_t kMaxImageBytes = size_t{256} << 20;
   Reply<std::string> FetchImage(uint64_t plan, int pose, const std::string& camera);

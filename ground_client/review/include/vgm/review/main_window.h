@@ -16,6 +16,7 @@
 
 class QComboBox;
 class QLabel;
+class QTabWidget;
 class QLineEdit;
 class QListWidget;
 class QProgressBar;
@@ -109,6 +110,8 @@ class MainWindow : public QMainWindow {
   QLabel* message_ = nullptr;
   QProgressBar* progress_ = nullptr;
   QListWidget* targets_ = nullptr;
+  QLabel* targets_label_ = nullptr;  // says when only the newest are listed
+  QTabWidget* tabs_ = nullptr;
   QTableWidget* proposals_ = nullptr;
   QTableWidget* timeline_ = nullptr;
   QTableWidget* audit_ = nullptr;

@@ -59,16 +59,23 @@ std::vector<std::pair<uint64_t, int>> PairsOf(const std::vector<v1::ImageInfo>& 
 struct ReviewData {
   v1::GroundStatus status;                    // names the caller and their role
   std::vector<v1::ModelResiduals> residuals;  // each current model's, at every sample
-  std::vector<v1::ImageInfo> images;
+  std::vector<v1::ImageInfo> images;          // the newest kImagesShown, and the shown pair's
   std::optional<StereoPair> pair;
-  std::vector<v1::Target> targets;
+  std::vector<v1::Target> targets;  // the newest kTargetsShown, and the selected one
+  int64_t targets_total = 0;
   std::optional<v1::Target> target;
   std::vector<v1::Proposal> proposals;  // the target's newest per algorithm, by algorithm
-  std::vector<v1::Plan> plans;          // the timeline, by sol
+  std::vector<v1::Plan> plans;          // the newest kPlansShown and the target's, by sol
+  int64_t plans_total = 0;
   std::vector<v1::AuditEntry> audit;
 };
 
-constexpr int kAuditShown = 500;  // the newest entries of the audit log, in the window
+// What the window holds of lists that grow with the mission: the newest of each (and what is
+// selected), so that neither memory nor a refresh grows with the sols flown.
+constexpr int kAuditShown = 500;    // entries of the audit log
+constexpr int kTargetsShown = 200;  // targets in the list
+constexpr int kPlansShown = 200;    // plans in the timeline and the residual chart
+constexpr int kImagesShown = 400;   // image records: the newest 200 pairs in the pair list
 
 struct LoadRequest {
   int64_t target_id = 0;  // 0: none selected
