@@ -117,7 +117,9 @@ class ModbusArmController final : public ArmController {
   // without end.
   Status WithRetries(const std::string& what, const std::function<bool()>& request) {
     std::string reason;
+    int attempts = 0;
     for (int attempt = 0; attempt <= options_.retries; ++attempt) {
+      ++attempts;
       if (ctx_ == nullptr || attempt > 0) {
         std::this_thread::sleep_for(
             std::chrono::milliseconds(attempt > 0 ? options_.reconnect_delay_ms : 0));
@@ -133,8 +135,8 @@ class ModbusArmController final : public ArmController {
       if (errno > MODBUS_ENOBASE && errno < MODBUS_ENOBASE + 20) break;
     }
     Disconnect();
-    return Internal(Where() + ": cannot " + what + " after " +
-                    std::to_string(options_.retries + 1) + " attempts: " + reason);
+    return Internal(Where() + ": cannot " + what + " after " + std::to_string(attempts) +
+                    (attempts == 1 ? " attempt: " : " attempts: ") + reason);
   }
 
   void Disconnect() {

@@ -26,3 +26,10 @@ vgm_fuzz_target(png vgm::imaging)
 vgm_fuzz_target(signed_plan vgm::plan)
 vgm_fuzz_target(ground_config vgm::server)
 vgm_fuzz_target(rover_config vgm::rover)
+vgm_fuzz_target(modbus_reply vgm::hw)
+# The ground server's handlers, through the real vgm-groundd (tests/support/ground_harness.h).
+vgm_fuzz_target(ground_rpc vgm::proto vgm::plan vgm::geometry nlohmann_json::nlohmann_json)
+target_include_directories(fuzz_ground_rpc PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(fuzz_ground_rpc PRIVATE
+                           VGM_GROUNDD_BINARY="$<TARGET_FILE:vgm-groundd>")
+add_dependencies(fuzz_ground_rpc vgm-groundd)
