@@ -109,10 +109,15 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
 
   Fields motion(top.Child("motion"), top.Name("motion"));
   VGM_RETURN_IF_ERROR(motion.Number("poll_ms", &c->motion.poll_ms, 1, 10000));
+  VGM_RETURN_IF_ERROR(motion.Number("stall_ms", &c->motion.stall_ms, 10, 600000));
   VGM_RETURN_IF_ERROR(motion.Number("settle_ms", &c->motion.settle_ms, 0, 60000));
   VGM_RETURN_IF_ERROR(motion.Number("move_timeout_ms", &c->motion.move_timeout_ms, 1, 3600000));
   VGM_RETURN_IF_ERROR(motion.Number("idle_poll_ms", &c->motion.idle_poll_ms, 10, 600000));
   VGM_RETURN_IF_ERROR(motion.Check());
+  if (c->motion.stall_ms <= c->motion.poll_ms) {
+    return InvalidInput(motion.Name("stall_ms") + ": " + std::to_string(c->motion.stall_ms) +
+                        " must exceed poll_ms (" + std::to_string(c->motion.poll_ms) + ")");
+  }
 
   Fields plans(top.Child("plans"), top.Name("plans"));
   VGM_RETURN_IF_ERROR(plans.Number("max_sols_ahead", &c->plans.max_sols_ahead, 0, 10000));

@@ -458,9 +458,29 @@ StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
   VGM_RETURN_IF_ERROR(controller_->Move(q, sequence));
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.motion.move_timeout_ms);
+  auto last_poll = std::chrono::steady_clock::now();
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(config_.motion.poll_ms));
+    // The polls are the arm's supervision (and stroke the controller's comms watchdog): a loop
+    // that did not run for stall_ms (the process stopped, starved or swapped out) left the arm
+    // unsupervised. Whatever it did meanwhile, the plan does not go on from here; the caller
+    // stops the arm.
+    const auto gap_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            std::chrono::steady_clock::now() - last_poll)
+                            .count();
+    if (gap_ms > config_.motion.stall_ms) {
+      StatusOr<ControllerStatus> after = ReadController();
+      return Internal(
+          "the motion loop stalled for " + std::to_string(gap_ms) + " ms (motion.stall_ms " +
+          std::to_string(config_.motion.stall_ms) + ")" +
+          (after.ok() ? "; the controller is " + ToString(after->state) +
+                            (after->fault == ControllerFault::kNone
+                                 ? ""
+                                 : " with fault " + ToString(after->fault))
+                      : "; the controller is unreachable: " + after.status().message()));
+    }
     StatusOr<ControllerStatus> status = ReadController();
+    last_poll = std::chrono::steady_clock::now();
     if (!status.ok()) return Internal("link lost during the move: " + status.status().message());
     if (status->sequence == sequence) {
       if (status->state == ControllerState::kArrived) break;

@@ -46,6 +46,10 @@ TEST_F(RoverConfigTest, RefusesUnknownFieldsWrongTypesAndRanges) {
   EXPECT_NE(range.status().message().find("config.motion.poll_ms: 0 is outside [1, 10000]"),
             std::string::npos)
       << range.status().message();
+  auto stall = Read(std::string(kMinimal) + R"(, "motion": {"poll_ms": 500, "stall_ms": 400}})");
+  EXPECT_NE(stall.status().message().find("config.motion.stall_ms: 400 must exceed poll_ms (500)"),
+            std::string::npos)
+      << stall.status().message();
   auto poses = Read(std::string(kMinimal) + R"(, "plans": {"max_poses": 0}})");
   EXPECT_NE(poses.status().message().find("config.plans.max_poses: 0 is outside [1, 100000]"),
             std::string::npos)

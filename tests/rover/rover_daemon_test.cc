@@ -127,6 +127,17 @@ class RoverDaemonTest : public ::testing::Test {
     v1::DropLinkReply reply;
     ASSERT_TRUE(harness_->testbed_stub().DropLink(&context, request, &reply).ok());
   }
+  // Stops vgm-roverd (SIGSTOP) once the arm moves, for duration_ms, then lets it run on.
+  void StallDaemonOnceMoving(int duration_ms) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
+    harness_->roverd().Signal(SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::milliseconds(duration_ms));
+    harness_->roverd().Signal(SIGCONT);
+  }
   // The made-up poses of the independent-controller tests are not placed clear of the testbed's
   // rover body and ground.
   json ConfigWithoutVolumes() const {
@@ -432,6 +443,49 @@ TEST_F(RoverDaemonTest, LinkDropWithoutAControllerWatchdogStopsTheArmOnceTheLink
   for (int j = 0; j < 5; ++j) q[j] = stopped.q_motor_rad(j);
   EXPECT_GT((q - target).cwiseAbs().maxCoeff(), 0.05);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(Truth().q_motor_rad(j), stopped.q_motor_rad(j));
+  EXPECT_EQ(Truth().moves_started(), 1u);
+}
+
+// The daemon stalls mid-move (SIGSTOP, as a hung or starved process would): the controller's
+// comms watchdog halts the arm, and the daemon, once it runs again, does not carry on with the
+// plan: it aborts it saying its loop stalled and what the controller reports.
+TEST_F(RoverDaemonTest, AStalledMotionLoopIsHaltedByTheControllerAndAbortsThePlan) {
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.2, .watchdog_ms = 300}));
+  const Eigen::VectorXd target = Presenting({0.87, -0.10, 0.04});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, true)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_NO_FATAL_FAILURE(StallDaemonOnceMoving(1500));
+  const v1::PlanRecord record = WaitFinal(1, 10000);
+  EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(record.reason().find("the motion loop stalled for"), std::string::npos)
+      << record.reason();
+  EXPECT_NE(record.reason().find("fault estop"), std::string::npos) << record.reason();
+  const v1::TestbedTruth halted = Truth();
+  EXPECT_EQ(halted.fault(), 4u);  // the controller's watchdog, not the daemon, stopped it
+  Eigen::VectorXd q(5);
+  for (int j = 0; j < 5; ++j) q[j] = halted.q_motor_rad(j);
+  EXPECT_GT((q - target).cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_EQ(halted.moves_started(), 1u);
+  EXPECT_TRUE(Downlink().images.empty());  // no images of a pose never reached
+}
+
+// Without a comms watchdog the arm moves on while the daemon is stopped; once it runs again the
+// daemon stops it where it is and aborts the plan, rather than taking the arrival as its own.
+TEST_F(RoverDaemonTest, AStalledMotionLoopWithoutAControllerWatchdogStopsTheArmOnResuming) {
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.05, .watchdog_ms = 0}));
+  const Eigen::VectorXd target = Presenting({0.75, -0.22, -0.05});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, false)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_NO_FATAL_FAILURE(StallDaemonOnceMoving(1500));
+  const v1::PlanRecord record = WaitFinal(1, 10000);
+  EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(record.reason().find("the motion loop stalled for"), std::string::npos)
+      << record.reason();
+  const v1::TestbedTruth stopped = Truth();
+  EXPECT_EQ(stopped.state(), 0u) << "the arm was not stopped once the daemon ran again";
+  Eigen::VectorXd q(5);
+  for (int j = 0; j < 5; ++j) q[j] = stopped.q_motor_rad(j);
+  EXPECT_GT((q - target).cwiseAbs().maxCoeff(), 0.05);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   for (int j = 0; j < 5; ++j) EXPECT_EQ(Truth().q_motor_rad(j), stopped.q_motor_rad(j));
   EXPECT_EQ(Truth().moves_started(), 1u);
 }

@@ -33,6 +33,7 @@ struct SolConfig {
 
 struct MotionConfig {
   int poll_ms = 20;              // controller status poll while moving
+  int stall_ms = 1000;  // a gap longer than this between polls while moving aborts the plan
   int settle_ms = 100;           // after arrival, before the reading and the images
   int move_timeout_ms = 120000;  // a move not arrived by then is stopped and the plan aborted
   int idle_poll_ms = 1000;       // status (and link) check while idle
