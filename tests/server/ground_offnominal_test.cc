@@ -71,6 +71,11 @@ class ScriptedRover final : public v1::RoverService::Service {
   void set_delay_ms(int ms) { delay_ms_ = ms; }
   int downlinks() const { return downlinks_; }
   int uplinks() const { return uplinks_; }
+  // Every uplink's body, by sequence, in arrival order.
+  std::map<uint64_t, std::vector<std::string>> uplinked() {
+    std::lock_guard lock(mutex_);
+    return uplinked_;
+  }
 
   grpc::Status GetStatus(grpc::ServerContext*, const v1::StatusRequest*,
                          v1::RoverStatus* reply) override {
@@ -83,6 +88,10 @@ class ScriptedRover final : public v1::RoverService::Service {
     ++uplinks_;
     v1::PlanBody body;
     body.ParseFromString(plan->body());
+    {
+      std::lock_guard lock(mutex_);
+      uplinked_[body.sequence()].push_back(plan->body());
+    }
     reply->mutable_plan()->set_sequence(body.sequence());
     reply->mutable_plan()->set_state(v1::PLAN_STATE_PENDING);
     return grpc::Status::OK;
@@ -118,6 +127,7 @@ class ScriptedRover final : public v1::RoverService::Service {
   std::unique_ptr<grpc::Server> server_;
   std::mutex mutex_;
   std::vector<std::vector<v1::DownlinkRecord>> records_;  // each record with all its chunks
+  std::map<uint64_t, std::vector<std::string>> uplinked_;
   uint64_t cursor_ = 0;
   std::atomic<uint64_t> corrupt_{0}, cut_{0};
   std::atomic<int> delay_ms_{0}, downlinks_{0}, uplinks_{0};
@@ -547,6 +557,161 @@ TEST_F(GroundOffNominal, KilledDuringIngestLosesNothingAndDuplicatesNothing) {
   // Every downlinked pose went through the detector exactly once.
   EXPECT_EQ(count("SELECT COUNT(*) FROM detections"), 2 * kPoses);
   sqlite3_close(db);
+}
+
+// vgm-groundd killed -9 at seeded random moments while a planner approves moves and a long
+// downlink is ingested, and restarted each time. After every restart: each approval the planner
+// was told succeeded is in the timeline with its sol, no sol has two live plans, and every
+// sequence the rover received is the ground's plan for that sol, always the same signed bytes
+// (a sequence is never reused for another plan). At the end, once synced: every image, reading
+// and detection exactly once, every plan uplinked and approved by exactly one decision, and the
+// database passes integrity_check. ctest: 20 kills; VGM_GROUND_KILLS=N for more
+// (`bash deploy/fault_injection.sh` runs 200).
+TEST_F(GroundOffNominal, KilledAtRandomMomentsAcrossApprovalAndIngestLosesAndRepeatsNothing) {
+  const char* kills_env = std::getenv("VGM_GROUND_KILLS");
+  const int kills = kills_env ? std::atoi(kills_env) : 20;
+  ASSERT_GT(kills, 0);
+  // Each round the rover has five more poses to downlink (of a plan the ground never made), so
+  // that every kill lands while an ingest may be in progress.
+  constexpr int kPosesPerRound = 5;
+  int poses = 0;
+  const auto more_downlink = [&] {
+    for (int k = 0; k < kPosesPerRound; ++k, ++poses) {
+      rover_.AddPose(1000000, poses, NoisePng(poses), NoisePng(poses + 100000));
+    }
+  };
+  rover_.set_delay_ms(3);
+  std::mt19937 rng(20261217);
+  std::mutex mutex;
+  std::map<uint64_t, int64_t> acknowledged;  // sequence -> sol
+  int64_t next_sol = 2;
+  int killed_mid_approval = 0, killed_mid_ingest = 0;
+
+  const auto check = [&](const std::string& when) {
+    std::map<uint64_t, v1::Plan> plans;
+    v1::TimelineRequest page;
+    page.set_limit(1000);
+    while (true) {
+      v1::Timeline timeline;
+      const grpc::Status read =
+          ground_->stub().GetTimeline(GroundHarness::As("val").get(), page, &timeline);
+      ASSERT_TRUE(read.ok()) << when << ": " << read.error_message();
+      for (const v1::Plan& p : timeline.plans()) plans[p.sequence()] = p;
+      if (timeline.next_after_sequence() == 0) break;
+      page.set_after_sequence(timeline.next_after_sequence());
+    }
+    std::map<int64_t, int> live_per_sol;
+    for (const auto& [sequence, p] : plans) live_per_sol[p.sol()] += p.state() != "rejected";
+    for (const auto& [sol, live] : live_per_sol) EXPECT_LE(live, 1) << when << ": sol " << sol;
+    for (const auto& [sequence, sol] : acknowledged) {
+      ASSERT_TRUE(plans.count(sequence)) << when << ": acknowledged plan " << sequence << " lost";
+      EXPECT_EQ(plans.at(sequence).sol(), sol) << when;
+    }
+    for (const auto& [sequence, bodies] : rover_.uplinked()) {
+      ASSERT_TRUE(plans.count(sequence)) << when << ": the rover has plan " << sequence
+                                         << ", the ground does not";
+      v1::PlanBody body;
+      ASSERT_TRUE(body.ParseFromString(bodies.front()));
+      EXPECT_EQ(body.sol(), plans.at(sequence).sol()) << when;
+      for (const std::string& again : bodies) {
+        EXPECT_EQ(again, bodies.front()) << when << ": sequence " << sequence << " reused";
+      }
+    }
+  };
+
+  for (int round = 0; round < kills; ++round) {
+    more_downlink();
+    ASSERT_NO_FATAL_FAILURE(StartGround(50));
+    ASSERT_NO_FATAL_FAILURE(check("after restart " + std::to_string(round)));
+    // Three targets with proposals first: the kill is aimed at the approvals and the ingest.
+    std::vector<int64_t> proposals;
+    for (int k = 0; k < 3; ++k) {
+      v1::Target target;
+      const std::string name = "kill " + std::to_string(round) + " rock " + std::to_string(k);
+      ASSERT_TRUE(Designate("sam", Pixels(name, {0.80 + 0.03 * k, -0.12, 0.03}), &target).ok());
+      const v1::ProposalList listed = Propose(target.id());
+      for (const v1::Proposal& p : listed.proposals()) {
+        if (p.q_rad_size() > 0) {
+          proposals.push_back(p.id());
+          break;
+        }
+      }
+    }
+    ASSERT_EQ(proposals.size(), 3u);
+    std::atomic<bool> dead{false};
+    std::thread planner([&] {
+      for (int64_t id : proposals) {
+        if (dead) return;
+        int64_t sol = 0;
+        {
+          std::lock_guard lock(mutex);
+          sol = next_sol++;
+        }
+        v1::DecideRequest decide;
+        decide.set_proposal_id(id);
+        decide.set_approve(true);
+        decide.set_sol(sol);
+        decide.set_reason("fault injection");
+        v1::DecideReply reply;
+        const grpc::Status approved =
+            ground_->stub().Decide(GroundHarness::As("pat", 5000).get(), decide, &reply);
+        std::lock_guard lock(mutex);
+        if (approved.ok()) {
+          acknowledged[reply.plan().sequence()] = sol;
+        } else if (dead) {
+          ++killed_mid_approval;  // the outcome is the database's: checked after the restart
+        }
+      }
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 80));
+    v1::GroundStatus before;  // how far the ingest had come (a cheap call; not the kill's aim)
+    (void)ground_->stub().GetStatus(GroundHarness::As("val", 1000).get(), {}, &before);
+    if (before.downlink_cursor() < rover_.last_cursor()) ++killed_mid_ingest;
+    dead = true;
+    ground_->process().Kill(SIGKILL);
+    planner.join();
+  }
+
+  ASSERT_NO_FATAL_FAILURE(StartGround(50));
+  rover_.set_delay_ms(0);
+  v1::GroundStatus status;
+  for (int i = 0; i < 10 && status.downlink_cursor() != rover_.last_cursor(); ++i) {
+    status = ground_->Sync();
+  }
+  ASSERT_EQ(status.downlink_cursor(), rover_.last_cursor());
+  (void)ground_->Sync();  // the last uplinks
+  ASSERT_NO_FATAL_FAILURE(check("at the end"));
+  ground_->process().Signal(SIGTERM);
+  ASSERT_EQ(ground_->process().Wait(10000), 0);
+
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "ground.db").c_str(), &db), SQLITE_OK);
+  auto scalar = [&](const char* sql) {
+    sqlite3_stmt* s = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK) << sql;
+    EXPECT_EQ(sqlite3_step(s), SQLITE_ROW) << sql;
+    const std::string value = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+    sqlite3_finalize(s);
+    return value;
+  };
+  EXPECT_EQ(scalar("PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM images")), 2 * poses);
+  EXPECT_EQ(std::stoi(scalar("SELECT COUNT(DISTINCT sha256) FROM images")), 2 * poses);
+  EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM readings")), poses);
+  EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM detections")), 2 * poses);
+  const int plans = std::stoi(scalar("SELECT COUNT(*) FROM plans"));
+  EXPECT_GE(plans, static_cast<int>(acknowledged.size()));
+  EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM plans p WHERE (SELECT COUNT(*) FROM decisions "
+                             "d WHERE d.proposal_id = p.proposal_id AND d.approve = 1) != 1")),
+            0);
+  EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM plans WHERE state = 'signed'")), 0)
+      << "a plan never uplinked";
+  sqlite3_close(db);
+  EXPECT_EQ(rover_.uplinked().size(), static_cast<size_t>(plans));
+  std::printf(
+      "%d kills: %zu approvals acknowledged, %d plans, %d approvals cut by the kill, %d kills "
+      "with the downlink not yet all ingested, %d poses\n",
+      kills, acknowledged.size(), plans, killed_mid_approval, killed_mid_ingest, poses);
 }
 
 // A refit between proposing and approving makes the proposal stale. The real rover side runs a
