@@ -3,6 +3,7 @@
 # under the sanitizers in the ASan build; with -DVGM_FUZZ=ON (clang) each is a libFuzzer
 # program: deploy/fuzz.sh SECONDS builds and runs them all.
 set(VGM_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+set(VGM_FUZZ_CI_S 4 CACHE STRING "seconds each fuzz target's corpus is mutated in ctest")
 function(vgm_fuzz_target name)
   if(VGM_FUZZ)
     add_executable(fuzz_${name} fuzz_${name}.cc)
@@ -13,6 +14,12 @@ function(vgm_fuzz_target name)
     add_test(NAME Fuzz.${name}.ReplaysItsCorpus
              COMMAND fuzz_${name} ${VGM_FUZZ_CORPUS}/${name})
     set_tests_properties(Fuzz.${name}.ReplaysItsCorpus PROPERTIES LABELS fuzz TIMEOUT 120)
+    # CI's bounded fuzzing: the corpus mutated for VGM_FUZZ_CI_S seconds (replay_main.cc).
+    add_test(NAME Fuzz.${name}.SurvivesMutatedInputsForABoundedTime
+             COMMAND fuzz_${name} ${VGM_FUZZ_CORPUS}/${name})
+    set_tests_properties(Fuzz.${name}.SurvivesMutatedInputsForABoundedTime PROPERTIES
+                         LABELS fuzz TIMEOUT 120
+                         ENVIRONMENT "VGM_FUZZ_MUTATE_S=${VGM_FUZZ_CI_S};VGM_FUZZ_LAST=${CMAKE_CURRENT_BINARY_DIR}/last_${name}")
   endif()
   target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
   target_compile_definitions(fuzz_${name} PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

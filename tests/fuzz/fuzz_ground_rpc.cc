@@ -78,23 +78,56 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes = vgm::fuzz::Text(data + 1, size - 1);
   Stub& stub = server.ground->stub();
   switch (data[0] & 31) {
-    case 0: Unary(&Stub::Designate, stub, bytes, user); break;
-    case 1: Unary(&Stub::ListTargets, stub, bytes, user); break;
-    case 2: Unary(&Stub::Propose, stub, bytes, user); break;
-    case 3: Unary(&Stub::ListProposals, stub, bytes, user); break;
-    case 4: Unary(&Stub::Decide, stub, bytes, user); break;
-    case 5: Unary(&Stub::PlanCalibration, stub, bytes, user); break;
-    case 6: Unary(&Stub::Withdraw, stub, bytes, user); break;
-    case 7: Unary(&Stub::GetTimeline, stub, bytes, user); break;
-    case 8: Unary(&Stub::GetTargetHistory, stub, bytes, user); break;
-    case 9: Unary(&Stub::Sync, stub, bytes, user); break;
-    case 10: Unary(&Stub::GetStatus, stub, bytes, user); break;
-    case 11: Unary(&Stub::GetAudit, stub, bytes, user); break;
-    case 12: Unary(&Stub::ListImages, stub, bytes, user); break;
-    case 13: Fetch(stub, bytes, user); break;
-    case 14: Unary(&Stub::MatchStereo, stub, bytes, user); break;
-    case 15: Unary(&Stub::GetModelResiduals, stub, bytes, user); break;
-    default: return 0;
+    case 0:
+      Unary(&Stub::Designate, stub, bytes, user);
+      break;
+    case 1:
+      Unary(&Stub::ListTargets, stub, bytes, user);
+      break;
+    case 2:
+      Unary(&Stub::Propose, stub, bytes, user);
+      break;
+    case 3:
+      Unary(&Stub::ListProposals, stub, bytes, user);
+      break;
+    case 4:
+      Unary(&Stub::Decide, stub, bytes, user);
+      break;
+    case 5:
+      Unary(&Stub::PlanCalibration, stub, bytes, user);
+      break;
+    case 6:
+      Unary(&Stub::Withdraw, stub, bytes, user);
+      break;
+    case 7:
+      Unary(&Stub::GetTimeline, stub, bytes, user);
+      break;
+    case 8:
+      Unary(&Stub::GetTargetHistory, stub, bytes, user);
+      break;
+    case 9:
+      Unary(&Stub::Sync, stub, bytes, user);
+      break;
+    case 10:
+      Unary(&Stub::GetStatus, stub, bytes, user);
+      break;
+    case 11:
+      Unary(&Stub::GetAudit, stub, bytes, user);
+      break;
+    case 12:
+      Unary(&Stub::ListImages, stub, bytes, user);
+      break;
+    case 13:
+      Fetch(stub, bytes, user);
+      break;
+    case 14:
+      Unary(&Stub::MatchStereo, stub, bytes, user);
+      break;
+    case 15:
+      Unary(&Stub::GetModelResiduals, stub, bytes, user);
+      break;
+    default:
+      return 0;
   }
   if (server.ground->process().Wait(0)) {
     std::fprintf(stderr, "fuzz_ground_rpc: vgm-groundd died on this input; its log:\n%s\n",

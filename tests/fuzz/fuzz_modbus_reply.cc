@@ -5,9 +5,10 @@
 // impossible state or fault codes), into a status or a checked value, never a crash or a hang.
 //
 // Input: byte 0 picks the call after the connect (joint count only, status, move, stop, clear
-// fault) and, bit 3, whether each reply's transaction id is copied from its request (so the
-// fuzzer reaches the PDU without guessing it); byte 1 the joint count (1..16); then replies,
-// each one length byte and that many bytes. Out of replies, the listener closes the link.
+// fault), bit 3 whether each reply's transaction id is copied from its request (so the fuzzer
+// reaches the PDU without guessing it), bit 4 one retry after a reconnect; byte 1 the joint
+// count (1..16); then replies, each one length byte and that many bytes. Out of replies, the
+// listener closes the link.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -64,7 +65,7 @@ void Serve(int listen_fd, const std::vector<std::string>& replies, bool copy_tra
   size_t next = 0;
   while (!done.load()) {
     pollfd p{listen_fd, POLLIN, 0};
-    if (poll(&p, 1, 5) <= 0) continue;
+    if (poll(&p, 1, 1) <= 0) continue;
     const int fd = accept(listen_fd, nullptr, nullptr);
     if (fd < 0) continue;
     while (next < replies.size()) {
@@ -78,7 +79,9 @@ void Serve(int listen_fd, const std::vector<std::string>& replies, bool copy_tra
         reply[0] = static_cast<char>(header[0]);
         reply[1] = static_cast<char>(header[1]);
       }
-      if (write(fd, reply.data(), reply.size()) != static_cast<ssize_t>(reply.size())) break;
+      // MSG_NOSIGNAL: the driver may have hung up already (SIGPIPE would end the fuzzer).
+      if (send(fd, reply.data(), reply.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(reply.size()))
+        break;
     }
     close(fd);
   }
@@ -103,8 +106,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::thread server(Serve, listener.fd, std::cref(replies), copy_transaction, std::cref(done));
   vgm::ModbusOptions options;
   options.port = listener.port;
-  options.response_timeout_ms = 20;
-  options.retries = 1;  // the reconnect path too
+  options.response_timeout_ms = 1;       // loopback answers at once; a short reply costs this
+  options.retries = (data[0] >> 4) & 1;  // the reconnect path too
   options.reconnect_delay_ms = 0;
   auto controller = vgm::ConnectModbusArmController(options, joints);
   vgm::Status result = controller.status();
@@ -132,7 +135,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   // Triage: what the driver made of each input (VGM_FUZZ_VERBOSE=1 with the replay).
   static const bool verbose = std::getenv("VGM_FUZZ_VERBOSE") != nullptr;
-  if (verbose) std::fprintf(stderr, "call %d: %s\n", call, result.ok() ? "ok" : result.message().c_str());
+  if (verbose)
+    std::fprintf(stderr, "call %d: %s\n", call, result.ok() ? "ok" : result.message().c_str());
+  controller = vgm::Internal("done");  // hang up first: the listener waits for a request
   done = true;
   server.join();
   return 0;
