@@ -8,7 +8,8 @@ vgm_add_warnings(server_tests)
 gtest_discover_tests(server_tests PROPERTIES LABELS server DISCOVERY_TIMEOUT 60)
 
 # Integration: the real vgm-groundd against the real rover side, or a scripted rover.
-add_executable(ground_tests ground_e2e_test.cc ground_offnominal_test.cc ground_tls_test.cc)
+add_executable(ground_tests ground_e2e_test.cc ground_offnominal_test.cc ground_tls_test.cc
+               sol_soak_test.cc)
 target_link_libraries(ground_tests PRIVATE vgm::plan vgm::proto vgm::rpc vgm::core
                       GTest::gtest_main nlohmann_json::nlohmann_json PkgConfig::SQLITE3)
 target_include_directories(ground_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
