@@ -70,10 +70,12 @@ Status Rover::Start() {
   VGM_ASSIGN_OR_RETURN(std::vector<StoredPlan> interrupted, store_->Plans(PlanState::kExecuting));
   for (StoredPlan& plan : interrupted) {
     // Never resumed: the arm's state after a restart is not what the plan was checked against,
-    // and a plan runs at most once. The ground re-plans from the downlinked outcome.
+    // and a plan runs at most once. The ground re-plans from the downlinked outcome, which says
+    // whether the pose being moved to was reached.
+    const std::string last = HaltAndDescribeLastCommand(plan);
     Finish(&plan, PlanState::kAborted,
            "interrupted: the daemon restarted after pose " + std::to_string(plan.poses_done) +
-               " of " + std::to_string(plan.poses_total) + "; not resumed");
+               " of " + std::to_string(plan.poses_total) + "; " + last + "; not resumed");
     if (const std::string fault = StorageFault(); !fault.empty()) return Internal(fault);
   }
   // Refusals counted but not summarised before a restart.
@@ -89,11 +91,7 @@ Status Rover::Start() {
       FlushRefusals(refusal, &tally);
     }
   }
-  // The arm may still be moving toward a pose of the interrupted plan: halt it first.
-  executor_ = std::thread([this, halt = !interrupted.empty()] {
-    if (halt) StopArm();
-    ExecutorLoop();
-  });
+  executor_ = std::thread([this] { ExecutorLoop(); });
   return Status::Ok();
 }
 
@@ -434,6 +432,56 @@ StatusOr<uint16_t> Rover::NextCommandSequence() {
   return static_cast<uint16_t>(next % 65535 + 1);
 }
 
+std::string Rover::HaltAndDescribeLastCommand(const StoredPlan& plan) {
+  const std::string pose =
+      "pose " + std::to_string(plan.poses_done + 1) + " of " + std::to_string(plan.poses_total);
+  StatusOr<std::optional<int64_t>> counter = store_->GetValue("command_counter");
+  StatusOr<ControllerStatus> status = ReadController();
+  if (!status.ok()) {
+    StopArm();  // owed until the link is back
+    return "the controller is unreachable (" + status.status().message() + "): whether " + pose +
+           " was reached is unknown";
+  }
+  if (status->state == ControllerState::kMoving) StopArm();
+  // NextCommandSequence stores each sequence before it is sent: the last one sent, or about to be.
+  const auto last = counter.ok() && counter->has_value()
+                        ? std::optional<uint16_t>(static_cast<uint16_t>(**counter % 65535 + 1))
+                        : std::nullopt;
+  if (!last || status->sequence != *last) {
+    return "the controller never accepted the last command (it holds sequence " +
+           std::to_string(status->sequence) + "): " + pose + " was not commanded";
+  }
+  // An arrival may be the move to the pose already recorded (killed before the next was sent):
+  // the arm's position tells which of the two poses it went to.
+  std::vector<Eigen::VectorXd> poses;
+  if (StatusOr<std::optional<StoredPlan>> stored = store_->FindPlan(plan.sequence);
+      stored.ok() && stored->has_value()) {
+    v1::SignedPlan signed_plan;
+    v1::PlanBody body;
+    if (signed_plan.ParseFromString((*stored)->signed_plan) &&
+        body.ParseFromString(signed_plan.body()))
+      poses = Poses(body);
+  }
+  const auto next = static_cast<size_t>(plan.poses_done);
+  if (status->state == ControllerState::kArrived && plan.poses_done > 0 && next < poses.size() &&
+      status->q_measured.size() == poses[next].size() &&
+      (status->q_measured - poses[next - 1]).norm() < (status->q_measured - poses[next]).norm()) {
+    return "the arm is at pose " + std::to_string(plan.poses_done) + ", its last command: " + pose +
+           " was not commanded";
+  }
+  switch (status->state) {
+    case ControllerState::kArrived:
+      return "the controller had reached " + pose + "; no reading or images of it were recorded";
+    case ControllerState::kMoving:
+      return "the arm was still moving to " + pose + " and was halted short of it";
+    case ControllerState::kFault:
+      return "the controller is in fault (" + ToString(status->fault) + ") on the way to " + pose;
+    case ControllerState::kIdle:
+      break;
+  }
+  return "the arm is idle, its last command accepted: " + pose + " was not reached";
+}
+
 void Rover::StopArm() {
   // Owed until it is delivered: a controller without a comms watchdog keeps moving while the
   // link is down, so the stop goes out as soon as the link is back (PollController).
@@ -470,14 +518,14 @@ StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
                             .count();
     if (gap_ms > config_.motion.stall_ms) {
       StatusOr<ControllerStatus> after = ReadController();
-      return Internal(
-          "the motion loop stalled for " + std::to_string(gap_ms) + " ms (motion.stall_ms " +
-          std::to_string(config_.motion.stall_ms) + ")" +
-          (after.ok() ? "; the controller is " + ToString(after->state) +
-                            (after->fault == ControllerFault::kNone
-                                 ? ""
-                                 : " with fault " + ToString(after->fault))
-                      : "; the controller is unreachable: " + after.status().message()));
+      return Internal("the motion loop stalled for " + std::to_string(gap_ms) +
+                      " ms (motion.stall_ms " + std::to_string(config_.motion.stall_ms) + ")" +
+                      (after.ok()
+                           ? "; the controller is " + ToString(after->state) +
+                                 (after->fault == ControllerFault::kNone
+                                      ? ""
+                                      : " with fault " + ToString(after->fault))
+                           : "; the controller is unreachable: " + after.status().message()));
     }
     StatusOr<ControllerStatus> status = ReadController();
     last_poll = std::chrono::steady_clock::now();

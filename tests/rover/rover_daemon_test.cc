@@ -552,14 +552,16 @@ TEST_F(RoverDaemonTest, KilledAtRandomMomentsNoMotionRepeatsAndEveryPlanHasOneOu
   const char* env = std::getenv("VGM_FAULT_KILLS");
   const int kills = env != nullptr ? std::atoi(env) : 20;
   ASSERT_GT(kills, 0);
-  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 4.0, .watchdog_ms = 0}));
+  // Slow enough that a kill lands mid-move as often as between moves.
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 2.0, .watchdog_ms = 0}));
   const std::vector<Eigen::VectorXd> sweep = {Presenting({0.87, -0.16, 0.04}),
                                               Presenting({0.87, -0.04, 0.04}),
                                               Presenting({0.87, -0.16, 0.04})};
   std::mt19937 rng(20261217);
-  std::uniform_int_distribution<int> delay_ms(0, 700);
+  std::uniform_int_distribution<int> delay_ms(0, 1000);
   uint64_t cursor = 0;
   int aborted = 0, executed = 0;
+  std::map<std::string, int> interrupted_by;  // what the outcomes said of the last command
   for (int i = 1; i <= kills; ++i) {
     SCOPED_TRACE("kill " + std::to_string(i));
     const uint64_t moves_before = Truth().moves_started();
@@ -585,6 +587,20 @@ TEST_F(RoverDaemonTest, KilledAtRandomMomentsNoMotionRepeatsAndEveryPlanHasOneOu
           << final_state.reason();
       EXPECT_GE(moves, static_cast<uint64_t>(done));
       EXPECT_LE(moves, static_cast<uint64_t>(done) + 1) << "the interrupted plan was resumed";
+      // The outcome says what became of the pose being moved to, as the testbed counted it.
+      const std::string& why = final_state.reason();
+      const bool moved_on = why.find("had reached pose") != std::string::npos ||
+                            why.find("still moving to pose") != std::string::npos;
+      const bool not_moved = why.find("was not commanded") != std::string::npos;
+      EXPECT_TRUE(moved_on || not_moved || why.find("was not reached") != std::string::npos)
+          << why;
+      if (moved_on) {
+        EXPECT_EQ(moves, static_cast<uint64_t>(done) + 1) << why;
+      }
+      if (not_moved) {
+        EXPECT_EQ(moves, static_cast<uint64_t>(done)) << why;
+      }
+      ++interrupted_by[why.substr(why.find("; ") + 2, 28)];
     }
     const Downlinked down = Downlink(cursor);
     cursor = down.last_cursor;
@@ -600,6 +616,7 @@ TEST_F(RoverDaemonTest, KilledAtRandomMomentsNoMotionRepeatsAndEveryPlanHasOneOu
     EXPECT_EQ(down.outcomes.begin()->second.size(), 1u);
     ASSERT_NO_FATAL_FAILURE(AdvanceSol());
   }
+  for (const auto& [what, n] : interrupted_by) std::cout << "  " << n << " x " << what << "\n";
   std::cout << kills << " kills: " << aborted << " plans interrupted, " << executed
             << " executed in full" << std::endl;
   EXPECT_GT(aborted, 0);  // the kills did land mid-plan

@@ -92,6 +92,9 @@ class Rover {
   // Reads the controller for the status snapshot; a failure is what the snapshot then says.
   void PollController();
   StatusOr<uint16_t> NextCommandSequence();
+  // After a restart: what became of the last command sent before it (the controller's word),
+  // for the outcome of the plan it interrupted; halts a move still under way.
+  std::string HaltAndDescribeLastCommand(const StoredPlan& plan);
   StatusOr<ControllerStatus> ReadController();
   void StopArm();
   void ClearControllerFault(StoredPlan* plan, const ControllerStatus& status);
