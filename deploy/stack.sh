@@ -39,6 +39,9 @@ bash deploy/make-certs.sh "$certs" --clients "groundd roverd ops" >/dev/null
 export VGM_TLS_CA=$certs/ca.pem VGM_TLS_CERT=$certs/ops.pem VGM_TLS_KEY=$certs/ops.key
 tls() { printf '{"cert": "%s/%s.pem", "key": "%s/%s.key", "ca": "%s/ca.pem"}' \
   "$certs" "$1" "$certs" "$1" "$certs"; }
+# The rover answers only the ground (and, in this simulation, the operator who advances its manual
+# sol clock), though the CA signs other certificates too.
+roverd_tls=$(tls roverd-server | sed 's|}$|, "allowed_clients": ["groundd", "ops"]}|')
 
 echo "== the simulated world: a truth drawn from data/testbed (seed 5) =="
 $vgm simulate data/testbed --out "$work/world" --seed 5 | head -1
@@ -79,7 +82,7 @@ sed -e "s|\"port\": 5020|\"port\": $modbus_port|" -e "s|127.0.0.1:50062|$camera|
     -e 's|"manual": false, "first_sol": 0|"manual": true, "first_sol": 1|' \
     -e "s|\"../data/testbed/arm.json\"|\"$PWD/data/testbed/arm.json\"|" \
     -e 's|"max_joint_step_rad": 1.5|"max_joint_step_rad": 2.5|' \
-    -e "s|\"listen\": \"127.0.0.1:0\",|\"listen\": \"127.0.0.1:0\", \"tls\": $(tls roverd-server),|" \
+    -e "s|\"listen\": \"127.0.0.1:0\",|\"listen\": \"127.0.0.1:0\", \"tls\": $roverd_tls,|" \
     -e "s|\"timeout_ms\": 10000}|\"timeout_ms\": 10000, \"tls\": $(tls roverd)}|" \
     deploy/rover.json >"$work/rover.json"
 $build/rover_daemon/vgm-roverd "$work/rover.json" >"$work/roverd.log" 2>&1 &

@@ -3,7 +3,12 @@
 #include <grpcpp/security/credentials.h>
 #include <grpcpp/security/server_credentials.h>
 
+#include <grpcpp/security/auth_metadata_processor.h>
+
+#include <set>
+
 #include "vgm/io/text.h"
+#include "vgm/plan/plan_signing.h"
 
 namespace vgm {
 namespace {
@@ -29,6 +34,67 @@ std::string HostOf(const std::string& address) {
   const size_t colon = host.rfind(':');
   return colon == std::string::npos ? host : host.substr(0, colon);
 }
+
+// A PEM certificate's DER bytes (the base64 between its BEGIN and END lines).
+std::string DerOf(const std::string& pem) {
+  const size_t begin = pem.find("-----BEGIN");
+  const size_t body = pem.find('\n', begin);
+  const size_t end = pem.find("-----END", body);
+  if (begin == std::string::npos || body == std::string::npos || end == std::string::npos)
+    return "";
+  std::string der;
+  uint32_t bits = 0;
+  int count = 0;
+  for (size_t i = body; i < end; ++i) {
+    const char c = pem[i];
+    int v = -1;
+    if (c >= 'A' && c <= 'Z') v = c - 'A';
+    if (c >= 'a' && c <= 'z') v = c - 'a' + 26;
+    if (c >= '0' && c <= '9') v = c - '0' + 52;
+    if (c == '+') v = 62;
+    if (c == '/') v = 63;
+    if (v < 0) continue;  // line breaks, padding
+    bits = (bits << 6) | static_cast<uint32_t>(v);
+    count += 6;
+    if (count >= 8) {
+      count -= 8;
+      der += static_cast<char>((bits >> count) & 0xFF);
+    }
+  }
+  return der;
+}
+
+// Every call's caller checked against the server's pins and revocations (docs/security.md):
+// one place for every RPC of the server, before any handler runs.
+class PeerPolicy final : public grpc::AuthMetadataProcessor {
+ public:
+  PeerPolicy(const std::vector<std::string>& allowed, const std::vector<std::string>& revoked)
+      : allowed_(allowed.begin(), allowed.end()), revoked_(revoked.begin(), revoked.end()) {}
+  bool IsBlocking() const override { return false; }
+  grpc::Status Process(const InputMetadata&, grpc::AuthContext* context, OutputMetadata*,
+                       OutputMetadata*) override {
+    std::string name;
+    for (const grpc::string_ref& n : context->FindPropertyValues("x509_common_name"))
+      name.assign(n.data(), n.size());
+    for (const grpc::string_ref& pem : context->FindPropertyValues("x509_pem_cert")) {
+      const std::string fingerprint = Sha256Hex(DerOf(std::string(pem.data(), pem.size())));
+      if (revoked_.count(fingerprint)) {
+        return {grpc::StatusCode::UNAUTHENTICATED,
+                "the certificate of '" + name + "' (SHA-256 " + fingerprint + ") is revoked"};
+      }
+    }
+    if (!allowed_.empty() && !allowed_.count(name)) {
+      return {grpc::StatusCode::UNAUTHENTICATED,
+              name.empty() ? std::string("a client certificate is needed")
+                           : "the certificate of '" + name + "' is not among this server's "
+                             "allowed_clients"};
+    }
+    return grpc::Status::OK;
+  }
+
+ private:
+  std::set<std::string> allowed_, revoked_;
+};
 
 }  // namespace
 
@@ -58,7 +124,12 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const T
                               : GRPC_SSL_REQUEST_CLIENT_CERTIFICATE_AND_VERIFY);
   options.pem_root_certs = std::move(ca);
   options.pem_key_cert_pairs.push_back({std::move(key), std::move(cert)});
-  return grpc::SslServerCredentials(options);
+  std::shared_ptr<grpc::ServerCredentials> credentials = grpc::SslServerCredentials(options);
+  if (!tls.allowed_clients.empty() || !tls.revoked_sha256.empty()) {
+    credentials->SetAuthMetadataProcessor(
+        std::make_shared<PeerPolicy>(tls.allowed_clients, tls.revoked_sha256));
+  }
+  return credentials;
 }
 
 StatusOr<std::shared_ptr<grpc::ChannelCredentials>> MakeChannelCredentials(

@@ -8,6 +8,17 @@
 namespace vgm {
 namespace {
 
+// gRPC backs off reconnecting exponentially up to 120 s: after a few drops of a link that comes
+// and goes (a relay pass, a flaky radio), the ground would sit out of contact long after the
+// link is back. Reconnect attempts are cheap; contact is what the sol plan waits for.
+grpc::ChannelArguments ChannelArguments() {
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 250);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 250);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
+  return args;
+}
+
 class GrpcRoverLink final : public RoverLink {
  public:
   GrpcRoverLink(std::string address, std::shared_ptr<grpc::ChannelCredentials> credentials,
@@ -15,7 +26,8 @@ class GrpcRoverLink final : public RoverLink {
       : address_(std::move(address)),
         rpc_timeout_ms_(rpc_timeout_ms),
         downlink_timeout_ms_(downlink_timeout_ms),
-        stub_(v1::RoverService::NewStub(grpc::CreateChannel(address_, std::move(credentials)))) {}
+        stub_(v1::RoverService::NewStub(
+            grpc::CreateCustomChannel(address_, std::move(credentials), ChannelArguments()))) {}
 
   const std::string& address() const override { return address_; }
 

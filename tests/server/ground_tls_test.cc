@@ -28,22 +28,25 @@ class GroundOverTls : public ::testing::Test {
                                             ("vgm_ground_tls_" + std::to_string(::getpid())));
     certs_ = (rover_->dir() / "certs").string();
     const std::string make = "bash " + std::string(VGM_SOURCE_DIR) + "/deploy/make-certs.sh " +
-                             certs_ + " --clients 'groundd roverd pat stranger' >/dev/null";
+                             certs_ + " --clients 'groundd roverd pat quinn stranger' >/dev/null";
     ASSERT_EQ(std::system(make.c_str()), 0) << make;
     rover_->set_testbed_args({"--tls-cert", Cert("testbed-server"), "--tls-key",
                               Key("testbed-server"), "--tls-ca", Cert("ca")});
     ASSERT_EQ(rover_->StartTestbed({.joint_speed = 4.0, .watchdog_ms = 500, .seed = 5}), "");
     nlohmann::json rover = rover_->Config();
     rover["tls"] = Tls("roverd-server");
+    rover["tls"]["allowed_clients"] = {"groundd"};  // the CA signs more than the rover's caller
     rover["camera"]["tls"] = Tls("roverd");
     ASSERT_EQ(rover_->StartRoverd(rover), "");
     ground_ = std::make_unique<GroundHarness>(rover_->dir(), rover_->keys());
     ground_->WriteGrid({0.87}, {-0.10}, {-0.05, 0.07});
     nlohmann::json ground = ground_->Config(rover_->rover_address());
     ground["tls"] = Tls("groundd-server");
+    ground["tls"]["revoked_sha256"] = {Fingerprint(Cert("quinn"))};  // quinn's laptop was lost
     ground["rover_tls"] = Tls("groundd");
     for (auto& user : ground["users"]) {
       if (user["name"] == "pat") user["certificate"] = "pat";
+      if (user["name"] == "quinn") user["certificate"] = "quinn";
     }
     ASSERT_EQ(ground_->Start(ground), "");
   }
@@ -54,6 +57,17 @@ class GroundOverTls : public ::testing::Test {
     }
   }
 
+  // openssl's own SHA-256 fingerprint of a certificate (AB:CD:...), an independent reference.
+  static std::string Fingerprint(const std::string& pem) {
+    const std::string command = "openssl x509 -noout -fingerprint -sha256 -in " + pem;
+    FILE* pipe = popen(command.c_str(), "r");
+    char line[256] = {};
+    const bool read = pipe != nullptr && std::fgets(line, sizeof(line), pipe) != nullptr;
+    if (pipe != nullptr) pclose(pipe);
+    const std::string text = read ? line : "";
+    const size_t equals = text.find('=');
+    return equals == std::string::npos ? "" : text.substr(equals + 1, 95);
+  }
   std::string Cert(const std::string& name) const { return certs_ + "/" + name + ".pem"; }
   std::string Key(const std::string& name) const { return certs_ + "/" + name + ".key"; }
   nlohmann::json Tls(const std::string& name) const {
@@ -140,6 +154,35 @@ TEST_F(GroundOverTls, RefusesPlaintextNoCertificateAndAnUnknownOne) {
   v1::RoverStatus rover_status;
   EXPECT_EQ(rover->AdvanceSol(Context(3000).get(), advance, &rover_status).error_code(),
             grpc::StatusCode::UNAVAILABLE);
+}
+
+// The rover is pinned to the ground's certificate: another certificate of the same CA is
+// refused before any handler runs. A user's revoked certificate is refused though it names a
+// user and its CA signed it; other users are unaffected.
+TEST_F(GroundOverTls, APinnedRoverRefusesAnotherCertificateOfItsCaAndARevokedOneIsRefused) {
+  TlsOptions stranger;
+  stranger.ca = Cert("ca");
+  stranger.cert = Cert("stranger");
+  stranger.key = Key("stranger");
+  auto rover = v1::RoverService::NewStub(grpc::CreateChannel(
+      rover_->rover_address(),
+      MakeChannelCredentials(stranger, rover_->rover_address(), "test").value()));
+  v1::RoverStatus rover_status;
+  const grpc::Status pinned = rover->GetStatus(Context().get(), {}, &rover_status);
+  EXPECT_EQ(pinned.error_code(), grpc::StatusCode::UNAUTHENTICATED) << pinned.error_message();
+  EXPECT_NE(pinned.error_message().find("'stranger' is not among this server's allowed_clients"),
+            std::string::npos)
+      << pinned.error_message();
+  v1::GroundStatus status;
+  const grpc::Status revoked = Ground("quinn")->GetStatus(Context().get(), {}, &status);
+  EXPECT_EQ(revoked.error_code(), grpc::StatusCode::UNAUTHENTICATED) << revoked.error_message();
+  EXPECT_NE(revoked.error_message().find("the certificate of 'quinn'"), std::string::npos)
+      << revoked.error_message();
+  EXPECT_NE(revoked.error_message().find("is revoked"), std::string::npos)
+      << revoked.error_message();
+  ASSERT_TRUE(Ground("pat")->GetStatus(Context().get(), {}, &status).ok());
+  EXPECT_EQ(status.user(), "pat");
+  EXPECT_TRUE(status.rover_reachable()) << status.last_error();  // the pinned ground gets in
 }
 
 TEST(GroundConfiguration, RefusesPlaintextOffLoopback) {

@@ -6,8 +6,10 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <cctype>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "vgm/common/status.h"
 #include "vgm/io/json_fields.h"
@@ -21,6 +23,13 @@ struct TlsOptions {
   // Server only: refuse callers without a certificate from `ca` (mutual TLS). false: any
   // caller may connect and authenticates with a bearer token over the encrypted link.
   bool require_client_cert = true;
+  // Server only. The common names of the client certificates allowed to call (empty: any
+  // certificate `ca` signed): a CA that signs more than this server's callers is pinned down.
+  std::vector<std::string> allowed_clients;
+  // Server only. SHA-256 fingerprints of client certificates refused although `ca` signed them
+  // (a lost laptop's), as `openssl x509 -noout -fingerprint -sha256` prints them (hex, with or
+  // without colons, any case).
+  std::vector<std::string> revoked_sha256;
   bool enabled() const { return !cert.empty() || !key.empty() || !ca.empty(); }
 };
 
@@ -32,7 +41,27 @@ inline Status ReadTlsOptions(JsonFields& parent, const std::string& key, bool se
   VGM_RETURN_IF_ERROR(tls.String("cert", &out->cert));
   VGM_RETURN_IF_ERROR(tls.String("key", &out->key));
   VGM_RETURN_IF_ERROR(tls.String("ca", &out->ca));
-  if (server) VGM_RETURN_IF_ERROR(tls.Bool("require_client_cert", &out->require_client_cert));
+  if (server) {
+    VGM_RETURN_IF_ERROR(tls.Bool("require_client_cert", &out->require_client_cert));
+    VGM_RETURN_IF_ERROR(tls.Strings("allowed_clients", &out->allowed_clients));
+    VGM_RETURN_IF_ERROR(tls.Strings("revoked_sha256", &out->revoked_sha256));
+    for (std::string& fingerprint : out->revoked_sha256) {
+      std::string hex;
+      for (const char c : fingerprint) {
+        if (c == ':') continue;
+        if (!std::isxdigit(static_cast<unsigned char>(c))) {
+          return InvalidInput(tls.Name("revoked_sha256") + ": '" + fingerprint +
+                              "' is not a hexadecimal fingerprint");
+        }
+        hex += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      }
+      if (hex.size() != 64) {
+        return InvalidInput(tls.Name("revoked_sha256") + ": '" + fingerprint +
+                            "' is not 32 bytes (SHA-256)");
+      }
+      fingerprint = hex;
+    }
+  }
   return tls.Check();
 }
 

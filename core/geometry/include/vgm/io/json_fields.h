@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "vgm/common/status.h"
 
@@ -55,6 +56,21 @@ class JsonFields {
     if (!object_.is_object() || !object_.contains(key)) return Status::Ok();
     if (!object_.at(key).is_string()) return InvalidInput(Name(key) + ": expected a string");
     *out = object_.at(key).get<std::string>();
+    return Status::Ok();
+  }
+
+  Status Strings(const std::string& key, std::vector<std::string>* out) {
+    known_.insert(key);
+    if (!object_.is_object() || !object_.contains(key)) return Status::Ok();
+    const nlohmann::json& v = object_.at(key);
+    if (!v.is_array()) return InvalidInput(Name(key) + ": expected an array of strings");
+    out->clear();
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_string()) {
+        return InvalidInput(Name(key) + "[" + std::to_string(i) + "]: expected a string");
+      }
+      out->push_back(v[i].get<std::string>());
+    }
     return Status::Ok();
   }
 
