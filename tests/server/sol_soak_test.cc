@@ -250,6 +250,11 @@ TEST(SolSoak, RandomOperationsOverManySolsLeaveEveryPlanAccountedFor) {
       sols, elapsed_s, designated, approved.size(), withdrawn.size(), rejected, lost_races,
       relay.pulls(), controller_drops, summary.c_str(), static_cast<int>(truth.moves_started()),
       ground_rss.front(), ground_rss.back(), rover_rss.front(), rover_rss.back());
+  std::printf("  RSS (kB) at each tenth of the sols: ground");
+  for (int t = 1; t <= 10; ++t) std::printf(" %ld", ground_rss[ground_rss.size() * t / 10 - 1]);
+  std::printf("; rover");
+  for (int t = 1; t <= 10; ++t) std::printf(" %ld", rover_rss[rover_rss.size() * t / 10 - 1]);
+  std::printf("\n");
   EXPECT_GT(executed_moves, 0);
 #if !defined(__SANITIZE_ADDRESS__)  // ASan's quarantine keeps freed memory resident
   EXPECT_LT(LateMinusEarlyPeak(ground_rss), 16 * 1024);
