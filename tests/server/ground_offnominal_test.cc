@@ -11,6 +11,7 @@
 
 #include "support/ground_harness.h"
 #include "support/rover_harness.h"
+#include "support/sqlite_query.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/image.h"
@@ -608,8 +609,8 @@ TEST_F(GroundOffNominal, KilledAtRandomMomentsAcrossApprovalAndIngestLosesAndRep
       EXPECT_EQ(plans.at(sequence).sol(), sol) << when;
     }
     for (const auto& [sequence, bodies] : rover_.uplinked()) {
-      ASSERT_TRUE(plans.count(sequence)) << when << ": the rover has plan " << sequence
-                                         << ", the ground does not";
+      ASSERT_TRUE(plans.count(sequence))
+          << when << ": the rover has plan " << sequence << ", the ground does not";
       v1::PlanBody body;
       ASSERT_TRUE(body.ParseFromString(bodies.front()));
       EXPECT_EQ(body.sol(), plans.at(sequence).sol()) << when;
@@ -684,16 +685,7 @@ TEST_F(GroundOffNominal, KilledAtRandomMomentsAcrossApprovalAndIngestLosesAndRep
   ground_->process().Signal(SIGTERM);
   ASSERT_EQ(ground_->process().Wait(10000), 0);
 
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open((dir_ / "ground.db").c_str(), &db), SQLITE_OK);
-  auto scalar = [&](const char* sql) {
-    sqlite3_stmt* s = nullptr;
-    EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK) << sql;
-    EXPECT_EQ(sqlite3_step(s), SQLITE_ROW) << sql;
-    const std::string value = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
-    sqlite3_finalize(s);
-    return value;
-  };
+  const auto scalar = [&](const char* sql) { return testing::QueryText(dir_ / "ground.db", sql); };
   EXPECT_EQ(scalar("PRAGMA integrity_check"), "ok");
   EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM images")), 2 * poses);
   EXPECT_EQ(std::stoi(scalar("SELECT COUNT(DISTINCT sha256) FROM images")), 2 * poses);
@@ -706,7 +698,6 @@ TEST_F(GroundOffNominal, KilledAtRandomMomentsAcrossApprovalAndIngestLosesAndRep
             0);
   EXPECT_EQ(std::stoi(scalar("SELECT COUNT(*) FROM plans WHERE state = 'signed'")), 0)
       << "a plan never uplinked";
-  sqlite3_close(db);
   EXPECT_EQ(rover_.uplinked().size(), static_cast<size_t>(plans));
   std::printf(
       "%d kills: %zu approvals acknowledged, %d plans, %d approvals cut by the kill, %d kills "

@@ -8,7 +8,6 @@
 // the daemons' resident memory levels off. ctest runs 20 sols; VGM_SOAK_SOLS=N for more
 // (`bash deploy/soak.sh 500`).
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 
 #include <random>
 #include <thread>
@@ -16,29 +15,13 @@
 #include "support/ground_harness.h"
 #include "support/proc_stats.h"
 #include "support/rover_harness.h"
+#include "support/sqlite_query.h"
 #include "support/tcp_relay.h"
 
 namespace vgm {
 namespace {
 
 using testing::GroundHarness;
-
-std::string IntegrityCheck(const std::filesystem::path& path) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    sqlite3_close(db);
-    return "cannot open " + path.string();
-  }
-  sqlite3_stmt* s = nullptr;
-  std::string result = "no result";
-  if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &s, nullptr) == SQLITE_OK &&
-      sqlite3_step(s) == SQLITE_ROW) {
-    result = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
-  }
-  sqlite3_finalize(s);
-  sqlite3_close(db);
-  return result;
-}
 
 // The peak in the second half of a series against the first half's (kB).
 long LateMinusEarlyPeak(const std::vector<long>& series) {
@@ -77,7 +60,7 @@ TEST(SolSoak, RandomOperationsOverManySolsLeaveEveryPlanAccountedFor) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::set<uint64_t> approved, withdrawn;
   int designated = 0, rejected = 0, lost_races = 0, controller_drops = 0;
-  std::map<std::string, int> refusals;  // what the server said, by code and message head
+  std::map<std::string, int> refusals;      // what the server said, by code and message head
   std::vector<long> ground_rss, rover_rss;  // kB after each sol
   const auto rover_sol = [&] {
     v1::GroundStatus status;
@@ -237,8 +220,8 @@ TEST(SolSoak, RandomOperationsOverManySolsLeaveEveryPlanAccountedFor) {
   ASSERT_EQ(ground.process().Wait(10000), 0);
   rover.roverd().Signal(SIGTERM);
   ASSERT_EQ(rover.roverd().Wait(10000), 0);
-  EXPECT_EQ(IntegrityCheck(rover.dir() / "ground.db"), "ok");
-  EXPECT_EQ(IntegrityCheck(rover.dir() / "rover.db"), "ok");
+  EXPECT_EQ(testing::QueryText(rover.dir() / "ground.db", "PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(testing::QueryText(rover.dir() / "rover.db", "PRAGMA integrity_check"), "ok");
 
   std::string summary;
   for (const auto& [state, n] : states) summary += " " + state + " " + std::to_string(n);
