@@ -257,6 +257,8 @@ int main(int argc, char** argv) {
   propose->add_option("target", target_id)->required();
   auto* proposals = app.add_subcommand("proposals", "list proposals (of one target)");
   proposals->add_option("target", target_id);
+  PageFlags proposal_page;
+  AddPageOptions(proposals, &proposal_page, "proposals", "id");
   auto* approve = app.add_subcommand("approve", "approve a proposal for a sol (planner)");
   approve->add_option("proposal", proposal_id)->required();
   approve->add_option("--sol", sol, "the sol to execute in")->required();
@@ -403,12 +405,14 @@ int main(int argc, char** argv) {
       request.set_target_id(target_id);
       result = stub->Propose(&context, request, &reply);
     } else {
-      vgm::v1::ListProposalsRequest request;
+      auto request = PageRequestOf<vgm::v1::ListProposalsRequest>(proposal_page);
       request.set_target_id(target_id);
+      request.set_after_id(proposal_page.after);
       result = stub->ListProposals(&context, request, &reply);
     }
     if (!result.ok()) return Report(result);
     o.json ? PrintJson(reply) : PrintProposals(reply);
+    if (!o.json) PrintMore("proposals", reply.next_after_id());
     return 0;
   }
   if (approve->parsed() || reject->parsed() || calibrate->parsed() || withdraw->parsed()) {

@@ -260,8 +260,12 @@ grpc::Status GroundServiceImpl::ListProposals(grpc::ServerContext* context,
                                               v1::ProposalList* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
-  auto proposals = views_->Proposals(request->target_id());
+  const PageRequest page =
+      PageOf(request->after_id(), request->limit(), request->newest(), kDefaultPage);
+  auto proposals = views_->Proposals(request->target_id(), page);
   if (!proposals.ok()) return ToGrpc(proposals.status());
+  reply->set_next_after_id(
+      NextAfter(*proposals, page, [](const StoredProposal& p) { return p.id; }));
   const std::vector<StoredModel> models = views_->Models();
   std::map<int64_t, int> online;
   for (const StoredProposal& p : *proposals) {

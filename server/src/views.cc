@@ -99,6 +99,10 @@ StatusOr<std::optional<GroundTarget>> Views::FindTarget(int64_t id) {
 StatusOr<std::vector<StoredProposal>> Views::Proposals(int64_t target_id) {
   return targets_->Proposals(target_id);
 }
+StatusOr<std::vector<StoredProposal>> Views::Proposals(int64_t target_id, const PageRequest& page) {
+  VGM_RETURN_IF_ERROR(CheckPage(page));
+  return targets_->ProposalsPage(target_id, page);
+}
 StatusOr<std::optional<StoredProposal>> Views::FindProposal(int64_t id) {
   return targets_->FindProposal(id);
 }

@@ -115,6 +115,17 @@ class SqliteTargetRepository final : public TargetRepository, GroundTables {
     return ids;
   }
 
+  StatusOr<std::vector<StoredProposal>> ProposalsPage(int64_t target_id,
+                                                      const PageRequest& page) override {
+    std::lock_guard lock(mutex_);
+    return PageLocked(std::string("SELECT ") + kProposalColumns +
+                          " FROM proposals WHERE (? = 0 OR target_id = ?)",
+                      "id", page, 3, ReadProposal, [&](sqlite::Statement& s) {
+                        s.Bind(1, target_id);
+                        s.Bind(2, target_id);
+                      });
+  }
+
   StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kProposalColumns +

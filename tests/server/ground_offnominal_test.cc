@@ -391,6 +391,30 @@ TEST_F(GroundOffNominal, TheTimelineAndTheTargetsAreReadInPages) {
     const v1::ProposalList proposals = Propose(ids[static_cast<size_t>(k)]);
     ASSERT_TRUE(Approve("pat", proposals.proposals(1).id(), 2 - k).ok()) << k;
   }
+  // A target's proposals (one per algorithm each time it is proposed) are paged the same way.
+  v1::ListProposalsRequest proposals_of;
+  proposals_of.set_target_id(ids[0]);
+  proposals_of.set_limit(2);
+  v1::ProposalList listed;
+  ASSERT_TRUE(
+      ground_->stub().ListProposals(GroundHarness::As("val").get(), proposals_of, &listed).ok());
+  ASSERT_EQ(listed.proposals_size(), 2);
+  EXPECT_EQ(listed.next_after_id(), listed.proposals(1).id());
+  proposals_of.set_newest(true);
+  proposals_of.set_limit(1);
+  v1::ProposalList newest_proposal;
+  ASSERT_TRUE(ground_->stub()
+                  .ListProposals(GroundHarness::As("val").get(), proposals_of, &newest_proposal)
+                  .ok());
+  ASSERT_EQ(newest_proposal.proposals_size(), 1);
+  EXPECT_GT(newest_proposal.proposals(0).id(), listed.proposals(1).id());
+  EXPECT_EQ(newest_proposal.next_after_id(), 0);
+  proposals_of.set_limit(1001);
+  EXPECT_EQ(ground_->stub()
+                .ListProposals(GroundHarness::As("val").get(), proposals_of, &listed)
+                .error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+
   v1::TimelineRequest one;
   one.set_limit(1);
   v1::Timeline page;

@@ -68,6 +68,8 @@ Reply<v1::TargetHistory> GroundApi::History(int64_t target_id) {
 Reply<v1::ProposalList> GroundApi::Proposals(int64_t target_id) {
   v1::ListProposalsRequest request;
   request.set_target_id(target_id);
+  request.set_limit(kProposalsRead);
+  request.set_newest(true);
   return Call(&v1::GroundService::Stub::ListProposals, request);
 }
 

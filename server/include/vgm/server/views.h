@@ -47,6 +47,7 @@ class Views {
   StatusOr<int64_t> TargetCount();
   StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id);
   StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id);  // 0: all
+  StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id, const PageRequest& page);
   StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id);
   StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id);
   // How many observed poses a target has now (a proposal that used fewer is stale).

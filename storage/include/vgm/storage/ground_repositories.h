@@ -73,6 +73,8 @@ class TargetRepository {
   virtual StatusOr<std::vector<int64_t>> InsertProposals(
       const std::vector<StoredProposal>& proposals, const std::string& user) = 0;
   virtual StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id) = 0;  // 0: all
+  virtual StatusOr<std::vector<StoredProposal>> ProposalsPage(int64_t target_id,
+                                                              const PageRequest& page) = 0;
   virtual StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) = 0;
 };
 

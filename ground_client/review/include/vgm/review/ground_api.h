@@ -39,6 +39,8 @@ class GroundApi {
   Reply<v1::GroundStatus> Sync();
   Reply<v1::TargetList> Targets(const v1::ListTargetsRequest& page);
   Reply<v1::TargetHistory> History(int64_t target_id);
+  // The target's newest kProposalsRead proposals: the newest of each algorithm among them.
+  static constexpr int kProposalsRead = 200;
   Reply<v1::ProposalList> Proposals(int64_t target_id);
   Reply<v1::ProposalList> Propose(int64_t target_id);
   Reply<v1::StereoMatch> Match(double u, double v, uint64_t image_plan, int image_pose);
