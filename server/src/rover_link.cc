@@ -11,7 +11,7 @@ namespace {
 // gRPC backs off reconnecting exponentially up to 120 s: after a few drops of a link that comes
 // and goes (a relay pass, a flaky radio), the ground would sit out of contact long after the
 // link is back. Reconnect attempts are cheap; contact is what the sol plan waits for.
-grpc::ChannelArguments ChannelArguments() {
+grpc::ChannelArguments RoverChannelArguments() {
   grpc::ChannelArguments args;
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 250);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 250);
@@ -27,7 +27,7 @@ class GrpcRoverLink final : public RoverLink {
         rpc_timeout_ms_(rpc_timeout_ms),
         downlink_timeout_ms_(downlink_timeout_ms),
         stub_(v1::RoverService::NewStub(
-            grpc::CreateCustomChannel(address_, std::move(credentials), ChannelArguments()))) {}
+            grpc::CreateCustomChannel(address_, std::move(credentials), RoverChannelArguments()))) {}
 
   const std::string& address() const override { return address_; }
 
