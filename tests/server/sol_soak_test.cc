@@ -239,9 +239,13 @@ TEST(SolSoak, RandomOperationsOverManySolsLeaveEveryPlanAccountedFor) {
   for (int t = 1; t <= 10; ++t) std::printf(" %ld", rover_rss[rover_rss.size() * t / 10 - 1]);
   std::printf("\n");
   EXPECT_GT(executed_moves, 0);
+  const long ground_growth_kb = LateMinusEarlyPeak(ground_rss);
+  const long rover_growth_kb = LateMinusEarlyPeak(rover_rss);
+  std::printf("  second half's peak over the first half's: ground %ld kB, rover %ld kB\n",
+              ground_growth_kb, rover_growth_kb);
 #if !defined(__SANITIZE_ADDRESS__)  // ASan's quarantine keeps freed memory resident
-  EXPECT_LT(LateMinusEarlyPeak(ground_rss), 16 * 1024);
-  EXPECT_LT(LateMinusEarlyPeak(rover_rss), 16 * 1024);
+  EXPECT_LT(ground_growth_kb, 16 * 1024);
+  EXPECT_LT(rover_growth_kb, 16 * 1024);
 #endif
   std::filesystem::remove_all(dir);
 }
