@@ -447,6 +447,11 @@ std::string Rover::HaltAndDescribeLastCommand(const StoredPlan& plan) {
   const auto last = counter.ok() && counter->has_value()
                         ? std::optional<uint16_t>(static_cast<uint16_t>(**counter % 65535 + 1))
                         : std::nullopt;
+  StatusOr<std::optional<int64_t>> at_start = store_->GetValue("counter_at_plan_start");
+  if (counter.ok() && at_start.ok() && at_start->has_value() &&
+      counter->value_or(0) <= **at_start) {
+    return "no command of this plan was sent: " + pose + " was not commanded";
+  }
   if (!last || status->sequence != *last) {
     return "the controller never accepted the last command (it holds sequence " +
            std::to_string(status->sequence) + "): " + pose + " was not commanded";
@@ -641,6 +646,13 @@ void Rover::Execute(StoredPlan plan) {
     return;
   }
 
+  // Where this plan's commands begin: after a restart, a command counter no further than this
+  // means none of them was sent (the controller's last acceptance is an earlier plan's).
+  StatusOr<std::optional<int64_t>> counter = store_->GetValue("command_counter");
+  if (!counter.ok() || !store_->SetValue("counter_at_plan_start", counter->value_or(0)).ok()) {
+    Finish(&plan, PlanState::kRejected, "rover database: cannot record the command counter");
+    return;
+  }
   plan.state = PlanState::kExecuting;
   plan.started_unix_ms = UnixMs();
   if (!Record(plan, {})) return;  // not marked executing: never moved

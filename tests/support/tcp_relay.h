@@ -86,6 +86,7 @@ class TcpRelay {
         fds.push_back({b, POLLIN, 0});
       }
       if (poll(fds.data(), fds.size(), 10) <= 0) continue;
+      const size_t polled = pairs_.size();  // a pair accepted below has no entry in fds yet
       if (fds[0].revents & POLLIN) {
         const int client = accept(listen_fd_, nullptr, nullptr);
         const int server = client >= 0 && !down ? Connect() : -1;
@@ -96,7 +97,8 @@ class TcpRelay {
         }
       }
       std::vector<std::pair<int, int>> kept;
-      for (size_t i = 0; i < pairs_.size(); ++i) {
+      for (size_t i = polled; i < pairs_.size(); ++i) kept.push_back(pairs_[i]);
+      for (size_t i = 0; i < polled; ++i) {
         const auto [a, b] = pairs_[i];
         bool open = true;
         for (const auto& [from, to, revents] :
