@@ -282,7 +282,9 @@ int main(int argc, char** argv) {
       "watch",
       "follow a plan until it is executed and observed: poses executed, downlinked and "
       "detected (exit 0; 3 when the rover aborted or refused it)");
-  watch->add_option("sequence", watch_sequence, "the plan's sequence number")->required();
+  watch->add_option("sequence", watch_sequence, "the plan's sequence number")
+      ->required()
+      ->check(CLI::PositiveNumber);
   watch->add_option("--timeout-s", watch_timeout_s, "give up after this long (exit 1)")
       ->check(CLI::Range(1, 86400));
   auto* history = app.add_subcommand("history", "a target's proposals, decisions and plans");

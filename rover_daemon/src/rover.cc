@@ -424,12 +424,19 @@ StatusOr<ControllerStatus> Rover::ReadController() {
   return status;
 }
 
+namespace {
+
+// The controller's 16-bit sequence register never holds 0 (its "none yet").
+uint16_t ControllerSequence(int64_t counter) { return static_cast<uint16_t>(counter % 65535 + 1); }
+
+}  // namespace
+
 StatusOr<uint16_t> Rover::NextCommandSequence() {
   VGM_ASSIGN_OR_RETURN(std::optional<int64_t> counter, store_->GetValue("command_counter"));
   const int64_t next = counter.value_or(0) + 1;
   // Stored before it is used: a restarted daemon never reuses a sequence the controller saw.
   VGM_RETURN_IF_ERROR(store_->SetValue("command_counter", next));
-  return static_cast<uint16_t>(next % 65535 + 1);
+  return ControllerSequence(next);
 }
 
 std::string Rover::HaltAndDescribeLastCommand(const StoredPlan& plan) {
@@ -445,7 +452,7 @@ std::string Rover::HaltAndDescribeLastCommand(const StoredPlan& plan) {
   if (status->state == ControllerState::kMoving) StopArm();
   // NextCommandSequence stores each sequence before it is sent: the last one sent, or about to be.
   const auto last = counter.ok() && counter->has_value()
-                        ? std::optional<uint16_t>(static_cast<uint16_t>(**counter % 65535 + 1))
+                        ? std::optional<uint16_t>(ControllerSequence(**counter))
                         : std::nullopt;
   StatusOr<std::optional<int64_t>> at_start = store_->GetValue("counter_at_plan_start");
   if (counter.ok() && at_start.ok() && at_start->has_value() &&

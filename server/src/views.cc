@@ -76,10 +76,9 @@ StatusOr<std::vector<PlanView>> Views::Timeline(const PageRequest& page) {
 StatusOr<int64_t> Views::PlanCount() { return plans_->PlanCount(); }
 
 StatusOr<std::vector<PlanView>> Views::TargetPlans(int64_t target_id) {
-  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->Plans());
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->TargetPlans(target_id));
   std::vector<PlanView> views;
   for (const GroundPlan& plan : plans) {
-    if (plan.target_id != target_id) continue;
     VGM_ASSIGN_OR_RETURN(PlanView view, View(plan));
     views.push_back(std::move(view));
   }
@@ -117,7 +116,7 @@ StatusOr<GroundCounts> Views::Counts() { return observations_->Counts(); }
 StatusOr<uint64_t> Views::DownlinkCursor() { return downlink_->DownlinkCursor(); }
 StatusOr<std::vector<AuditRecord>> Views::Audit(const PageRequest& page) {
   VGM_RETURN_IF_ERROR(CheckPage(page));
-  return page.newest ? audit_->AuditNewest(page.limit) : audit_->AuditAfter(page.after, page.limit);
+  return audit_->AuditPage(page);
 }
 
 std::optional<PngSize> ReadPngSize(const std::string& head) {

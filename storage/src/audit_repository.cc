@@ -17,22 +17,10 @@ class SqliteAuditRepository final : public AuditRepository, GroundTables {
     return db_.Transaction([&] { return AuditLocked(user, action, detail); });
   }
 
-  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id, int limit) override {
+  StatusOr<std::vector<AuditRecord>> AuditPage(const PageRequest& page) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT id, unix_ms, user, action, detail FROM "
-                                             "audit WHERE id > ? ORDER BY id LIMIT ?"));
-    s.Bind(1, after_id);
-    s.Bind(2, int64_t{limit});
-    return sqlite::Rows(s, ReadAudit);
-  }
-
-  StatusOr<std::vector<AuditRecord>> AuditNewest(int limit) override {
-    std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT id, unix_ms, user, action, detail FROM "
-                                             "(SELECT * FROM audit ORDER BY id DESC LIMIT ?) "
-                                             "ORDER BY id"));
-    s.Bind(1, int64_t{limit});
-    return sqlite::Rows(s, ReadAudit);
+    return PageLocked("SELECT id, unix_ms, user, action, detail FROM audit WHERE 1", "id", page, 1,
+                      ReadAudit, [](sqlite::Statement&) {});
   }
 };
 

@@ -148,6 +148,15 @@ class SqlitePlanRepository final : public PlanRepository, GroundTables {
                       page, 1, ReadPlan, [](sqlite::Statement&) {});
   }
 
+  StatusOr<std::vector<GroundPlan>> TargetPlans(int64_t target_id) override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kPlanColumns +
+                                             " FROM plans WHERE target_id = ? ORDER BY sol, "
+                                             "sequence"));
+    s.Bind(1, target_id);
+    return sqlite::Rows(s, ReadPlan);
+  }
+
   StatusOr<int64_t> PlanCount() override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(const int count, CountLocked("SELECT COUNT(*) FROM plans"));

@@ -19,7 +19,9 @@ class AccessTest : public ::testing::Test {
                                 {"val", Role::kViewer, Sha256Hex("val-token"), ""}},
         &store_->audit(), AccessLimits{60000, 5, 20}, [this] { return now_ms_; });
   }
-  std::vector<AuditRecord> Audit() { return *store_->audit().AuditAfter(0, 100000); }
+  std::vector<AuditRecord> Audit() {
+    return *store_->audit().AuditPage({.after = 0, .limit = 100000});
+  }
 
   int64_t now_ms_ = 1000000;
   std::unique_ptr<GroundStore> store_;
@@ -132,10 +134,7 @@ class RefusingAuditLog final : public AuditRepository {
     attempts.push_back(action);
     return Internal("ground.db: database or disk is full");
   }
-  StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t, int) override {
-    return std::vector<AuditRecord>{};
-  }
-  StatusOr<std::vector<AuditRecord>> AuditNewest(int) override {
+  StatusOr<std::vector<AuditRecord>> AuditPage(const PageRequest&) override {
     return std::vector<AuditRecord>{};
   }
   std::vector<std::string> attempts;

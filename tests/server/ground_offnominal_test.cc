@@ -219,6 +219,7 @@ TEST_F(GroundOffNominal, EachRoleDoesOnlyItsPart) {
   // Through vgmctl: the exit code for a refused role, and JSON a tool can read.
   std::string out;
   EXPECT_EQ(Vgmctl("--no-such-option status", &out), 2);  // bad usage is 2, as in every vgm tool
+  EXPECT_EQ(Vgmctl("--token token-val-viewer watch 0", &out), 2);  // no plan has sequence 0
   EXPECT_EQ(Vgmctl("--token token-pat-planner calibrate --reason x", &out), 2);  // no --sol
   EXPECT_EQ(Vgmctl("--token token-sam-science approve " +
                        std::to_string(proposals.proposals(1).id()) + " --sol 2 --reason x",

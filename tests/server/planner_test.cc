@@ -132,7 +132,7 @@ TEST_F(PlannerTest, APlanNotYetUplinkedCanBeWithdrawnAndIsNeverSent) {
   EXPECT_GT(again->sequence, plan->sequence);
   EXPECT_EQ(again->state, PlanState::kPending);
   bool audited = false;
-  const std::vector<AuditRecord> audit = *store_->audit().AuditAfter(0, 1000);
+  const std::vector<AuditRecord> audit = *store_->audit().AuditPage({.after = 0, .limit = 1000});
   for (const AuditRecord& r : audit) {
     audited |=
         r.action == "withdraw" && r.user == "pat" &&

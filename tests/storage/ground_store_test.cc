@@ -356,7 +356,7 @@ TEST_F(GroundStoreTest, ABackupTakenWhileAnotherConnectionWritesIsAConsistentSna
     EXPECT_GT(*pages, 0);
     auto restored = GroundStore::Open(copy);
     ASSERT_TRUE(restored.ok()) << restored.status().message();
-    const auto rows = (*restored)->audit().AuditAfter(0, 1000000);
+    const auto rows = (*restored)->audit().AuditPage({.after = 0, .limit = 1000000});
     ASSERT_TRUE(rows.ok());
     const int count = static_cast<int>(rows->size());
     EXPECT_GE(count, before);
@@ -424,7 +424,7 @@ TEST_F(GroundStoreTest, AuditLogIsAppendOnly) {
   EXPECT_NE(Sql("UPDATE audit SET detail = 'forged'"), SQLITE_OK);
   EXPECT_NE(Sql("DELETE FROM audit"), SQLITE_OK);
   store_ = GroundStore::Open(path_).value();
-  const auto entries = store_->audit().AuditAfter(0, 1000);
+  const auto entries = store_->audit().AuditPage({.after = 0, .limit = 1000});
   ASSERT_EQ(entries->size(), 1u);
   EXPECT_EQ((*entries)[0].detail, "first");
 }
@@ -432,14 +432,14 @@ TEST_F(GroundStoreTest, AuditLogIsAppendOnly) {
 TEST_F(GroundStoreTest, TheAuditLogIsReadInPages) {
   for (int i = 1; i <= 7; ++i)
     ASSERT_TRUE(store_->audit().Audit("pat", "note", std::to_string(i)).ok());
-  const auto first = store_->audit().AuditAfter(0, 3);
+  const auto first = store_->audit().AuditPage({.after = 0, .limit = 3});
   ASSERT_TRUE(first.ok());
   ASSERT_EQ(first->size(), 3u);
   EXPECT_EQ((*first)[2].detail, "3");
-  const auto next = store_->audit().AuditAfter((*first)[2].id, 3);
+  const auto next = store_->audit().AuditPage({.after = (*first)[2].id, .limit = 3});
   ASSERT_EQ(next->size(), 3u);
   EXPECT_EQ((*next)[0].detail, "4");
-  const auto newest = store_->audit().AuditNewest(2);
+  const auto newest = store_->audit().AuditPage({.limit = 2, .newest = true});
   ASSERT_EQ(newest->size(), 2u);
   EXPECT_EQ((*newest)[0].detail, "6");  // oldest first within the page
   EXPECT_EQ((*newest)[1].detail, "7");

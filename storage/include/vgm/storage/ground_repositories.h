@@ -102,6 +102,7 @@ class PlanRepository {
   virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;                             // by sol
   virtual StatusOr<std::vector<GroundPlan>> PlansPage(const PageRequest& page) = 0;  // by sequence
   virtual StatusOr<int64_t> PlanCount() = 0;
+  virtual StatusOr<std::vector<GroundPlan>> TargetPlans(int64_t target_id) = 0;  // by sol
   virtual StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) = 0;
 };
 
@@ -111,9 +112,7 @@ class AuditRepository {
   virtual ~AuditRepository() = default;
   virtual Status Audit(const std::string& user, const std::string& action,
                        const std::string& detail) = 0;
-  // At most `limit` entries with id > after_id, by id; or the newest `limit`, by id.
-  virtual StatusOr<std::vector<AuditRecord>> AuditAfter(int64_t after_id, int limit) = 0;
-  virtual StatusOr<std::vector<AuditRecord>> AuditNewest(int limit) = 0;
+  virtual StatusOr<std::vector<AuditRecord>> AuditPage(const PageRequest& page) = 0;  // by id
 };
 
 }  // namespace vgm
