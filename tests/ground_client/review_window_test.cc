@@ -677,6 +677,7 @@ TEST(ReviewLists, TheWindowHoldsTheNewestTargetsSaysSoAndStillOpensAnOlderOne) {
   EXPECT_EQ(window.data().target->id(), ids[0]);
   EXPECT_EQ(list->count(), review::kTargetsShown + 1);
   EXPECT_EQ(list->currentRow(), 0);
+  Screenshot(&window, "newest_targets");
   std::filesystem::remove_all(dir);
 }
 

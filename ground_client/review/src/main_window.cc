@@ -362,14 +362,18 @@ void MainWindow::FillTables() {
   targets_label_->setText("<b>Targets</b>" + newest_of(data_.targets_total, kTargetsShown));
   tabs_->setTabText(0, "Timeline" + newest_of(data_.plans_total, kPlansShown));
   targets_->clear();
+  // LoadReview puts a selected target older than the newest page in front of it.
+  const bool older_first = data_.targets.size() > static_cast<size_t>(kTargetsShown);
   for (const v1::Target& t : data_.targets) {
-    targets_->addItem(QString("%1  %2  (by %3%4)")
+    const bool older = older_first && targets_->count() == 0;
+    targets_->addItem(QString("%1  %2  (by %3%4)%5")
                           .arg(t.id())
                           .arg(Q(t.name()))
                           .arg(Q(t.designated_by()))
                           .arg(t.correlation_score() > 0
                                    ? QString(", match %1").arg(t.correlation_score(), 0, 'f', 2)
-                                   : QString()));
+                                   : QString())
+                          .arg(older ? "  · older than the list, shown as selected" : ""));
     if (t.id() == target_id_) targets_->setCurrentRow(targets_->count() - 1);
   }
   proposals_->setRowCount(static_cast<int>(data_.proposals.size()));
