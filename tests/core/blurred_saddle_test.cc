@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <vector>
 
 namespace vgm {
 namespace {
@@ -81,6 +84,127 @@ TEST(BlurSaddle, KeepsThePatternsSymmetries) {
     }
   }
   EXPECT_DEATH(BlurSaddle(0, 0, 1.0), "");
+}
+
+// An independent reference for the shaded pattern: E[H(a_s + n_s . u) sgn(a1 + n1 . u)
+// sgn(a2 + n2 . u)] for u ~ N(0, I) in the image plane, integrating over u_x by the midpoint rule
+// and, at each u_x, exactly over u_y: the integrand is piecewise constant in u_y between the
+// three edges' crossings.
+double ReferenceShaded(double a1, double a2, double as, double phi1, double phi2, double phi_s) {
+  const double n[3][2] = {{std::cos(phi1), std::sin(phi1)},
+                          {std::cos(phi2), std::sin(phi2)},
+                          {std::cos(phi_s), std::sin(phi_s)}};
+  const double offset[3] = {a1, a2, as};
+  const int steps = 40000;
+  const double lo = -9, h = 18.0 / steps;
+  double sum = 0;
+  for (int i = 0; i < steps; ++i) {
+    const double ux = lo + (i + 0.5) * h;
+    std::vector<double> cuts = {-40, 40};
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(n[k][1]) > 1e-12) cuts.push_back(-(offset[k] + n[k][0] * ux) / n[k][1]);
+    }
+    std::sort(cuts.begin(), cuts.end());
+    double inner = 0;
+    for (size_t j = 0; j + 1 < cuts.size(); ++j) {
+      const double uy = 0.5 * (cuts[j] + cuts[j + 1]);
+      double g[3];
+      for (int k = 0; k < 3; ++k) g[k] = offset[k] + n[k][0] * ux + n[k][1] * uy;
+      const double value = (g[2] > 0) * (g[0] > 0 ? 1 : -1) * (g[1] > 0 ? 1 : -1);
+      inner += value * (Phi(cuts[j + 1]) - Phi(cuts[j]));
+    }
+    sum += inner * std::exp(-0.5 * ux * ux) / std::sqrt(2 * M_PI) * h;
+  }
+  return sum;
+}
+
+BlurredShadedSaddle Shaded(double a1, double a2, double as, double phi1, double phi2,
+                           double phi_s) {
+  const BlurredSaddle print = BlurSaddle(a1, a2, std::cos(phi1 - phi2));
+  return ShadedSaddleBlur(std::cos(phi_s - phi1), std::cos(phi_s - phi2))(a1, a2, as, print);
+}
+
+TEST(ShadedSaddleBlur, MatchesADirectIntegrationWhereAnEdgeIsFar) {
+  // Shade edges across, along (5 degrees off) and at a slant to the lines, near and far.
+  const double phi1 = 0.3, phi2 = 1.6;
+  int checked = 0;
+  double worst = 0;
+  for (double phi_s : {0.35, 1.0, 1.55, 2.6}) {
+    for (double a1 : {-4.0, -0.7, 0.2, 3.5}) {
+      for (double a2 : {-3.2, -0.3, 1.1, 5.0}) {
+        for (double as : {-3.6, -1.0, 0.4, 4.2}) {
+          if (std::max({std::abs(a1), std::abs(a2), std::abs(as)}) < 3) continue;
+          const double got = Shaded(a1, a2, as, phi1, phi2, phi_s).value;
+          const double want = ReferenceShaded(a1, a2, as, phi1, phi2, phi_s);
+          worst = std::max(worst, std::abs(got - want));
+          EXPECT_NEAR(got, want, 2 * Phi(-3))  // the documented bound
+              << a1 << " " << a2 << " " << as << " " << phi_s;
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 150);
+  EXPECT_GT(worst, 0);  // the comparison is not vacuous
+}
+
+TEST(ShadedSaddleBlur, IsThePrintInFullLightAndNothingInFullShade) {
+  for (double a1 : {-0.5, 0.8}) {
+    for (double a2 : {-1.3, 0.2}) {
+      const double print = BlurSaddle(a1, a2, std::cos(0.3 - 1.6)).value;
+      EXPECT_NEAR(Shaded(a1, a2, 8.0, 0.3, 1.6, 2.4).value, print, 1e-12);
+      EXPECT_NEAR(Shaded(a1, a2, -8.0, 0.3, 1.6, 2.4).value, 0.0, 1e-12);
+    }
+  }
+}
+
+TEST(ShadedSaddleBlur, DerivativesMatchFiniteDifferences) {
+  const double h = 1e-6;
+  const double phi1 = 0.3, phi2 = 1.6;
+  for (double phi_s : {0.9, 2.4}) {  // |rho| <= 0.9, where the quadrature's own derivative holds
+    // One point in each of the three closed forms (the far edge: line 1, line 2, the shade's).
+    for (auto [a1, a2, as] :
+         {std::tuple{4.0, 0.5, -0.8}, std::tuple{-0.6, -3.8, 1.1}, std::tuple{0.9, -1.2, 3.9}}) {
+      const double rho12 = std::cos(phi1 - phi2);
+      const double rho_s1 = std::cos(phi_s - phi1), rho_s2 = std::cos(phi_s - phi2);
+      auto value = [&](double b1, double b2, double bs, double r12, double rs1, double rs2) {
+        return ShadedSaddleBlur(rs1, rs2)(b1, b2, bs, BlurSaddle(b1, b2, r12)).value;
+      };
+      const BlurredShadedSaddle t =
+          ShadedSaddleBlur(rho_s1, rho_s2)(a1, a2, as, BlurSaddle(a1, a2, rho12));
+      const double v = 1 / (2 * h);
+      EXPECT_NEAR(t.d_a1,
+                  (value(a1 + h, a2, as, rho12, rho_s1, rho_s2) -
+                   value(a1 - h, a2, as, rho12, rho_s1, rho_s2)) *
+                      v,
+                  1e-7);
+      EXPECT_NEAR(t.d_a2,
+                  (value(a1, a2 + h, as, rho12, rho_s1, rho_s2) -
+                   value(a1, a2 - h, as, rho12, rho_s1, rho_s2)) *
+                      v,
+                  1e-7);
+      EXPECT_NEAR(t.d_as,
+                  (value(a1, a2, as + h, rho12, rho_s1, rho_s2) -
+                   value(a1, a2, as - h, rho12, rho_s1, rho_s2)) *
+                      v,
+                  1e-7);
+      EXPECT_NEAR(t.d_rho12,
+                  (value(a1, a2, as, rho12 + h, rho_s1, rho_s2) -
+                   value(a1, a2, as, rho12 - h, rho_s1, rho_s2)) *
+                      v,
+                  1e-7);
+      EXPECT_NEAR(t.d_rho_s1,
+                  (value(a1, a2, as, rho12, rho_s1 + h, rho_s2) -
+                   value(a1, a2, as, rho12, rho_s1 - h, rho_s2)) *
+                      v,
+                  1e-7);
+      EXPECT_NEAR(t.d_rho_s2,
+                  (value(a1, a2, as, rho12, rho_s1, rho_s2 + h) -
+                   value(a1, a2, as, rho12, rho_s1, rho_s2 - h)) *
+                      v,
+                  1e-7);
+    }
+  }
 }
 
 }  // namespace

@@ -161,6 +161,39 @@ TEST(DetectFiducial, AllowsForAShadowEdgeAcrossThePlateOrRefuses) {
   EXPECT_GE(modelled, trials / 2);
 }
 
+// A straight shade across the centre through two opposite quadrants puts one of the others
+// wholly in shade. A dark square in shade (the edge crossing both bright ones) is found to the
+// accuracy of an unshaded plate, with the centre's standard error reported; a bright square in
+// shade (the edge over the dark ones, all but invisible) is found or refused, never returned off.
+TEST(DetectFiducial, FindsAPlateWithADarkSquareWhollyInShade) {
+  const CameraModel camera = testing::Pinhole();
+  const auto X = testing::PlateFacing({0.6, 0.004, -0.002}, -Eigen::Vector3d::UnitX(), 0.3);
+  int trials = 0;
+  for (double diagonal : {M_PI / 4, 3 * M_PI / 4, 5 * M_PI / 4, 7 * M_PI / 4}) {
+    // The plate's dark squares are x > 0, y > 0 and x < 0, y < 0.
+    const bool dark_in_shade = std::abs(std::sin(diagonal) - std::cos(diagonal)) < 0.1;
+    for (double factor : {0.25, 0.45}) {
+      RenderOptions o;
+      o.seed = uint64_t(++trials);
+      o.shadow = true;
+      o.shadow_normal = Eigen::Vector2d(std::cos(diagonal + 0.1), std::sin(diagonal + 0.1));
+      o.shadow_offset = 0.0005;
+      o.shadow_factor = factor;
+      const Trial t = RenderAndDetect(camera, X, o);
+      if (!dark_in_shade && !t.detection.ok()) {
+        EXPECT_EQ(t.detection.status().code(), StatusCode::kNoSolution);
+        continue;
+      }
+      ASSERT_TRUE(t.detection.ok())
+          << diagonal << " rad, f " << factor << ": " << t.detection.status().message();
+      EXPECT_TRUE(t.detection->shadow_edge);
+      EXPECT_LT(t.error(), 0.05) << diagonal << " rad, f " << factor;
+      EXPECT_GT(t.detection->uv_sigma_px, 0);
+      EXPECT_LT(t.detection->uv_sigma_px, 0.05);
+    }
+  }
+}
+
 // A rendered view (vgm simulate data/testbed --images --seed 1, grid pose 64, right hazcam)
 // where a faint edge nearly along a boundary line fitted as a shade (f 0.89) and, once the
 // crossings were left out, pulled the centre 0.64 px along that line. The plate centre's exact

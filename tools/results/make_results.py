@@ -254,11 +254,11 @@ def main():
     clear_total = sum(r["images"]["clear"] for r in sweeps)
     w(f"\nWith a clear view {clear_found} of {clear_total} plates are found; shadows and occluders "
       "are refused when the checker model cannot account for them (a shadow edge that leaves a "
-      "boundary line less than 8 px clear of its blur, or more than 5 % of the fit window "
-      "unexplained). A shade is modelled as one factor behind a blurred straight edge, found from "
-      "the gradients or from what a fit without it leaves over; the pixels where its edge comes "
-      "within its blur of a boundary line, where the blurred product of print and shade is not "
-      "the product of the blurred parts, are left out of the final fit.\n")
+      "boundary line less than 3 px clear of its blur, more than 5 % of the fit window "
+      "unexplained, or a centre the pixels fix only to more than 0.05 px). A shade is modelled as "
+      "one factor beyond a straight edge, found from the gradients or by searching every edge "
+      "for the one that best explains the window, and the shaded print is blurred exactly "
+      "(only the pixels near all three edges, where no closed form holds, are left out).\n")
 
     # ---- the detector by condition ---------------------------------------------------------
     root = os.path.dirname(os.path.abspath(a.testbed))

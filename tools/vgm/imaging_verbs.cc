@@ -80,11 +80,11 @@ Status Detect(const DetectVerbOptions& options, std::ostream& out, std::ostream&
   const FiducialDetection& d = found.value();
   out << "u,v,confidence\n"
       << FormatCsvRow(Eigen::Vector3d(d.uv.x(), d.uv.y(), d.confidence).data(), 3);
-  log << "vgm detect: " << options.image_path << ": contrast " << Fmt("%.3f", d.contrast)
-      << " (print " << Fmt("%.1f", d.print_contrast) << ":1), noise " << Fmt("%.4f", d.noise)
-      << ", edge blur " << Fmt("%.2f", d.edge_sigma_px) << " px, lines "
-      << Fmt("%.1f", d.line_angle * 180 / M_PI) << " deg apart, visible "
-      << Fmt("%.0f", 100 * d.visible_fraction) << " %, shadow edge "
+  log << "vgm detect: " << options.image_path << ": centre to " << Fmt("%.3f", d.uv_sigma_px)
+      << " px (one standard error), contrast " << Fmt("%.3f", d.contrast) << " (print "
+      << Fmt("%.1f", d.print_contrast) << ":1), noise " << Fmt("%.4f", d.noise) << ", edge blur "
+      << Fmt("%.2f", d.edge_sigma_px) << " px, lines " << Fmt("%.1f", d.line_angle * 180 / M_PI)
+      << " deg apart, visible " << Fmt("%.0f", 100 * d.visible_fraction) << " %, shadow edge "
       << (d.shadow_edge ? "allowed for" : "none") << "\n";
   return Status::Ok();
 }

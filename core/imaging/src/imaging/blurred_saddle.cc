@@ -1,5 +1,6 @@
 #include "vgm/imaging/blurred_saddle.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <utility>
@@ -73,5 +74,39 @@ BlurredSaddle SaddleBlur::operator()(double a, double b) const {
 }
 
 BlurredSaddle BlurSaddle(double a, double b, double rho) { return SaddleBlur(rho)(a, b); }
+
+ShadedSaddleBlur::ShadedSaddleBlur(double rho_s1, double rho_s2) : s1_(rho_s1), s2_(rho_s2) {}
+
+BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as,
+                                                 const BlurredSaddle& print) const {
+  const double inv_sqrt2 = 1 / std::sqrt(2.0);
+  auto pdf = [](double a) { return std::exp(-0.5 * a * a) / std::sqrt(2 * M_PI); };
+  BlurredShadedSaddle out;
+  const double far = std::max({std::abs(a1), std::abs(a2), std::abs(as)});
+  if (std::abs(as) == far) {  // H(a_s + u_s) is all but constant: Phi(a_s) times the print
+    const double cdf = 0.5 * std::erfc(-as * inv_sqrt2);
+    out.value = cdf * print.value;
+    out.d_a1 = cdf * print.d_a;
+    out.d_a2 = cdf * print.d_b;
+    out.d_as = pdf(as) * print.value;
+    out.d_rho12 = cdf * print.d_rho;
+  } else if (std::abs(a1) ==
+             far) {  // sgn(a1 + u1) = sgn(a1): E[H sgn2] = (E[sgn2] + E[sgn_s sgn2]) / 2
+    const double sign = a1 > 0 ? 0.5 : -0.5;
+    const BlurredSaddle b = s2_(as, a2);
+    out.value = sign * (std::erf(a2 * inv_sqrt2) + b.value);
+    out.d_a2 = sign * (2 * pdf(a2) + b.d_b);
+    out.d_as = sign * b.d_a;
+    out.d_rho_s2 = sign * b.d_rho;
+  } else {
+    const double sign = a2 > 0 ? 0.5 : -0.5;
+    const BlurredSaddle b = s1_(as, a1);
+    out.value = sign * (std::erf(a1 * inv_sqrt2) + b.value);
+    out.d_a1 = sign * (2 * pdf(a1) + b.d_b);
+    out.d_as = sign * b.d_a;
+    out.d_rho_s1 = sign * b.d_rho;
+  }
+  return out;
+}
 
 }  // namespace vgm

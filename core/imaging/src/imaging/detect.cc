@@ -47,7 +47,10 @@ constexpr double kMaxOutliers = 0.05;
 constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
 // Each boundary line keeps this length clear of a shade's blurred edge: what measures its place.
-constexpr double kMinClearLinePx = 8.0;
+constexpr double kMinClearLinePx = 3.0;
+// The pixels must fix the centre to this standard error (px): a small or foreshortened window,
+// or an edge that can take up a line's place, leaves a centre the fit cannot vouch for.
+constexpr double kMaxCentreSigmaPx = 0.05;
 
 // ChESS ring of radius 5.
 constexpr std::array<std::array<int, 2>, 16> kRing = {{{5, 0},
@@ -359,6 +362,14 @@ bool InWindow(const Fit& fit, const double half_width[2], const Eigen::Vector2d&
          std::abs(fit.lines[1].n.dot(d)) <= half_width[1];
 }
 
+// Whether p lies within `band` of both boundary lines and the shade's edge: where the model's
+// blur of the shaded print is not exact.
+bool NearAllThree(const Fit& fit, const Eigen::Vector2d& p, double band) {
+  const Eigen::Vector2d d = p - fit.c;
+  return std::abs(fit.lines[0].n.dot(d)) < band && std::abs(fit.lines[1].n.dot(d)) < band &&
+         std::abs(fit.shadow->n.dot(p) - fit.shadow->rho) < band;
+}
+
 // The strongest straight edge in the model fit's window that the boundary lines do not explain,
 // if it holds a share of the gradient energy there: a shadow across the plate (or the edge of
 // something else). The whole window, since a shade over its corners alone misleads the fit too.
@@ -456,29 +467,27 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 }
 
 // The final estimate: the blurred checker fitted to the raw pixels by least squares, the
-// maximum-likelihood centre under Gaussian noise. Near a saddle the image is
-//   I(p) = L(p) [a0 + a . p + (b0 + b . p) S(d1 / s, d2 / s)],
+// maximum-likelihood centre under Gaussian noise. Near a saddle the unblurred scene is
+//   L(p) [a0 + a . p + (b0 + b . p) sgn(d1) sgn(d2)],
 // d_k = n_k . (p - c): light that varies linearly over the window (a, b), two boundary lines
-// through c with normals at phi_1, phi_2, a Gaussian blur s and S the blurred sign pattern
-// (BlurSaddle). L is 1, or, when the line fit
-// saw a shadow edge, 1 - (1 - f) Phi(d_s / s) with d_s = n_s . p - rho_s: the same blur, one
-// factor f for everything in the shade, so that the shade cannot take up a boundary line's
-// reversal. The six light terms are solved linearly inside each Gauss-Newton step on
-// (c, phi_1, phi_2, log s [, phi_s, rho_s, f]) (variable projection, Kaufman's Jacobian);
-// pixels the model still cannot explain are down-weighted (Huber at 2.5 robust sigmas). Pixels at
-// full scale are left out (clipped, they bound the light from below but do not measure it).
-//
-// The blurred product of print and shade is the product of the blurred parts only where one of
-// them is constant over the blur, which fails wherever the shade's edge crosses a boundary line
-// (anywhere in the window, not only near the centre). So once the first fit has placed a real
-// shade's edge, the final fit holds that edge and leaves out the pixels where it comes within its
-// blur of a boundary line: everywhere else the product model is exact, wherever the edge runs.
+// through c with normals at phi_1, phi_2, and L = 1, or, when a shadow edge crosses the window,
+// 1 - (1 - f) H(d_s) with d_s = n_s . p - rho_s: one factor f for everything beyond a straight
+// edge, so that the shade cannot take up a boundary line's reversal. The image is that scene
+// blurred by a Gaussian of sigma s: S(d1 / s, d2 / s) (BlurSaddle) without a shade, and with one
+// the shaded pattern blurred exactly (ShadedSaddleBlur), not the product of the blurred shade
+// and the blurred print, which fails wherever the shade's edge comes near a boundary line. Only
+// the few pixels near all three edges, where no closed form holds, are left out. The six light
+// terms are solved linearly inside each Gauss-Newton step on (c, phi_1, phi_2, log s [, phi_s,
+// rho_s, f]) (variable projection, Kaufman's Jacobian); pixels the model still cannot explain
+// are down-weighted (Huber at 2.5 robust sigmas). Pixels at full scale are left out (clipped,
+// they bound the light from below but do not measure it). A first fit places the shade's edge;
+// the final one chooses the left-out pixels again where it ended and holds it there.
 class SaddleModelFit {
  public:
   enum class Shade {
     kNone,     // no shadow edge
-    kProduct,  // the shade as a blurred step times the blurred print (locates its edge)
-    kMasked,   // the product with its edge held and the crossings with the lines left out
+    kProduct,  // the shade's edge free (locates it)
+    kMasked,   // the edge held where the pixels left out near its crossing were chosen
   };
   // How far from a shade's edge its blur (then the pixel's own width) still varies.
   static double BandHalfWidth(double sigma) { return 3.0 * sigma + 1.5; }
@@ -497,14 +506,7 @@ class SaddleModelFit {
         // A pixel at full scale says only that the light was at least that: it is left out
         // rather than fitted as if it had been measured.
         if (region.Raw(u, v) >= 1.0) continue;
-        if (shade_ == Shade::kMasked) {
-          const double d_s = fit.shadow->n.dot(Eigen::Vector2d(u, v)) - fit.shadow->rho;
-          const Eigen::Vector2d d = Eigen::Vector2d(u, v) - c;
-          if (std::abs(d_s) < band &&
-              (std::abs(fit.lines[0].n.dot(d)) < band || std::abs(fit.lines[1].n.dot(d)) < band)) {
-            continue;
-          }
-        }
+        if (shade_ != Shade::kNone && NearAllThree(fit, Eigen::Vector2d(u, v), band)) continue;
         x_.push_back(u - c.x());
         y_.push_back(v - c.y());
         value_.push_back(region.Raw(u, v));
@@ -526,49 +528,74 @@ class SaddleModelFit {
                   Eigen::MatrixXd* jacobian) const {
     const Eigen::Index n = Eigen::Index(x_.size());
     const Eigen::Index m = theta.size();
-    const bool product = shade_ != Shade::kNone;
+    const bool shaded = shade_ != Shade::kNone;
     const double c1 = std::cos(theta[2]), s1 = std::sin(theta[2]);
     const double c2 = std::cos(theta[3]), s2 = std::sin(theta[3]);
-    const double k = 1.0 / (std::sqrt(2.0) * std::exp(theta[4]));
     const double inv_s = std::exp(-theta[4]);
-    // n1 . n2 and its derivative: d rho / d phi_1 = -sin(phi_1 - phi_2) = -d rho / d phi_2.
-    const double rho = std::clamp(c1 * c2 + s1 * s2, -0.999, 0.999);
-    const double sin12 = std::sin(theta[2] - theta[3]);
-    const SaddleBlur blur(rho);
-    const double cs = product ? std::cos(theta[5]) : 0, ss = product ? std::sin(theta[5]) : 0;
-    const double f = product ? theta[7] : 1.0;
-    Eigen::Matrix<double, Eigen::Dynamic, 6> unlit_basis(n, 6), basis(n, 6);
-    Eigen::MatrixXd dsaddle(n, 5), dlight(n, 4);  // dlight: d L / d(log s, phi_s, rho_s, f)
+    // n_j . n_k and its derivative: d rho / d phi_j = -sin(phi_j - phi_k) = -d rho / d phi_k.
+    auto correlation = [](double phi_j, double phi_k) {
+      const double rho = std::cos(phi_j - phi_k);
+      return std::pair{std::clamp(rho, -0.999, 0.999),
+                       std::abs(rho) < 0.999 ? -std::sin(phi_j - phi_k) : 0.0};
+    };
+    const auto [rho12, drho12] = correlation(theta[2], theta[3]);
+    const SaddleBlur blur(rho12);
+    const double phi_s = shaded ? theta[5] : 0;
+    const auto [rho_s1, drho_s1] = correlation(phi_s, theta[2]);  // d / d phi_s
+    const auto [rho_s2, drho_s2] = correlation(phi_s, theta[3]);
+    const ShadedSaddleBlur shaded_blur(rho_s1, rho_s2);
+    const double cs = std::cos(phi_s), ss = std::sin(phi_s);
+    const double f = shaded ? theta[7] : 1.0;
+    // Per pixel: the light's mean and saddle columns before their linear terms, L and (L S)
+    // blurred, and (if asked) their derivatives by theta.
+    Eigen::Matrix<double, Eigen::Dynamic, 6> basis(n, 6);
+    Eigen::MatrixXd d_light, d_saddle;  // n x m: d L / d theta, d (L S) / d theta
+    if (jacobian) {
+      d_light.setZero(n, m);
+      d_saddle.setZero(n, m);
+    }
     for (Eigen::Index i = 0; i < n; ++i) {
       const double dx = x_[i] - theta[0], dy = y_[i] - theta[1];
-      const double d1 = c1 * dx + s1 * dy, d2 = c2 * dx + s2 * dy;
-      const BlurredSaddle blurred = blur(d1 * inv_s, d2 * inv_s);
-      const double saddle = blurred.value;
-      double light = 1.0;
-      if (product) {
-        const double z = k * (cs * x_[i] + ss * y_[i] - theta[6]);
-        const double phi = 0.5 * (1 + std::erf(z));
-        const double dphi = std::exp(-z * z) / std::sqrt(M_PI);  // d Phi / dz
-        light = 1 - (1 - f) * phi;
+      const double a1 = (c1 * dx + s1 * dy) * inv_s, a2 = (c2 * dx + s2 * dy) * inv_s;
+      const BlurredSaddle s12 = blur(a1, a2);
+      // d a / d theta for the first five parameters (centre, phi_1, phi_2, log s).
+      const double da1[5] = {-c1 * inv_s, -s1 * inv_s, (-s1 * dx + c1 * dy) * inv_s, 0, -a1};
+      const double da2[5] = {-c2 * inv_s, -s2 * inv_s, 0, (-s2 * dx + c2 * dy) * inv_s, -a2};
+      double light = 1, saddle = s12.value;
+      if (jacobian) {
+        for (int j = 0; j < 5; ++j) d_saddle(i, j) = s12.d_a * da1[j] + s12.d_b * da2[j];
+        d_saddle(i, 2) += s12.d_rho * drho12;
+        d_saddle(i, 3) -= s12.d_rho * drho12;
+      }
+      if (shaded) {
+        // The shade: L = 1 - (1 - f) H_s blurred, H_s the half-plane beyond its edge, and the
+        // shaded print blurred exactly (pixels near all three edges are left out of the window),
+        // so that a shade's edge may run along or across a boundary line.
+        const double as = (cs * x_[i] + ss * y_[i] - theta[6]) * inv_s;
+        const double cdf = 0.5 * std::erfc(-as / std::sqrt(2.0));
+        const BlurredShadedSaddle t = shaded_blur(a1, a2, as, s12);
+        light = 1 - (1 - f) * cdf;
+        saddle = s12.value - (1 - f) * t.value;
         if (jacobian) {
-          dlight(i, 0) = (1 - f) * dphi * z;  // d/d log s: dz = -z
-          dlight(i, 1) = -(1 - f) * dphi * k * (-ss * x_[i] + cs * y_[i]);
-          dlight(i, 2) = (1 - f) * dphi * k;
-          dlight(i, 3) = phi;
+          // a_s by (log s, phi_s, rho_s); the correlations with the shade by (phi_1, phi_2, phi_s).
+          const double das[3] = {-as, (-ss * x_[i] + cs * y_[i]) * inv_s, -inv_s};
+          for (int j = 0; j < 5; ++j)
+            d_saddle(i, j) -= (1 - f) * (t.d_a1 * da1[j] + t.d_a2 * da2[j]);
+          d_saddle(i, 2) -= (1 - f) * (t.d_rho12 * drho12 - t.d_rho_s1 * drho_s1);
+          d_saddle(i, 3) -= (1 - f) * (-t.d_rho12 * drho12 - t.d_rho_s2 * drho_s2);
+          d_saddle(i, 4) -= (1 - f) * t.d_as * das[0];
+          d_saddle(i, 5) =
+              -(1 - f) * (t.d_as * das[1] + t.d_rho_s1 * drho_s1 + t.d_rho_s2 * drho_s2);
+          d_saddle(i, 6) = -(1 - f) * t.d_as * das[2];
+          d_saddle(i, 7) = t.value;
+          const double dl_das = -(1 - f) * std::exp(-0.5 * as * as) / std::sqrt(2 * M_PI);
+          d_light(i, 4) = dl_das * das[0];
+          d_light(i, 5) = dl_das * das[1];
+          d_light(i, 6) = dl_das * das[2];
+          d_light(i, 7) = cdf;
         }
       }
-      unlit_basis.row(i) << 1, x_[i], y_[i], saddle, x_[i] * saddle, y_[i] * saddle;
-      basis.row(i) = light * unlit_basis.row(i);
-      if (jacobian) {
-        const double de1 = light * blurred.d_a * inv_s;  // dI/dd1 per amplitude
-        const double de2 = light * blurred.d_b * inv_s;
-        const double de_rho = light * blurred.d_rho;
-        dsaddle(i, 0) = -de1 * c1 - de2 * c2;
-        dsaddle(i, 1) = -de1 * s1 - de2 * s2;
-        dsaddle(i, 2) = de1 * (-s1 * dx + c1 * dy) - de_rho * sin12;
-        dsaddle(i, 3) = de2 * (-s2 * dx + c2 * dy) + de_rho * sin12;
-        dsaddle(i, 4) = -(de1 * d1 + de2 * d2);
-      }
+      basis.row(i) << light, x_[i] * light, y_[i] * light, saddle, x_[i] * saddle, y_[i] * saddle;
     }
     const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), n);
     const Eigen::Map<const Eigen::VectorXd> y(value_.data(), n);
@@ -584,13 +611,9 @@ class SaddleModelFit {
       // Kaufman: J_j = -(I - P) (dB/dtheta_j) light, P the weighted projection on the basis.
       jacobian->resize(n, m);
       for (Eigen::Index i = 0; i < n; ++i) {
+        const double mean = light[0] + light[1] * x_[i] + light[2] * y_[i];
         const double amplitude = light[3] + light[4] * x_[i] + light[5] * y_[i];
-        jacobian->row(i).head<5>() = -amplitude * dsaddle.row(i);
-        const double unlit = unlit_basis.row(i).dot(light);  // the bracket, before the shade
-        if (product) {
-          (*jacobian)(i, 4) -= dlight(i, 0) * unlit;
-          for (int j = 0; j < 3; ++j) (*jacobian)(i, 5 + j) = -dlight(i, 1 + j) * unlit;
-        }
+        jacobian->row(i) = -(mean * d_light.row(i) + amplitude * d_saddle.row(i));
       }
       *jacobian -= basis * solver.solve(wb.transpose() * *jacobian);
     }
@@ -644,6 +667,7 @@ class SaddleModelFit {
       for (Eigen::Index i = 0; i < r.size(); ++i) a[size_t(i)] = std::abs(r[i]);
       robust_rms_ = 1.4826 * Median(a);
       residuals_ = r;
+      centre_sigma_ = CentreSigma(jacobian);
       const double scale = std::max(2.5 * robust_rms_, 1e-9);
       for (Eigen::Index i = 0; i < r.size(); ++i) {
         weight_[size_t(i)] = std::abs(r[i]) <= scale ? 1.0 : scale / std::abs(r[i]);
@@ -673,72 +697,108 @@ class SaddleModelFit {
     return mean - half > 0 ? (mean + half) / (mean - half) : 1e300;
   }
   double RobustRms() const { return robust_rms_; }
-  // A straight shade edge read from what a fit without one left over: the pixels' ratio of
-  // measured to modelled light, split by the straight line that best separates a dim side from
-  // a bright one (least within-side variance, pixels weighted by their modelled light squared
-  // since a dark pixel's ratio is noisy). The gradients miss a shade whose edge runs over dark
-  // squares or clips the window's corners; the ratio does not. Normal into the dim side.
-  std::optional<Line> ShadeEdgeFromResiduals() const {
+  // The centre's standard error along its worst direction, px.
+  double CentreSigma() const { return centre_sigma_; }
+  // The straight shade edge that best explains the window with this fit's lines and blur, by
+  // exhaustive search: for each edge (every 3 degrees, every pixel of offset) the light on each
+  // side is solved linearly and independently (a mean and a print amplitude, each linear in p),
+  // which relaxes "the shade is one factor" so that every candidate costs one 12 x 12 solve. A
+  // local search from where the gradients point misses a shade whose edge runs over dark squares,
+  // along a boundary line or over the window's corners; this does not. Returns the edge (normal
+  // into the dim side) and the shade factor the relaxed fit implies.
+  std::optional<std::pair<Line, double>> ShadeEdgeBySearch() const {
     const size_t n = x_.size();
-    if (n < 30 || residuals_.size() != Eigen::Index(n)) return std::nullopt;
-    // Near a boundary line the ratio says more about the blur than about the light, and a split
-    // along a line would take the print for a shade: both are left out.
-    const double near_line = BandHalfWidth(Sigma());
-    std::vector<double> q(n), w(n);
+    if (n < 30) return std::nullopt;
+    const double c1 = std::cos(theta_[2]), s1 = std::sin(theta_[2]);
+    const double c2 = std::cos(theta_[3]), s2 = std::sin(theta_[3]);
+    const double inv_s = std::exp(-theta_[4]);
+    const SaddleBlur blur(std::clamp(c1 * c2 + s1 * s2, -0.999, 0.999));
+    using Vector6 = Eigen::Matrix<double, 6, 1>;
+    std::vector<Vector6> rows(n);
+    double yy = 0;
     for (size_t i = 0; i < n; ++i) {
-      const double modelled = value_[i] - residuals_[Eigen::Index(i)];
-      bool clear = modelled > 0;
-      for (int k : {2, 3}) {
-        const double d =
-            std::cos(theta_[k]) * (x_[i] - theta_[0]) + std::sin(theta_[k]) * (y_[i] - theta_[1]);
-        clear = clear && std::abs(d) >= near_line;
-      }
-      w[i] = clear ? modelled * modelled : 0;
-      q[i] = clear ? value_[i] / modelled : 1;
+      const double dx = x_[i] - theta_[0], dy = y_[i] - theta_[1];
+      const double saddle = blur((c1 * dx + s1 * dy) * inv_s, (c2 * dx + s2 * dy) * inv_s).value;
+      rows[i] << 1, x_[i], y_[i], saddle, x_[i] * saddle, y_[i] * saddle;
+      yy += weight_[i] * value_[i] * value_[i];
     }
-    double best = 1e300, best_angle = 0, best_t = 0;
-    bool dim_below = true;
-    std::vector<std::pair<double, size_t>> order(n);
-    for (int step = 0; step < 180; ++step) {
-      const double angle = step * M_PI / 180, ca = std::cos(angle), sa = std::sin(angle);
+    struct Candidate {
+      double cost, angle, offset;
+      Eigen::Matrix<double, 12, 1> light;
+    };
+    std::vector<Candidate> candidates;
+    std::vector<double> along(n);
+    for (int step = 0; step < 60; ++step) {
+      const double angle = step * M_PI / 60, ca = std::cos(angle), sa = std::sin(angle);
+      // Not along a line: an edge over dark squares is all but invisible, and one along a line
+      // through them would explain a shaded bright square as well as the edge's true course,
+      // yet take the line's own step (the gradients find a shade edge that truly runs along one).
       if (AngleDistance(angle, theta_[2]) < 0.5 * kMinLineAngle ||
           AngleDistance(angle, theta_[3]) < 0.5 * kMinLineAngle) {
         continue;
       }
-      for (size_t i = 0; i < n; ++i) order[i] = {ca * x_[i] + sa * y_[i], i};
-      std::sort(order.begin(), order.end());
-      double sw = 0, sq = 0, sqq = 0, tw = 0, tq = 0, tqq = 0;
+      double lo = 1e300, hi = -1e300;
       for (size_t i = 0; i < n; ++i) {
-        tw += w[i];
-        tq += w[i] * q[i];
-        tqq += w[i] * q[i] * q[i];
+        along[i] = ca * x_[i] + sa * y_[i];
+        lo = std::min(lo, along[i]);
+        hi = std::max(hi, along[i]);
       }
-      // Each side keeps a tenth of the pixels: a split at the rim fits a few odd pixels.
-      for (size_t k = 0; k + 1 < n; ++k) {
-        const size_t i = order[k].second;
-        sw += w[i];
-        sq += w[i] * q[i];
-        sqq += w[i] * q[i] * q[i];
-        if (k + 1 < n / 10 || n - k - 1 < n / 10 || !(sw > 0) || !(tw - sw > 0)) continue;
-        const double sse = (sqq - sq * sq / sw) + ((tqq - sqq) - (tq - sq) * (tq - sq) / (tw - sw));
-        if (sse < best) {
-          best = sse;
-          best_angle = angle;
-          best_t = 0.5 * (order[k].first + order[k + 1].first);
-          dim_below = sq / sw < (tq - sq) / (tw - sw);
+      // Each side keeps a tenth of the window's width: a split at the rim fits a few odd pixels.
+      const double margin = 0.1 * (hi - lo);
+      for (double offset = lo + margin; offset <= hi - margin; offset += 1.0) {
+        Eigen::Matrix<double, 12, 12> normal = Eigen::Matrix<double, 12, 12>::Zero();
+        Eigen::Matrix<double, 12, 1> rhs = Eigen::Matrix<double, 12, 1>::Zero();
+        for (size_t i = 0; i < n; ++i) {
+          const double phi = 0.5 * std::erfc(-(along[i] - offset) * inv_s / std::sqrt(2.0));
+          const double w = weight_[i];
+          const Eigen::Matrix<double, 6, 6> outer = w * rows[i] * rows[i].transpose();
+          normal.topLeftCorner<6, 6>() += outer;
+          normal.bottomLeftCorner<6, 6>() += phi * outer;
+          normal.bottomRightCorner<6, 6>() += phi * phi * outer;
+          rhs.head<6>() += w * value_[i] * rows[i];
+          rhs.tail<6>() += w * phi * value_[i] * rows[i];
         }
+        normal.topRightCorner<6, 6>() = normal.bottomLeftCorner<6, 6>().transpose();
+        normal.diagonal().array() += 1e-12;
+        const Eigen::Matrix<double, 12, 1> light = normal.ldlt().solve(rhs);
+        candidates.push_back({yy - rhs.dot(light), angle, offset, light});
       }
     }
-    if (!(best < 1e300)) return std::nullopt;
+    if (candidates.empty()) return std::nullopt;
+    // Over dark squares the pixels barely tell one course of the edge from another: among the
+    // edges whose cost is within a few noise variances of the least, the one farthest from both
+    // lines, which leaves them clearest.
+    double least = 1e300;
+    for (const Candidate& c : candidates) least = std::min(least, c.cost);
+    const double tie = least + 4 * std::max(least, 0.0) / double(n);
+    const Candidate* chosen = nullptr;
+    double clearest = -1;
+    for (const Candidate& c : candidates) {
+      if (!(c.cost <= tie)) continue;
+      const double apart =
+          std::min(AngleDistance(c.angle, theta_[2]), AngleDistance(c.angle, theta_[3]));
+      if (apart > clearest) {
+        clearest = apart;
+        chosen = &c;
+      }
+    }
+    const double best_angle = chosen->angle, best_offset = chosen->offset;
+    const Eigen::Matrix<double, 12, 1>& best_light = chosen->light;
+    // The print amplitude beyond the edge over that before it: the shade factor, or its inverse
+    // when the dim side is the near one.
+    const double before = best_light[3], beyond = best_light[3] + best_light[9];
+    if (!(std::abs(before) > 0) || !(beyond / before > 0)) return std::nullopt;
+    double ratio = beyond / before;
     Line edge;
     edge.n = Eigen::Vector2d(std::cos(best_angle), std::sin(best_angle));
-    edge.rho = best_t + edge.n.dot(origin_);
-    if (dim_below) {
+    edge.rho = best_offset + edge.n.dot(origin_);
+    if (ratio > 1) {
       edge.n = -edge.n;
       edge.rho = -edge.rho;
+      ratio = 1 / ratio;
     }
     edge.d = Eigen::Vector2d(-edge.n.y(), edge.n.x());
-    return edge;
+    return std::pair{edge, ratio};
   }
   // The share of the window's pixels the final fit misses by more than `threshold`.
   double OutlierFraction(double threshold) const {
@@ -749,12 +809,39 @@ class SaddleModelFit {
   }
 
  private:
+  // The centre's standard error along its worst direction: the Gauss-Newton covariance of the
+  // nonlinear parameters (the light projected out; a held edge has no variance) scaled by the
+  // residuals' robust spread. A direction the pixels do not constrain must show as a large
+  // variance, not be dropped as a pseudo-inverse would: the information is scaled to a unit
+  // diagonal and inverted.
+  double CentreSigma(const Eigen::MatrixXd& jacobian) const {
+    const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), Eigen::Index(weight_.size()));
+    Eigen::MatrixXd information = jacobian.transpose() * w.asDiagonal() * jacobian;
+    if (shade_ == Shade::kMasked) {
+      for (int j : {5, 6}) {
+        information.row(j).setZero();
+        information.col(j).setZero();
+        information(j, j) = 1;
+      }
+    }
+    const Eigen::VectorXd scale =
+        information.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd unit = scale.asDiagonal() * information * scale.asDiagonal();
+    const Eigen::MatrixXd covariance =
+        scale.asDiagonal() *
+        unit.ldlt().solve(Eigen::MatrixXd::Identity(unit.rows(), unit.cols())) *
+        scale.asDiagonal() * robust_rms_ * robust_rms_;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(covariance.topLeftCorner<2, 2>());
+    return std::sqrt(std::max(0.0, eigen.eigenvalues()[1]));
+  }
+
   Eigen::Vector2d origin_;
   Shade shade_ = Shade::kNone;
   std::vector<double> x_, y_, value_, weight_;
   Eigen::VectorXd theta_;
   Eigen::VectorXd residuals_;
   double robust_rms_ = 0;
+  double centre_sigma_ = 0;
   mutable Eigen::Matrix<double, 6, 1> light_ = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
@@ -916,16 +1003,26 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   std::optional<SaddleModelFit> product;  // replaced if a shade is found in its residuals
   product.emplace(region, *fit, half_width, sigma_guess, SaddleModelFit::Shade::kProduct);
   const bool first_solved = product->Solve();
-  // A shade the gradients missed leaves its mark in the residuals: look for its edge there.
-  if (first_solved && !product->shadow() &&
-      product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
-    if (std::optional<Line> edge = product->ShadeEdgeFromResiduals()) {
+  // A shade the gradients missed, or placed wrongly (a fit then settles on a faint shade where
+  // the edge is not), leaves its mark in the residuals of a fit without one: its edge is looked
+  // for there, and kept if the fit with it explains the window.
+  std::optional<Line> searched_edge;  // where the search put the edge, if its fit was kept
+  if (first_solved && product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
+    std::optional<SaddleModelFit> plain;
+    if (fit->shadow) {
+      plain.emplace(region, *fit, half_width, product->Sigma(), SaddleModelFit::Shade::kNone);
+      if (!plain->Solve()) plain.reset();
+    }
+    const SaddleModelFit& unshaded = plain ? *plain : *product;
+    if (auto found = unshaded.ShadeEdgeBySearch()) {
       Fit with_edge = *fit;
-      with_edge.shadow = edge;
-      SaddleModelFit retry(region, with_edge, half_width, product->Sigma(),
-                           SaddleModelFit::Shade::kProduct);
-      if (retry.Solve() && retry.shadow()) {
+      with_edge.shadow = found->first;
+      SaddleModelFit retry(region, with_edge, half_width, unshaded.Sigma(),
+                           SaddleModelFit::Shade::kProduct, std::clamp(found->second, 0.05, 0.95));
+      if (retry.Solve() && retry.shadow() &&
+          retry.OutlierFraction(outlier_threshold) <= kMaxOutliers) {
         *fit = with_edge;
+        searched_edge = found->first;
         product.emplace(std::move(retry));
       }
     }
@@ -942,11 +1039,12 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     return std::nullopt;
   }
   const SaddleModelFit& first = *product;
-  // A real shade (or one whose product fit failed): the masked fit, with the edge where the
-  // product fit put it (else where the gradients did), measures the centre. The crossings it
-  // leaves out must leave each boundary line measurable: a shade edge along a line, or through
-  // the centre of a small window, takes the line's pixels with it, and there print and shade
-  // cannot be told apart.
+  // A real shade (or one whose first fit failed): the final fit, with the edge where the first
+  // fit put it (else where the gradients did), measures the centre. Each boundary line must keep
+  // some length clear of the shade edge's blur: where the edge runs along a line within its blur,
+  // the print's step and the shade's merge into one, and their places trade off against each
+  // other by more than the fit's standard error (measured: centres 0.2-0.5 px off where none of
+  // a line was clear).
   std::optional<SaddleModelFit> masked;
   if (fit->shadow && (!first_solved || first.shadow())) {
     if (first_solved) {
@@ -957,32 +1055,52 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     const double band = SaddleModelFit::BandHalfWidth(sigma);
     const double reach =
         std::hypot(half_width[0], half_width[1]) / std::max(std::sin(fit->angle), 0.2);
-    for (const Line& line : fit->lines) {
-      double clear_px = 0;  // length of the line in the window and outside the shade's blur
-      for (double t = -reach; t <= reach; t += 0.25) {
-        const Eigen::Vector2d p = fit->c + t * line.d;
-        clear_px += 0.25 * (InWindow(*fit, half_width, p) &&
-                            std::abs(fit->shadow->n.dot(p) - fit->shadow->rho) >= band);
+    // The shortest length of a line in the window and outside the blur of the edge.
+    auto clear_px = [&](const Line& edge) {
+      double shortest = 1e300;
+      for (const Line& line : fit->lines) {
+        double length = 0;
+        for (double t = -reach; t <= reach; t += 0.25) {
+          const Eigen::Vector2d p = fit->c + t * line.d;
+          length +=
+              0.25 * (InWindow(*fit, half_width, p) && std::abs(edge.n.dot(p) - edge.rho) >= band);
+        }
+        shortest = std::min(shortest, length);
       }
-      if (clear_px < kMinClearLinePx) {
-        *why = "a shadow edge covers a boundary line: " + FormatDouble(std::round(clear_px)) +
+      return shortest;
+    };
+    double min_clear_px = clear_px(*fit->shadow);
+    // An edge over dark squares is all but invisible, and the first fit may slide it along a
+    // line where it costs nothing: the search's course, held, is then the one to measure with.
+    if (min_clear_px < kMinClearLinePx && searched_edge &&
+        clear_px(*searched_edge) >= kMinClearLinePx) {
+      fit->shadow = searched_edge;
+      min_clear_px = clear_px(*searched_edge);
+    }
+    if (min_clear_px < kMinClearLinePx) {
+      // A shade that cannot be measured around is not used: the checker is fitted without it
+      // and the tests below decide. A real one leaves its mark there; a false one (a faint edge,
+      // a lens's curvature of a line, which an edge along the line can mimic) does not.
+      if (!drop_shade(sigma)) {
+        *why = "a shadow edge covers a boundary line: " + FormatDouble(std::round(min_clear_px)) +
                " px of it clear of the shade's blur (< " + FormatDouble(kMinClearLinePx) + " px)";
         return std::nullopt;
       }
-    }
-    masked.emplace(region, *fit, half_width, sigma, SaddleModelFit::Shade::kMasked,
-                   first_solved ? first.ShadeFactor() : 0.5);
-    if (!masked->Solve()) {
-      *why = "the checker model does not fit the pixels around the centre and its shadow";
-      return std::nullopt;
-    }
-    // The shade measured where the product model is exact may prove not real after all.
-    if (!masked->shadow()) {
-      const double masked_sigma = masked->Sigma();
-      masked.reset();
-      if (!drop_shade(masked_sigma)) {
-        *why = "the checker model does not fit the pixels around the centre";
+    } else {
+      masked.emplace(region, *fit, half_width, sigma, SaddleModelFit::Shade::kMasked,
+                     first_solved ? first.ShadeFactor() : 0.5);
+      if (!masked->Solve()) {
+        *why = "the checker model does not fit the pixels around the centre and its shadow";
         return std::nullopt;
+      }
+      // The shade measured with its edge's surroundings chosen again may prove not real.
+      if (!masked->shadow()) {
+        const double masked_sigma = masked->Sigma();
+        masked.reset();
+        if (!drop_shade(masked_sigma)) {
+          *why = "the checker model does not fit the pixels around the centre";
+          return std::nullopt;
+        }
       }
     }
   } else if (!first_solved) {
@@ -991,6 +1109,9 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   }
   const SaddleModelFit& model = masked ? *masked : *product;
   out.uv = model.Centre();
+  // With a shade, the fit that placed its edge also says how well the edge and the lines are
+  // told apart (the final fit holds the edge).
+  out.uv_sigma_px = std::max(model.CentreSigma(), masked ? product->CentreSigma() : 0.0);
   out.shadow_edge = masked.has_value();
   out.edge_sigma_px = model.Sigma();
   out.print_contrast = model.PrintContrast();
@@ -1003,6 +1124,11 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "bright and dark quadrants differ by " + FormatDouble(out.print_contrast) +
            " : 1 in the same light, not a black-on-white print (>= " +
            FormatDouble(kMinPrintContrast) + " : 1)";
+    return std::nullopt;
+  }
+  if (out.uv_sigma_px > kMaxCentreSigmaPx) {
+    *why = "the pixels fix the centre only to " + FormatDouble(out.uv_sigma_px) + " px (> " +
+           FormatDouble(kMaxCentreSigmaPx) + " px, one standard error)";
     return std::nullopt;
   }
   out.fit_rms = model.RobustRms();

@@ -32,4 +32,29 @@ class SaddleBlur {
 
 BlurredSaddle BlurSaddle(double a, double b, double rho);
 
+// The same pattern in part shaded: E[H(a_s + u_s) sgn(a1 + u1) sgn(a2 + u2)], H the unit step,
+// for a shade beyond a straight edge at a_s = d_s / s whose unit normal makes n_s . n_k =
+// rho_sk with the boundary lines' (u_s, u1, u2 the blur projected on the three normals). The
+// blurred product of a shade and the print, which is not the product of their blurs wherever the
+// shade's edge comes near a line. Where one of the three edges is far (> 3 sigmas, the error
+// below 2 Phi(-3) of the pattern's range) it is exact in closed form from the two near edges'
+// joint blur: sgn(a_k) E[H(a_s + u_s) sgn(a_j + u_j)] when line k is the far one, Phi(a_s) times
+// the print when the shade's edge is. Where all three are near, no closed form holds: callers
+// leave such points out.
+struct BlurredShadedSaddle {
+  double value = 0;
+  double d_a1 = 0, d_a2 = 0, d_as = 0;             // partial derivatives by the distances
+  double d_rho12 = 0, d_rho_s1 = 0, d_rho_s2 = 0;  // and by the correlations
+};
+
+class ShadedSaddleBlur {
+ public:
+  ShadedSaddleBlur(double rho_s1, double rho_s2);
+  // `print` is SaddleBlur(rho12)(a1, a2), which a caller has at hand.
+  BlurredShadedSaddle operator()(double a1, double a2, double as, const BlurredSaddle& print) const;
+
+ private:
+  SaddleBlur s1_, s2_;
+};
+
 }  // namespace vgm

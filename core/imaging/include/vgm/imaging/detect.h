@@ -27,6 +27,7 @@ struct DetectOptions {
 
 struct FiducialDetection {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+  double uv_sigma_px = 0;       // the centre's standard error from the fit, worst direction
   double confidence = 0;        // (0, 1]: product of the acceptance tests' margins
   double contrast = 0;          // bright minus dark quadrant level, fraction of full scale
   double noise = 0;             // pixel noise estimated on the plate, fraction of full scale
