@@ -518,16 +518,21 @@ StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
   VGM_RETURN_IF_ERROR(controller_->Move(q, sequence));
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.motion.move_timeout_ms);
-  auto last_poll = std::chrono::steady_clock::now();
+  auto last_read = std::chrono::steady_clock::now();
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(config_.motion.poll_ms));
-    // The polls are the arm's supervision (and stroke the controller's comms watchdog): a loop
-    // that did not run for stall_ms (the process stopped, starved or swapped out) left the arm
-    // unsupervised. Whatever it did meanwhile, the plan does not go on from here; the caller
-    // stops the arm.
-    const auto gap_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                            std::chrono::steady_clock::now() - last_poll)
-                            .count();
+    StatusOr<ControllerStatus> status = ReadController();
+    if (!status.ok()) return Internal("link lost during the move: " + status.status().message());
+    // The reads are the arm's supervision (and stroke the controller's comms watchdog): a gap of
+    // more than stall_ms between two of them (the process stopped, starved or swapped out, in
+    // the sleep or inside a read) left the arm unsupervised. Whatever it did meanwhile, the plan
+    // does not go on from here; the caller stops the arm. The gap is measured from one read's
+    // end to the next's, so a stall inside a read is not hidden, and the controller is read once
+    // more for the report: a reply waiting in the socket through the stall is stale.
+    const auto now = std::chrono::steady_clock::now();
+    const auto gap_ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(now - last_read).count();
+    last_read = now;
     if (gap_ms > config_.motion.stall_ms) {
       StatusOr<ControllerStatus> after = ReadController();
       return Internal("the motion loop stalled for " + std::to_string(gap_ms) +
@@ -539,9 +544,6 @@ StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
                                       : " with fault " + ToString(after->fault))
                            : "; the controller is unreachable: " + after.status().message()));
     }
-    StatusOr<ControllerStatus> status = ReadController();
-    last_poll = std::chrono::steady_clock::now();
-    if (!status.ok()) return Internal("link lost during the move: " + status.status().message());
     if (status->sequence == sequence) {
       if (status->state == ControllerState::kArrived) break;
       if (status->InFault()) {

@@ -12,6 +12,7 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "support/rover_harness.h"
+#include "support/tcp_relay.h"
 #include "vgm/arm/dh_chain.h"
 #include "vgm/camera/projection.h"
 #include "vgm/imaging/detect.h"
@@ -490,6 +491,38 @@ TEST_F(RoverDaemonTest, AStalledMotionLoopWithoutAControllerWatchdogStopsTheArmO
   EXPECT_EQ(Truth().moves_started(), 1u);
 }
 
+// The arm goes unsupervised inside a status read as much as between two: here the link holds a
+// read's reply for longer than motion.stall_ms (but within the response timeout), as a daemon
+// stopped while its reply waits in the socket does. The gap is measured from one read's end to
+// the next's, so the plan is aborted rather than carried on.
+TEST_F(RoverDaemonTest, AStallInsideAStatusReadIsAStall) {
+  ASSERT_NO_FATAL_FAILURE(StartTestbed({.joint_speed = 0.05, .watchdog_ms = 0}));
+  testing::TcpRelay relay(harness_->modbus_port());
+  json config = Config();
+  config["modbus"]["port"] = relay.port();
+  config["modbus"]["response_timeout_ms"] = 1000;
+  config["motion"]["stall_ms"] = 200;
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(config));
+  const Eigen::VectorXd target = Presenting({0.75, -0.22, -0.05});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, false)).state(), v1::PLAN_STATE_PENDING);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (Truth().state() != 1 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(Truth().state(), 1u) << "the arm never started moving";
+  relay.Hold(500);  // polls run every 10 ms: one is in flight when the hold starts
+  const v1::PlanRecord record = WaitFinal(1, 10000);
+  EXPECT_EQ(record.state(), v1::PLAN_STATE_ABORTED);
+  EXPECT_NE(record.reason().find("the motion loop stalled for"), std::string::npos)
+      << record.reason();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const v1::TestbedTruth stopped = Truth();
+  EXPECT_EQ(stopped.state(), 0u) << "the arm was not stopped";
+  Eigen::VectorXd q(5);
+  for (int j = 0; j < 5; ++j) q[j] = stopped.q_motor_rad(j);
+  EXPECT_GT((q - target).cwiseAbs().maxCoeff(), 0.05);
+}
+
 TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
   ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.5, .watchdog_ms = 0}));
   std::vector<Eigen::VectorXd> sweep;
@@ -592,8 +625,7 @@ TEST_F(RoverDaemonTest, KilledAtRandomMomentsNoMotionRepeatsAndEveryPlanHasOneOu
       const bool moved_on = why.find("had reached pose") != std::string::npos ||
                             why.find("still moving to pose") != std::string::npos;
       const bool not_moved = why.find("was not commanded") != std::string::npos;
-      EXPECT_TRUE(moved_on || not_moved || why.find("was not reached") != std::string::npos)
-          << why;
+      EXPECT_TRUE(moved_on || not_moved || why.find("was not reached") != std::string::npos) << why;
       if (moved_on) {
         EXPECT_EQ(moves, static_cast<uint64_t>(done) + 1) << why;
       }

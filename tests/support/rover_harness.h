@@ -65,6 +65,7 @@ class RoverHarness {
   v1::RoverService::Stub& rover_stub() { return *rover_stub_; }
   // More vgm-testbed arguments for the next StartTestbed (--tls-cert, say).
   void set_testbed_args(std::vector<std::string> args) { testbed_args_ = std::move(args); }
+  int modbus_port() const { return modbus_port_; }
   void set_controller(int modbus_port, std::string camera_address) {
     modbus_port_ = modbus_port;
     testbed_address_ = std::move(camera_address);

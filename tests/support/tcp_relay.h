@@ -1,5 +1,6 @@
 // A TCP relay on loopback between a client and a server, whose cable can be pulled: Pull(ms)
-// cuts every connection through it and refuses new ones for that long, as a lost link does.
+// cuts every connection through it and refuses new ones for that long, as a lost link does;
+// Hold(ms) forwards nothing for that long but keeps every connection, as a slow link does.
 #pragma once
 
 #include <arpa/inet.h>
@@ -43,12 +44,14 @@ class TcpRelay {
     }
     close(listen_fd_);
   }
+  int port() const { return port_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   void Pull(int duration_ms) {
     down_until_ms_ = NowMs() + duration_ms;
     ++pulls_;
   }
   int pulls() const { return pulls_; }
+  void Hold(int duration_ms) { held_until_ms_ = NowMs() + duration_ms; }
 
  private:
   static int64_t NowMs() {
@@ -72,6 +75,10 @@ class TcpRelay {
 
   void Run() {
     while (!stop_) {
+      if (NowMs() < held_until_ms_) {  // what was sent waits in the sockets' buffers
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
       const bool down = NowMs() < down_until_ms_;
       if (down) {  // the cable is out: every connection through it is gone
         for (auto& [a, b] : pairs_) {
@@ -124,6 +131,7 @@ class TcpRelay {
   int port_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> down_until_ms_{0};
+  std::atomic<int64_t> held_until_ms_{0};
   std::atomic<int> pulls_{0};
   std::vector<std::pair<int, int>> pairs_;  // (client, server), the relay thread's only
   std::thread thread_;

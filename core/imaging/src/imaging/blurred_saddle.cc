@@ -82,6 +82,17 @@ BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as
   const double inv_sqrt2 = 1 / std::sqrt(2.0);
   auto pdf = [](double a) { return std::exp(-0.5 * a * a) / std::sqrt(2 * M_PI); };
   BlurredShadedSaddle out;
+  // One line's edge far: sgn(a_far + u) = sgn(a_far), so E[H sgn_near] is
+  // (E[sgn_near] + E[sgn_s sgn_near]) / 2, the bivariate normal of the shade and the near line.
+  auto one_line_far = [&](double a_far, double a_near, const SaddleBlur& shade_and_near,
+                          double* d_near, double* d_rho) {
+    const double sign = a_far > 0 ? 0.5 : -0.5;
+    const BlurredSaddle b = shade_and_near(as, a_near);
+    out.value = sign * (std::erf(a_near * inv_sqrt2) + b.value);
+    *d_near = sign * (2 * pdf(a_near) + b.d_b);
+    out.d_as = sign * b.d_a;
+    *d_rho = sign * b.d_rho;
+  };
   const double far = std::max({std::abs(a1), std::abs(a2), std::abs(as)});
   if (std::abs(as) == far) {  // H(a_s + u_s) is all but constant: Phi(a_s) times the print
     const double cdf = 0.5 * std::erfc(-as * inv_sqrt2);
@@ -90,21 +101,10 @@ BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as
     out.d_a2 = cdf * print.d_b;
     out.d_as = pdf(as) * print.value;
     out.d_rho12 = cdf * print.d_rho;
-  } else if (std::abs(a1) ==
-             far) {  // sgn(a1 + u1) = sgn(a1): E[H sgn2] = (E[sgn2] + E[sgn_s sgn2]) / 2
-    const double sign = a1 > 0 ? 0.5 : -0.5;
-    const BlurredSaddle b = s2_(as, a2);
-    out.value = sign * (std::erf(a2 * inv_sqrt2) + b.value);
-    out.d_a2 = sign * (2 * pdf(a2) + b.d_b);
-    out.d_as = sign * b.d_a;
-    out.d_rho_s2 = sign * b.d_rho;
+  } else if (std::abs(a1) == far) {
+    one_line_far(a1, a2, s2_, &out.d_a2, &out.d_rho_s2);
   } else {
-    const double sign = a2 > 0 ? 0.5 : -0.5;
-    const BlurredSaddle b = s1_(as, a1);
-    out.value = sign * (std::erf(a1 * inv_sqrt2) + b.value);
-    out.d_a1 = sign * (2 * pdf(a1) + b.d_b);
-    out.d_as = sign * b.d_a;
-    out.d_rho_s1 = sign * b.d_rho;
+    one_line_far(a2, a1, s1_, &out.d_a1, &out.d_rho_s1);
   }
   return out;
 }

@@ -551,7 +551,7 @@ class SaddleModelFit {
     Eigen::Matrix<double, Eigen::Dynamic, 6> basis(n, 6);
     Eigen::MatrixXd d_light, d_saddle;  // n x m: d L / d theta, d (L S) / d theta
     if (jacobian) {
-      d_light.setZero(n, m);
+      if (shaded) d_light.setZero(n, m);  // the light is 1 everywhere without a shade
       d_saddle.setZero(n, m);
     }
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -613,7 +613,8 @@ class SaddleModelFit {
       for (Eigen::Index i = 0; i < n; ++i) {
         const double mean = light[0] + light[1] * x_[i] + light[2] * y_[i];
         const double amplitude = light[3] + light[4] * x_[i] + light[5] * y_[i];
-        jacobian->row(i) = -(mean * d_light.row(i) + amplitude * d_saddle.row(i));
+        jacobian->row(i) = -amplitude * d_saddle.row(i);
+        if (shaded) jacobian->row(i) -= mean * d_light.row(i);
       }
       *jacobian -= basis * solver.solve(wb.transpose() * *jacobian);
     }
@@ -638,14 +639,7 @@ class SaddleModelFit {
           Eigen::MatrixXd a = jtj;
           a.diagonal() = a.diagonal() * (1 + lambda) + Eigen::VectorXd::Constant(m, 1e-12);
           Eigen::VectorXd g = jtr;
-          if (shade_ == Shade::kMasked) {  // the edge stays where the mask was drawn
-            for (int j : {5, 6}) {
-              a.row(j).setZero();
-              a.col(j).setZero();
-              a(j, j) = 1;
-              g[j] = 0;
-            }
-          }
+          HoldEdge(&a, &g);
           const Eigen::VectorXd delta = -a.ldlt().solve(g);
           Eigen::VectorXd trial = theta_ + delta;
           if (m > 5) trial[m - 1] = std::clamp(trial[m - 1], 0.0, 1.0);  // a shade only dims
@@ -814,16 +808,21 @@ class SaddleModelFit {
   // residuals' robust spread. A direction the pixels do not constrain must show as a large
   // variance, not be dropped as a pseudo-inverse would: the information is scaled to a unit
   // diagonal and inverted.
+  // The masked fit holds its edge where the mask was drawn: the edge's two parameters leave a
+  // normal matrix (their rows and columns become the identity's) and the gradient.
+  void HoldEdge(Eigen::MatrixXd* normal, Eigen::VectorXd* gradient) const {
+    if (shade_ != Shade::kMasked) return;
+    for (int j : {5, 6}) {
+      normal->row(j).setZero();
+      normal->col(j).setZero();
+      (*normal)(j, j) = 1;
+      if (gradient != nullptr) (*gradient)[j] = 0;
+    }
+  }
   double CentreSigma(const Eigen::MatrixXd& jacobian) const {
     const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), Eigen::Index(weight_.size()));
     Eigen::MatrixXd information = jacobian.transpose() * w.asDiagonal() * jacobian;
-    if (shade_ == Shade::kMasked) {
-      for (int j : {5, 6}) {
-        information.row(j).setZero();
-        information.col(j).setZero();
-        information(j, j) = 1;
-      }
-    }
+    HoldEdge(&information, nullptr);
     const Eigen::VectorXd scale =
         information.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
     const Eigen::MatrixXd unit = scale.asDiagonal() * information * scale.asDiagonal();
@@ -1000,7 +999,7 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   }
   fit->shadow = FindShadowEdge(region, *fit, half_width, sigma_guess);
   const double outlier_threshold = 3 * out.noise + kModelError * contrast;
-  std::optional<SaddleModelFit> product;  // replaced if a shade is found in its residuals
+  std::optional<SaddleModelFit> product;  // replaced by the search's fit if that one is kept
   product.emplace(region, *fit, half_width, sigma_guess, SaddleModelFit::Shade::kProduct);
   const bool first_solved = product->Solve();
   // A shade the gradients missed, or placed wrongly (a fit then settles on a faint shade where
