@@ -11,7 +11,7 @@ SECONDS_EACH="${1:-60}"
 shift || true
 TARGETS=("$@")
 [ ${#TARGETS[@]} -gt 0 ] || TARGETS=(camera_model arm_model samples png signed_plan ground_config rover_config
-  modbus_reply ground_rpc)
+  modbus_reply ground_rpc rover_rpc)
 bash deploy/install-deps.sh clang libclang-rt-14-dev
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DVGM_FUZZ=ON -DVGM_SANITIZE=ON -DVGM_WERROR=OFF -DVGM_BUILD_BENCHMARKS=OFF >/dev/null

@@ -146,7 +146,7 @@ std::string ProgressLine(const vgm::v1::Plan& p) {
   return line;
 }
 
-// A list command's paging: --after KEY, --limit N (1..1000), --newest.
+// A list command's paging: --after KEY, --limit N (1..max_limit), --newest.
 struct PageFlags {
   int64_t after = 0;
   int limit = 0;
@@ -154,11 +154,13 @@ struct PageFlags {
 };
 
 void AddPageOptions(CLI::App* command, PageFlags* page, const std::string& what,
-                    const std::string& key) {
+                    const std::string& key, int max_limit = 1000, int default_limit = 500) {
   command->add_option("--after", page->after, what + " after this " + key)
       ->check(CLI::NonNegativeNumber);
-  command->add_option("--limit", page->limit, what + " per page (default 500)")
-      ->check(CLI::Range(1, 1000));
+  command
+      ->add_option("--limit", page->limit,
+                   what + " per page (default " + std::to_string(default_limit) + ")")
+      ->check(CLI::Range(1, max_limit));
   command->add_flag("--newest", page->newest, "the newest " + what + " instead");
 }
 
@@ -289,6 +291,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 86400));
   auto* history = app.add_subcommand("history", "a target's proposals, decisions and plans");
   history->add_option("target", target_id)->required();
+  PageFlags history_page;
+  AddPageOptions(history, &history_page, "proposals (with their decisions and plans)",
+                 "proposal id", 200, 100);
   auto* audit = app.add_subcommand("audit", "the audit log");
   AddPageOptions(audit, &audit_page, "entries", "id");
   std::string rover;
@@ -468,8 +473,9 @@ int main(int argc, char** argv) {
   }
   if (watch->parsed()) return Watch(*stub, o, watch_sequence, watch_timeout_s);
   if (history->parsed()) {
-    vgm::v1::TargetRequest request;
+    auto request = PageRequestOf<vgm::v1::TargetRequest>(history_page);
     request.set_target_id(target_id);
+    request.set_after_id(history_page.after);
     vgm::v1::TargetHistory reply;
     const grpc::Status result = stub->GetTargetHistory(&context, request, &reply);
     if (!result.ok()) return Report(result);
@@ -486,6 +492,8 @@ int main(int argc, char** argv) {
                   d.approve() ? "approved" : "rejected", d.user().c_str(), d.reason().c_str());
     }
     PrintPlans(reply.plans());
+    std::printf("%lld proposals in all\n", L(reply.total()));
+    PrintMore("history " + std::to_string(target_id), reply.next_after_id());
     return 0;
   }
   if (audit->parsed()) {

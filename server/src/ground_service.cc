@@ -1,6 +1,7 @@
 #include "vgm/server/ground_service.h"
 
 #include <algorithm>
+#include <numeric>
 
 #include "vgm/rpc/grpc_status.h"
 #include "vgm/rpc/tls.h"
@@ -362,18 +363,21 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
     return {grpc::StatusCode::NOT_FOUND, "no target " + std::to_string(request->target_id())};
   }
   *reply->mutable_target() = ToProto(**target);
-  auto proposals = views_->Proposals(request->target_id());
-  auto decisions = views_->Decisions(request->target_id());
+  constexpr int kDefaultHistoryPage = 100;
+  const PageRequest page =
+      PageOf(request->after_id(), request->limit(), request->newest(), kDefaultHistoryPage);
+  auto history = views_->TargetHistory(request->target_id(), page);
+  if (!history.ok()) return ToGrpc(history.status());
   auto observed = views_->ObservedPoses(request->target_id());
-  auto views = views_->TargetPlans(request->target_id());
-  if (!proposals.ok() || !decisions.ok() || !observed.ok() || !views.ok()) {
-    return {grpc::StatusCode::INTERNAL, "ground database: cannot read the target's history"};
-  }
+  if (!observed.ok()) return ToGrpc(observed.status());
   const std::vector<StoredModel> models = views_->Models();
-  for (const StoredProposal& p : *proposals) {
+  for (const StoredProposal& p : history->proposals) {
     *reply->add_proposals() = ToProto(p, models, *observed);
   }
-  for (const StoredDecision& d : *decisions) {
+  reply->set_next_after_id(
+      NextAfter(history->proposals, page, [](const StoredProposal& p) { return p.id; }));
+  reply->set_total(history->total);
+  for (const StoredDecision& d : history->decisions) {
     v1::Decision* out = reply->add_decisions();
     out->set_proposal_id(d.proposal_id);
     out->set_user(d.user);
@@ -381,7 +385,7 @@ grpc::Status GroundServiceImpl::GetTargetHistory(grpc::ServerContext* context,
     out->set_reason(d.reason);
     out->set_unix_ms(d.unix_ms);
   }
-  for (const PlanView& view : *views) *reply->add_plans() = ToProto(view);
+  for (const PlanView& view : history->plans) *reply->add_plans() = ToProto(view);
   return grpc::Status::OK;
 }
 
@@ -531,16 +535,43 @@ grpc::Status GroundServiceImpl::GetModelResiduals(grpc::ServerContext* context,
                                                   v1::ModelResidualsList* reply) {
   grpc::Status refusal;
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
+  const PageRequest page =
+      PageOf(request->after_sample_id(), request->limit(), request->newest(), kDefaultPage);
+  if (page.limit < 1 || page.limit > Views::kMaxPage || page.after < 0) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            page.after < 0 ? "after_sample_id: " + std::to_string(page.after) + " is negative"
+                           : "limit: " + std::to_string(page.limit) + " is not in 1.." +
+                                 std::to_string(Views::kMaxPage)};
+  }
   auto models = views_->FittedModels(request->algorithm());
   if (!models.ok()) return ToGrpc(models.status());
   for (const auto& fitted : *models) {
     v1::ModelResiduals* out = reply->add_models();
     ToWire(fitted->row, out->mutable_model());
+    out->set_total(static_cast<int32_t>(fitted->samples.size()));
     const FitReport& report = fitted->algorithm->report();
     // Rows the algorithm does not report one by one (none today) are left without a residual
     // rather than paired with the wrong sample.
     if (report.sample_residuals.size() != fitted->samples.size()) continue;
-    for (size_t i = 0; i < fitted->samples.size(); ++i) {
+    // The page, by sample id: the fit's rows after `after`, or its newest.
+    std::vector<size_t> rows(fitted->samples.size());
+    std::iota(rows.begin(), rows.end(), size_t{0});
+    std::stable_sort(rows.begin(), rows.end(), [&](size_t a, size_t b) {
+      return fitted->samples[a].id < fitted->samples[b].id;
+    });
+    const size_t limit = static_cast<size_t>(page.limit);
+    std::vector<size_t> shown;
+    if (page.newest) {
+      shown.assign(rows.end() - std::ptrdiff_t(std::min(limit, rows.size())), rows.end());
+    } else {
+      for (size_t i : rows) {
+        if (fitted->samples[i].id > page.after && shown.size() < limit) shown.push_back(i);
+      }
+    }
+    if (!page.newest && shown.size() == limit && shown.back() != rows.back()) {
+      out->set_next_after_sample_id(fitted->samples[shown.back()].id);
+    }
+    for (size_t i : shown) {
       const StoredSample& s = fitted->samples[i];
       v1::SampleResidual* r = out->add_samples();
       r->set_sample_id(s.id);

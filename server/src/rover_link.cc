@@ -26,8 +26,8 @@ class GrpcRoverLink final : public RoverLink {
       : address_(std::move(address)),
         rpc_timeout_ms_(rpc_timeout_ms),
         downlink_timeout_ms_(downlink_timeout_ms),
-        stub_(v1::RoverService::NewStub(
-            grpc::CreateCustomChannel(address_, std::move(credentials), RoverChannelArguments()))) {}
+        stub_(v1::RoverService::NewStub(grpc::CreateCustomChannel(address_, std::move(credentials),
+                                                                  RoverChannelArguments()))) {}
 
   const std::string& address() const override { return address_; }
 

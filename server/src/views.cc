@@ -9,10 +9,10 @@ namespace vgm {
 
 namespace {
 
-Status CheckPage(const PageRequest& page) {
-  if (page.limit < 1 || page.limit > Views::kMaxPage) {
+Status CheckPage(const PageRequest& page, int max_page = Views::kMaxPage) {
+  if (page.limit < 1 || page.limit > max_page) {
     return InvalidInput("limit: " + std::to_string(page.limit) + " is not in 1.." +
-                        std::to_string(Views::kMaxPage));
+                        std::to_string(max_page));
   }
   if (page.after < 0) return InvalidInput("after: " + std::to_string(page.after) + " is negative");
   return Status::Ok();
@@ -75,14 +75,22 @@ StatusOr<std::vector<PlanView>> Views::Timeline(const PageRequest& page) {
 
 StatusOr<int64_t> Views::PlanCount() { return plans_->PlanCount(); }
 
-StatusOr<std::vector<PlanView>> Views::TargetPlans(int64_t target_id) {
-  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans, plans_->TargetPlans(target_id));
-  std::vector<PlanView> views;
+StatusOr<Views::HistoryPage> Views::TargetHistory(int64_t target_id, const PageRequest& page) {
+  VGM_RETURN_IF_ERROR(CheckPage(page, kMaxHistoryPage));
+  HistoryPage history;
+  VGM_ASSIGN_OR_RETURN(history.proposals, targets_->ProposalsPage(target_id, page));
+  VGM_ASSIGN_OR_RETURN(history.total, targets_->ProposalCount(target_id));
+  if (history.proposals.empty()) return history;
+  // Proposal ids are the page's key: its decisions and plans are those in its id range.
+  const int64_t first = history.proposals.front().id, last = history.proposals.back().id;
+  VGM_ASSIGN_OR_RETURN(history.decisions, plans_->Decisions(target_id, first, last));
+  VGM_ASSIGN_OR_RETURN(const std::vector<GroundPlan> plans,
+                       plans_->TargetPlans(target_id, first, last));
   for (const GroundPlan& plan : plans) {
     VGM_ASSIGN_OR_RETURN(PlanView view, View(plan));
-    views.push_back(std::move(view));
+    history.plans.push_back(std::move(view));
   }
-  return views;
+  return history;
 }
 
 StatusOr<std::vector<GroundTarget>> Views::Targets(const PageRequest& page) {
@@ -95,18 +103,12 @@ StatusOr<int64_t> Views::TargetCount() { return targets_->TargetCount(); }
 StatusOr<std::optional<GroundTarget>> Views::FindTarget(int64_t id) {
   return targets_->FindTarget(id);
 }
-StatusOr<std::vector<StoredProposal>> Views::Proposals(int64_t target_id) {
-  return targets_->Proposals(target_id);
-}
 StatusOr<std::vector<StoredProposal>> Views::Proposals(int64_t target_id, const PageRequest& page) {
   VGM_RETURN_IF_ERROR(CheckPage(page));
   return targets_->ProposalsPage(target_id, page);
 }
 StatusOr<std::optional<StoredProposal>> Views::FindProposal(int64_t id) {
   return targets_->FindProposal(id);
-}
-StatusOr<std::vector<StoredDecision>> Views::Decisions(int64_t target_id) {
-  return plans_->Decisions(target_id);
 }
 StatusOr<int> Views::ObservedPoses(int64_t target_id) {
   VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> samples, observations_->Samples(target_id));

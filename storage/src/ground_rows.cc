@@ -146,6 +146,11 @@ ALTER TABLE proposals ADD COLUMN predicted TEXT NOT NULL DEFAULT '';
 -- A plan's progress is read per plan on every timeline.
 CREATE INDEX outcomes_by_plan ON outcomes (plan_sequence, cursor);
 )sql",
+      // 3: a target's history is read a page of its proposals at a time.
+      R"sql(
+CREATE INDEX decisions_by_target ON decisions (target_id, proposal_id);
+CREATE INDEX plans_by_target ON plans (target_id, proposal_id);
+)sql",
   };
   return migrations;
 }

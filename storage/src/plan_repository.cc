@@ -10,11 +10,15 @@ class SqlitePlanRepository final : public PlanRepository, GroundTables {
  public:
   explicit SqlitePlanRepository(GroundDatabase* database) : GroundTables(database) {}
 
-  StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id) override {
+  StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id, int64_t first_proposal,
+                                                  int64_t last_proposal) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT proposal_id, user, approve, reason, unix_ms "
-                                             "FROM decisions WHERE target_id = ? ORDER BY id"));
+                                             "FROM decisions WHERE target_id = ? AND proposal_id "
+                                             "BETWEEN ? AND ? ORDER BY id"));
     s.Bind(1, target_id);
+    s.Bind(2, first_proposal);
+    s.Bind(3, last_proposal);
     return sqlite::Rows(s, [](sqlite::Statement& r) {
       return StoredDecision{r.Int(0), r.Text(1), r.Int(2) != 0, r.Text(3), r.Int(4)};
     });
@@ -148,12 +152,15 @@ class SqlitePlanRepository final : public PlanRepository, GroundTables {
                       page, 1, ReadPlan, [](sqlite::Statement&) {});
   }
 
-  StatusOr<std::vector<GroundPlan>> TargetPlans(int64_t target_id) override {
+  StatusOr<std::vector<GroundPlan>> TargetPlans(int64_t target_id, int64_t first_proposal,
+                                                int64_t last_proposal) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kPlanColumns +
-                                             " FROM plans WHERE target_id = ? ORDER BY sol, "
-                                             "sequence"));
+                                             " FROM plans WHERE target_id = ? AND proposal_id "
+                                             "BETWEEN ? AND ? ORDER BY sol, sequence"));
     s.Bind(1, target_id);
+    s.Bind(2, first_proposal);
+    s.Bind(3, last_proposal);
     return sqlite::Rows(s, ReadPlan);
   }
 

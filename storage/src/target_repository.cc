@@ -126,14 +126,15 @@ class SqliteTargetRepository final : public TargetRepository, GroundTables {
                       });
   }
 
-  StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id) override {
+  StatusOr<int64_t> ProposalCount(int64_t target_id) override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kProposalColumns +
-                                             " FROM proposals WHERE ? = 0 OR target_id = ? "
-                                             "ORDER BY id"));
+    VGM_ASSIGN_OR_RETURN(
+        auto s, db_.Prepare("SELECT COUNT(*) FROM proposals WHERE ? = 0 OR target_id = ?"));
     s.Bind(1, target_id);
     s.Bind(2, target_id);
-    return sqlite::Rows(s, ReadProposal);
+    VGM_ASSIGN_OR_RETURN(const bool row, s.Step());
+    VGM_CHECK(row);
+    return s.Int(0);
   }
 
   StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) override {

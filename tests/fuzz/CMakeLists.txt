@@ -40,3 +40,11 @@ target_include_directories(fuzz_ground_rpc PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(fuzz_ground_rpc PRIVATE
                            VGM_GROUNDD_BINARY="$<TARGET_FILE:vgm-groundd>")
 add_dependencies(fuzz_ground_rpc vgm-groundd)
+# The rover daemon's handlers, through the real vgm-roverd and vgm-testbed
+# (tests/support/rover_harness.h).
+vgm_fuzz_target(rover_rpc vgm::proto vgm::plan vgm::geometry nlohmann_json::nlohmann_json)
+target_include_directories(fuzz_rover_rpc PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(fuzz_rover_rpc PRIVATE
+                           VGM_TESTBED_BINARY="$<TARGET_FILE:vgm-testbed>"
+                           VGM_ROVERD_BINARY="$<TARGET_FILE:vgm-roverd>")
+add_dependencies(fuzz_rover_rpc vgm-testbed vgm-roverd)

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <thread>
+#include <vector>
 
 #include "support/ground_harness.h"
 #include "support/rover_harness.h"
@@ -158,6 +160,42 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
       EXPECT_NEAR(std::sqrt(sum / kept), m.model().residual_after(),
                   1e-9 + 1e-9 * m.model().residual_after());
     }
+    // Read in pages of 7 samples per model, the pages add up to the whole, in order.
+    for (const v1::ModelResiduals& whole : list.models()) {
+      SCOPED_TRACE(whole.model().algorithm());
+      EXPECT_EQ(whole.total(), after_sweep.samples());
+      EXPECT_EQ(whole.next_after_sample_id(), 0);
+      v1::ModelResidualsRequest page;
+      page.set_algorithm(whole.model().algorithm());
+      page.set_limit(7);
+      std::vector<int64_t> paged;
+      for (int pages = 0; pages < 100; ++pages) {
+        v1::ModelResidualsList one;
+        status = ground_->stub().GetModelResiduals(GroundHarness::As("val").get(), page, &one);
+        ASSERT_TRUE(status.ok()) << status.error_message();
+        ASSERT_EQ(one.models_size(), 1);
+        EXPECT_LE(one.models(0).samples_size(), 7);
+        for (const auto& s : one.models(0).samples()) paged.push_back(s.sample_id());
+        if (one.models(0).next_after_sample_id() == 0) break;
+        page.set_after_sample_id(one.models(0).next_after_sample_id());
+      }
+      std::vector<int64_t> all;
+      for (const auto& s : whole.samples()) all.push_back(s.sample_id());
+      EXPECT_EQ(paged, all);
+      page.set_after_sample_id(0);
+      page.set_newest(true);
+      v1::ModelResidualsList newest;
+      ASSERT_TRUE(
+          ground_->stub().GetModelResiduals(GroundHarness::As("val").get(), page, &newest).ok());
+      ASSERT_EQ(newest.models(0).samples_size(), 7);
+      EXPECT_EQ(newest.models(0).samples(6).sample_id(), all.back());
+    }
+    v1::ModelResidualsRequest too_many;
+    too_many.set_limit(1001);
+    status = ground_->stub().GetModelResiduals(GroundHarness::As("val").get(), too_many, &list);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(status.error_message().find("limit: 1001 is not in 1..1000"), std::string::npos)
+        << status.error_message();
     v1::ModelResidualsRequest unknown;
     unknown.set_algorithm("nonesuch");
     status = ground_->stub().GetModelResiduals(GroundHarness::As("val").get(), unknown, &list);
@@ -242,6 +280,53 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
   EXPECT_EQ(history.decisions_size(), 2);
   EXPECT_EQ(history.plans_size(), 2);
   EXPECT_EQ(history.proposals_size(), 8);
+  EXPECT_EQ(history.total(), 8);
+  // In pages of 4 proposals (one Propose each): each page holds the decisions and plans of its
+  // own proposals, and the pages add up to the whole.
+  request.set_limit(4);
+  std::vector<int64_t> proposals, decided, planned;
+  for (int pages = 0; pages < 10; ++pages) {
+    v1::TargetHistory page;
+    ASSERT_TRUE(
+        ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &page).ok());
+    EXPECT_EQ(page.total(), 8);
+    EXPECT_LE(page.proposals_size(), 4);
+    std::set<int64_t> own;
+    for (const auto& p : page.proposals()) {
+      own.insert(p.id());
+      proposals.push_back(p.id());
+    }
+    for (const auto& d : page.decisions()) {
+      EXPECT_TRUE(own.count(d.proposal_id())) << d.proposal_id();
+      decided.push_back(d.proposal_id());
+    }
+    for (const auto& p : page.plans()) {
+      EXPECT_TRUE(own.count(p.proposal_id())) << p.proposal_id();
+      planned.push_back(p.proposal_id());
+    }
+    if (page.next_after_id() == 0) break;
+    request.set_after_id(page.next_after_id());
+  }
+  std::vector<int64_t> whole;
+  for (const auto& p : history.proposals()) whole.push_back(p.id());
+  EXPECT_EQ(proposals, whole);
+  EXPECT_EQ(decided.size(), 2u);
+  EXPECT_EQ(planned.size(), 2u);
+  EXPECT_NE(decided.front(), decided.back());  // one decision on each Propose's page
+  request.set_after_id(0);
+  request.set_newest(true);
+  v1::TargetHistory newest;
+  ASSERT_TRUE(
+      ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &newest).ok());
+  ASSERT_EQ(newest.proposals_size(), 4);
+  EXPECT_EQ(newest.proposals(3).id(), whole.back());
+  EXPECT_EQ(newest.plans_size(), 1);
+  request.set_limit(201);
+  const grpc::Status too_long =
+      ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &newest);
+  EXPECT_EQ(too_long.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(too_long.error_message().find("limit: 201 is not in 1..200"), std::string::npos)
+      << too_long.error_message();
   v1::AuditLog audit;
   ASSERT_TRUE(ground_->stub().GetAudit(GroundHarness::As("val").get(), {}, &audit).ok());
   int approvals = 0;

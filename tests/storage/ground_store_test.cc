@@ -133,7 +133,7 @@ TEST_F(GroundStoreTest, ApprovalReadsTheFactsInItsTransactionAndStoresTheDecisio
   EXPECT_FALSE(facts.sol_holder.has_value());
   EXPECT_EQ(facts.highest_sequence, 0u);
   EXPECT_EQ((*store_->targets().FindProposal(a))->status, "approved");
-  ASSERT_EQ(store_->plans().Decisions(target)->size(), 1u);
+  ASSERT_EQ(store_->plans().Decisions(target, 0, INT64_MAX)->size(), 1u);
   EXPECT_EQ((*store_->plans().FindPlan(first->sequence))->signed_plan, "signed 1");
 
   // The next approval for the sol sees who holds it and the refit.
@@ -174,7 +174,7 @@ TEST_F(GroundStoreTest, ADecidedProposalCannotBeRejectedTwice) {
   ASSERT_TRUE(store_->plans().Reject(current, "pat", "too close to the wheel").ok());
   const Status again = store_->plans().Reject(current, "quinn", "no");
   EXPECT_EQ(again.code(), StatusCode::kConflict);
-  const auto decisions = store_->plans().Decisions(target);
+  const auto decisions = store_->plans().Decisions(target, 0, INT64_MAX);
   ASSERT_EQ(decisions->size(), 1u);
   EXPECT_EQ((*decisions)[0].reason, "too close to the wheel");
 }
@@ -268,7 +268,9 @@ TEST_F(GroundStoreTest, AProposalKeepsItsPredictedFiducial) {
 TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
   const int64_t proposal = Proposal(Target("rock"), Model("hips"));
   store_.reset();
-  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN predicted; DROP INDEX outcomes_by_plan; "
+  // Undo migrations 3 (the history's indexes) and 2: the file is as version 1 left it.
+  ASSERT_EQ(Sql("DROP INDEX decisions_by_target; DROP INDEX plans_by_target; "
+                "ALTER TABLE proposals DROP COLUMN predicted; DROP INDEX outcomes_by_plan; "
                 "PRAGMA user_version = 1"),
             SQLITE_OK);
   auto reopened = GroundStore::Open(path_);

@@ -59,9 +59,11 @@ Reply<v1::TargetList> GroundApi::Targets(const v1::ListTargetsRequest& page) {
   return Call(&v1::GroundService::Stub::ListTargets, page);
 }
 
-Reply<v1::TargetHistory> GroundApi::History(int64_t target_id) {
+Reply<v1::TargetHistory> GroundApi::History(int64_t target_id, int newest) {
   v1::TargetRequest request;
   request.set_target_id(target_id);
+  request.set_limit(newest);
+  request.set_newest(true);
   return Call(&v1::GroundService::Stub::GetTargetHistory, request);
 }
 
@@ -139,8 +141,11 @@ Reply<v1::AuditLog> GroundApi::AuditNewest(int limit) {
   return Call(&v1::GroundService::Stub::GetAudit, request);
 }
 
-Reply<v1::ModelResidualsList> GroundApi::ModelResiduals() {
-  return Call(&v1::GroundService::Stub::GetModelResiduals, v1::ModelResidualsRequest());
+Reply<v1::ModelResidualsList> GroundApi::ModelResiduals(int newest) {
+  v1::ModelResidualsRequest request;
+  request.set_limit(newest);
+  request.set_newest(true);
+  return Call(&v1::GroundService::Stub::GetModelResiduals, request);
 }
 
 Reply<std::vector<v1::ImageInfo>> GroundApi::Images(uint64_t plan) {

@@ -162,7 +162,7 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
   auto status = api.Status();
   if (!status.ok()) return fail(status.status);
   d.status = status.value;
-  auto residuals = api.ModelResiduals();
+  auto residuals = api.ModelResiduals(kSamplesCharted);
   if (!residuals.ok()) return fail(residuals.status);
   d.residuals.assign(residuals.value.models().begin(), residuals.value.models().end());
   v1::ListTargetsRequest newest_targets;
@@ -236,8 +236,8 @@ Reply<ReviewData> LoadReview(GroundApi& api, ImageCache& cache, const LoadReques
   if (!timeline.ok()) return fail(timeline.status);
   d.plans.assign(timeline.value.plans().begin(), timeline.value.plans().end());
   d.plans_total = timeline.value.total();
-  if (d.target) {  // the target's own plans, however old (its sheet shows them all)
-    auto history = api.History(d.target->id());
+  if (d.target) {  // the target's own plans, however old (those of its newest proposals)
+    auto history = api.History(d.target->id(), kTargetProposalsShown);
     if (!history.ok()) return fail(history.status);
     std::set<uint64_t> shown;
     for (const v1::Plan& p : d.plans) shown.insert(p.sequence());

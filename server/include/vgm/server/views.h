@@ -41,15 +41,23 @@ class Views {
   // A page of the plans by sequence, each with what it achieved; and how many there are.
   StatusOr<std::vector<PlanView>> Timeline(const PageRequest& page);
   StatusOr<int64_t> PlanCount();
-  // One target's plans, by sol.
-  StatusOr<std::vector<PlanView>> TargetPlans(int64_t target_id);
+  // A page of one target's proposals, with their decisions and plans (by sol), and how many
+  // proposals the target has.
+  struct HistoryPage {
+    std::vector<StoredProposal> proposals;
+    std::vector<StoredDecision> decisions;
+    std::vector<PlanView> plans;
+    int64_t total = 0;
+  };
+  // The history page is smaller than the other lists' (each proposal brings its decision's and
+  // plan's texts), so that a reply stays far below gRPC's message limit.
+  static constexpr int kMaxHistoryPage = 200;
+  StatusOr<HistoryPage> TargetHistory(int64_t target_id, const PageRequest& page);
   StatusOr<std::vector<GroundTarget>> Targets(const PageRequest& page);
   StatusOr<int64_t> TargetCount();
   StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id);
-  StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id);  // 0: all
   StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id, const PageRequest& page);
   StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id);
-  StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id);
   // How many observed poses a target has now (a proposal that used fewer is stale).
   StatusOr<int> ObservedPoses(int64_t target_id);
   StatusOr<GroundCounts> Counts();

@@ -72,9 +72,9 @@ class TargetRepository {
   virtual StatusOr<std::optional<GroundTarget>> FindTarget(int64_t id) = 0;
   virtual StatusOr<std::vector<int64_t>> InsertProposals(
       const std::vector<StoredProposal>& proposals, const std::string& user) = 0;
-  virtual StatusOr<std::vector<StoredProposal>> Proposals(int64_t target_id) = 0;  // 0: all
   virtual StatusOr<std::vector<StoredProposal>> ProposalsPage(int64_t target_id,
                                                               const PageRequest& page) = 0;
+  virtual StatusOr<int64_t> ProposalCount(int64_t target_id) = 0;  // 0: all
   virtual StatusOr<std::optional<StoredProposal>> FindProposal(int64_t id) = 0;
 };
 
@@ -82,7 +82,9 @@ class TargetRepository {
 class PlanRepository {
  public:
   virtual ~PlanRepository() = default;
-  virtual StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id) = 0;
+  // A target's decisions on the proposals with ids in [first_proposal, last_proposal], by id.
+  virtual StatusOr<std::vector<StoredDecision>> Decisions(int64_t target_id, int64_t first_proposal,
+                                                          int64_t last_proposal) = 0;
   // A rejection with its reason; kConflict when the proposal was already decided.
   virtual Status Reject(int64_t proposal_id, const std::string& user,
                         const std::string& reason) = 0;
@@ -102,7 +104,9 @@ class PlanRepository {
   virtual StatusOr<std::vector<GroundPlan>> Plans() = 0;                             // by sol
   virtual StatusOr<std::vector<GroundPlan>> PlansPage(const PageRequest& page) = 0;  // by sequence
   virtual StatusOr<int64_t> PlanCount() = 0;
-  virtual StatusOr<std::vector<GroundPlan>> TargetPlans(int64_t target_id) = 0;  // by sol
+  // A target's plans of the proposals with ids in [first_proposal, last_proposal], by sol.
+  virtual StatusOr<std::vector<GroundPlan>> TargetPlans(int64_t target_id, int64_t first_proposal,
+                                                        int64_t last_proposal) = 0;
   virtual StatusOr<std::optional<GroundPlan>> FindPlan(uint64_t sequence) = 0;
 };
 

@@ -38,7 +38,8 @@ class GroundApi {
   Reply<v1::GroundStatus> Status();
   Reply<v1::GroundStatus> Sync();
   Reply<v1::TargetList> Targets(const v1::ListTargetsRequest& page);
-  Reply<v1::TargetHistory> History(int64_t target_id);
+  // A target with its newest `newest` proposals, their decisions and plans.
+  Reply<v1::TargetHistory> History(int64_t target_id, int newest);
   // The target's newest kProposalsRead proposals: the newest of each algorithm among them.
   static constexpr int kProposalsRead = 200;
   Reply<v1::ProposalList> Proposals(int64_t target_id);
@@ -53,8 +54,8 @@ class GroundApi {
   Reply<v1::DecideReply> Withdraw(uint64_t sequence, const std::string& reason);
   Reply<v1::Timeline> Timeline(const v1::TimelineRequest& page);
   Reply<v1::AuditLog> AuditNewest(int limit);
-  // Every current model's residual at each calibration sample.
-  Reply<v1::ModelResidualsList> ModelResiduals();
+  // Every current model's residual at each of its newest `newest` calibration samples.
+  Reply<v1::ModelResidualsList> ModelResiduals(int newest);
   // Every image record of one plan, page by page; the newest `limit` of every plan's.
   Reply<std::vector<v1::ImageInfo>> Images(uint64_t plan);
   Reply<std::vector<v1::ImageInfo>> NewestImages(int limit);

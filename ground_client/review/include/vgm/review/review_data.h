@@ -72,10 +72,12 @@ struct ReviewData {
 
 // What the window holds of lists that grow with the mission: the newest of each (and what is
 // selected), so that neither memory nor a refresh grows with the sols flown.
-constexpr int kAuditShown = 500;    // entries of the audit log
-constexpr int kTargetsShown = 200;  // targets in the list
-constexpr int kPlansShown = 200;    // plans in the timeline and the residual chart
-constexpr int kImagesShown = 400;   // image records: the newest 200 pairs in the pair list
+constexpr int kAuditShown = 500;            // entries of the audit log
+constexpr int kTargetsShown = 200;          // targets in the list
+constexpr int kTargetProposalsShown = 200;  // the selected target's newest proposals' plans
+constexpr int kSamplesCharted = 1000;       // each model's newest samples in the residual chart
+constexpr int kPlansShown = 200;            // plans in the timeline and the residual chart
+constexpr int kImagesShown = 400;           // image records: the newest 200 pairs in the pair list
 
 struct LoadRequest {
   int64_t target_id = 0;  // 0: none selected
