@@ -207,5 +207,58 @@ TEST(ShadedSaddleBlur, DerivativesMatchFiniteDifferences) {
   }
 }
 
+// A shade whose edge runs parallel to a line, at any offset from it and on either side, against
+// the same independent integration (its edge the line's own direction, or the opposite one).
+TEST(AlongLineShade, MatchesADirectIntegrationAtEveryOffset) {
+  const double phi[2] = {0.3, 1.6};
+  const SaddleBlur blur(std::cos(phi[0] - phi[1]));
+  int checked = 0;
+  for (int k = 0; k < 2; ++k) {
+    for (int side : {1, -1}) {
+      for (double delta : {-2.5, -0.4, 0.0, 0.3, 1.8}) {
+        for (double ak : {-1.7, -0.2, 0.6, 3.1}) {
+          for (double ao : {-2.2, 0.1, 0.9}) {
+            const double a1 = k == 0 ? ak : ao, a2 = k == 0 ? ao : ak;
+            const double phi_s = side > 0 ? phi[k] : phi[k] + M_PI;
+            const double want = ReferenceShaded(a1, a2, side * (ak + delta), phi[0], phi[1], phi_s);
+            EXPECT_NEAR(AlongLineShade::Of(blur, blur(ak, ao), ak, ao, delta, side).value, want,
+                        1e-6)
+                << k << " " << side << " " << delta << " " << ak << " " << ao;
+            ++checked;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(checked, 240);
+  // On the line itself the shade halves the print's blur (the two sides' shares are equal).
+  const double s = blur(0.4, -0.3).value;
+  EXPECT_NEAR(AlongLineShade::Of(blur, blur(0.4, -0.3), 0.4, -0.3, 0.0, 1).value +
+                  AlongLineShade::Of(blur, blur(0.4, -0.3), 0.4, -0.3, 0.0, -1).value,
+              s, 1e-12);
+}
+
+TEST(AlongLineShade, DerivativesMatchFiniteDifferences) {
+  const double h = 1e-6, rho = std::cos(0.3 - 1.6);
+  for (int side : {1, -1}) {
+    for (auto [ak, ao, delta] : {std::tuple{0.4, -0.7, 0.9}, std::tuple{-1.1, 0.3, -0.6}}) {
+      auto value = [&](double bk, double bo, double r, double d) {
+        return AlongLineShade::Of(SaddleBlur(r), SaddleBlur(r)(bk, bo), bk, bo, d, side).value;
+      };
+      const AlongLineShade t =
+          AlongLineShade::Of(SaddleBlur(rho), SaddleBlur(rho)(ak, ao), ak, ao, delta, side);
+      const double v = 1 / (2 * h);
+      EXPECT_NEAR(t.d_ak, (value(ak + h, ao, rho, delta) - value(ak - h, ao, rho, delta)) * v,
+                  1e-7);
+      EXPECT_NEAR(t.d_ao, (value(ak, ao + h, rho, delta) - value(ak, ao - h, rho, delta)) * v,
+                  1e-7);
+      EXPECT_NEAR(t.d_rho, (value(ak, ao, rho + h, delta) - value(ak, ao, rho - h, delta)) * v,
+                  1e-7);
+      EXPECT_NEAR(t.d_delta, (value(ak, ao, rho, delta + h) - value(ak, ao, rho, delta - h)) * v,
+                  1e-7);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vgm

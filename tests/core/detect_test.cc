@@ -194,6 +194,41 @@ TEST(DetectFiducial, FindsAPlateWithADarkSquareWhollyInShade) {
   }
 }
 
+// A shade whose edge runs along a boundary line through the centre (vgm render --shadow draws
+// one): the line's step and the shade's are one, which the general shaded form cannot separate.
+// Each of the four half-planes, two shade factors: every plate is found within 0.1 px or
+// refused, and those with the edge along the plate's x line, where the fit without a shade
+// leaves the window unexplained, are found within 0.05 px by the form with the edge parallel to
+// the line (they were refused, "46 % of the pixels ... do not fit"). Along the y line the general
+// form is taken (2 of 4 are found 0.06-0.07 px off, one is refused: docs/imaging.md).
+TEST(DetectFiducial, FindsAPlateWithAShadowEdgeAlongABoundaryLine) {
+  const CameraModel camera = testing::Pinhole();
+  const auto X = testing::PlateFacing({0.6, 0.004, -0.002}, -Eigen::Vector3d::UnitX(), 0.3);
+  int trials = 0;
+  for (const Eigen::Vector2d& normal : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1),
+                                        Eigen::Vector2d(-1, 0), Eigen::Vector2d(0, -1)}) {
+    for (double factor : {0.3, 0.5}) {
+      RenderOptions o;
+      o.seed = uint64_t(++trials);
+      o.shadow = true;
+      o.shadow_normal = normal;
+      o.shadow_offset = 0;
+      o.shadow_factor = factor;
+      const Trial t = RenderAndDetect(camera, X, o);
+      const bool along_x_line = normal.x() == 0;
+      if (!along_x_line && !t.detection.ok()) {
+        EXPECT_EQ(t.detection.status().code(), StatusCode::kNoSolution);
+        continue;
+      }
+      ASSERT_TRUE(t.detection.ok())
+          << normal.transpose() << ", f " << factor << ": " << t.detection.status().message();
+      EXPECT_TRUE(t.detection->shadow_edge);
+      EXPECT_LT(t.error(), along_x_line ? 0.05 : 0.1) << normal.transpose() << ", f " << factor;
+      EXPECT_LT(t.detection->uv_sigma_px, 0.05);
+    }
+  }
+}
+
 // A rendered view (vgm simulate data/testbed --images --seed 1, grid pose 64, right hazcam)
 // where a faint edge nearly along a boundary line fitted as a shade (f 0.89) and, once the
 // crossings were left out, pulled the centre 0.64 px along that line. The plate centre's exact

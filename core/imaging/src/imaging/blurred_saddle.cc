@@ -109,4 +109,34 @@ BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as
   return out;
 }
 
+AlongLineShade AlongLineShade::Of(const SaddleBlur& blur, const BlurredSaddle& print, double ak,
+                                  double ao, double delta, int side) {
+  const double pdf_o = std::exp(-0.5 * ao * ao) / std::sqrt(2 * M_PI);
+  const BlurredSaddle shifted = blur(ak + delta, ao);
+  AlongLineShade t;
+  // Side +1: H(a_k + delta + u) sgn(a_k + u) is 2 [u > -a_k] - [u > -a_k - delta] for delta >= 0
+  // and [u > -a_k - delta] otherwise; E[[u_k > -x] sgn(a_o + u_o)] = (E + S(x, a_o)) / 2.
+  if (delta >= 0) {
+    t.value = 0.5 * std::erf(ao / std::sqrt(2.0)) + print.value - 0.5 * shifted.value;
+    t.d_ak = print.d_a - 0.5 * shifted.d_a;
+    t.d_ao = pdf_o + print.d_b - 0.5 * shifted.d_b;
+    t.d_rho = print.d_rho - 0.5 * shifted.d_rho;
+    t.d_delta = -0.5 * shifted.d_a;
+  } else {
+    t.value = 0.5 * (std::erf(ao / std::sqrt(2.0)) + shifted.value);
+    t.d_ak = 0.5 * shifted.d_a;
+    t.d_ao = pdf_o + 0.5 * shifted.d_b;
+    t.d_rho = 0.5 * shifted.d_rho;
+    t.d_delta = 0.5 * shifted.d_a;
+  }
+  if (side < 0) {  // H(-x) = 1 - H(x): the print less the other side's
+    t.value = print.value - t.value;
+    t.d_ak = print.d_a - t.d_ak;
+    t.d_ao = print.d_b - t.d_ao;
+    t.d_rho = print.d_rho - t.d_rho;
+    t.d_delta = -t.d_delta;
+  }
+  return t;
+}
+
 }  // namespace vgm

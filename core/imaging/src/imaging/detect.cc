@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -485,17 +487,26 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 class SaddleModelFit {
  public:
   enum class Shade {
-    kNone,     // no shadow edge
-    kProduct,  // the shade's edge free (locates it)
-    kMasked,   // the edge held where the pixels left out near its crossing were chosen
+    kNone,       // no shadow edge
+    kProduct,    // the shade's edge free (locates it)
+    kMasked,     // the edge held where the pixels left out near its crossing were chosen
+    kAlongLine,  // the edge parallel to one boundary line, at a free offset from it
+  };
+  // Which line a kAlongLine shade runs along (0, 1) and on which side of it (+1: where
+  // n_k . (p - c) + d > 0) the shade lies.
+  struct AlongLine {
+    int line;
+    int side;
   };
   // How far from a shade's edge its blur (then the pixel's own width) still varies.
   static double BandHalfWidth(double sigma) { return 3.0 * sigma + 1.5; }
   // The window is the parallelogram |n_k . (p - c)| <= half_width[k] around the lines' crossing,
   // which follows the plate's own shape however foreshortened.
   SaddleModelFit(const Region& region, const Fit& fit, const double half_width[2], double sigma,
-                 Shade shade, double shade_factor = 0.5)
-      : origin_(fit.c), shade_(fit.shadow ? shade : Shade::kNone) {
+                 Shade shade, double shade_factor = 0.5, AlongLine along = {0, 1})
+      : origin_(fit.c),
+        shade_(fit.shadow || shade == Shade::kAlongLine ? shade : Shade::kNone),
+        along_(along) {
     const Eigen::Vector2d& c = fit.c;
     const double sin_angle = std::max(std::sin(fit.angle), 0.2);
     const double reach = std::hypot(half_width[0], half_width[1]) / sin_angle;
@@ -506,17 +517,22 @@ class SaddleModelFit {
         // A pixel at full scale says only that the light was at least that: it is left out
         // rather than fitted as if it had been measured.
         if (region.Raw(u, v) >= 1.0) continue;
-        if (shade_ != Shade::kNone && NearAllThree(fit, Eigen::Vector2d(u, v), band)) continue;
+        if ((shade_ == Shade::kProduct || shade_ == Shade::kMasked) &&
+            NearAllThree(fit, Eigen::Vector2d(u, v), band)) {
+          continue;
+        }
         x_.push_back(u - c.x());
         y_.push_back(v - c.y());
         value_.push_back(region.Raw(u, v));
       }
     }
     weight_.assign(x_.size(), 1.0);
-    theta_.resize(shade_ == Shade::kNone ? 5 : 8);
+    theta_.resize(shade_ == Shade::kNone ? 5 : shade_ == Shade::kAlongLine ? 7 : 8);
     theta_.head<5>() << 0, 0, std::atan2(fit.lines[0].n.y(), fit.lines[0].n.x()),
         std::atan2(fit.lines[1].n.y(), fit.lines[1].n.x()), std::log(sigma);
-    if (shade_ != Shade::kNone) {
+    if (shade_ == Shade::kAlongLine) {
+      theta_.tail<2>() << 0, shade_factor;  // (d px, f): the edge on the line to begin with
+    } else if (shade_ != Shade::kNone) {
       const Line& edge = *fit.shadow;
       theta_.tail<3>() << std::atan2(edge.n.y(), edge.n.x()), edge.rho - edge.n.dot(c),
           shade_factor;
@@ -528,7 +544,8 @@ class SaddleModelFit {
                   Eigen::MatrixXd* jacobian) const {
     const Eigen::Index n = Eigen::Index(x_.size());
     const Eigen::Index m = theta.size();
-    const bool shaded = shade_ != Shade::kNone;
+    const bool along = shade_ == Shade::kAlongLine;
+    const bool shaded = shade_ != Shade::kNone && !along;
     const double c1 = std::cos(theta[2]), s1 = std::sin(theta[2]);
     const double c2 = std::cos(theta[3]), s2 = std::sin(theta[3]);
     const double inv_s = std::exp(-theta[4]);
@@ -545,13 +562,13 @@ class SaddleModelFit {
     const auto [rho_s2, drho_s2] = correlation(phi_s, theta[3]);
     const ShadedSaddleBlur shaded_blur(rho_s1, rho_s2);
     const double cs = std::cos(phi_s), ss = std::sin(phi_s);
-    const double f = shaded ? theta[7] : 1.0;
+    const double f = shade_ == Shade::kNone ? 1.0 : theta[m - 1];
     // Per pixel: the light's mean and saddle columns before their linear terms, L and (L S)
     // blurred, and (if asked) their derivatives by theta.
     Eigen::Matrix<double, Eigen::Dynamic, 6> basis(n, 6);
     Eigen::MatrixXd d_light, d_saddle;  // n x m: d L / d theta, d (L S) / d theta
     if (jacobian) {
-      if (shaded) d_light.setZero(n, m);  // the light is 1 everywhere without a shade
+      if (shade_ != Shade::kNone) d_light.setZero(n, m);  // the light is 1 without a shade
       d_saddle.setZero(n, m);
     }
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -595,6 +612,38 @@ class SaddleModelFit {
           d_light(i, 7) = cdf;
         }
       }
+      if (along) {
+        // The shade's edge parallel to line k at d px from it: H(side (a_k + delta)) with
+        // delta = d / s. Its product with the print, blurred, has a closed form in the print's
+        // own blur (see AlongLineShade), exact however near the edge runs to the line.
+        const int k = along_.line;
+        const double ak = k == 0 ? a1 : a2, ao = k == 0 ? a2 : a1;
+        const double* dak = k == 0 ? da1 : da2;
+        const double* dao = k == 0 ? da2 : da1;
+        const double delta = theta[5] * inv_s;
+        // The print's blur at (a_k, a_o): s12 itself, its derivatives swapped for line 2.
+        BlurredSaddle print = s12;
+        if (k == 1) std::swap(print.d_a, print.d_b);
+        const AlongLineShade t = AlongLineShade::Of(blur, print, ak, ao, delta, along_.side);
+        const double x = along_.side * (ak + delta);
+        const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+        light = 1 - (1 - f) * cdf;
+        saddle = s12.value - (1 - f) * t.value;
+        if (jacobian) {
+          for (int j = 0; j < 5; ++j)
+            d_saddle(i, j) -= (1 - f) * (t.d_ak * dak[j] + t.d_ao * dao[j]);
+          d_saddle(i, 2) -= (1 - f) * t.d_rho * drho12;
+          d_saddle(i, 3) += (1 - f) * t.d_rho * drho12;
+          d_saddle(i, 4) -= (1 - f) * t.d_delta * -delta;
+          d_saddle(i, 5) = -(1 - f) * t.d_delta * inv_s;
+          d_saddle(i, 6) = t.value;
+          const double dl_dx = -(1 - f) * std::exp(-0.5 * x * x) / std::sqrt(2 * M_PI);
+          for (int j = 0; j < 5; ++j) d_light(i, j) = dl_dx * along_.side * dak[j];
+          d_light(i, 4) += dl_dx * along_.side * -delta;
+          d_light(i, 5) = dl_dx * along_.side * inv_s;
+          d_light(i, 6) = cdf;
+        }
+      }
       basis.row(i) << light, x_[i] * light, y_[i] * light, saddle, x_[i] * saddle, y_[i] * saddle;
     }
     const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), n);
@@ -614,7 +663,7 @@ class SaddleModelFit {
         const double mean = light[0] + light[1] * x_[i] + light[2] * y_[i];
         const double amplitude = light[3] + light[4] * x_[i] + light[5] * y_[i];
         jacobian->row(i) = -amplitude * d_saddle.row(i);
-        if (shaded) jacobian->row(i) -= mean * d_light.row(i);
+        if (shade_ != Shade::kNone) jacobian->row(i) -= mean * d_light.row(i);
       }
       *jacobian -= basis * solver.solve(wb.transpose() * *jacobian);
     }
@@ -672,9 +721,10 @@ class SaddleModelFit {
 
   Eigen::Vector2d Centre() const { return origin_ + theta_.head<2>(); }
   // Whether the product fit found a real shade (a false edge fits a factor near 1).
-  bool shadow() const { return shade_ != Shade::kNone && theta_[7] <= kMaxShadowFactor; }
+  bool shadow() const { return shade_ != Shade::kNone && ShadeFactor() <= kMaxShadowFactor; }
   // The product fit's shadow edge in image coordinates, normal into the shade.
   Line ShadowEdge() const {
+    VGM_CHECK(shade_ == Shade::kProduct || shade_ == Shade::kMasked);
     Line edge;
     edge.n = Eigen::Vector2d(std::cos(theta_[5]), std::sin(theta_[5]));
     edge.d = Eigen::Vector2d(-edge.n.y(), edge.n.x());
@@ -836,6 +886,7 @@ class SaddleModelFit {
 
   Eigen::Vector2d origin_;
   Shade shade_ = Shade::kNone;
+  AlongLine along_ = {0, 1};
   std::vector<double> x_, y_, value_, weight_;
   Eigen::VectorXd theta_;
   Eigen::VectorXd residuals_;
@@ -1106,12 +1157,49 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
   }
-  const SaddleModelFit& model = masked ? *masked : *product;
+  // A shade whose edge runs along a boundary line, within its blur, is one the forms above
+  // cannot tell from the line's own step: the search keeps away from the lines, the general
+  // form degenerates as the edge turns parallel to one, and the clear-line test drops it (the
+  // edge on a line through the centre was refused, "48 % of the pixels do not fit"). So where
+  // the fit without a usable shade leaves the window unexplained, an edge parallel to each line,
+  // on either side and at a free offset, is tried, and the best that explains the window kept.
+  std::optional<SaddleModelFit> along;
+  if (!masked && product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
+    std::vector<SaddleModelFit> solved;
+    for (int line = 0; line < 2; ++line) {
+      for (int side : {1, -1}) {
+        SaddleModelFit candidate(region, *fit, half_width, product->Sigma(),
+                                 SaddleModelFit::Shade::kAlongLine, 0.5, {line, side});
+        if (candidate.Solve() && candidate.shadow()) solved.push_back(std::move(candidate));
+      }
+    }
+    const SaddleModelFit* best = nullptr;
+    for (const SaddleModelFit& candidate : solved) {
+      if (candidate.OutlierFraction(outlier_threshold) <= kMaxOutliers &&
+          (best == nullptr || candidate.RobustRms() < best->RobustRms())) {
+        best = &candidate;
+      }
+    }
+    // Another edge that explains the window nearly as well (within twice the share of pixels
+    // allowed unexplained) yet puts the centre elsewhere is the ambiguity of a bright square
+    // wholly in shade whose edge runs over the dark squares, where it can be taken along either
+    // line: neither is used.
+    const double near_limit = 2 * kMaxOutliers;
+    const bool ambiguous =
+        best != nullptr &&
+        std::any_of(solved.begin(), solved.end(), [&](const SaddleModelFit& other) {
+          return other.OutlierFraction(outlier_threshold) <= near_limit &&
+                 (other.Centre() - best->Centre()).norm() >
+                     2 * std::max(other.CentreSigma(), best->CentreSigma());
+        });
+    if (best != nullptr && !ambiguous) along.emplace(*best);
+  }
+  const SaddleModelFit& model = along ? *along : masked ? *masked : *product;
   out.uv = model.Centre();
   // With a shade, the fit that placed its edge also says how well the edge and the lines are
   // told apart (the final fit holds the edge).
   out.uv_sigma_px = std::max(model.CentreSigma(), masked ? product->CentreSigma() : 0.0);
-  out.shadow_edge = masked.has_value();
+  out.shadow_edge = masked.has_value() || along.has_value();
   out.edge_sigma_px = model.Sigma();
   out.print_contrast = model.PrintContrast();
   if (out.edge_sigma_px > kMaxEdgeSigmaPx) {

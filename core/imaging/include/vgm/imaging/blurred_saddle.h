@@ -57,4 +57,22 @@ class ShadedSaddleBlur {
   SaddleBlur s1_, s2_;
 };
 
+// The same pattern shaded beyond an edge parallel to boundary line k, at delta (in blur sigmas)
+// from it: E[H(side (a_k + delta + u_k)) sgn(a_k + u_k) sgn(a_o + u_o)], side = +1 or -1 the
+// shaded side, line o the other. The general form above degenerates here (the shade's and line
+// k's blurs are one, |rho_sk| = 1); this one is exact at every offset, from the print's own blur
+// S at (a_k, a_o) and (a_k + delta, a_o): for side +1, with E = erf(a_o / sqrt 2),
+//   delta >= 0: E / 2 + S(a_k, a_o) - S(a_k + delta, a_o) / 2,
+//   delta <  0: (E + S(a_k + delta, a_o)) / 2,
+// and for side -1 the print less that. A shade along a line is what the other form cannot
+// separate from the line's own step.
+struct AlongLineShade {
+  double value = 0;
+  double d_ak = 0, d_ao = 0, d_rho = 0, d_delta = 0;  // its partial derivatives
+  // `blur` is SaddleBlur(n_k . n_o) and `print` its value at (a_k, a_o), which a caller has at
+  // hand.
+  static AlongLineShade Of(const SaddleBlur& blur, const BlurredSaddle& print, double ak, double ao,
+                           double delta, int side);
+};
+
 }  // namespace vgm
