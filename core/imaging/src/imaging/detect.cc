@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -853,11 +851,6 @@ class SaddleModelFit {
   }
 
  private:
-  // The centre's standard error along its worst direction: the Gauss-Newton covariance of the
-  // nonlinear parameters (the light projected out; a held edge has no variance) scaled by the
-  // residuals' robust spread. A direction the pixels do not constrain must show as a large
-  // variance, not be dropped as a pseudo-inverse would: the information is scaled to a unit
-  // diagonal and inverted.
   // The masked fit holds its edge where the mask was drawn: the edge's two parameters leave a
   // normal matrix (their rows and columns become the identity's) and the gradient.
   void HoldEdge(Eigen::MatrixXd* normal, Eigen::VectorXd* gradient) const {
@@ -869,6 +862,12 @@ class SaddleModelFit {
       if (gradient != nullptr) (*gradient)[j] = 0;
     }
   }
+
+  // The centre's standard error along its worst direction: the Gauss-Newton covariance of the
+  // nonlinear parameters (the light projected out; a held edge has no variance) scaled by the
+  // residuals' robust spread. A direction the pixels do not constrain must show as a large
+  // variance, not be dropped as a pseudo-inverse would: the information is scaled to a unit
+  // diagonal and inverted.
   double CentreSigma(const Eigen::MatrixXd& jacobian) const {
     const Eigen::Map<const Eigen::VectorXd> w(weight_.data(), Eigen::Index(weight_.size()));
     Eigen::MatrixXd information = jacobian.transpose() * w.asDiagonal() * jacobian;
