@@ -537,12 +537,7 @@ grpc::Status GroundServiceImpl::GetModelResiduals(grpc::ServerContext* context,
   if (!Caller(context, {}, "read", &refusal).ok()) return refusal;
   const PageRequest page =
       PageOf(request->after_sample_id(), request->limit(), request->newest(), kDefaultPage);
-  if (page.limit < 1 || page.limit > Views::kMaxPage || page.after < 0) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            page.after < 0 ? "after_sample_id: " + std::to_string(page.after) + " is negative"
-                           : "limit: " + std::to_string(page.limit) + " is not in 1.." +
-                                 std::to_string(Views::kMaxPage)};
-  }
+  if (const Status checked = Views::CheckPage(page); !checked.ok()) return ToGrpc(checked);
   auto models = views_->FittedModels(request->algorithm());
   if (!models.ok()) return ToGrpc(models.status());
   for (const auto& fitted : *models) {

@@ -7,9 +7,7 @@
 
 namespace vgm {
 
-namespace {
-
-Status CheckPage(const PageRequest& page, int max_page = Views::kMaxPage) {
+Status Views::CheckPage(const PageRequest& page, int max_page) {
   if (page.limit < 1 || page.limit > max_page) {
     return InvalidInput("limit: " + std::to_string(page.limit) + " is not in 1.." +
                         std::to_string(max_page));
@@ -17,8 +15,6 @@ Status CheckPage(const PageRequest& page, int max_page = Views::kMaxPage) {
   if (page.after < 0) return InvalidInput("after: " + std::to_string(page.after) + " is negative");
   return Status::Ok();
 }
-
-}  // namespace
 
 Views::Views(DownlinkRepository* downlink, ObservationRepository* observations,
              TargetRepository* targets, PlanRepository* plans, AuditRepository* audit,

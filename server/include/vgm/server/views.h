@@ -38,6 +38,8 @@ class Views {
   // Every list is read in pages (limit 1..kMaxPage), so that no reply grows with the mission;
   // a page beyond the limit is refused, not cut.
   static constexpr int kMaxPage = 1000;
+  // INVALID_INPUT naming the limit or the key when a page request is out of bounds.
+  static Status CheckPage(const PageRequest& page, int max_page = kMaxPage);
   // A page of the plans by sequence, each with what it achieved; and how many there are.
   StatusOr<std::vector<PlanView>> Timeline(const PageRequest& page);
   StatusOr<int64_t> PlanCount();
