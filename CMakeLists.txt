@@ -16,12 +16,19 @@ option(VGM_BUILD_TESTS "Build the tests" ON)
 option(VGM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(VGM_FUZZ "Build tests/fuzz's targets as libFuzzer programs (clang; deploy/fuzz.sh)" OFF)
 option(VGM_WERROR "Warnings are errors (off only for another compiler's build: deploy/fuzz.sh)" ON)
+option(VGM_FULL_DEBUG_INFO "Full debug information in RelWithDebInfo builds (default: line tables)"
+       OFF)
 
 # Warnings are errors for vgm's own code; third-party headers are included as SYSTEM.
 set(VGM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
     -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion)
 if(VGM_WERROR)
   list(APPEND VGM_WARNINGS -Werror)
+endif()
+if(NOT VGM_FULL_DEBUG_INFO)
+  # Line tables only (after CMake's -g, so it wins): backtraces and sanitizer reports keep file
+  # and line, and a build takes about a third less time. A debugger wants VGM_FULL_DEBUG_INFO.
+  add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
 endif()
 if(VGM_SANITIZE)
   # Under ASan, Eigen switches to its own aligned malloc (it checks __SANITIZE_ADDRESS__), while

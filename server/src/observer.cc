@@ -72,7 +72,8 @@ Status Observer::ObservePose(const DhChain& chain, const PoseToObserve& pose) {
     sample.plan_sequence = pose.plan_sequence;
     sample.pose_index = pose.pose_index;
     sample.target_id = pose.plan_kind == "calibration" ? 0 : pose.target_id;
-    sample.sample = {q, o.left.uv, o.right.uv};
+    // The downlinked pose does not say which way the move drove each joint: approach unknown.
+    sample.sample = {q, o.left.uv, o.right.uv, Eigen::VectorXd()};
     o.sample = sample;
     if (auto cv = MeasureCorrectionVector(nominal_, p_kin_Rover, o.left.uv, o.right.uv, sigma_px_);
         cv.ok()) {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "science_fixtures.h"
 #include "vgm/algorithms/algorithm.h"
 #include "vgm/algorithms/auto_select.h"
@@ -59,6 +61,37 @@ TEST(Joint, ModelsDroopThatNoDhTableHolds) {
   const Evaluation e = EvaluateOn(data, {"dhtune", "joint"});
   EXPECT_LT(Mean(e, "joint", true), 0.05);
   EXPECT_LE(Mean(e, "joint", true), Mean(e, "dhtune", true));
+}
+
+TEST(Joint, ModelsBacklashFromTheRecordedApproach) {
+  // A 0.1 deg deadband: the links lag the servos by 0.05 deg on the side they were driven from.
+  const auto data = testing::Simulate("backlash,link_lengths", 14);
+  ASSERT_EQ(data.dataset.train.front().approach.size(), 5);
+  JointAlgorithm joint;
+  ASSERT_TRUE(joint.Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  ASSERT_EQ(joint.backlash().size(), 5);
+  const double half_deadband = 0.05 * M_PI / 180;
+  // A joint the grid drives to both sides of stow shows its backlash; for one always approached
+  // from the same side it is one more offset, and the fit may split the two either way.
+  int both_sides = 0;
+  for (int i = 0; i < 5; ++i) {
+    int up = 0, down = 0;
+    for (const Sample& s : data.dataset.train) (s.approach[i] > 0 ? up : down) += 1;
+    if (up < 5 || down < 5) continue;
+    ++both_sides;
+    EXPECT_NEAR(joint.backlash()[i], half_deadband, 0.1 * half_deadband) << "joint " << i + 1;
+  }
+  ASSERT_GE(both_sides, 1);
+  EXPECT_LT(joint.report().residual_after, 0.01);
+  const Evaluation with = EvaluateOn(data, {"joint"});
+  // The same samples without their approach: the lag is an error no parameter holds.
+  testing::SimulatedData blind = data;
+  for (auto* rows : {&blind.dataset.train, &blind.dataset.test}) {
+    for (Sample& s : *rows) s.approach.resize(0);
+  }
+  const Evaluation without = EvaluateOn(blind, {"joint"});
+  EXPECT_LT(Mean(with, "joint", true), 0.05);
+  EXPECT_GT(Mean(without, "joint", true), 3 * Mean(with, "joint", true));
 }
 
 TEST(Epec, ReproducesItsTrainingPointsExactly) {
@@ -173,6 +206,44 @@ TEST(Samples, RejectBadRowsWithFileAndLine) {
   expect(header + "0,1,-2,0,1,300,nan,250,200\n", "column 'vl': 'nan' is not finite");
 }
 
+TEST(Samples, CarryTheirApproachInACompanionFile) {
+  const NominalSystem nominal = testing::TestbedSystem();
+  const std::string dir = ::testing::TempDir() + "/vgm_approach";
+  std::filesystem::create_directories(dir);
+  std::vector<Sample> samples(2);
+  for (int i = 0; i < 2; ++i) {
+    samples[i].q = Eigen::VectorXd::Constant(5, 0.1 * i);
+    samples[i].uv_left = {300, 200};
+    samples[i].uv_right = {250, 200};
+    samples[i].approach = Eigen::VectorXd::Constant(5, i == 0 ? 1.0 : -1.0);
+  }
+  samples[1].approach[2] = 0;
+  ASSERT_TRUE(WriteSamples(dir + "/train.csv", samples, 5).ok());
+  EXPECT_EQ(ApproachPath(dir + "/train.csv"), dir + "/train_approach.csv");
+  const auto read = ReadSamples(dir + "/train.csv", nominal);
+  ASSERT_TRUE(read.ok()) << read.status().message();
+  ASSERT_EQ(read->size(), 2u);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ((*read)[i].approach, samples[i].approach) << i;
+
+  // Samples without an approach leave no stale companion behind to be read with them.
+  for (Sample& s : samples) s.approach.resize(0);
+  ASSERT_TRUE(WriteSamples(dir + "/train.csv", samples, 5).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir + "/train_approach.csv"));
+  EXPECT_EQ(ReadSamples(dir + "/train.csv", nominal)->front().approach.size(), 0);
+
+  auto refused = [&](const std::string& text, const std::string& needle) {
+    std::vector<Sample> rows = samples;
+    const Status status = ParseApproach(text, "train_approach.csv", 5, &rows);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find(needle), std::string::npos) << status.message();
+  };
+  const std::string header = "a1,a2,a3,a4,a5\n";
+  refused(header + "1,1,1,1,1\n1,0.5,1,1,1\n",
+          "train_approach.csv:3: a2 is 0.5; an approach is -1, 0 or 1");
+  refused(header + "1,1,1,1,1\n", "1 approach rows for 2 samples");
+  refused(header + "1,1,1,1\n1,1,1,1,1\n", "train_approach.csv:2: expected 5 columns, got 4");
+}
+
 }  // namespace
 }  // namespace vgm
 
@@ -228,8 +299,9 @@ double PredictedOverAchieved(const VgmAlgorithm& algorithm, const testing::Simul
     const Sample& t = data.dataset.test[i];
     const Proposal p = algorithm.Propose(t.uv_left, t.uv_right).value();
     predicted += p.predicted_residual_mm * p.predicted_residual_mm;
-    const double miss =
-        1000 * (data.truth.Settle(p.q).p_Rover - data.dataset_truth.p_test_Rover[i]).norm();
+    const double miss = 1000 * (data.truth.Settle(p.CommandApproaching(t.approach)).p_Rover -
+                                data.dataset_truth.p_test_Rover[i])
+                                   .norm();
     achieved += miss * miss;
   }
   return std::sqrt(predicted / achieved);

@@ -64,7 +64,7 @@ class ModelBankTest : public ::testing::Test {
     StoredSample sample;
     sample.plan_sequence = sequence;
     sample.pose_index = pose;
-    sample.sample = {q, o.left.uv, o.right.uv};
+    sample.sample = {q, o.left.uv, o.right.uv, Eigen::VectorXd()};
     o.sample = sample;
     ASSERT_TRUE(store_->observations().StoreObservation(o).ok());
   }

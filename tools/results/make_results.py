@@ -362,9 +362,11 @@ def main():
       "redundant configuration (the IDD has 5 joints for 3 constraints), so it is above the "
       "true floor. vgm resolves redundancy toward the training poses nearest the target; the "
       "oracle uses the same rule.")
-    w("- **Backlash** (a 0.1° deadband whose side depends on the approach direction) is what "
-      "keeps `joint` above the floor with all sources on: the samples do not record the approach "
-      "direction, so no model of them can hold it.")
+    w("- **Backlash** (a 0.1° deadband whose side depends on the approach direction) is an "
+      "error no kinematic model of the reported joints holds. The simulated samples record "
+      "which way each joint was driven (`train_approach.csv`), and `joint` fits a backlash per "
+      "joint from them; the paper's methods do not, so with all sources on the lag is part of "
+      "what keeps them above the floor.")
     w("- **Online**, every algorithm reaches the floor's neighbourhood after one or two online "
       "steps. Later steps do not keep improving: every algorithm and the oracle see the same "
       "random stream of trajectory-generator errors (10 % of moves, up to 0.3°, as the paper's "

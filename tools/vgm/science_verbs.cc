@@ -49,8 +49,8 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   const std::string& dir = options.out_dir;
   VGM_RETURN_IF_ERROR(WriteNominalSystem(nominal, dir));
   const int n = nominal.arm.NumJoints();
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/train.csv", FormatSamples(c.train, n)));
-  VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/test.csv", FormatSamples(c.test, n)));
+  VGM_RETURN_IF_ERROR(WriteSamples(dir + "/train.csv", c.train, n));
+  VGM_RETURN_IF_ERROR(WriteSamples(dir + "/test.csv", c.test, n));
   VGM_RETURN_IF_ERROR(truth.Write(dir + "/truth"));
   VGM_RETURN_IF_ERROR(
       WriteTextFile(dir + "/truth/train_truth.csv", FormatPoints(c.train_p_true_Rover)));
@@ -96,8 +96,8 @@ Status Fit(const FitVerbOptions& options, std::ostream& out) {
   VGM_RETURN_IF_ERROR(algorithm->Fit(dataset.nominal, train, FitOptions{}));
   VGM_RETURN_IF_ERROR(algorithm->Save(options.out_dir));
   // The training samples travel with the model: propose resolves redundancy toward them.
-  VGM_RETURN_IF_ERROR(WriteTextFile(options.out_dir + "/train.csv",
-                                    FormatSamples(train, dataset.nominal.arm.NumJoints())));
+  VGM_RETURN_IF_ERROR(
+      WriteSamples(options.out_dir + "/train.csv", train, dataset.nominal.arm.NumJoints()));
   const FitReport& r = algorithm->report();
   out << "vgm fit: " << r.algorithm << " on " << r.sample_count << " samples, residual "
       << Fmt("%.3f", r.residual_before) << " -> " << Fmt("%.3f", r.residual_after) << " "

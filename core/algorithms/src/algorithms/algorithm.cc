@@ -110,7 +110,8 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
     for (size_t i = fold; i < train.size(); i += folds) {
       const auto command = model->CommandPoint(train[i].uv_left, train[i].uv_right);
       if (command.ok())
-        miss_mm[i] = 1000 * (*command - model->ModelToolPosition(train[i].q)).norm();
+        miss_mm[i] =
+            1000 * (*command - model->ModelToolPosition(model->LinkAngles(train[i]))).norm();
     }
   }
   double miss_sq = 0, predicted_sq = 0;
@@ -156,7 +157,23 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
   const DhChain chain(models_.arm);
   const Eigen::VectorXd reference =
       ReferencePose(pose_positions_Rover_, poses_, out.p_command_Rover, chain.MidRange());
-  VGM_ASSIGN_OR_RETURN(out.q, SolveArm(out.p_command_Rover, reference));
+  VGM_ASSIGN_OR_RETURN(const Eigen::VectorXd q_link, SolveArm(out.p_command_Rover, reference));
+  out.q = q_link;
+  if (backlash_.size() == q_link.size()) {
+    // The side the nearest training sample was approached from.
+    size_t nearest = 0;
+    for (size_t i = 1; i < pose_positions_Rover_.size(); ++i) {
+      if ((pose_positions_Rover_[i] - out.p_command_Rover).norm() <
+          (pose_positions_Rover_[nearest] - out.p_command_Rover).norm()) {
+        nearest = i;
+      }
+    }
+    if (nearest < train_.size() && train_[nearest].approach.size() == q_link.size()) {
+      out.backlash_rad = backlash_;
+      out.approach = train_[nearest].approach;
+      out.q = q_link + backlash_.cwiseProduct(out.approach);
+    }
+  }
   // Online, what is left of the model's error is the residual estimate's uncertainty.
   const double s2 = prediction_scale_ * prediction_scale_;
   const Eigen::Matrix3d covariance =
@@ -164,7 +181,7 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
                        : Eigen::Matrix3d(s2 * (point.covariance + ModelCovariance(out)));
   out.predicted_residual_mm = 1000 * std::sqrt(std::max(covariance.trace(), 0.0));
   const Eigen::Vector3d p_seen_Rover =
-      ModelToolPosition(out.q) - Correction(point.p_Rover) - online;
+      ModelToolPosition(q_link) - Correction(point.p_Rover) - online;
   if (auto predicted = PredictFiducial(models_.left, models_.right, p_seen_Rover, covariance);
       predicted.ok()) {
     out.predicted = *predicted;
@@ -174,6 +191,18 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
 
 Eigen::Vector3d VgmAlgorithm::ModelToolPosition(const Eigen::VectorXd& q) const {
   return DhChain(models_.arm).ToolPosition(q);
+}
+
+Eigen::VectorXd VgmAlgorithm::LinkAngles(const Sample& sample) const {
+  if (backlash_.size() != sample.q.size() || sample.approach.size() != sample.q.size()) {
+    return sample.q;
+  }
+  return sample.q - backlash_.cwiseProduct(sample.approach);
+}
+
+Eigen::VectorXd Proposal::CommandApproaching(const Eigen::VectorXd& planned) const {
+  if (backlash_rad.size() != q.size() || planned.size() != q.size()) return q;
+  return q + backlash_rad.cwiseProduct(planned - approach);
 }
 
 StatusOr<Eigen::VectorXd> VgmAlgorithm::SolveArm(const Eigen::Vector3d& p_Rover,
@@ -245,8 +274,8 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
     VGM_ASSIGN_OR_RETURN(const StereoPoint seen,
                          Triangulate(local->models_.left, local->models_.right, s.uv_left,
                                      s.uv_right, local->detection_sigma_px_));
-    const Eigen::Vector3d mismatch =
-        local->ModelToolPosition(s.q) - local->Correction(seen.p_Rover) - seen.p_Rover;
+    const Eigen::Vector3d mismatch = local->ModelToolPosition(local->LinkAngles(s)) -
+                                     local->Correction(seen.p_Rover) - seen.p_Rover;
     const Eigen::Matrix3d w = seen.covariance.inverse();
     information += w;
     weighted += w * mismatch;

@@ -30,9 +30,10 @@ Status AutoAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<S
         // measured the nominal arm's error as much as the candidate's). A row the candidate
         // cannot triangulate counts against it, at 1 m.
         const auto command = candidate->CommandPoint(train[i].uv_left, train[i].uv_right);
-        residuals.push_back(
-            command.ok() ? 1000 * (*command - candidate->ModelToolPosition(train[i].q)).norm()
-                         : 1000.0);
+        residuals.push_back(command.ok() ? 1000 * (*command - candidate->ModelToolPosition(
+                                                                  candidate->LinkAngles(train[i])))
+                                                      .norm()
+                                         : 1000.0);
       }
       const double n = static_cast<double>(residuals.size());
       double mean = 0, ss = 0;

@@ -23,20 +23,30 @@ namespace {
 constexpr int kCameraBlock = 21;                   // C A H V O R E
 const double kGravity_Rover[3] = {0.0, 0.0, 1.0};  // z is down in the rover frame
 constexpr double kCompliancePriorSigma = 0.01;     // rad/m: ~7 mrad at full reach, far above droop
+// rad: half a degree of lost motion, far above what a planetary arm's gear trains leave.
+constexpr double kBacklashPriorSigma = 0.5 * M_PI / 180;
 
 struct JointReprojection {
   JointReprojection(const NominalSystem& nominal, const Sample& sample, double sigma_px)
       : num_joints_(nominal.arm.NumJoints()),
         q_(sample.q.data(), sample.q.data() + sample.q.size()),
+        approach_(sample.q.size(), 0.0),
         kinds_{nominal.left.kind, nominal.right.kind},
         linearity_{nominal.left.linearity, nominal.right.linearity},
         uv_{sample.uv_left, sample.uv_right},
-        sigma_px_(sigma_px) {}
+        sigma_px_(sigma_px) {
+    if (sample.approach.size() == sample.q.size()) {
+      approach_.assign(sample.approach.data(), sample.approach.data() + sample.approach.size());
+    }
+  }
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
+    // The links lag the servos by the backlash on the side the joint was driven toward.
+    T q[kMaxJoints];
+    for (int i = 0; i < num_joints_; ++i) q[i] = T(q_[i]) - params[4][i] * approach_[i];
     T p[3];
-    DhToolPositionCompliant(num_joints_, params[2], params[3], q_.data(), kGravity_Rover, p);
+    DhToolPositionCompliant(num_joints_, params[2], params[3], q, kGravity_Rover, p);
     for (int k = 0; k < 2; ++k) {
       T m[kMaxCameraParams];
       for (int i = 0; i < kCameraBlock; ++i) m[i] = params[k][i];
@@ -57,12 +67,14 @@ struct JointReprojection {
     cost->AddParameterBlock(kCameraBlock);
     cost->AddParameterBlock(NumArmParams(nominal.arm.NumJoints()));
     cost->AddParameterBlock(nominal.arm.NumJoints());
+    cost->AddParameterBlock(nominal.arm.NumJoints());
     cost->SetNumResiduals(4);
     return cost;
   }
 
   int num_joints_;
   std::vector<double> q_;
+  std::vector<double> approach_;  // zero where the sample does not record its approach
   CameraModelKind kinds_[2];
   double linearity_[2];
   Eigen::Vector2d uv_[2];
@@ -101,6 +113,10 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   start.right.ToParams(right);
   std::vector<double> arm = ArmToParams(start.arm);
   compliance_.assign(static_cast<size_t>(n), 0.0);
+  // Backlash is fitted only from samples that say which side each joint was driven toward.
+  bool approach_known = !train.empty();
+  for (const Sample& s : train) approach_known = approach_known && s.approach.size() == n;
+  std::vector<double> backlash(static_cast<size_t>(n), 0.0);
   const Eigen::VectorXd camera_information = CameraPriorSigmaVector().cwiseInverse();
   std::unique_ptr<ceres::Problem> problem;
   auto solve = [&](double scale_px, bool robust) {
@@ -108,7 +124,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
     for (size_t i = 0; i < train.size(); ++i) {
       problem->AddResidualBlock(JointReprojection::Create(nominal, train[i], scale_px),
                                 internal::SampleLoss(options, i, robust), left, right, arm.data(),
-                                compliance_.data());
+                                compliance_.data(), backlash.data());
     }
     for (int k = 0; k < 2; ++k) {
       double* camera = k == 0 ? left : right;
@@ -129,6 +145,14 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
         new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kCompliancePriorSigma,
                                Eigen::VectorXd::Zero(n)),
         nullptr, compliance_.data());
+    if (approach_known) {
+      problem->AddResidualBlock(
+          new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kBacklashPriorSigma,
+                                 Eigen::VectorXd::Zero(n)),
+          nullptr, backlash.data());
+    } else if (!train.empty()) {
+      problem->SetParameterBlockConstant(backlash.data());
+    }
     ceres::Solver::Summary summary;
     ceres::Solve(internal::SolverOptions(options), problem.get(), &summary);
     return summary;
@@ -137,7 +161,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
     std::vector<double> out;
     for (const Sample& s : train) {
       JointReprojection cost(nominal, s, 1.0);
-      const double* blocks[4] = {left, right, arm.data(), compliance_.data()};
+      const double* blocks[5] = {left, right, arm.data(), compliance_.data(), backlash.data()};
       double r[4];
       if (!cost(blocks, r)) continue;
       out.insert(out.end(), r, r + 4);
@@ -146,18 +170,21 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   };
   VGM_ASSIGN_OR_RETURN(const internal::RobustSolve solved,
                        internal::SolveWithRobustScale(options, "joint", solve, residuals));
-  covariance_ = internal::ParameterCovariance(
-      problem.get(), {left, right, arm.data(), compliance_.data()}, solved.summary, options);
+  std::vector<const double*> blocks = {left, right, arm.data(), compliance_.data()};
+  if (approach_known) blocks.push_back(backlash.data());
+  covariance_ = internal::ParameterCovariance(problem.get(), blocks, solved.summary, options);
   models_.left.SetParams(left);
   models_.right.SetParams(right);
   models_.arm = ArmFromParams(nominal.arm, arm.data());
+  backlash_ =
+      approach_known ? Eigen::Map<const Eigen::VectorXd>(backlash.data(), n) : Eigen::VectorXd();
   detection_sigma_px_ = solved.sigma_px * std::sqrt(internal::ReducedChiSquare(solved.summary));
 
   std::vector<Eigen::Vector3d> p_before, p_after;
   const DhChain before(nominal.arm);
   for (const Sample& s : train) {
     p_before.push_back(before.ToolPosition(s.q));
-    p_after.push_back(ModelToolPosition(s.q));
+    p_after.push_back(ModelToolPosition(LinkAngles(s)));
   }
   report_ = FitReport{};
   report_.algorithm = Name();
@@ -191,10 +218,14 @@ StatusOr<Eigen::VectorXd> JointAlgorithm::SolveArm(const Eigen::Vector3d& p_Rove
 }
 
 Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const {
-  // The miss is FK(q; arm, compliance) - triangulate(uv; cameras): both vary with the parameters.
+  // The miss is FK(q - backlash * approach; arm, compliance) - triangulate(uv; cameras): both
+  // vary with the parameters. (A joint always approached from one side has its backlash and
+  // offset known only together; the command's approach is that side, so it is their sum that
+  // counts.)
   const int n = models_.arm.NumJoints();
   const std::vector<double> arm = ArmToParams(models_.arm);
-  const int total = 2 * kCameraBlock + static_cast<int>(arm.size()) + n;
+  const int lag = static_cast<int>(backlash_.size());
+  const int total = 2 * kCameraBlock + static_cast<int>(arm.size()) + n + lag;
   if (covariance_.rows() != total) return Eigen::Matrix3d::Zero();
   const auto jl = internal::TriangulationJacobian(models_.left, models_.right, true, kCameraBlock,
                                                   proposal.uv_left, proposal.uv_right);
@@ -202,10 +233,16 @@ Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const 
                                                   proposal.uv_left, proposal.uv_right);
   std::vector<double> all = arm;
   all.insert(all.end(), compliance_.begin(), compliance_.end());
+  all.insert(all.end(), backlash_.data(), backlash_.data() + lag);
+  const Eigen::VectorXd approach =
+      proposal.approach.size() == n ? proposal.approach : Eigen::VectorXd::Zero(n);
   const auto ja = internal::CentralDifferences(all, [&](const std::vector<double>& x) {
+    Eigen::VectorXd q = proposal.q;
+    if (lag == n) {
+      q -= Eigen::Map<const Eigen::VectorXd>(x.data() + arm.size() + n, n).cwiseProduct(approach);
+    }
     Eigen::Vector3d p;
-    DhToolPositionCompliant(n, x.data(), x.data() + arm.size(), proposal.q.data(), kGravity_Rover,
-                            p.data());
+    DhToolPositionCompliant(n, x.data(), x.data() + arm.size(), q.data(), kGravity_Rover, p.data());
     return std::optional<Eigen::Vector3d>(p);
   });
   if (!jl || !jr || !ja) return Eigen::Matrix3d::Zero();
@@ -218,6 +255,8 @@ ModelFiles JointAlgorithm::StandardFiles() const {
   nlohmann::json j;
   j["compliance_rad_per_m"] = compliance_;
   j["gravity_Rover"] = {kGravity_Rover[0], kGravity_Rover[1], kGravity_Rover[2]};
+  // Empty when the training samples did not record their approach.
+  j["backlash_rad"] = std::vector<double>(backlash_.data(), backlash_.data() + backlash_.size());
   return {{"left.cahvore", FormatCameraModel(models_.left)},
           {"right.cahvore", FormatCameraModel(models_.right)},
           {"arm.json", FormatArmModel(models_.arm)},

@@ -1,5 +1,7 @@
 #include "vgm/io/dataset.h"
 
+#include <filesystem>
+
 #include "vgm/camera/model_io.h"
 #include "vgm/io/csv.h"
 #include "vgm/io/text.h"
@@ -70,7 +72,71 @@ StatusOr<std::vector<Sample>> ParseSamples(const std::string& text, const std::s
 StatusOr<std::vector<Sample>> ReadSamples(const std::string& path, const NominalSystem& system) {
   const auto text = ReadFile(path);
   if (!text) return InvalidInput(path + ": cannot read the sample file");
-  return ParseSamples(*text, path, system);
+  VGM_ASSIGN_OR_RETURN(std::vector<Sample> samples, ParseSamples(*text, path, system));
+  const std::string approach_path = ApproachPath(path);
+  if (std::filesystem::exists(approach_path)) {
+    const auto approach = ReadFile(approach_path);
+    if (!approach) return InvalidInput(approach_path + ": cannot read the approach file");
+    VGM_RETURN_IF_ERROR(ParseApproach(*approach, approach_path, system.arm.NumJoints(), &samples));
+  }
+  return samples;
+}
+
+std::string ApproachPath(const std::string& samples_path) {
+  const std::filesystem::path path(samples_path);
+  return (path.parent_path() / (path.stem().string() + "_approach.csv")).string();
+}
+
+std::vector<std::string> ApproachColumns(int num_joints) {
+  std::vector<std::string> columns;
+  for (int i = 1; i <= num_joints; ++i) columns.push_back("a" + std::to_string(i));
+  return columns;
+}
+
+Status ParseApproach(const std::string& text, const std::string& source, int num_joints,
+                     std::vector<Sample>* samples) {
+  VGM_ASSIGN_OR_RETURN(const CsvTable table, ParseCsv(text, source, ApproachColumns(num_joints)));
+  if (table.rows.size() != samples->size()) {
+    return InvalidInput(source + ": " + std::to_string(table.rows.size()) + " approach rows for " +
+                        std::to_string(samples->size()) +
+                        " samples (one row per sample row is required)");
+  }
+  for (size_t i = 0; i < table.rows.size(); ++i) {
+    const std::vector<double>& row = table.rows[i];
+    for (int j = 0; j < num_joints; ++j) {
+      const double a = row[static_cast<size_t>(j)];
+      if (a != -1.0 && a != 0.0 && a != 1.0) {
+        return InvalidInput(table.Where(i, source) + ": a" + std::to_string(j + 1) + " is " +
+                            FormatDouble(a) + "; an approach is -1, 0 or 1");
+      }
+    }
+    (*samples)[i].approach = Eigen::Map<const Eigen::VectorXd>(row.data(), num_joints);
+  }
+  return Status::Ok();
+}
+
+std::string FormatApproach(const std::vector<Sample>& samples, int num_joints) {
+  bool any = false;
+  for (const Sample& s : samples) any = any || s.approach.size() > 0;
+  if (!any) return "";
+  std::string out = FormatCsvHeader(ApproachColumns(num_joints)) + "\n";
+  for (const Sample& s : samples) {
+    const Eigen::VectorXd a =
+        s.approach.size() == num_joints ? s.approach : Eigen::VectorXd::Zero(num_joints);
+    out += FormatCsvRow(a.data(), static_cast<size_t>(a.size()));
+  }
+  return out;
+}
+
+Status WriteSamples(const std::string& path, const std::vector<Sample>& samples, int num_joints) {
+  VGM_RETURN_IF_ERROR(WriteTextFile(path, FormatSamples(samples, num_joints)));
+  const std::string approach = FormatApproach(samples, num_joints);
+  if (!approach.empty()) return WriteTextFile(ApproachPath(path), approach);
+  // A companion left from an earlier write would be read back with these samples.
+  std::error_code error;
+  std::filesystem::remove(ApproachPath(path), error);
+  if (error) return InvalidInput(ApproachPath(path) + ": cannot remove: " + error.message());
+  return Status::Ok();
 }
 
 std::string FormatSamples(const std::vector<Sample>& samples, int num_joints) {

@@ -58,6 +58,12 @@ int Channels(int color_type, bool transparency) {
   }
 }
 
+// Out of line: no std::string may be built in a frame that libpng can longjmp out of (GCC's
+// -Wclobbered sees the temporary's locals at -O1).
+[[gnu::noinline]] void SetChannelsError(int channels, Codec* codec) {
+  codec->error = "a grey image is required, this one has " + std::to_string(channels) + " channels";
+}
+
 // False with codec->error set when the bytes are not an 8- or 16-bit (or expandable 1, 2, 4-bit)
 // grey PNG.
 bool Decode(const std::string& bytes, GrayImage* image, Codec* codec) {
@@ -80,8 +86,7 @@ bool Decode(const std::string& bytes, GrayImage* image, Codec* codec) {
   const int color_type = png_get_color_type(png, info);
   const int channels = Channels(color_type, png_get_valid(png, info, PNG_INFO_tRNS) != 0);
   if (channels != 1) {
-    codec->error =
-        "a grey image is required, this one has " + std::to_string(channels) + " channels";
+    SetChannelsError(channels, codec);
     png_destroy_read_struct(&png, &info, nullptr);
     return false;
   }

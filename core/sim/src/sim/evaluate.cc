@@ -160,8 +160,9 @@ StatusOr<Evaluation> EvaluateStatic(const Dataset& dataset, const DatasetTruth* 
           ++acc.failed;
           continue;
         }
+        // The test row's move approached each joint from the side it records: so does this one.
         ScoreCommand(dataset.nominal, nominal_chain, truth, test, truth ? &p_true_test[t] : nullptr,
-                     proposal->q, &acc);
+                     proposal->CommandApproaching(test.approach), &acc);
         acc.predicted_sq_sum += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
         acc.predicted_mm.push_back(proposal->predicted_residual_mm);
       }
@@ -261,7 +262,7 @@ StatusOr<OnlineEvaluation> EvaluateOnline(const Dataset& dataset, const DatasetT
                                  VGM_ASSIGN_OR_RETURN(const Proposal proposal,
                                                       algorithm->ProposeOnline(
                                                           target.uv_left, target.uv_right, online));
-                                 return proposal.q;
+                                 return proposal.CommandApproaching(target.approach);
                                }));
       out.traces[name].push_back(std::move(trace));
     }

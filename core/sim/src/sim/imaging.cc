@@ -21,6 +21,7 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
 
   ImagedSample out;
   out.sample.q = execution.q_reported;
+  out.sample.approach = execution.approach;
   Eigen::Vector2d* uv[2] = {&out.sample.uv_left, &out.sample.uv_right};
   for (int k = 0; k < 2; ++k) {
     const std::string where = std::string("the ") + names[k] + " image";

@@ -279,6 +279,7 @@ Execution SimulatedTruth::Settle(const Eigen::VectorXd& q_motor,
   VGM_CHECK(approach.size() == q_motor.size());
   Execution out;
   out.q_motor = q_motor;
+  out.approach = approach;
   const double step = parameters_.encoder_step_rad;
   out.q_reported = step > 0 ? Eigen::VectorXd((q_motor / step).array().round() * step) : q_motor;
   // Backlash: the links lag the servo by half the deadband on the side they were driven from
@@ -351,6 +352,8 @@ StatusOr<Sample> SimulatedTruth::Observe(const Execution& execution, std::mt1993
                                          double margin_px) const {
   Sample sample;
   sample.q = execution.q_reported;
+  // The controller knows which way it drove each joint last, as the samples' approach files say.
+  sample.approach = execution.approach;
   std::normal_distribution<double> noise(0.0, 1.0);
   const CameraModel* cameras[2] = {&truth_.left, &truth_.right};
   Eigen::Vector2d* outputs[2] = {&sample.uv_left, &sample.uv_right};

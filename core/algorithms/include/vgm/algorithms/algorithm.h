@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
+#include "vgm/io/dataset.h"
 #include "vgm/stereo/correction_vector.h"
 #include "vgm/stereo/predicted_fiducial.h"
 
@@ -25,8 +25,17 @@ using ModelFiles = std::map<std::string, std::string>;
 struct Proposal {
   Eigen::Vector2d uv_left, uv_right;  // the designated target
   Eigen::VectorXd q;                  // the joint command
-  Eigen::Vector3d p_target_Rover;     // T1: the triangulated target
-  Eigen::Vector3d p_command_Rover;    // T2: where the arm model is asked to go
+  // A model with backlash (joint's, from samples that record their approach): per joint, how far
+  // the links lag the servos on the side they are driven toward (rad), and the side q assumes,
+  // that of the training sample nearest the target (where the arm was driven from before, it is
+  // likely to be again). Both empty otherwise.
+  Eigen::VectorXd backlash_rad;
+  Eigen::VectorXd approach;
+  // The command for a move that ends driving each joint toward `approach` (+1, -1, 0), when the
+  // plan knows it; q when it is empty or the model holds no backlash.
+  Eigen::VectorXd CommandApproaching(const Eigen::VectorXd& planned) const;
+  Eigen::Vector3d p_target_Rover;   // T1: the triangulated target
+  Eigen::Vector3d p_command_Rover;  // T2: where the arm model is asked to go
   // Predicted (RMS) distance between where the fiducial ends and the target (mm): the
   // designation's detection noise through the cameras plus the fitted models' own uncertainty
   // (their parameter covariance at the fit), to first order, scaled by the fit's
@@ -118,8 +127,11 @@ class VgmAlgorithm {
   // T1 + T2: where the arm is asked to put the fiducial for a stereo pixel target.
   virtual StatusOr<Eigen::Vector3d> CommandPoint(const Eigen::Vector2d& uv_left,
                                                  const Eigen::Vector2d& uv_right) const;
-  // T3's forward kinematics: where the arm model puts the fiducial at joint angles q.
+  // T3's forward kinematics: where the arm model puts the fiducial at link angles q.
   virtual Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const;
+  // The link angles at a sample: its reported joints less the backlash the model holds, on the
+  // side the sample records it was approached from (the joints themselves without either).
+  virtual Eigen::VectorXd LinkAngles(const Sample& sample) const;
 
  protected:
   virtual Status FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -162,6 +174,7 @@ class VgmAlgorithm {
   double detection_sigma_px_ = 0.1;
   FitReport report_;
   double prediction_scale_ = 1;  // CalibratePrediction's factor on the first-order prediction
+  Eigen::VectorXd backlash_;     // per joint (rad); empty for a model without backlash
 
  private:
   std::vector<Eigen::Vector3d> pose_positions_Rover_;  // nominal FK of each training pose

@@ -31,6 +31,9 @@ class AutoAlgorithm : public VgmAlgorithm {
   Eigen::Vector3d ModelToolPosition(const Eigen::VectorXd& q) const override {
     return chosen_->ModelToolPosition(q);
   }
+  Eigen::VectorXd LinkAngles(const Sample& sample) const override {
+    return chosen_->LinkAngles(sample);
+  }
 
  protected:
   bool CalibratesPrediction() const override { return false; }  // the chosen one calibrates

@@ -127,8 +127,9 @@ void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* or
 
 // The tool point of a compliant arm: each joint yields by compliance_i (rad per metre of lever)
 // times the gravity torque of a unit mass at the tool, (z_i x (p - o_i)) . g, to first order.
-template <typename T>
-void DhToolPositionCompliant(int num_joints, const T* params, const T* compliance, const double* q,
+// q may be scalars of the fit too (Q = T): a backlash model moves the links off the joints.
+template <typename T, typename Q>
+void DhToolPositionCompliant(int num_joints, const T* params, const T* compliance, const Q* q,
                              const double* gravity_Rover, T* p_Rover) {
   T axes[3 * kMaxJoints], origins[3 * kMaxJoints], p[3];
   T q_t[kMaxJoints] = {};

@@ -17,6 +17,9 @@ struct Sample {
   Eigen::VectorXd q;  // reported joint angles (rad)
   Eigen::Vector2d uv_left;
   Eigen::Vector2d uv_right;
+  // The side each joint was driven toward at the end of the move (+1 increasing, -1 decreasing,
+  // 0 not known): what backlash depends on. Empty when the data do not record it.
+  Eigen::VectorXd approach;
 };
 
 // The nominal models every algorithm starts from.
@@ -43,8 +46,20 @@ StatusOr<Dataset> ReadDataset(const std::string& dir);
 // image are refused with file and line.
 StatusOr<std::vector<Sample>> ParseSamples(const std::string& text, const std::string& source,
                                            const NominalSystem& system);
+// Reads a sample CSV and, when it exists, its approach file (ApproachPath).
 StatusOr<std::vector<Sample>> ReadSamples(const std::string& path, const NominalSystem& system);
 std::vector<std::string> SampleColumns(int num_joints);
 std::string FormatSamples(const std::vector<Sample>& samples, int num_joints);
+
+// The optional companion of a sample file X.csv: X_approach.csv, a1..aN per sample row, each
+// -1, 0 or 1 (Sample::approach). Kept apart so that the sample CSV's columns stay the contract's.
+std::string ApproachPath(const std::string& samples_path);
+// Sets each sample's approach from the approach CSV's rows (one per sample, in order).
+Status ParseApproach(const std::string& text, const std::string& source, int num_joints,
+                     std::vector<Sample>* samples);
+// The approach CSV of `samples`; empty when none of them records its approach.
+std::string FormatApproach(const std::vector<Sample>& samples, int num_joints);
+// Writes the sample CSV at `path` and, when the samples record their approach, its approach file.
+Status WriteSamples(const std::string& path, const std::vector<Sample>& samples, int num_joints);
 
 }  // namespace vgm

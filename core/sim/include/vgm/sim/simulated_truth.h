@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "vgm/io/dataset.h"
 #include "vgm/common/status.h"
+#include "vgm/io/dataset.h"
 
 namespace vgm {
 
@@ -81,6 +81,7 @@ struct Execution {
   Eigen::VectorXd q_reported;  // what the encoders report (quantised)
   Eigen::VectorXd q_link;      // the links' true angles (backlash, droop)
   Eigen::Vector3d p_Rover;     // the fiducial's true position
+  Eigen::VectorXd approach;    // the side each servo was driven toward (+1, -1, 0)
 };
 
 class SimulatedTruth {
