@@ -270,6 +270,11 @@ TEST_F(VgmScienceCli, SimulateWritesADataSetAndItsTruth) {
   const std::string train = Slurp(fs::path(dataset_) / "train.csv");
   EXPECT_EQ(train.substr(0, train.find('\n')), "q1,q2,q3,q4,q5,ul,vl,ur,vr");
   EXPECT_EQ(std::count(train.begin(), train.end(), '\n'), 51);
+  // Each sample file's approach companion: a header and one row per sample.
+  const std::string approach = Slurp(fs::path(dataset_) / "train_approach.csv");
+  EXPECT_EQ(approach.substr(0, approach.find('\n')), "a1,a2,a3,a4,a5");
+  EXPECT_EQ(std::count(approach.begin(), approach.end(), '\n'), 51);
+  EXPECT_TRUE(fs::exists(fs::path(dataset_) / "test_approach.csv"));
   // The same seed gives the same data set.
   const std::string again = (dir_ / "again").string();
   ASSERT_EQ(Vgm("simulate " + Data("data/testbed") + " --out " + again + " --seed 4").exit_code, 0);
@@ -295,6 +300,11 @@ TEST_F(VgmScienceCli, FitWritesTheStandardFilesForEachAlgorithm) {
     EXPECT_NE(report.find("\"algorithm\": \"" + algorithm + "\""), std::string::npos) << report;
     EXPECT_NE(report.find("\"sample_count\": 50"), std::string::npos);
   }
+  // The model keeps its training samples' approach, so that propose refits the same backlash.
+  EXPECT_EQ(Slurp(dir_ / "model_joint" / "train_approach.csv"),
+            Slurp(fs::path(dataset_) / "train_approach.csv"));
+  EXPECT_NE(Slurp(dir_ / "model_joint" / "compliance.json").find("\"backlash_rad\": ["),
+            std::string::npos);
   const std::string epec = Slurp(dir_ / "model_epec" / "epec.csv");
   EXPECT_EQ(epec.substr(0, epec.find('\n')), "x,y,z,dx,dy,dz");
   EXPECT_EQ(Vgm("fit " + dataset_ + " --algorithm magic --out m").exit_code, 2);
