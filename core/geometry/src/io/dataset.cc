@@ -7,6 +7,15 @@
 #include "vgm/io/text.h"
 
 namespace vgm {
+namespace {
+
+std::vector<std::string> ApproachColumns(int num_joints) {  // a1,...,aN
+  std::vector<std::string> columns;
+  for (int i = 1; i <= num_joints; ++i) columns.push_back("a" + std::to_string(i));
+  return columns;
+}
+
+}  // namespace
 
 std::vector<std::string> SampleColumns(int num_joints) {
   std::vector<std::string> columns = JointColumns(num_joints);
@@ -85,12 +94,6 @@ StatusOr<std::vector<Sample>> ReadSamples(const std::string& path, const Nominal
 std::string ApproachPath(const std::string& samples_path) {
   const std::filesystem::path path(samples_path);
   return (path.parent_path() / (path.stem().string() + "_approach.csv")).string();
-}
-
-std::vector<std::string> ApproachColumns(int num_joints) {
-  std::vector<std::string> columns;
-  for (int i = 1; i <= num_joints; ++i) columns.push_back("a" + std::to_string(i));
-  return columns;
 }
 
 Status ParseApproach(const std::string& text, const std::string& source, int num_joints,
