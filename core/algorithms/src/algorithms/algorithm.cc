@@ -161,16 +161,17 @@ StatusOr<Proposal> VgmAlgorithm::Propose(const Eigen::Vector2d& uv_left,
   out.q = q_link;
   if (backlash_.size() == q_link.size()) {
     // The side the nearest training sample was approached from.
-    size_t nearest = 0;
-    for (size_t i = 1; i < pose_positions_Rover_.size(); ++i) {
-      if ((pose_positions_Rover_[i] - out.p_command_Rover).norm() <
-          (pose_positions_Rover_[nearest] - out.p_command_Rover).norm()) {
-        nearest = i;
-      }
-    }
-    if (nearest < train_.size() && train_[nearest].approach.size() == q_link.size()) {
+    const auto nearest =
+        std::min_element(pose_positions_Rover_.begin(), pose_positions_Rover_.end(),
+                         [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+                           return (a - out.p_command_Rover).squaredNorm() <
+                                  (b - out.p_command_Rover).squaredNorm();
+                         }) -
+        pose_positions_Rover_.begin();
+    if (static_cast<size_t>(nearest) < train_.size() &&
+        train_[static_cast<size_t>(nearest)].approach.size() == q_link.size()) {
       out.backlash_rad = backlash_;
-      out.approach = train_[nearest].approach;
+      out.approach = train_[static_cast<size_t>(nearest)].approach;
       out.q = q_link + backlash_.cwiseProduct(out.approach);
     }
   }

@@ -4,6 +4,7 @@
 #include <ceres/dynamic_autodiff_cost_function.h>
 #include <ceres/normal_prior.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -114,8 +115,9 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   std::vector<double> arm = ArmToParams(start.arm);
   compliance_.assign(static_cast<size_t>(n), 0.0);
   // Backlash is fitted only from samples that say which side each joint was driven toward.
-  bool approach_known = !train.empty();
-  for (const Sample& s : train) approach_known = approach_known && s.approach.size() == n;
+  const bool approach_known =
+      !train.empty() && std::all_of(train.begin(), train.end(),
+                                    [n](const Sample& s) { return s.approach.size() == n; });
   std::vector<double> backlash(static_cast<size_t>(n), 0.0);
   const Eigen::VectorXd camera_information = CameraPriorSigmaVector().cwiseInverse();
   std::unique_ptr<ceres::Problem> problem;
