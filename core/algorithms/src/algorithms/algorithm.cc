@@ -22,6 +22,30 @@
 namespace vgm {
 namespace {
 constexpr size_t kReferencePoses = 4;  // 4 points span an affine neighbourhood in 3D
+
+// How much of each miss its nearest neighbour's miss shares: sum_i e_i . e_nn(i) / sum_i |e_i|^2,
+// between 0 and 1 (a negative correlation shares nothing). A model that holds the errors leaves
+// independent noise (near 0); one that cannot leaves an error that varies smoothly over the
+// workspace (toward 1). Rows without a miss (nullopt) take no part.
+double SharedMissShare(const std::vector<Eigen::Vector3d>& positions,
+                       const std::vector<std::optional<Eigen::Vector3d>>& misses) {
+  double shared = 0, total = 0;
+  for (size_t i = 0; i < misses.size(); ++i) {
+    if (!misses[i]) continue;
+    std::optional<size_t> nearest;
+    for (size_t j = 0; j < misses.size(); ++j) {
+      if (j == i || !misses[j]) continue;
+      if (!nearest || (positions[j] - positions[i]).squaredNorm() <
+                          (positions[*nearest] - positions[i]).squaredNorm()) {
+        nearest = j;
+      }
+    }
+    if (!nearest) continue;
+    shared += misses[i]->dot(*misses[*nearest]);
+    total += misses[i]->squaredNorm();
+  }
+  return total > 0 ? std::clamp(shared / total, 0.0, 1.0) : 1.0;
+}
 }  // namespace
 
 void VgmAlgorithm::SetTrainingPoses(const NominalSystem& nominal, const std::vector<Sample>& train,
@@ -74,6 +98,8 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
                                          const FitOptions& options) {
   prediction_scale_ = 1;
   report_.prediction_scale = 1;
+  shared_miss_ = 1;
+  report_.shared_miss = 1;
   constexpr size_t kLeastRows = 5;  // fewer cannot tell a miss from the noise of its estimate
   if (options.prediction_folds < 2 || train.size() < kLeastRows) {
     report_.prediction_scale_source = options.prediction_folds < 2
@@ -85,7 +111,7 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
   }
   const size_t folds =
       std::min<size_t>(static_cast<size_t>(options.prediction_folds), train.size());
-  std::vector<double> miss_mm(train.size(), -1.0);  // -1: not measured
+  std::vector<std::optional<Eigen::Vector3d>> miss_mm(train.size());  // nullopt: not measured
   for (size_t fold = 0; fold < folds; ++fold) {
     // Rows fold, fold + folds, ... are held out: the order interleaves any sweep's structure.
     std::vector<Sample> rest;
@@ -110,17 +136,16 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
     for (size_t i = fold; i < train.size(); i += folds) {
       const auto command = model->CommandPoint(train[i].uv_left, train[i].uv_right);
       if (command.ok())
-        miss_mm[i] =
-            1000 * (*command - model->ModelToolPosition(model->LinkAngles(train[i]))).norm();
+        miss_mm[i] = 1000 * (*command - model->ModelToolPosition(model->LinkAngles(train[i])));
     }
   }
   double miss_sq = 0, predicted_sq = 0;
   int rows = 0;
   for (size_t i = 0; i < train.size(); ++i) {
-    if (miss_mm[i] < 0) continue;
+    if (!miss_mm[i]) continue;
     const auto proposal = Propose(train[i].uv_left, train[i].uv_right);
     if (!proposal.ok()) continue;  // out of reach or view: no prediction to compare
-    miss_sq += miss_mm[i] * miss_mm[i];
+    miss_sq += miss_mm[i]->squaredNorm();
     predicted_sq += proposal->predicted_residual_mm * proposal->predicted_residual_mm;
     ++rows;
   }
@@ -131,6 +156,8 @@ Status VgmAlgorithm::CalibratePrediction(const NominalSystem& nominal,
   }
   prediction_scale_ = std::sqrt(miss_sq / predicted_sq);
   report_.prediction_scale = prediction_scale_;
+  shared_miss_ = SharedMissShare(pose_positions_Rover_, miss_mm);
+  report_.shared_miss = shared_miss_;
   report_.prediction_scale_source = std::to_string(folds) + "-fold cross-validation over " +
                                     std::to_string(rows) + " training rows";
   return Status::Ok();
@@ -217,17 +244,18 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
                                                const Eigen::Vector2d& uv_right,
                                                const std::vector<Sample>& online) const {
   if (online.empty()) return Propose(uv_left, uv_right);
-  // Weights: training samples by a Gaussian of their distance from the target (length: half the
-  // training set's RMS spread), and the online samples together as much as all of those.
+  // What the model gets wrong near the target is what online samples can teach it: the share
+  // of its miss that neighbours share (shared_miss_, r). With r = 1 the training samples are
+  // weighted by a Gaussian of their distance from the target (length: half the training set's
+  // RMS spread) and the online samples together as much as all of those; with r = 0 (the model
+  // holds the errors and leaves noise) a local refit would only discard data, and the online
+  // samples are training rows like the others. Between, the weights blend.
+  const double r = shared_miss_;
   VGM_ASSIGN_OR_RETURN(const StereoPoint target,
                        Triangulate(nominal_.left, nominal_.right, uv_left, uv_right, 0.0));
-  const DhChain chain(nominal_.arm);
-  std::vector<Eigen::Vector3d> points;
+  const std::vector<Eigen::Vector3d>& points = pose_positions_Rover_;
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const Sample& s : train_) {
-    points.push_back(chain.ToolPosition(s.q));
-    centre += points.back();
-  }
+  for (const auto& p : points) centre += p;
   double spread = 0;
   if (!points.empty()) {
     centre /= static_cast<double>(points.size());
@@ -241,10 +269,11 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   double total = 0;
   for (const auto& p : points) {
     const double d = (p - target.p_Rover).norm();
-    options.weights.push_back(std::exp(-0.5 * d * d / (length * length)));
+    options.weights.push_back(r * std::exp(-0.5 * d * d / (length * length)) + (1 - r));
     total += options.weights.back();
   }
-  const double online_weight = std::max(total, 1.0) / static_cast<double>(online.size());
+  const double online_weight =
+      r * std::max(total, 1.0) / static_cast<double>(online.size()) + (1 - r);
   for (const Sample& s : online) {
     samples.push_back(s);
     options.weights.push_back(online_weight);
@@ -254,6 +283,7 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
   VGM_ASSIGN_OR_RETURN(std::unique_ptr<VgmAlgorithm> local, MakeAlgorithm(Name()));
   VGM_RETURN_IF_ERROR(local->Fit(nominal_, samples, options));
   local->prediction_scale_ = prediction_scale_;
+  local->shared_miss_ = shared_miss_;
 
   // A model that cannot hold the errors (HIPS's cameras against an arm's) still misses at the
   // online poses after the refit, and would miss the target by as much: the paper's reason
@@ -266,9 +296,10 @@ StatusOr<Proposal> VgmAlgorithm::ProposeOnline(const Eigen::Vector2d& uv_left,
                        Triangulate(local->models_.left, local->models_.right, uv_left, uv_right,
                                    local->detection_sigma_px_));
   VGM_ASSIGN_OR_RETURN(const Proposal refit, local->Propose(uv_left, uv_right));
-  // The prior: the miss the refit model predicts for itself (calibrated by cross-validation).
+  // The prior: the share r of the miss the refit model predicts for itself (calibrated by
+  // cross-validation) that is its own error, not the designation's noise.
   const double s2 = prediction_scale_ * prediction_scale_;
-  const Eigen::Matrix3d prior = s2 * (at_target.covariance + local->ModelCovariance(refit));
+  const Eigen::Matrix3d prior = r * s2 * (at_target.covariance + local->ModelCovariance(refit));
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
   for (const Sample& s : online) {
@@ -306,6 +337,7 @@ ModelFiles VgmAlgorithm::Files() const {
   }
   j["prediction_scale"] = report_.prediction_scale;
   j["prediction_scale_source"] = report_.prediction_scale_source;
+  j["shared_miss"] = report_.shared_miss;
   if (!report_.selected_by.empty()) {
     j["selected_by"] = report_.selected_by;
     j["cross_validated_mm"] = report_.cross_validated_mm;

@@ -5,6 +5,7 @@
 #include <ceres/normal_prior.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -89,9 +90,27 @@ ceres::Manifold* CameraManifold() {
                                     ceres::EuclideanManifold<6>>();
 }
 
+// A camera's stated pose uncertainty (C, A, O) is mostly the pair's: a mount that shifted moves
+// both cameras together, while the bar holds their relative pose far better. Relative to the arm,
+// a rigid motion of the pair is the arm base's motion, so joint gives the pair's pose
+// uncertainty to the base (added to the base's own) and leaves each camera this share of it,
+// with its intrinsics' (H, V, R, E) whole. Without the split, each camera's pose was free at the
+// full size on its own, and that freedom cost more in variance than the pair's errors hold.
+constexpr double kCameraOwnPoseShare = 0.2;  // C 1 mm, A and O 2 mrad (0.1 deg) per camera
+
 Eigen::VectorXd CameraPriorSigmaVector() {
   Eigen::VectorXd sigma(kCameraBlock);
   for (int b = 0; b < 7; ++b) sigma.segment<3>(3 * b).setConstant(internal::kCameraPriorSigma[b]);
+  for (int b : {0, 1, 4}) sigma.segment<3>(3 * b) *= kCameraOwnPoseShare;
+  return sigma;
+}
+
+Eigen::VectorXd ArmPriorSigmaVector(int num_joints) {
+  Eigen::VectorXd sigma = internal::ArmPriorSigma(num_joints);
+  for (int i = 0; i < 3; ++i) {
+    sigma[i] = std::hypot(sigma[i], internal::kCameraPriorSigma[0]);
+    sigma[3 + i] = std::hypot(sigma[3 + i], internal::kCameraPriorSigma[1]);
+  }
   return sigma;
 }
 
@@ -120,6 +139,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
                                     [n](const Sample& s) { return s.approach.size() == n; });
   std::vector<double> backlash(static_cast<size_t>(n), 0.0);
   const Eigen::VectorXd camera_information = CameraPriorSigmaVector().cwiseInverse();
+  const Eigen::VectorXd arm_information = ArmPriorSigmaVector(n).cwiseInverse();
   std::unique_ptr<ceres::Problem> problem;
   auto solve = [&](double scale_px, bool robust) {
     problem = std::make_unique<ceres::Problem>();
@@ -136,13 +156,11 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
           nullptr, camera);
       problem->SetManifold(camera, CameraManifold());
     }
+    // The base and a rigid motion of both cameras are one motion in pixels: the priors fix how
+    // the fit shares it, and a proposal does not depend on the share.
     problem->AddResidualBlock(
-        new ceres::NormalPrior(
-            Eigen::MatrixXd(internal::ArmPriorSigma(n).cwiseInverse().asDiagonal()), arm_prior),
-        nullptr, arm.data());
-    // The gauge: the arm base stays where the nominal model puts it.
-    problem->SetManifold(
-        arm.data(), new ceres::SubsetManifold(static_cast<int>(arm.size()), {0, 1, 2, 3, 4, 5}));
+        new ceres::NormalPrior(Eigen::MatrixXd(arm_information.asDiagonal()), arm_prior), nullptr,
+        arm.data());
     problem->AddResidualBlock(
         new ceres::NormalPrior(Eigen::MatrixXd::Identity(n, n) / kCompliancePriorSigma,
                                Eigen::VectorXd::Zero(n)),

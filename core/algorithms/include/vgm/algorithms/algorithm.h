@@ -69,6 +69,10 @@ struct FitReport {
   // what it was measured on.
   double prediction_scale = 1;
   std::string prediction_scale_source;
+  // The share of a cross-validated miss that the nearest training row's miss shares (0: noise
+  // alone, which no online correction can learn; 1 when not measured): what the online forms
+  // localize and correct by (VgmAlgorithm::ProposeOnline).
+  double shared_miss = 1;
   // auto only: each candidate's leave-one-out residual (mm, the paper's metric on the held-out
   // training sample), so planners know which prediction to trust.
   std::map<std::string, double> cross_validated_mm;
@@ -174,7 +178,10 @@ class VgmAlgorithm {
   double detection_sigma_px_ = 0.1;
   FitReport report_;
   double prediction_scale_ = 1;  // CalibratePrediction's factor on the first-order prediction
-  Eigen::VectorXd backlash_;     // per joint (rad); empty for a model without backlash
+  // CalibratePrediction's estimate of how much of a held-out miss its nearest neighbour's miss
+  // shares: the model's systematic error, which an online correction can learn (1 unmeasured).
+  double shared_miss_ = 1;
+  Eigen::VectorXd backlash_;  // per joint (rad); empty for a model without backlash
 
  private:
   std::vector<Eigen::Vector3d> pose_positions_Rover_;  // nominal FK of each training pose
