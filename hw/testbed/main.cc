@@ -59,6 +59,7 @@ class TestbedServiceImpl final : public vgm::v1::TestbedService::Service {
     for (int i = 0; i < now.q_motor.size(); ++i) {
       reply->add_q_motor_rad(now.q_motor[i]);
       reply->add_q_link_rad(now.q_link[i]);
+      reply->add_approach(static_cast<int32_t>(now.approach[i]));
     }
     reply->set_tool_x(now.p_Rover.x());
     reply->set_tool_y(now.p_Rover.y());

@@ -1,6 +1,7 @@
 #include "vgm/rover/rover.h"
 
 #include <chrono>
+#include <cmath>
 #include <iostream>
 
 #include "vgm/rpc/plan_state_wire.h"
@@ -512,6 +513,17 @@ void Rover::StopArm() {
   stop_owed_ = false;
 }
 
+void Rover::NoteApproach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_target) {
+  if (approach_.size() != q_target.size()) approach_ = Eigen::VectorXd::Zero(q_target.size());
+  if (q_from.size() != q_target.size()) return;  // a reading of another arm: no side known
+  for (int j = 0; j < q_target.size(); ++j) {
+    // Targets and readings cross the link in whole microradians (the Modbus map): a joint whose
+    // target is its reading did not move, and keeps its side.
+    const double delta_urad = std::round(1e6 * q_target[j]) - std::round(1e6 * q_from[j]);
+    if (delta_urad != 0) approach_[j] = delta_urad > 0 ? 1.0 : -1.0;
+  }
+}
+
 StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
   VGM_ASSIGN_OR_RETURN(const uint16_t sequence, NextCommandSequence());
   if (controller_ == nullptr) VGM_RETURN_IF_ERROR(ReadController().status());
@@ -667,6 +679,7 @@ void Rover::Execute(StoredPlan plan) {
   if (!Record(plan, {})) return;  // not marked executing: never moved
   const bool capture = Captures(*body);
   int64_t image_bytes = 0;  // this plan's so far
+  Eigen::VectorXd q_from = status->q_measured;
   for (size_t i = 0; i < poses.size(); ++i) {
     const std::string at = "pose " + std::to_string(i) + " of " + std::to_string(poses.size());
     if (stop_) {
@@ -683,15 +696,21 @@ void Rover::Execute(StoredPlan plan) {
     StatusOr<ControllerStatus> reached = MoveTo(poses[i]);
     if (!reached.ok()) {
       StopArm();
+      approach_.resize(0);  // stopped somewhere on the way: no side is known
       Finish(&plan, PlanState::kAborted, at + ": " + reached.status().message());
       return;
     }
+    NoteApproach(q_from, poses[i]);
+    q_from = reached->q_measured;
     v1::JointReading reading;
     reading.set_plan_sequence(plan.sequence);
     reading.set_pose_index(static_cast<int>(i));
     ToProto(poses[i], reading.mutable_q_commanded());
     ToProto(reached->q_measured, reading.mutable_q_measured());
     reading.set_unix_ms(UnixMs());
+    for (int j = 0; j < approach_.size(); ++j) {
+      reading.add_approach(static_cast<int32_t>(approach_[j]));
+    }
     std::vector<OutboxRecord> records = {{.kind = "reading",
                                           .plan_sequence = plan.sequence,
                                           .pose_index = static_cast<int>(i),

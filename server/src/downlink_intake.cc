@@ -1,5 +1,6 @@
 #include "vgm/server/downlink_intake.h"
 
+#include <cstdlib>
 #include <optional>
 
 #include "vgm/common/clock.h"
@@ -121,8 +122,27 @@ Status DownlinkIntake::Pull(Pulled* pulled) {
       batch.images.push_back(std::move(image));
     } else if (record.has_reading()) {
       const v1::JointReading& r = record.reading();
+      Eigen::VectorXd approach(r.approach_size());
+      std::string bad;
+      if (r.approach_size() != 0 && r.approach_size() != r.q_measured().q_rad_size()) {
+        bad = std::to_string(r.approach_size()) + " approach values for " +
+              std::to_string(r.q_measured().q_rad_size()) + " joints";
+      }
+      for (int i = 0; i < r.approach_size(); ++i) {
+        approach[i] = r.approach(i);
+        if (bad.empty() && std::abs(r.approach(i)) > 1) {
+          bad = "approach " + std::to_string(i + 1) + " is " + std::to_string(r.approach(i)) +
+                ", not -1, 0 or 1";
+        }
+      }
+      if (!bad.empty()) {
+        defect = InvalidInput("downlink record " + std::to_string(record.cursor()) +
+                              ", the reading of plan " + std::to_string(r.plan_sequence()) +
+                              " pose " + std::to_string(r.pose_index()) + ": " + bad);
+        return false;
+      }
       batch.readings.push_back({r.plan_sequence(), r.pose_index(), ToVector(r.q_commanded()),
-                                ToVector(r.q_measured()), r.unix_ms()});
+                                ToVector(r.q_measured()), r.unix_ms(), approach});
     } else if (record.has_outcome()) {
       const v1::PlanRecord& o = record.outcome();
       const StatusOr<PlanState> state = rpc::FromWire(o);

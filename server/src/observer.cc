@@ -72,8 +72,8 @@ Status Observer::ObservePose(const DhChain& chain, const PoseToObserve& pose) {
     sample.plan_sequence = pose.plan_sequence;
     sample.pose_index = pose.pose_index;
     sample.target_id = pose.plan_kind == "calibration" ? 0 : pose.target_id;
-    // The downlinked pose does not say which way the move drove each joint: approach unknown.
-    sample.sample = {q, o.left.uv, o.right.uv, Eigen::VectorXd()};
+    // Which way the move drove each joint, as the rover reported it (empty: not reported).
+    sample.sample = {q, o.left.uv, o.right.uv, pose.reading.approach};
     o.sample = sample;
     if (auto cv = MeasureCorrectionVector(nominal_, p_kin_Rover, o.left.uv, o.right.uv, sigma_px_);
         cv.ok()) {

@@ -41,6 +41,15 @@ Status CheckApproval(const ApprovalFacts& facts, int64_t sol) {
   return Status::Ok();
 }
 
+Eigen::VectorXd ApproachFrom(const GroundReading& last, const Eigen::VectorXd& q) {
+  if (last.q_measured.size() != q.size()) return {};
+  Eigen::VectorXd side = (q - last.q_measured).array().sign().matrix();
+  for (int j = 0; j < side.size(); ++j) {
+    if (side[j] == 0) side[j] = last.approach.size() == side.size() ? last.approach[j] : 0.0;
+  }
+  return side;
+}
+
 Planner::Planner(DownlinkRepository* downlink, ObservationRepository* observations,
                  TargetRepository* targets, PlanRepository* plans, const ModelBank* bank,
                  RoverLink* link, RoverWatch* watch, SecretKey key,
@@ -61,6 +70,9 @@ StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, i
   if (!target) return NotFound("no target " + std::to_string(target_id));
   VGM_ASSIGN_OR_RETURN(const std::vector<StoredSample> observed, observations_->Samples(target_id));
   const std::vector<Sample> online = SamplesOf(observed);
+  // The move starts where the arm was last seen: from there each joint is driven one way, and a
+  // model with backlash aims its command for that side.
+  VGM_ASSIGN_OR_RETURN(const std::optional<GroundReading> last, downlink_->LastReading());
   std::vector<StoredProposal> proposals;
   for (const std::string& name : bank_->algorithms()) {
     const std::shared_ptr<const FittedModel> fitted = bank_->Get(name);
@@ -75,6 +87,7 @@ StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, i
                                                                       target->uv_right, online);
     if (proposal.ok()) {
       p.q = proposal->q;
+      if (last) p.q = proposal->CommandApproaching(ApproachFrom(*last, p.q));
       p.predicted_residual_mm = proposal->predicted_residual_mm;
       p.predicted = proposal->predicted;
     } else {

@@ -4,6 +4,7 @@ namespace vgm {
 namespace {
 
 using ground_rows::FormatVector;
+using ground_rows::ParseVector;
 
 class SqliteDownlinkRepository final : public DownlinkRepository, GroundTables {
  public:
@@ -36,13 +37,15 @@ class SqliteDownlinkRepository final : public DownlinkRepository, GroundTables {
       }
       for (const GroundReading& r : batch.readings) {
         VGM_ASSIGN_OR_RETURN(
-            auto s, db_.Prepare("INSERT OR IGNORE INTO readings (plan_sequence, pose_index, "
-                                "q_commanded, q_measured, unix_ms) VALUES (?,?,?,?,?)"));
+            auto s,
+            db_.Prepare("INSERT OR IGNORE INTO readings (plan_sequence, pose_index, "
+                        "q_commanded, q_measured, unix_ms, approach) VALUES (?,?,?,?,?,?)"));
         s.Bind(1, static_cast<int64_t>(r.plan_sequence));
         s.Bind(2, int64_t{r.pose_index});
         s.Bind(3, FormatVector(r.q_commanded));
         s.Bind(4, FormatVector(r.q_measured));
         s.Bind(5, r.unix_ms);
+        s.Bind(6, FormatVector(r.approach));
         VGM_RETURN_IF_ERROR(s.Run());
       }
       for (const GroundOutcome& o : batch.outcomes) {
@@ -87,6 +90,25 @@ class SqliteDownlinkRepository final : public DownlinkRepository, GroundTables {
     VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT value FROM meta WHERE key = 'rover_sol'"));
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     return row ? std::optional<int64_t>(s.Int(0)) : std::nullopt;
+  }
+
+  StatusOr<std::optional<GroundReading>> LastReading() override {
+    std::lock_guard lock(mutex_);
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT plan_sequence, pose_index, q_commanded, "
+                                             "q_measured, unix_ms, approach FROM readings ORDER "
+                                             "BY plan_sequence DESC, pose_index DESC LIMIT 1"));
+    VGM_ASSIGN_OR_RETURN(bool row, s.Step());
+    if (!row) return std::optional<GroundReading>();
+    GroundReading r;
+    r.plan_sequence = static_cast<uint64_t>(s.Int(0));
+    r.pose_index = static_cast<int>(s.Int(1));
+    const std::string key =
+        "plan " + std::to_string(r.plan_sequence) + " pose " + std::to_string(r.pose_index);
+    VGM_ASSIGN_OR_RETURN(r.q_commanded, ParseVector(s.Text(2), "readings", key, "q_commanded"));
+    VGM_ASSIGN_OR_RETURN(r.q_measured, ParseVector(s.Text(3), "readings", key, "q_measured"));
+    r.unix_ms = s.Int(4);
+    VGM_ASSIGN_OR_RETURN(r.approach, ParseVector(s.Text(5), "readings", key, "approach"));
+    return std::optional<GroundReading>(std::move(r));
   }
 };
 

@@ -151,6 +151,12 @@ CREATE INDEX outcomes_by_plan ON outcomes (plan_sequence, cursor);
 CREATE INDEX decisions_by_target ON decisions (target_id, proposal_id);
 CREATE INDEX plans_by_target ON plans (target_id, proposal_id);
 )sql",
+      // 4: which way the controller drove each joint to a pose (backlash), as the rover reports
+      // it: '' where it did not.
+      R"sql(
+ALTER TABLE readings ADD COLUMN approach TEXT NOT NULL DEFAULT '';
+ALTER TABLE samples ADD COLUMN approach TEXT NOT NULL DEFAULT '';
+)sql",
   };
   return migrations;
 }
@@ -335,6 +341,8 @@ StatusOr<StoredSample> ReadSample(sqlite::Statement& s) {
                        ParseVector(s.Text(4), "samples", std::to_string(out.id), "q"));
   out.sample.uv_left = {s.Double(5), s.Double(6)};
   out.sample.uv_right = {s.Double(7), s.Double(8)};
+  VGM_ASSIGN_OR_RETURN(out.sample.approach,
+                       ParseVector(s.Text(9), "samples", std::to_string(out.id), "approach"));
   return out;
 }
 

@@ -45,7 +45,7 @@ inline constexpr char kModelColumns[] =
     "id, algorithm, sample_count, last_sample_id, files, report, residual_before, residual_after, "
     "residual_unit, created_unix_ms";
 inline constexpr char kSampleColumns[] =
-    "id, plan_sequence, pose_index, target_id, q, ul, vl, ur, vr";
+    "id, plan_sequence, pose_index, target_id, q, ul, vl, ur, vr, approach";
 
 // Each reads the columns above, in order, from the statement's current row (c: the first).
 GroundImage ReadImage(sqlite::Statement& s, int c = 0);

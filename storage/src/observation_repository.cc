@@ -19,7 +19,7 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
     VGM_ASSIGN_OR_RETURN(
         auto s, db_.Prepare("SELECT r.plan_sequence, r.pose_index, r.q_commanded, r.q_measured, "
                             "r.unix_ms, COALESCE(p.target_id, 0), COALESCE(p.kind, ''), "
-                            "l.id, r2.id FROM readings r "
+                            "l.id, r2.id, r.approach FROM readings r "
                             "JOIN images l ON l.plan_sequence = r.plan_sequence AND "
                             "l.pose_index = r.pose_index AND l.camera = 'left' "
                             "JOIN images r2 ON r2.plan_sequence = r.plan_sequence AND "
@@ -45,6 +45,8 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
       VGM_ASSIGN_OR_RETURN(p.reading.q_measured,
                            ParseVector(s.Text(3), "readings", row_key, "q_measured"));
       p.reading.unix_ms = s.Int(4);
+      VGM_ASSIGN_OR_RETURN(p.reading.approach,
+                           ParseVector(s.Text(9), "readings", row_key, "approach"));
       p.target_id = s.Int(5);
       p.plan_kind = s.Text(6);
       ids.emplace_back(s.Int(7), s.Int(8));
@@ -76,7 +78,8 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
       const StoredSample& sample = *o.sample;
       VGM_ASSIGN_OR_RETURN(auto s,
                            db_.Prepare("INSERT OR IGNORE INTO samples (plan_sequence, pose_index, "
-                                       "target_id, q, ul, vl, ur, vr) VALUES (?,?,?,?,?,?,?,?)"));
+                                       "target_id, q, ul, vl, ur, vr, approach) VALUES "
+                                       "(?,?,?,?,?,?,?,?,?)"));
       s.Bind(1, static_cast<int64_t>(o.plan_sequence));
       s.Bind(2, int64_t{o.pose_index});
       s.Bind(3, sample.target_id);
@@ -85,6 +88,7 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
       s.BindDouble(6, sample.sample.uv_left.y());
       s.BindDouble(7, sample.sample.uv_right.x());
       s.BindDouble(8, sample.sample.uv_right.y());
+      s.Bind(9, FormatVector(sample.sample.approach));
       VGM_RETURN_IF_ERROR(s.Run());
       if (db_.Changes() == 0 || !o.correction) return Status::Ok();
       VGM_ASSIGN_OR_RETURN(auto c, db_.Prepare("INSERT INTO correction_vectors (sample_id, x, y, "

@@ -221,6 +221,19 @@ TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
                                                         truth.parameters().encoder_step_rad + 1e-6);
     EXPECT_TRUE(first.images.count({1, i, "left"}) && first.images.count({1, i, "right"}));
   }
+  // Each reading says which way the move drove each joint: the way the testbed's servos went
+  // (where the move is larger than a trajectory error, which can turn a servo's last motion).
+  const double turnable =
+      truth.parameters().trajectory_error_max_rad + truth.parameters().encoder_step_rad;
+  for (int i = 0; i < 4; ++i) ASSERT_EQ(first.readings[i].approach_size(), 5) << i;
+  int compared = 0;
+  for (int j = 0; j < 5; ++j) {
+    if (std::abs(sweep[3][j] - sweep[2][j]) <= turnable) continue;
+    EXPECT_EQ(first.readings[3].approach(j), sweep[3][j] > sweep[2][j] ? 1 : -1) << j;
+    EXPECT_EQ(first.readings[3].approach(j), after_sweep.approach(j)) << j;
+    ++compared;
+  }
+  EXPECT_GT(compared, 0) << "no joint moved far enough between the last two poses";
   // The last reading is the testbed's encoder now; the last images show its true tool position.
   for (int j = 0; j < 5; ++j) {
     EXPECT_NEAR(first.readings[3].q_measured().q_rad(j), after_sweep.q_motor_rad(j),
@@ -239,6 +252,11 @@ TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
   EXPECT_EQ(after_move.moves_started(), 5u);
   const Downlinked second = Downlink(first.last_cursor);
   ASSERT_EQ(second.readings.size(), 1u);
+  ASSERT_EQ(second.readings[0].approach_size(), 5);
+  for (int j = 0; j < 5; ++j) {
+    if (std::abs(target[j] - sweep[3][j]) <= turnable) continue;
+    EXPECT_EQ(second.readings[0].approach(j), after_move.approach(j)) << j;
+  }
   EXPECT_EQ(second.outcomes.size(), 1u);
   EXPECT_EQ(second.images.size(), 2u);
   const Eigen::Vector3d p_moved(after_move.tool_x(), after_move.tool_y(), after_move.tool_z());

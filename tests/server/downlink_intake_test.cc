@@ -57,6 +57,7 @@ TEST_F(DownlinkIntakeTest, StoresWholeImagesReadingsAndOutcomes) {
     reading.mutable_reading()->mutable_q_measured()->add_q_rad(q);
     reading.mutable_reading()->mutable_q_commanded()->add_q_rad(q);
   }
+  for (int a : {1, -1, 0, 1, 1}) reading.mutable_reading()->add_approach(a);
   link_.records.push_back(reading);
   v1::DownlinkRecord outcome;
   outcome.set_cursor(3);
@@ -73,6 +74,11 @@ TEST_F(DownlinkIntakeTest, StoresWholeImagesReadingsAndOutcomes) {
   ASSERT_TRUE(image.ok() && image->has_value());
   EXPECT_TRUE((*image)->ok);
   EXPECT_EQ((*image)->png, Png());
+  const auto last = store_->downlink().LastReading();
+  ASSERT_TRUE(last.ok() && last->has_value());
+  Eigen::VectorXd approach(5);
+  approach << 1, -1, 0, 1, 1;
+  EXPECT_EQ((*last)->approach, approach);
   // Nothing new: nothing pulled, the cursor stays.
   DownlinkIntake::Pulled again;
   ASSERT_TRUE(intake_->Pull(&again).ok());
@@ -123,6 +129,27 @@ TEST_F(DownlinkIntakeTest, AnOutcomeInAStateVgmV1DoesNotDefineStopsThePull) {
       status.message(),
       "downlink record 1: the rover reported plan 4 in state 9, which vgm.v1 does not define");
   EXPECT_EQ(*store_->downlink().DownlinkCursor(), 0u);
+}
+
+TEST_F(DownlinkIntakeTest, AReadingWithABadApproachStopsThePullNamingIt) {
+  for (const auto& [approach, why] : std::vector<std::pair<std::vector<int>, std::string>>{
+           {{1, -1, 2, 1, 1}, "approach 3 is 2, not -1, 0 or 1"},
+           {{1, -1}, "2 approach values for 5 joints"}}) {
+    SCOPED_TRACE(why);
+    link_.records.clear();
+    v1::DownlinkRecord reading;
+    reading.set_cursor(1);
+    reading.mutable_reading()->set_plan_sequence(7);
+    reading.mutable_reading()->set_pose_index(2);
+    for (int j = 0; j < 5; ++j) reading.mutable_reading()->mutable_q_measured()->add_q_rad(0.1);
+    for (int a : approach) reading.mutable_reading()->add_approach(a);
+    link_.records.push_back(reading);
+    DownlinkIntake::Pulled pulled;
+    const Status status = intake_->Pull(&pulled);
+    EXPECT_EQ(status.message(), "downlink record 1, the reading of plan 7 pose 2: " + why);
+    EXPECT_EQ(*store_->downlink().DownlinkCursor(), 0u);  // nothing stored past it
+    EXPECT_FALSE(store_->downlink().LastReading()->has_value());
+  }
 }
 
 }  // namespace

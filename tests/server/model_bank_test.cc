@@ -43,7 +43,7 @@ class ModelBankTest : public ::testing::Test {
     DownlinkBatch batch;
     batch.cursor = ++cursor_;
     const Eigen::VectorXd q = DhChain(nominal_.arm).MidRange();
-    batch.readings = {{sequence, pose, q, q, 0}};
+    batch.readings = {{sequence, pose, q, q, 0, {}}};
     for (const char* camera : {"left", "right"}) {
       GroundImage image;
       image.plan_sequence = sequence;

@@ -217,5 +217,15 @@ TEST(WhyStale, NamesTheRefitOrTheNewObservations) {
   EXPECT_EQ(*WhyStale(p, 4, 3), "used 2 observed poses of its target, there are 3 now");
 }
 
+TEST(ApproachFrom, IsTheWayEachJointMovesAndAStillJointKeepsItsSide) {
+  GroundReading last;
+  last.q_measured = Eigen::Vector3d(0.1, 0.2, 0.3);
+  last.approach = Eigen::Vector3d(-1, 1, -1);
+  EXPECT_EQ(ApproachFrom(last, Eigen::Vector3d(0.2, 0.1, 0.3)), Eigen::Vector3d(1, -1, -1));
+  last.approach.resize(0);  // a rover that does not report it: a still joint's side is unknown
+  EXPECT_EQ(ApproachFrom(last, Eigen::Vector3d(0.2, 0.1, 0.3)), Eigen::Vector3d(1, -1, 0));
+  EXPECT_EQ(ApproachFrom(last, Eigen::Vector2d(0.2, 0.1)).size(), 0);  // another arm's reading
+}
+
 }  // namespace
 }  // namespace vgm

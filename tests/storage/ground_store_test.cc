@@ -96,7 +96,7 @@ TEST_F(GroundStoreTest, DownlinkIsIdempotentAndKeepsTheHighestCursor) {
   DownlinkBatch batch;
   batch.cursor = 3;
   batch.images = {Image(1, 0, "left", 2), Image(1, 0, "right", 3)};
-  batch.readings = {{1, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.1), 7}};
+  batch.readings = {{1, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.1), 7, {}}};
   ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
   ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());  // a replayed pull
   batch.cursor = 1;
@@ -189,7 +189,7 @@ TEST_F(GroundStoreTest, ImagesAreListedInPagesWithTheirPlanAndDetection) {
     batch.images.push_back(Image(4, pose, "right", static_cast<uint64_t>(2 * pose + 2)));
   }
   batch.images.push_back(Image(9, 0, "left", 7));
-  batch.readings = {{4, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), 7}};
+  batch.readings = {{4, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(5), 7, {}}};
   batch.cursor = 7;
   ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
   const auto poses = store_->observations().PosesToObserve(1);
@@ -268,8 +268,11 @@ TEST_F(GroundStoreTest, AProposalKeepsItsPredictedFiducial) {
 TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
   const int64_t proposal = Proposal(Target("rock"), Model("hips"));
   store_.reset();
-  // Undo migrations 3 (the history's indexes) and 2: the file is as version 1 left it.
-  ASSERT_EQ(Sql("DROP INDEX decisions_by_target; DROP INDEX plans_by_target; "
+  // Undo migrations 4 (approach), 3 (the history's indexes) and 2: the file is as version 1
+  // left it.
+  ASSERT_EQ(Sql("ALTER TABLE readings DROP COLUMN approach; "
+                "ALTER TABLE samples DROP COLUMN approach; "
+                "DROP INDEX decisions_by_target; DROP INDEX plans_by_target; "
                 "ALTER TABLE proposals DROP COLUMN predicted; DROP INDEX outcomes_by_plan; "
                 "PRAGMA user_version = 1"),
             SQLITE_OK);
@@ -279,6 +282,60 @@ TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
   ASSERT_TRUE(read.ok() && read->has_value()) << read.status().message();
   EXPECT_FALSE((*read)->predicted.has_value());
   EXPECT_NEAR((*read)->predicted_residual_mm, 0.5, 1e-15);
+}
+
+TEST_F(GroundStoreTest, ReadingsAndSamplesKeepTheApproachAndOlderRowsHaveNone) {
+  // A reading from before the rover reported its approach, in a version 3 file.
+  DownlinkBatch old_batch;
+  old_batch.cursor = 2;
+  old_batch.images = {Image(1, 0, "left", 1), Image(1, 0, "right", 2)};
+  old_batch.readings = {{1, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.1), 7, {}}};
+  ASSERT_TRUE(store_->downlink().StoreDownlink(old_batch).ok());
+  store_.reset();
+  ASSERT_EQ(Sql("ALTER TABLE readings DROP COLUMN approach; "
+                "ALTER TABLE samples DROP COLUMN approach; PRAGMA user_version = 3"),
+            SQLITE_OK);
+  auto reopened = GroundStore::Open(path_);
+  ASSERT_TRUE(reopened.ok()) << reopened.status().message();
+  store_ = std::move(*reopened);
+  auto last = store_->downlink().LastReading();
+  ASSERT_TRUE(last.ok() && last->has_value()) << last.status().message();
+  EXPECT_EQ((*last)->approach.size(), 0);  // not reported
+
+  DownlinkBatch batch;
+  batch.cursor = 4;
+  batch.images = {Image(2, 0, "left", 3), Image(2, 0, "right", 4)};
+  Eigen::VectorXd approach(5);
+  approach << 1, -1, 0, 1, -1;
+  batch.readings = {
+      {2, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.2), 8, approach}};
+  ASSERT_TRUE(store_->downlink().StoreDownlink(batch).ok());
+  last = store_->downlink().LastReading();
+  ASSERT_TRUE(last.ok() && last->has_value());
+  EXPECT_EQ((*last)->plan_sequence, 2u);  // the newest
+  EXPECT_EQ((*last)->approach, approach);
+  EXPECT_NEAR((*last)->q_measured[0], 0.2, 1e-15);
+
+  const auto poses = store_->observations().PosesToObserve(10);
+  ASSERT_TRUE(poses.ok()) << poses.status().message();
+  ASSERT_EQ(poses->size(), 2u);
+  for (const PoseToObserve& pose : *poses) {
+    Observation o;
+    o.plan_sequence = pose.plan_sequence;
+    o.pose_index = pose.pose_index;
+    o.left = {pose.left.id, true, {10.5, 20.25}, 0.9, ""};
+    o.right = {pose.right.id, true, {11.5, 20.25}, 0.9, ""};
+    StoredSample sample;
+    sample.plan_sequence = pose.plan_sequence;
+    sample.sample = {pose.reading.q_measured, o.left.uv, o.right.uv, pose.reading.approach};
+    o.sample = sample;
+    ASSERT_TRUE(store_->observations().StoreObservation(o).ok());
+  }
+  const auto samples = store_->observations().Samples(0);
+  ASSERT_TRUE(samples.ok()) << samples.status().message();
+  ASSERT_EQ(samples->size(), 2u);
+  EXPECT_EQ((*samples)[0].sample.approach.size(), 0);
+  EXPECT_EQ((*samples)[1].sample.approach, approach);
 }
 
 TEST_F(GroundStoreTest, ADamagedFileIsRefusedWhenOpened) {

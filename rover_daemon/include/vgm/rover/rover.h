@@ -79,6 +79,8 @@ class Rover {
   void Execute(StoredPlan plan);
   // Moves to q and waits for arrival; the reading afterwards.
   StatusOr<ControllerStatus> MoveTo(const Eigen::VectorXd& q);
+  // Records the side a move from q_from (measured) to q_target (commanded) drove each joint.
+  void NoteApproach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_target);
   // Records the plan's outcome with its products. When the database refuses, the outcome is not
   // lost silently: the daemon latches a storage fault (reported in GetStatus) and runs no other
   // plan, since it can no longer keep each plan's one outcome.
@@ -106,6 +108,9 @@ class Rover {
   ControllerFactory connect_;
   std::unique_ptr<ArmController> controller_;  // the executor thread's own
   bool stop_owed_ = false;                     // executor thread: a stop not yet delivered
+  // Executor thread: per joint, the way the last move drove it (+1, -1; 0 not moved since the
+  // daemon started). A joint a move leaves where it was keeps its side.
+  Eigen::VectorXd approach_;
   std::unique_ptr<StereoCamera> camera_;
   const PublicKey ground_key_;
 

@@ -28,6 +28,11 @@ std::optional<std::string> WhyStale(const StoredProposal& proposal, int64_t curr
 // kInvalidInput for a proposal that does not exist) naming what stood in the way.
 Status CheckApproval(const ApprovalFacts& facts, int64_t sol);
 
+// The side a move to q from the arm's last reading drives each joint toward (+1, -1): a joint the
+// move leaves where it is keeps the side the reading reports (0 when it reports none). Empty
+// when the reading is of another arm.
+Eigen::VectorXd ApproachFrom(const GroundReading& last, const Eigen::VectorXd& q);
+
 // A decision's reason: enough for the audit and the timeline, small enough that a list of them
 // stays far below a message's limit.
 constexpr size_t kMaxReasonChars = 500;

@@ -35,6 +35,7 @@ struct GroundReading {
   int pose_index = 0;
   Eigen::VectorXd q_commanded, q_measured;
   int64_t unix_ms = 0;
+  Eigen::VectorXd approach;  // per joint -1, 0 (not known) or 1; empty: not reported
 };
 
 struct GroundOutcome {

@@ -26,6 +26,8 @@ class DownlinkRepository {
   // the rover is out of contact).
   virtual Status NoteRoverSol(int64_t sol) = 0;
   virtual StatusOr<std::optional<int64_t>> LastRoverSol() = 0;
+  // The newest joint reading: where the arm was last seen (the next move starts there).
+  virtual StatusOr<std::optional<GroundReading>> LastReading() = 0;
 };
 
 // What the ground made of the images: detections, samples and correction vectors, and the
