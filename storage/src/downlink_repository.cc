@@ -4,7 +4,8 @@ namespace vgm {
 namespace {
 
 using ground_rows::FormatVector;
-using ground_rows::ParseVector;
+using ground_rows::kReadingColumns;
+using ground_rows::ReadReading;
 
 class SqliteDownlinkRepository final : public DownlinkRepository, GroundTables {
  public:
@@ -94,20 +95,12 @@ class SqliteDownlinkRepository final : public DownlinkRepository, GroundTables {
 
   StatusOr<std::optional<GroundReading>> LastReading() override {
     std::lock_guard lock(mutex_);
-    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT plan_sequence, pose_index, q_commanded, "
-                                             "q_measured, unix_ms, approach FROM readings ORDER "
-                                             "BY plan_sequence DESC, pose_index DESC LIMIT 1"));
+    VGM_ASSIGN_OR_RETURN(auto s, db_.Prepare(std::string("SELECT ") + kReadingColumns +
+                                             " FROM readings ORDER BY plan_sequence DESC, "
+                                             "pose_index DESC LIMIT 1"));
     VGM_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::optional<GroundReading>();
-    GroundReading r;
-    r.plan_sequence = static_cast<uint64_t>(s.Int(0));
-    r.pose_index = static_cast<int>(s.Int(1));
-    const std::string key =
-        "plan " + std::to_string(r.plan_sequence) + " pose " + std::to_string(r.pose_index);
-    VGM_ASSIGN_OR_RETURN(r.q_commanded, ParseVector(s.Text(2), "readings", key, "q_commanded"));
-    VGM_ASSIGN_OR_RETURN(r.q_measured, ParseVector(s.Text(3), "readings", key, "q_measured"));
-    r.unix_ms = s.Int(4);
-    VGM_ASSIGN_OR_RETURN(r.approach, ParseVector(s.Text(5), "readings", key, "approach"));
+    VGM_ASSIGN_OR_RETURN(GroundReading r, ReadReading(s));
     return std::optional<GroundReading>(std::move(r));
   }
 };

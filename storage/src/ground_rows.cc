@@ -251,6 +251,19 @@ GroundImage ReadImage(sqlite::Statement& s, int c) {
   return i;
 }
 
+StatusOr<GroundReading> ReadReading(sqlite::Statement& s, int c) {
+  GroundReading r;
+  r.plan_sequence = static_cast<uint64_t>(s.Int(c));
+  r.pose_index = static_cast<int>(s.Int(c + 1));
+  const std::string row =
+      "plan " + std::to_string(r.plan_sequence) + " pose " + std::to_string(r.pose_index);
+  VGM_ASSIGN_OR_RETURN(r.q_commanded, ParseVector(s.Text(c + 2), "readings", row, "q_commanded"));
+  VGM_ASSIGN_OR_RETURN(r.q_measured, ParseVector(s.Text(c + 3), "readings", row, "q_measured"));
+  r.unix_ms = s.Int(c + 4);
+  VGM_ASSIGN_OR_RETURN(r.approach, ParseVector(s.Text(c + 5), "readings", row, "approach"));
+  return r;
+}
+
 StatusOr<GroundPlan> ReadPlan(sqlite::Statement& s) {
   GroundPlan p;
   p.sequence = static_cast<uint64_t>(s.Int(0));

@@ -46,6 +46,8 @@ inline constexpr char kModelColumns[] =
     "residual_unit, created_unix_ms";
 inline constexpr char kSampleColumns[] =
     "id, plan_sequence, pose_index, target_id, q, ul, vl, ur, vr, approach";
+inline constexpr char kReadingColumns[] =
+    "plan_sequence, pose_index, q_commanded, q_measured, unix_ms, approach";
 
 // Each reads the columns above, in order, from the statement's current row (c: the first).
 GroundImage ReadImage(sqlite::Statement& s, int c = 0);
@@ -54,5 +56,6 @@ StatusOr<StoredProposal> ReadProposal(sqlite::Statement& s);
 GroundTarget ReadTarget(sqlite::Statement& s);
 StatusOr<StoredModel> ReadModel(sqlite::Statement& s);
 StatusOr<StoredSample> ReadSample(sqlite::Statement& s);
+StatusOr<GroundReading> ReadReading(sqlite::Statement& s, int c = 0);
 
 }  // namespace vgm::ground_rows

@@ -6,8 +6,8 @@ namespace {
 using ground_rows::FormatVector;
 using ground_rows::kImageColumns;
 using ground_rows::kSampleColumns;
-using ground_rows::ParseVector;
 using ground_rows::ReadImage;
+using ground_rows::ReadReading;
 using ground_rows::ReadSample;
 
 class SqliteObservationRepository final : public ObservationRepository, GroundTables {
@@ -17,9 +17,10 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
   StatusOr<std::vector<PoseToObserve>> PosesToObserve(int limit) override {
     std::lock_guard lock(mutex_);
     VGM_ASSIGN_OR_RETURN(
+        // The reading's columns first, in kReadingColumns' order.
         auto s, db_.Prepare("SELECT r.plan_sequence, r.pose_index, r.q_commanded, r.q_measured, "
-                            "r.unix_ms, COALESCE(p.target_id, 0), COALESCE(p.kind, ''), "
-                            "l.id, r2.id, r.approach FROM readings r "
+                            "r.unix_ms, r.approach, COALESCE(p.target_id, 0), "
+                            "COALESCE(p.kind, ''), l.id, r2.id FROM readings r "
                             "JOIN images l ON l.plan_sequence = r.plan_sequence AND "
                             "l.pose_index = r.pose_index AND l.camera = 'left' "
                             "JOIN images r2 ON r2.plan_sequence = r.plan_sequence AND "
@@ -34,22 +35,12 @@ class SqliteObservationRepository final : public ObservationRepository, GroundTa
       VGM_ASSIGN_OR_RETURN(bool row, s.Step());
       if (!row) break;
       PoseToObserve p;
-      p.plan_sequence = static_cast<uint64_t>(s.Int(0));
-      p.pose_index = static_cast<int>(s.Int(1));
-      p.reading.plan_sequence = p.plan_sequence;
-      p.reading.pose_index = p.pose_index;
-      const std::string row_key =
-          "plan " + std::to_string(p.plan_sequence) + " pose " + std::to_string(p.pose_index);
-      VGM_ASSIGN_OR_RETURN(p.reading.q_commanded,
-                           ParseVector(s.Text(2), "readings", row_key, "q_commanded"));
-      VGM_ASSIGN_OR_RETURN(p.reading.q_measured,
-                           ParseVector(s.Text(3), "readings", row_key, "q_measured"));
-      p.reading.unix_ms = s.Int(4);
-      VGM_ASSIGN_OR_RETURN(p.reading.approach,
-                           ParseVector(s.Text(9), "readings", row_key, "approach"));
-      p.target_id = s.Int(5);
-      p.plan_kind = s.Text(6);
-      ids.emplace_back(s.Int(7), s.Int(8));
+      VGM_ASSIGN_OR_RETURN(p.reading, ReadReading(s));
+      p.plan_sequence = p.reading.plan_sequence;
+      p.pose_index = p.reading.pose_index;
+      p.target_id = s.Int(6);
+      p.plan_kind = s.Text(7);
+      ids.emplace_back(s.Int(8), s.Int(9));
       poses.push_back(std::move(p));
     }
     for (size_t i = 0; i < poses.size(); ++i) {

@@ -512,7 +512,7 @@ TEST(OnlineForms, CorrectOnlyWhatNeighbouringMissesShare) {
   const auto held = testing::Simulate("camera,mount,joint_offsets,quantization,detection", 23);
   auto joint = MakeAlgorithm("joint").value();
   ASSERT_TRUE(joint->Fit(held.dataset.nominal, held.dataset.train, {}).ok());
-  EXPECT_LT(joint->report().shared_miss, 0.2);
+  ASSERT_EQ(joint->report().shared_miss, 0.0);
   const auto arm =
       testing::Simulate("joint_offsets,link_lengths,twists,quantization,detection", 32);
   auto hips = MakeAlgorithm("hips").value();
@@ -521,21 +521,17 @@ TEST(OnlineForms, CorrectOnlyWhatNeighbouringMissesShare) {
 
   // With nothing shared the online samples are training rows like the others: the online
   // proposal is the refit's with them added, and it carries no correction.
-  if (joint->report().shared_miss == 0) {
-    const Sample& target = held.dataset.test[3];
-    const std::vector<Sample> online = {held.dataset.test[3]};
-    std::vector<Sample> rows = held.dataset.train;
-    rows.push_back(online[0]);
-    FitOptions refit_options;
-    refit_options.prediction_folds = 0;
-    auto refit = MakeAlgorithm("joint").value();
-    ASSERT_TRUE(refit->Fit(held.dataset.nominal, rows, refit_options).ok());
-    const Proposal a = joint->ProposeOnline(target.uv_left, target.uv_right, online).value();
-    const Proposal b = refit->Propose(target.uv_left, target.uv_right).value();
-    EXPECT_LT((a.p_command_Rover - b.p_command_Rover).norm(), 1e-9);
-  } else {
-    ADD_FAILURE() << "expected no shared miss for joint here, got " << joint->report().shared_miss;
-  }
+  const Sample& target = held.dataset.test[3];
+  const std::vector<Sample> online = {target};
+  std::vector<Sample> rows = held.dataset.train;
+  rows.push_back(target);
+  FitOptions refit_options;
+  refit_options.prediction_folds = 0;
+  auto refit = MakeAlgorithm("joint").value();
+  ASSERT_TRUE(refit->Fit(held.dataset.nominal, rows, refit_options).ok());
+  const Proposal a = joint->ProposeOnline(target.uv_left, target.uv_right, online).value();
+  const Proposal b = refit->Propose(target.uv_left, target.uv_right).value();
+  EXPECT_LT((a.p_command_Rover - b.p_command_Rover).norm(), 1e-9);
 }
 
 }  // namespace
