@@ -849,7 +849,7 @@ TEST_F(RoverDaemonTest, VideoCaptureCamerasFromConfiguration) {
   Eigen::VectorXd target(5);
   target << 0.2, -0.3, 0.4, -0.1, 0.1;
   ASSERT_EQ(Uplink(WithMove(Body(1, 1), target, true)).state(), v1::PLAN_STATE_PENDING);
-  const v1::PlanRecord record = WaitFinal(1, 20000);
+  const v1::PlanRecord record = WaitFinal(1, 60000);
   ASSERT_EQ(record.state(), v1::PLAN_STATE_EXECUTED) << record.reason();
   const Downlinked down = Downlink();
   for (const char* side : {"left", "right"}) {

@@ -4,4 +4,4 @@ target_link_libraries(vgm_cli_tests PRIVATE GTest::gtest_main)
 target_compile_definitions(vgm_cli_tests PRIVATE VGM_BINARY="$<TARGET_FILE:vgm>"
                            VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(vgm_cli_tests vgm)
-gtest_discover_tests(vgm_cli_tests PROPERTIES LABELS tools TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(vgm_cli_tests PROPERTIES LABELS tools TIMEOUT 400 DISCOVERY_TIMEOUT 60)

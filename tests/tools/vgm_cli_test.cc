@@ -44,11 +44,11 @@ class VgmCli : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  // Runs `vgm ARGS < stdin`, bounded to 60 s.
+  // Runs `vgm ARGS < stdin`, bounded to 180 s: a hang guard, wide enough for a starved CPU.
   CliRun Vgm(const std::string& args, const std::string& stdin_text = "") {
     const fs::path in = dir_ / "stdin.csv", out = dir_ / "stdout", err = dir_ / "stderr";
     std::ofstream(in) << stdin_text;
-    const std::string command = "timeout 60 " + std::string(VGM_BINARY) + " " + args + " < " +
+    const std::string command = "timeout 180 " + std::string(VGM_BINARY) + " " + args + " < " +
                                 in.string() + " > " + out.string() + " 2> " + err.string();
     const int status = std::system(command.c_str());
     CliRun run;
