@@ -20,9 +20,11 @@ add_executable(core_tests
   image_test.cc
 )
 target_link_libraries(core_tests PRIVATE vgm::core GTest::gtest_main nlohmann_json::nlohmann_json
-                      ${OpenCV_LIBS})
+                      Ceres::ceres ${OpenCV_LIBS})
 target_compile_definitions(core_tests PRIVATE VGM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The algorithms' private cost header: its Jacobian is tested against central differences.
+target_include_directories(core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                              ${PROJECT_SOURCE_DIR}/core/algorithms/src)
 gtest_discover_tests(core_tests PROPERTIES LABELS core DISCOVERY_TIMEOUT 60)
 
 # The mrcal cross-check: a fixture writes mrcal's reference values, then the C++ test compares.

@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <memory>
+#include <random>
 
+#include "algorithms/joint_reprojection.h"
 #include "science_fixtures.h"
 #include "vgm/algorithms/algorithm.h"
 #include "vgm/algorithms/auto_select.h"
@@ -9,6 +12,7 @@
 #include "vgm/algorithms/epec.h"
 #include "vgm/algorithms/hips.h"
 #include "vgm/algorithms/joint.h"
+#include "vgm/arm/dh_template.h"
 #include "vgm/sim/evaluate.h"
 
 namespace vgm {
@@ -378,6 +382,76 @@ TEST(Fits, RefuseASolveThatDidNotConverge) {
     EXPECT_NE(status.message().find("did not converge"), std::string::npos) << status.message();
     // The same fit with the default iteration budget converges.
     EXPECT_TRUE(algorithm->Fit(data.dataset.nominal, data.dataset.train, {}).ok());
+  }
+}
+
+TEST(JointReprojection, JacobianMatchesCentralDifferencesOnEveryArmAndLens) {
+  // joint's Jacobian is formed by the chain rule (the tool point, then each projection): held
+  // to central differences on arms of 5, 6 and 7 joints with CAHVOR and CAHVORE lenses, away
+  // from the nominal (perturbed cameras and arm, compliance, backlash on either side).
+  std::mt19937 rng(7);
+  std::normal_distribution<double> unit;
+  for (const char* testbed : {"testbed", "offset6", "redundant7", "wide"}) {
+    SCOPED_TRACE(testbed);
+    const std::string dir = testing::SourcePath(std::string("data/") + testbed);
+    const NominalSystem nominal = ReadNominalSystem(dir).value();
+    const int n = nominal.arm.NumJoints();
+    const std::vector<Eigen::Vector3d> grid = ReadGrid(dir + "/grid.json").value();
+    std::vector<std::vector<double>> blocks(5);
+    for (int k = 0; k < 2; ++k) {
+      double m[kMaxCameraParams];
+      (k == 0 ? nominal.left : nominal.right).ToParams(m);
+      blocks[k].assign(m, m + internal::kJointCameraBlock);
+    }
+    blocks[2] = ArmToParams(nominal.arm);
+    blocks[3].resize(n);
+    blocks[4].resize(n);
+    for (auto& block : blocks) {
+      for (double& x : block) x += 1e-3 * unit(rng) * std::max(1.0, std::abs(x));
+    }
+    for (int g = 0; g < 6; ++g) {
+      SCOPED_TRACE(g);
+      Sample sample;
+      const DhChain chain(nominal.arm);
+      sample.q = chain.SolvePosition(grid[7 * g % grid.size()], chain.MidRange()).value().q;
+      sample.approach = Eigen::VectorXd::NullaryExpr(n, [&] { return unit(rng) > 0 ? 1.0 : -1.0; });
+      sample.uv_left = Eigen::Vector2d(400 + 50 * unit(rng), 300 + 50 * unit(rng));
+      sample.uv_right = sample.uv_left;
+      const std::unique_ptr<ceres::CostFunction> cost(
+          internal::CreateJointReprojection(nominal, sample, 0.5));
+      std::vector<const double*> params;
+      for (const auto& block : blocks) params.push_back(block.data());
+      std::vector<std::vector<double>> jacobians(5);
+      std::vector<double*> jacobian_ptrs;
+      for (int b = 0; b < 5; ++b) {
+        jacobians[b].resize(4 * blocks[b].size());
+        jacobian_ptrs.push_back(jacobians[b].data());
+      }
+      double residual[4];
+      ASSERT_TRUE(cost->Evaluate(params.data(), residual, jacobian_ptrs.data()));
+      double value_only[4];
+      ASSERT_TRUE(cost->Evaluate(params.data(), value_only, nullptr));
+      for (int r = 0; r < 4; ++r) EXPECT_NEAR(residual[r], value_only[r], 1e-9);
+      for (int b = 0; b < 5; ++b) {
+        for (size_t i = 0; i < blocks[b].size(); ++i) {
+          std::vector<std::vector<double>> moved = blocks;
+          const double h = 1e-6 * std::max(1.0, std::abs(blocks[b][i]));
+          double plus[4], minus[4];
+          std::vector<const double*> at;
+          moved[b][i] = blocks[b][i] + h;
+          for (const auto& block : moved) at.push_back(block.data());
+          ASSERT_TRUE(cost->Evaluate(at.data(), plus, nullptr));
+          moved[b][i] = blocks[b][i] - h;
+          ASSERT_TRUE(cost->Evaluate(at.data(), minus, nullptr));
+          for (int r = 0; r < 4; ++r) {
+            const double numeric = (plus[r] - minus[r]) / (2 * h);
+            const double analytic = jacobians[b][r * blocks[b].size() + i];
+            EXPECT_NEAR(analytic, numeric, 1e-6 * std::max(1.0, std::abs(numeric)))
+                << "block " << b << " parameter " << i << " residual " << r;
+          }
+        }
+      }
+    }
   }
 }
 

@@ -1,7 +1,6 @@
 #include "vgm/algorithms/joint.h"
 
 #include <ceres/ceres.h>
-#include <ceres/dynamic_autodiff_cost_function.h>
 #include <ceres/normal_prior.h>
 
 #include <algorithm>
@@ -9,8 +8,10 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <type_traits>
 
 #include "algorithms/ceres_fit.h"
+#include "algorithms/joint_reprojection.h"
 #include "algorithms/sensitivity.h"
 #include "camera/jet_scalar.h"
 #include "vgm/arm/dh_template.h"
@@ -22,16 +23,26 @@
 namespace vgm {
 namespace {
 
-constexpr int kCameraBlock = 21;                   // C A H V O R E
+constexpr int kCameraBlock = internal::kJointCameraBlock;
 const double kGravity_Rover[3] = {0.0, 0.0, 1.0};  // z is down in the rover frame
 constexpr double kCompliancePriorSigma = 0.01;     // rad/m: ~7 mrad at full reach, far above droop
 // rad: half a degree of lost motion, far above what a planetary arm's gear trains leave.
 constexpr double kBacklashPriorSigma = 0.5 * M_PI / 180;
 
-struct JointReprojection {
+// One training row's four pixel residuals. Its Jacobian is formed by the chain rule: the tool
+// point and its derivatives with respect to the arm's blocks come from one forward pass, and each
+// camera's projection with its derivatives with respect to the camera and the point from another.
+// Differentiating the whole residual at once (DynamicAutoDiffCostFunction's strides of 10)
+// repeated the forward kinematics for every stride, camera parameters included, on which it does
+// not depend: that was half of the fit's time. The arm's derivatives are as many as its joints
+// need (a template per joint count), as a Jet's size is fixed.
+template <int kJoints>
+class JointReprojection final : public ceres::CostFunction {
+  static_assert(kJoints >= kMinJoints && kJoints <= kMaxJoints);
+
+ public:
   JointReprojection(const NominalSystem& nominal, const Sample& sample, double sigma_px)
-      : num_joints_(nominal.arm.NumJoints()),
-        q_(sample.q.data(), sample.q.data() + sample.q.size()),
+      : q_(sample.q.data(), sample.q.data() + sample.q.size()),
         approach_(sample.q.size(), 0.0),
         kinds_{nominal.left.kind, nominal.right.kind},
         linearity_{nominal.left.linearity, nominal.right.linearity},
@@ -40,41 +51,93 @@ struct JointReprojection {
     if (sample.approach.size() == sample.q.size()) {
       approach_.assign(sample.approach.data(), sample.approach.data() + sample.approach.size());
     }
+    set_num_residuals(4);
+    for (int size : {kCameraBlock, kCameraBlock, kArmSize, kJoints, kJoints}) {
+      mutable_parameter_block_sizes()->push_back(size);
+    }
   }
 
-  template <typename T>
-  bool operator()(T const* const* params, T* residual) const {
-    // The links lag the servos by the backlash on the side the joint was driven toward.
-    T q[kMaxJoints];
-    for (int i = 0; i < num_joints_; ++i) q[i] = T(q_[i]) - params[4][i] * approach_[i];
-    T p[3];
-    DhToolPositionCompliant(num_joints_, params[2], params[3], q, kGravity_Rover, p);
+  // Blocks: left camera, right camera, arm, compliance, backlash.
+  bool Residuals(const double* const* params, double* residual) const {
+    double p[3];
+    ToolPoint(params, p);
     for (int k = 0; k < 2; ++k) {
-      T m[kMaxCameraParams];
-      for (int i = 0; i < kCameraBlock; ++i) m[i] = params[k][i];
-      m[kParamLinearity] = T(linearity_[k]);
-      T uv[2];
+      double m[kMaxCameraParams];
+      std::copy(params[k], params[k] + kCameraBlock, m);
+      m[kParamLinearity] = linearity_[k];
+      double uv[2];
       if (ProjectToPixel(kinds_[k], m, p, uv) != CameraResult::kOk) return false;
-      residual[2 * k] = (uv[0] - uv_[k].x()) / sigma_px_;
-      residual[2 * k + 1] = (uv[1] - uv_[k].y()) / sigma_px_;
+      for (int r = 0; r < 2; ++r) residual[2 * k + r] = (uv[r] - uv_[k][r]) / sigma_px_;
     }
     return true;
   }
 
-  static ceres::CostFunction* Create(const NominalSystem& nominal, const Sample& sample,
-                                     double sigma_px) {
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<JointReprojection, 10>(
-        new JointReprojection(nominal, sample, sigma_px));
-    cost->AddParameterBlock(kCameraBlock);
-    cost->AddParameterBlock(kCameraBlock);
-    cost->AddParameterBlock(NumArmParams(nominal.arm.NumJoints()));
-    cost->AddParameterBlock(nominal.arm.NumJoints());
-    cost->AddParameterBlock(nominal.arm.NumJoints());
-    cost->SetNumResiduals(4);
-    return cost;
+  bool Evaluate(const double* const* params, double* residual, double** jacobians) const override {
+    if (jacobians == nullptr) return Residuals(params, residual);
+    // The tool point, differentiated with respect to the arm, compliance and backlash blocks.
+    ArmJet p[3];
+    ToolPoint(params, p);
+    for (int k = 0; k < 2; ++k) {
+      // The projection, differentiated with respect to the point (0..2) and the camera (3..).
+      CameraJet m[kMaxCameraParams];
+      for (int i = 0; i < kCameraBlock; ++i) m[i] = CameraJet(params[k][i], 3 + i);
+      m[kParamLinearity] = CameraJet(linearity_[k]);
+      const CameraJet p_jet[3] = {CameraJet(p[0].a, 0), CameraJet(p[1].a, 1), CameraJet(p[2].a, 2)};
+      CameraJet uv[2];
+      if (ProjectToPixel(kinds_[k], m, p_jet, uv) != CameraResult::kOk) return false;
+      for (int r = 0; r < 2; ++r) {
+        const int row = 2 * k + r;
+        residual[row] = (uv[r].a - uv_[k][r]) / sigma_px_;
+        const Eigen::Matrix<double, 1, kArmDerivatives> dr_darm =
+            (uv[r].v[0] * p[0].v + uv[r].v[1] * p[1].v + uv[r].v[2] * p[2].v).transpose() /
+            sigma_px_;
+        for (int c = 0; c < 2; ++c) {
+          if (jacobians[c] == nullptr) continue;
+          double* dr_dcamera = jacobians[c] + row * kCameraBlock;
+          for (int i = 0; i < kCameraBlock; ++i) {
+            dr_dcamera[i] = c == k ? uv[r].v[3 + i] / sigma_px_ : 0.0;
+          }
+        }
+        // The arm's blocks are laid out one after another in the point's derivatives.
+        const int sizes[3] = {kArmSize, kJoints, kJoints};
+        for (int b = 0, offset = 0; b < 3; offset += sizes[b], ++b) {
+          if (jacobians[2 + b] == nullptr) continue;
+          for (int i = 0; i < sizes[b]; ++i) {
+            jacobians[2 + b][row * sizes[b] + i] = dr_darm[offset + i];
+          }
+        }
+      }
+    }
+    return true;
   }
 
-  int num_joints_;
+ private:
+  static constexpr int kArmSize = kArmBaseParams + kArmParamsPerJoint * kJoints + 3;
+  // The arm's parameters, then compliance and backlash per joint.
+  static constexpr int kArmDerivatives = kArmSize + 2 * kJoints;
+  using ArmJet = ceres::Jet<double, kArmDerivatives>;
+  using CameraJet = ceres::Jet<double, 3 + kCameraBlock>;
+
+  // The links lag the servos by the backlash on the side the joint was driven toward.
+  template <typename T>
+  void ToolPoint(const double* const* params, T* p) const {
+    T arm[kArmSize], compliance[kJoints], q[kJoints];
+    for (int i = 0; i < kArmSize; ++i) arm[i] = Variable<T>(params[2][i], i);
+    for (int i = 0; i < kJoints; ++i) {
+      compliance[i] = Variable<T>(params[3][i], kArmSize + i);
+      q[i] = T(q_[i]) - Variable<T>(params[4][i], kArmSize + kJoints + i) * approach_[i];
+    }
+    DhToolPositionCompliant(kJoints, arm, compliance, q, kGravity_Rover, p);
+  }
+  template <typename T>
+  static T Variable(double value, int index) {
+    if constexpr (std::is_same_v<T, double>) {
+      return value;
+    } else {
+      return T(value, index);
+    }
+  }
+
   std::vector<double> q_;
   std::vector<double> approach_;  // zero where the sample does not record its approach
   CameraModelKind kinds_[2];
@@ -116,6 +179,25 @@ Eigen::VectorXd ArmPriorSigmaVector(int num_joints) {
 
 }  // namespace
 
+namespace internal {
+
+ceres::CostFunction* CreateJointReprojection(const NominalSystem& nominal, const Sample& sample,
+                                             double sigma_px) {
+  switch (nominal.arm.NumJoints()) {
+    case 4:
+      return new JointReprojection<4>(nominal, sample, sigma_px);
+    case 5:
+      return new JointReprojection<5>(nominal, sample, sigma_px);
+    case 6:
+      return new JointReprojection<6>(nominal, sample, sigma_px);
+    case 7:
+      return new JointReprojection<7>(nominal, sample, sigma_px);
+  }
+  CheckFailed(__FILE__, __LINE__, "an arm model has kMinJoints to kMaxJoints joints");
+}
+
+}  // namespace internal
+
 Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<Sample>& train,
                                 const FitOptions& options) {
   models_ = nominal;
@@ -144,7 +226,7 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   auto solve = [&](double scale_px, bool robust) {
     problem = std::make_unique<ceres::Problem>();
     for (size_t i = 0; i < train.size(); ++i) {
-      problem->AddResidualBlock(JointReprojection::Create(nominal, train[i], scale_px),
+      problem->AddResidualBlock(internal::CreateJointReprojection(nominal, train[i], scale_px),
                                 internal::SampleLoss(options, i, robust), left, right, arm.data(),
                                 compliance_.data(), backlash.data());
     }
@@ -180,10 +262,11 @@ Status JointAlgorithm::FitModel(const NominalSystem& nominal, const std::vector<
   auto residuals = [&] {
     std::vector<double> out;
     for (const Sample& s : train) {
-      JointReprojection cost(nominal, s, 1.0);
+      const std::unique_ptr<ceres::CostFunction> cost(
+          internal::CreateJointReprojection(nominal, s, 1.0));
       const double* blocks[5] = {left, right, arm.data(), compliance_.data(), backlash.data()};
       double r[4];
-      if (!cost(blocks, r)) continue;
+      if (!cost->Evaluate(blocks, r, nullptr)) continue;
       out.insert(out.end(), r, r + 4);
     }
     return out;
