@@ -113,6 +113,8 @@ Status ReadConfig(const json& root, const std::string& file, RoverConfig* c) {
   VGM_RETURN_IF_ERROR(motion.Number("settle_ms", &c->motion.settle_ms, 0, 60000));
   VGM_RETURN_IF_ERROR(motion.Number("move_timeout_ms", &c->motion.move_timeout_ms, 1, 3600000));
   VGM_RETURN_IF_ERROR(motion.Number("idle_poll_ms", &c->motion.idle_poll_ms, 10, 600000));
+  VGM_RETURN_IF_ERROR(
+      motion.Number("approach_overshoot_rad", &c->motion.approach_overshoot_rad, 1e-4, 0.2));
   VGM_RETURN_IF_ERROR(motion.Check());
   if (c->motion.stall_ms <= c->motion.poll_ms) {
     return InvalidInput(motion.Name("stall_ms") + ": " + std::to_string(c->motion.stall_ms) +

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "vgm/io/text.h"
 #include "vgm/rpc/plan_state_wire.h"
 
 namespace vgm {
@@ -50,6 +51,54 @@ std::vector<Eigen::VectorXd> Poses(const v1::PlanBody& body) {
 }
 
 bool Captures(const v1::PlanBody& body) { return body.has_sweep() || body.move().capture(); }
+
+// The side each joint is to end the move from (empty: none asked for).
+Eigen::VectorXd RequestedApproach(const v1::PlanBody& body) {
+  Eigen::VectorXd side(body.has_move() ? body.move().approach_size() : 0);
+  for (int j = 0; j < side.size(); ++j) side[j] = body.move().approach(j);
+  return side;
+}
+
+Status CheckRequestedApproach(const Eigen::VectorXd& side, const Eigen::VectorXd& target) {
+  if (side.size() == 0) return Status::Ok();
+  if (side.size() != target.size()) {
+    return InvalidInput("the move asks for " + std::to_string(side.size()) +
+                        " approach sides for " + std::to_string(target.size()) + " joints");
+  }
+  for (int j = 0; j < side.size(); ++j) {
+    if (side[j] != -1 && side[j] != 0 && side[j] != 1) {
+      return InvalidInput("the move's approach " + std::to_string(j + 1) + " is " +
+                          FormatDouble(side[j]) + ", not -1, 0 or 1");
+    }
+  }
+  return Status::Ok();
+}
+
+// The poses a move goes through to end at `target` with each joint driven from the side asked
+// for: first past the target by `overshoot` on every joint that would arrive from the other side
+// (or that stays still, last driven from the other side or from an unknown one), then the
+// target. Sides compare whole microradians, the units the controller is commanded in.
+std::vector<Eigen::VectorXd> ApproachLegs(const Eigen::VectorXd& q_from,
+                                          const Eigen::VectorXd& target,
+                                          const Eigen::VectorXd& side,
+                                          const Eigen::VectorXd& known_approach, double overshoot) {
+  if (side.size() != target.size() || q_from.size() != target.size()) return {target};
+  Eigen::VectorXd past = target;
+  bool needed = false;
+  for (int j = 0; j < target.size(); ++j) {
+    if (side[j] == 0) continue;
+    const double delta_urad = std::round(1e6 * target[j]) - std::round(1e6 * q_from[j]);
+    const double natural = delta_urad > 0                           ? 1.0
+                           : delta_urad < 0                         ? -1.0
+                           : known_approach.size() == target.size() ? known_approach[j]
+                                                                    : 0.0;
+    if (natural == side[j]) continue;
+    past[j] = target[j] - side[j] * overshoot;
+    needed = true;
+  }
+  if (!needed) return {target};
+  return {past, target};
+}
 
 }  // namespace
 
@@ -209,6 +258,19 @@ Status Rover::CheckStatic(const v1::PlanBody& body, std::vector<Eigen::VectorXd>
   if (!body.has_move() && !body.has_sweep()) return InvalidInput("the plan has no command");
   if (body.has_move() && !body.move().has_target()) return InvalidInput("the move has no target");
   *poses = Poses(body);
+  const Eigen::VectorXd side = RequestedApproach(body);
+  if (body.has_move() && side.size() > 0) {
+    VGM_RETURN_IF_ERROR(CheckRequestedApproach(side, poses->front()));
+    // Whether the arm must go past its target is known only at execution: every joint that asks
+    // for a side is checked past it here.
+    const Eigen::VectorXd past = poses->front() - config_.motion.approach_overshoot_rad * side;
+    VGM_RETURN_IF_ERROR(
+        protection_.CheckPath(poses->front(), {past, poses->front()})
+            .WithContext("going past the target to end from the sides asked for (by " +
+                         FormatDouble(config_.motion.approach_overshoot_rad) +
+                         " rad, motion.approach_overshoot_rad; pose 0 is past the target, pose 1 "
+                         "the target)"));
+  }
   if (poses->empty()) return InvalidInput("the sweep has no poses");
   if (poses->size() > static_cast<size_t>(config_.plans.max_poses)) {
     return InvalidInput("the sweep has " + std::to_string(poses->size()) +
@@ -662,7 +724,13 @@ void Rover::Execute(StoredPlan plan) {
     return;
   }
   const std::vector<Eigen::VectorXd> poses = Poses(*body);
-  if (Status checked = protection_.CheckPath(status->q_measured, poses); !checked.ok()) {
+  // A move asked to end from given sides may first go past its target.
+  const std::vector<Eigen::VectorXd> legs =
+      body->has_move() ? ApproachLegs(status->q_measured, poses.front(), RequestedApproach(*body),
+                                      approach_, config_.motion.approach_overshoot_rad)
+                       : std::vector<Eigen::VectorXd>{};
+  if (Status checked = protection_.CheckPath(status->q_measured, legs.empty() ? poses : legs);
+      !checked.ok()) {
     Finish(&plan, PlanState::kRejected, "fault protection: " + checked.message());
     return;
   }
@@ -693,7 +761,13 @@ void Rover::Execute(StoredPlan plan) {
                  ") before " + at);
       return;
     }
-    StatusOr<ControllerStatus> reached = MoveTo(poses[i]);
+    const std::vector<Eigen::VectorXd> way = legs.empty() ? std::vector{poses[i]} : legs;
+    StatusOr<ControllerStatus> reached = MoveTo(way.front());
+    for (size_t leg = 1; leg < way.size() && reached.ok(); ++leg) {
+      NoteApproach(q_from, way[leg - 1]);
+      q_from = reached->q_measured;
+      reached = MoveTo(way[leg]);
+    }
     if (!reached.ok()) {
       StopArm();
       approach_.resize(0);  // stopped somewhere on the way: no side is known

@@ -87,7 +87,13 @@ StatusOr<std::vector<StoredProposal>> Planner::Propose(const GroundUser& user, i
                                                                       target->uv_right, online);
     if (proposal.ok()) {
       p.q = proposal->q;
-      if (last) p.q = proposal->CommandApproaching(ApproachFrom(*last, p.q));
+      // A model with backlash aims for the sides the move takes from the last reading, and the
+      // approved move asks the rover to end from them (an arm moved in between would otherwise
+      // come in from elsewhere).
+      if (last && proposal->backlash_rad.size() == p.q.size()) {
+        p.approach = ApproachFrom(*last, p.q);
+        p.q = proposal->CommandApproaching(p.approach);
+      }
       p.predicted_residual_mm = proposal->predicted_residual_mm;
       p.predicted = proposal->predicted;
     } else {
@@ -168,6 +174,10 @@ StatusOr<GroundPlan> Planner::Approve(const GroundUser& user, int64_t proposal_i
     v1::PlanBody command;
     const Eigen::VectorXd& q = facts.proposal->q;
     for (int i = 0; i < q.size(); ++i) command.mutable_move()->mutable_target()->add_q_rad(q[i]);
+    const Eigen::VectorXd& side = facts.proposal->approach;
+    for (int i = 0; i < side.size(); ++i) {
+      command.mutable_move()->add_approach(static_cast<int32_t>(side[i]));
+    }
     command.mutable_move()->set_capture(true);  // the downlinked pair measures what was achieved
     return command;
   });

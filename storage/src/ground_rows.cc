@@ -157,6 +157,11 @@ CREATE INDEX plans_by_target ON plans (target_id, proposal_id);
 ALTER TABLE readings ADD COLUMN approach TEXT NOT NULL DEFAULT '';
 ALTER TABLE samples ADD COLUMN approach TEXT NOT NULL DEFAULT '';
 )sql",
+      // 5: the side each joint's command is aimed to be driven from (a backlash model's), which
+      // the approved move asks the rover for: '' where the proposal assumes none.
+      R"sql(
+ALTER TABLE proposals ADD COLUMN approach TEXT NOT NULL DEFAULT '';
+)sql",
   };
   return migrations;
 }
@@ -301,6 +306,8 @@ StatusOr<StoredProposal> ReadProposal(sqlite::Statement& s) {
   p.note = s.Text(8);
   p.created_unix_ms = s.Int(9);
   VGM_ASSIGN_OR_RETURN(p.predicted, ParsePredicted(s.Text(10), std::to_string(p.id)));
+  VGM_ASSIGN_OR_RETURN(p.approach,
+                       ParseVector(s.Text(11), "proposals", std::to_string(p.id), "approach"));
   return p;
 }
 

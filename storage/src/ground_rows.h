@@ -37,7 +37,7 @@ inline constexpr char kPlanColumns[] =
     "state, rover_reason, poses, created_unix_ms";
 inline constexpr char kProposalColumns[] =
     "id, target_id, algorithm, model_id, online_samples, q, predicted_residual_mm, status, note, "
-    "created_unix_ms, predicted";
+    "created_unix_ms, predicted, approach";
 inline constexpr char kTargetColumns[] =
     "id, name, ul, vl, ur, vr, correlation_score, designated_by, image_plan, image_pose, x, y, z, "
     "created_unix_ms";

@@ -87,8 +87,8 @@ class SqliteTargetRepository final : public TargetRepository, GroundTables {
         VGM_ASSIGN_OR_RETURN(auto s,
                              db_.Prepare("INSERT INTO proposals (target_id, algorithm, model_id, "
                                          "online_samples, q, predicted_residual_mm, status, note, "
-                                         "created_unix_ms, predicted) "
-                                         "VALUES (?,?,?,?,?,?,'open',?,?,?)"));
+                                         "created_unix_ms, predicted, approach) "
+                                         "VALUES (?,?,?,?,?,?,'open',?,?,?,?)"));
         s.Bind(1, p.target_id);
         s.Bind(2, p.algorithm);
         s.Bind(3, p.model_id);
@@ -98,6 +98,7 @@ class SqliteTargetRepository final : public TargetRepository, GroundTables {
         s.Bind(7, p.note);
         s.Bind(8, UnixMs());
         s.Bind(9, FormatPredicted(p.predicted));
+        s.Bind(10, FormatVector(p.approach));
         VGM_RETURN_IF_ERROR(s.Run());
         ids.push_back(LastId());
         char detail[200];

@@ -266,6 +266,47 @@ TEST_F(RoverDaemonTest, CalibrationSweepThenSingleMove) {
                         p_moved);
 }
 
+// A move that asks for the sides its joints end from: a joint that would arrive from the other
+// side first goes past its target and comes back, so backlash leaves the links where a model
+// with backlash aimed them, whatever the arm did before.
+TEST_F(RoverDaemonTest, MoveEndsFromTheSidesThePlanAsksFor) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  const Eigen::VectorXd first = Presenting({0.87, -0.10, 0.04});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), first, false)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_EQ(WaitFinal(1, 30000).state(), v1::PLAN_STATE_EXECUTED);
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  const v1::TestbedTruth before = Truth();
+  // The second move: joints 1-3 asked to end from the side opposite to the way the move runs,
+  // joint 4 the way it runs, joint 5 either.
+  const Eigen::VectorXd second = Presenting({0.90, -0.16, 0.07});
+  v1::PlanBody body = WithMove(Body(2, 2), second, false);
+  std::vector<int> asked(5);
+  for (int j = 0; j < 5; ++j) {
+    const int way = second[j] > first[j] ? 1 : -1;
+    asked[j] = j < 3 ? -way : j == 3 ? way : 0;
+    body.mutable_move()->add_approach(asked[j]);
+  }
+  ASSERT_EQ(Uplink(body).state(), v1::PLAN_STATE_PENDING);
+  const v1::PlanRecord moved = WaitFinal(2, 30000);
+  ASSERT_EQ(moved.state(), v1::PLAN_STATE_EXECUTED) << moved.reason();
+  const v1::TestbedTruth after = Truth();
+  EXPECT_EQ(after.moves_started(), before.moves_started() + 2) << "past the target, then back";
+  const Downlinked down = Downlink();
+  ASSERT_FALSE(down.readings.empty());
+  const v1::JointReading& reading = down.readings.back();
+  ASSERT_EQ(reading.approach_size(), 5);
+  const SimulatedTruth truth = SimulatedTruth::Draw(nominal_, *ErrorSources::Parse("all"), kSeed);
+  for (int j = 0; j < 5; ++j) {
+    if (asked[j] == 0) continue;
+    EXPECT_EQ(reading.approach(j), asked[j]) << "joint " << j + 1;
+    // The overshoot (0.02 rad by default) is far larger than a trajectory error: the servo's
+    // last motion is the side asked for.
+    EXPECT_EQ(after.approach(j), asked[j]) << "joint " << j + 1;
+    EXPECT_NEAR(reading.q_measured().q_rad(j), second[j],
+                truth.parameters().trajectory_error_max_rad + truth.parameters().encoder_step_rad);
+  }
+}
+
 // Every off-nominal plan: rejected with its reason, and the testbed saw no write at all.
 class RejectedPlanTest : public RoverDaemonTest {
  protected:
@@ -328,6 +369,24 @@ TEST_F(RejectedPlanTest, JointLimit) {
   Eigen::VectorXd q = Target();
   q[1] = nominal_.arm.joints[1].max + 0.05;
   ExpectRejectedWithoutWrites(Uplink(WithMove(Body(1, 1), q, false)), "outside its limits");
+}
+
+TEST_F(RejectedPlanTest, ApproachSidesThatAreNotSidesOrLeaveTheLimits) {
+  ASSERT_NO_FATAL_FAILURE(StartAll());
+  v1::PlanBody two = WithMove(Body(1, 1), Target(), false);
+  for (int side : {1, 2, 0, 0, -1}) two.mutable_move()->add_approach(side);
+  ExpectRejectedWithoutWrites(Uplink(two), "the move's approach 2 is 2, not -1, 0 or 1");
+  v1::PlanBody short_one = WithMove(Body(2, 1), Target(), false);
+  for (int side : {1, -1}) short_one.mutable_move()->add_approach(side);
+  ExpectRejectedWithoutWrites(Uplink(short_one), "asks for 2 approach sides for 5 joints");
+  // Ending from above 0.01 rad under the turret's upper limit takes it 0.01 rad past the limit.
+  Eigen::VectorXd q = Target();
+  q[4] = nominal_.arm.joints[4].max - 0.01;
+  v1::PlanBody past = WithMove(Body(3, 1), q, false);
+  for (int side : {0, 0, 0, 0, -1}) past.mutable_move()->add_approach(side);
+  ExpectRejectedWithoutWrites(Uplink(past),
+                              "motion.approach_overshoot_rad; pose 0 is past the target, pose 1 "
+                              "the target): pose 0: joint 5");
 }
 
 TEST_F(RejectedPlanTest, JointStepTooLarge) {

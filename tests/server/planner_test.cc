@@ -206,6 +206,33 @@ TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
   EXPECT_EQ(planner_->Approve(pat_, 999, 5, "none").status().message(), "no proposal 999");
 }
 
+TEST_F(PlannerTest, AnApprovedMoveAsksTheRoverForTheSidesItsCommandIsAimedFor) {
+  StoredModel model;
+  model.algorithm = "joint";
+  model.report_json = "{}";
+  const int64_t model_id = *store_->models().InsertModel(model, "test");
+  GroundTarget target;
+  target.name = "rock";
+  StoredProposal p;
+  p.target_id = *store_->targets().InsertTarget(target);
+  p.algorithm = "joint";
+  p.model_id = model_id;
+  p.q = Eigen::VectorXd::Constant(5, 0.25);
+  p.approach = (Eigen::VectorXd(5) << 1, -1, 0, 1, -1).finished();
+  StoredProposal plain = p;
+  plain.approach.resize(0);  // a model without backlash: any side
+  const std::vector<int64_t> ids = *store_->targets().InsertProposals({p, plain}, "sam");
+  ASSERT_TRUE(planner_->Approve(pat_, ids[0], 4, "aimed").ok());
+  ASSERT_TRUE(planner_->Approve(pat_, ids[1], 5, "plain").ok());
+  ASSERT_EQ(link_.uplinked.size(), 2u);
+  const auto aimed = VerifyPlan(link_.uplinked[0], keys_.public_key);
+  ASSERT_TRUE(aimed.ok()) << aimed.status().message();
+  ASSERT_EQ(aimed->move().approach_size(), 5);
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(aimed->move().approach(j), p.approach[j]) << j;
+  EXPECT_EQ(aimed->move().target().q_rad(2), 0.25);
+  EXPECT_EQ(VerifyPlan(link_.uplinked[1], keys_.public_key)->move().approach_size(), 0);
+}
+
 TEST(WhyStale, NamesTheRefitOrTheNewObservations) {
   StoredProposal p;
   p.algorithm = "hips";

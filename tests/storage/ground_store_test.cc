@@ -268,9 +268,10 @@ TEST_F(GroundStoreTest, AProposalKeepsItsPredictedFiducial) {
 TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
   const int64_t proposal = Proposal(Target("rock"), Model("hips"));
   store_.reset();
-  // Undo migrations 4 (approach), 3 (the history's indexes) and 2: the file is as version 1
-  // left it.
-  ASSERT_EQ(Sql("ALTER TABLE readings DROP COLUMN approach; "
+  // Undo migrations 5 and 4 (approach), 3 (the history's indexes) and 2: the file is as
+  // version 1 left it.
+  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN approach; "
+                "ALTER TABLE readings DROP COLUMN approach; "
                 "ALTER TABLE samples DROP COLUMN approach; "
                 "DROP INDEX decisions_by_target; DROP INDEX plans_by_target; "
                 "ALTER TABLE proposals DROP COLUMN predicted; DROP INDEX outcomes_by_plan; "
@@ -281,7 +282,32 @@ TEST_F(GroundStoreTest, AVersionOneDatabaseGainsThePredictionColumn) {
   const auto read = (*reopened)->targets().FindProposal(proposal);
   ASSERT_TRUE(read.ok() && read->has_value()) << read.status().message();
   EXPECT_FALSE((*read)->predicted.has_value());
+  EXPECT_EQ((*read)->approach.size(), 0);
   EXPECT_NEAR((*read)->predicted_residual_mm, 0.5, 1e-15);
+}
+
+TEST_F(GroundStoreTest, AProposalKeepsTheSidesItsCommandIsAimedFor) {
+  StoredProposal p;
+  p.target_id = Target("rock");
+  p.algorithm = "joint";
+  p.model_id = Model("joint");
+  p.q = Eigen::VectorXd::Constant(5, 0.25);
+  p.approach = (Eigen::VectorXd(5) << 1, -1, 0, 1, -1).finished();
+  StoredProposal none = p;
+  none.approach.resize(0);  // a model without backlash assumes no side
+  const auto ids = store_->targets().InsertProposals({p, none}, "sam");
+  ASSERT_TRUE(ids.ok()) << ids.status().message();
+  EXPECT_EQ((*store_->targets().FindProposal(ids->front()))->approach, p.approach);
+  EXPECT_EQ((*store_->targets().FindProposal(ids->back()))->approach.size(), 0);
+  // A version 4 file: its proposals gain an empty approach.
+  store_.reset();
+  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN approach; PRAGMA user_version = 4"), SQLITE_OK);
+  auto reopened = GroundStore::Open(path_);
+  ASSERT_TRUE(reopened.ok()) << reopened.status().message();
+  const auto read = (*reopened)->targets().FindProposal(ids->front());
+  ASSERT_TRUE(read.ok() && read->has_value()) << read.status().message();
+  EXPECT_EQ((*read)->approach.size(), 0);
+  EXPECT_EQ((*read)->q, p.q);
 }
 
 TEST_F(GroundStoreTest, ReadingsAndSamplesKeepTheApproachAndOlderRowsHaveNone) {
@@ -292,7 +318,8 @@ TEST_F(GroundStoreTest, ReadingsAndSamplesKeepTheApproachAndOlderRowsHaveNone) {
   old_batch.readings = {{1, 0, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Constant(5, 0.1), 7, {}}};
   ASSERT_TRUE(store_->downlink().StoreDownlink(old_batch).ok());
   store_.reset();
-  ASSERT_EQ(Sql("ALTER TABLE readings DROP COLUMN approach; "
+  ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN approach; "
+                "ALTER TABLE readings DROP COLUMN approach; "
                 "ALTER TABLE samples DROP COLUMN approach; PRAGMA user_version = 3"),
             SQLITE_OK);
   auto reopened = GroundStore::Open(path_);

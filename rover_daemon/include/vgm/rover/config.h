@@ -37,6 +37,9 @@ struct MotionConfig {
   int settle_ms = 100;           // after arrival, before the reading and the images
   int move_timeout_ms = 120000;  // a move not arrived by then is stopped and the plan aborted
   int idle_poll_ms = 1000;       // status (and link) check while idle
+  // How far past its target a joint goes to end a move from the side the plan asks for: beyond
+  // any gear train's lost motion (a planetary arm's is well under half a degree).
+  double approach_overshoot_rad = 0.02;
 };
 
 // What one plan may ask for; beyond it the uplink is refused (docs/rover.md).

@@ -147,6 +147,9 @@ struct StoredProposal {
   std::string note;
   int64_t created_unix_ms = 0;
   std::optional<PredictedFiducial> predicted;  // absent without a joint command
+  // The side each joint is to be driven into q from (+1 up, -1 down, 0 either), which the
+  // approved move asks the rover for; empty when the command assumes none.
+  Eigen::VectorXd approach;
 };
 
 struct StoredDecision {
