@@ -345,8 +345,8 @@ TEST_F(ReviewWindow, EachProposalIsDrawnWhereItsModelProjectsItsPredictedPoint) 
   int checked = 0;
   for (const v1::Proposal& p : window->data().proposals) {
     // EPEC, DHTune and flight keep the nominal cameras: their projection is independent of the
-    // client. (HIPS's are its refit ones.)
-    if (!p.has_predicted() || p.algorithm() == "hips") continue;
+    // client. (HIPS's and joint's are their refit ones.)
+    if (!p.has_predicted() || p.algorithm() == "hips" || p.algorithm() == "joint") continue;
     const Eigen::Vector3d p_Rover(p.predicted().p_rover(0), p.predicted().p_rover(1),
                                   p.predicted().p_rover(2));
     for (bool right : {false, true}) {

@@ -39,7 +39,8 @@ TEST_F(GroundConfigTest, ReadsAValidConfigurationWithPathsRelativeToIt) {
   EXPECT_EQ(config->users.size(), 1u);
   EXPECT_EQ(config->users[0].role, Role::kPlanner);
   EXPECT_EQ(config->nominal, (std::filesystem::path(::testing::TempDir()) / "testbed").string());
-  EXPECT_EQ(config->algorithms.size(), 4u);
+  EXPECT_EQ(config->algorithms,
+            (std::vector<std::string>{"flight", "hips", "epec", "dhtune", "joint"}));
 }
 
 // The example shipped in deploy/ (its tokens are "change-me-science", ... : replace them).

@@ -231,7 +231,7 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
   ASSERT_TRUE(status.ok()) << status.error_message();
 
   const v1::ProposalList first = Propose(rock.id());
-  ASSERT_EQ(first.proposals_size(), 4);
+  ASSERT_EQ(first.proposals_size(), 5);  // flight, hips, epec, dhtune, joint
   const v1::Proposal* flight = Find(first, "flight");
   const v1::Proposal* hips = Find(first, "hips");
   ASSERT_TRUE(flight && hips);
@@ -279,18 +279,18 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
       ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &history).ok());
   EXPECT_EQ(history.decisions_size(), 2);
   EXPECT_EQ(history.plans_size(), 2);
-  EXPECT_EQ(history.proposals_size(), 8);
-  EXPECT_EQ(history.total(), 8);
-  // In pages of 4 proposals (one Propose each): each page holds the decisions and plans of its
+  EXPECT_EQ(history.proposals_size(), 10);
+  EXPECT_EQ(history.total(), 10);
+  // In pages of 5 proposals (one Propose each): each page holds the decisions and plans of its
   // own proposals, and the pages add up to the whole.
-  request.set_limit(4);
+  request.set_limit(5);
   std::vector<int64_t> proposals, decided, planned;
   for (int pages = 0; pages < 10; ++pages) {
     v1::TargetHistory page;
     ASSERT_TRUE(
         ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &page).ok());
-    EXPECT_EQ(page.total(), 8);
-    EXPECT_LE(page.proposals_size(), 4);
+    EXPECT_EQ(page.total(), 10);
+    EXPECT_LE(page.proposals_size(), 5);
     std::set<int64_t> own;
     for (const auto& p : page.proposals()) {
       own.insert(p.id());
@@ -318,8 +318,8 @@ TEST_F(GroundEndToEnd, CalibrateDesignateApproveHipsThenOnlineImproves) {
   v1::TargetHistory newest;
   ASSERT_TRUE(
       ground_->stub().GetTargetHistory(GroundHarness::As("val").get(), request, &newest).ok());
-  ASSERT_EQ(newest.proposals_size(), 4);
-  EXPECT_EQ(newest.proposals(3).id(), whole.back());
+  ASSERT_EQ(newest.proposals_size(), 5);
+  EXPECT_EQ(newest.proposals(4).id(), whole.back());
   EXPECT_EQ(newest.plans_size(), 1);
   request.set_limit(201);
   const grpc::Status too_long =

@@ -209,7 +209,7 @@ TEST_F(GroundOffNominal, EachRoleDoesOnlyItsPart) {
             grpc::StatusCode::UNAUTHENTICATED);
   ASSERT_TRUE(Designate("sam", rock, &target).ok());
   const v1::ProposalList proposals = Propose(target.id());
-  ASSERT_EQ(proposals.proposals_size(), 4);
+  ASSERT_EQ(proposals.proposals_size(), 5);
   const grpc::Status science = Approve("sam", proposals.proposals(1).id(), 2);
   EXPECT_EQ(science.error_code(), grpc::StatusCode::PERMISSION_DENIED);
   EXPECT_NE(science.error_message().find("planner only"), std::string::npos)
@@ -228,7 +228,7 @@ TEST_F(GroundOffNominal, EachRoleDoesOnlyItsPart) {
   ASSERT_EQ(
       Vgmctl("--token token-val-viewer --json proposals " + std::to_string(target.id()), &out), 0);
   const auto listed = nlohmann::json::parse(out);
-  EXPECT_EQ(listed.at("proposals").size(), 4u);
+  EXPECT_EQ(listed.at("proposals").size(), 5u);
   EXPECT_EQ(listed["proposals"][0]["status"], "open");
   ASSERT_EQ(Vgmctl("--token token-val-viewer proposals " + std::to_string(target.id()), &out), 0);
   EXPECT_NE(out.find("hips"), std::string::npos);
@@ -500,7 +500,7 @@ TEST_F(GroundOffNominal, TargetsOutOfViewOrReachAreRefusedClearly) {
   const Eigen::Vector3d far = c + 3.0 * (nominal_.left.a + nominal_.right.a).normalized();
   ASSERT_TRUE(Designate("sam", Pixels("far rock", far), &target).ok());
   const v1::ProposalList proposals = Propose(target.id());
-  ASSERT_EQ(proposals.proposals_size(), 4);
+  ASSERT_EQ(proposals.proposals_size(), 5);
   for (const v1::Proposal& p : proposals.proposals()) {
     EXPECT_EQ(p.q_rad_size(), 0) << p.algorithm();
     EXPECT_NE(p.note().find("reach"), std::string::npos) << p.algorithm() << ": " << p.note();

@@ -30,7 +30,7 @@ struct GroundConfig {
   std::string secret_key = "ground.key";
   std::string public_key = "ground.pub";
   std::vector<GroundUser> users;
-  std::vector<std::string> algorithms = {"flight", "hips", "epec", "dhtune"};
+  std::vector<std::string> algorithms = {"flight", "hips", "epec", "dhtune", "joint"};
   struct Calibration {
     std::string grid;  // grid.json: the workspace points the calibration sweep visits
   } calibration;
