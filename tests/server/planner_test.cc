@@ -28,6 +28,20 @@ class PlannerTest : public ::testing::Test {
                                   calibration_, PlanPolicy{3600, 2, "test-rover"});
   }
   PlanState StateOf(uint64_t sequence) { return (*store_->plans().FindPlan(sequence))->state; }
+  // An open proposal of `algorithm` for a new target, from a model just stored (the current one).
+  StoredProposal NewProposal(const std::string& algorithm) {
+    StoredModel model;
+    model.algorithm = algorithm;
+    model.report_json = "{}";
+    GroundTarget target;
+    target.name = "rock";
+    StoredProposal p;
+    p.model_id = *store_->models().InsertModel(model, "test");
+    p.target_id = *store_->targets().InsertTarget(target);
+    p.algorithm = algorithm;
+    p.q = Eigen::VectorXd::Constant(5, 0.25);
+    return p;
+  }
 
   testing::FakeRoverLink link_;
   RoverWatch watch_;
@@ -170,18 +184,11 @@ TEST_F(PlannerTest, TheApprovalWindowCountsFromTheRoversSolAsLastHeardBeforeARes
 }
 
 TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
+  StoredProposal p = NewProposal("hips");
+  const int64_t old_model = p.model_id;
   StoredModel model;
   model.algorithm = "hips";
   model.report_json = "{}";
-  const int64_t old_model = *store_->models().InsertModel(model, "test");
-  GroundTarget target;
-  target.name = "rock";
-  const int64_t target_id = *store_->targets().InsertTarget(target);
-  StoredProposal p;
-  p.target_id = target_id;
-  p.algorithm = "hips";
-  p.model_id = old_model;
-  p.q = Eigen::VectorXd::Constant(5, 0.25);
   const int64_t stale = store_->targets().InsertProposals({p}, "sam")->front();
   const int64_t refit = *store_->models().InsertModel(model, "test");
   const auto refused = planner_->Approve(pat_, stale, 4, "go");
@@ -207,17 +214,7 @@ TEST_F(PlannerTest, AStaleOrDecidedProposalOrATakenSolIsAConflictNamingWhy) {
 }
 
 TEST_F(PlannerTest, AnApprovedMoveAsksTheRoverForTheSidesItsCommandIsAimedFor) {
-  StoredModel model;
-  model.algorithm = "joint";
-  model.report_json = "{}";
-  const int64_t model_id = *store_->models().InsertModel(model, "test");
-  GroundTarget target;
-  target.name = "rock";
-  StoredProposal p;
-  p.target_id = *store_->targets().InsertTarget(target);
-  p.algorithm = "joint";
-  p.model_id = model_id;
-  p.q = Eigen::VectorXd::Constant(5, 0.25);
+  StoredProposal p = NewProposal("joint");
   p.approach = (Eigen::VectorXd(5) << 1, -1, 0, 1, -1).finished();
   StoredProposal plain = p;
   plain.approach.resize(0);  // a model without backlash: any side
