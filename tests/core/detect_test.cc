@@ -95,6 +95,22 @@ TEST(DetectFiducial, ReadsSixteenBitImagesAsWellAsEightBit) {
   }
 }
 
+// A plate 13 px across at 1.8 m (quadrants of 6-7 px): at some turns the fit window around the
+// centre leaves fewer than three pixels of a quadrant clear of both lines (refused before, "a
+// quadrant has too few pixels to measure"), so the noise and the quadrant levels are measured
+// out to the plate's border.
+TEST(DetectFiducial, FindsASmallPlateMeasuringItsNoiseOutToItsBorder) {
+  const CameraModel camera = testing::Pinhole();
+  for (double roll : {0.1, 0.4, 0.7, 1.0, 1.3}) {
+    RenderOptions o;
+    o.seed = 18;
+    const Trial t = RenderAndDetect(
+        camera, testing::PlateFacing({1.8, 0.01, -0.01}, -Eigen::Vector3d::UnitX(), roll), o);
+    ASSERT_TRUE(t.detection.ok()) << "roll " << roll << ": " << t.detection.status().message();
+    EXPECT_LT(t.error(), 0.05) << "roll " << roll;
+  }
+}
+
 TEST(DetectFiducial, StartsFromAPredictionTwentyPixelsOffOrFromNothing) {
   const CameraModel camera = testing::Pinhole();
   const auto X = testing::PlateFacing({0.8, -0.05, 0.03}, -Eigen::Vector3d::UnitX(), 0.2);

@@ -951,23 +951,37 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   const double clear = std::max(2.0, 2 * std::max(l[0].rms, l[1].rms));
   std::vector<double> levels[4], residuals;
   int saturated = 0, in_window = 0;
-  for (int v = int(std::ceil(fit->c.y() - w)); v <= int(std::floor(fit->c.y() + w)); ++v) {
-    for (int u = int(std::ceil(fit->c.x() - w)); u <= int(std::floor(fit->c.x() + w)); ++u) {
-      const Eigen::Vector2d p(u, v);
-      if ((p - fit->c).squaredNorm() > w * w) continue;
-      ++in_window;
-      const double value = region.Raw(u, v);
-      if (value >= 1.0) ++saturated;
-      const double s0 = l[0].n.dot(p) - l[0].rho, s1 = l[1].n.dot(p) - l[1].rho;
-      if (std::abs(s0) < clear || std::abs(s1) < clear) continue;
-      levels[(s0 > 0 ? 0 : 2) + ((s0 > 0) == (s1 > 0) ? 0 : 1)].push_back(value);
-      const double around[4] = {region.Raw(u - 1, v), region.Raw(u + 1, v), region.Raw(u, v - 1),
-                                region.Raw(u, v + 1)};
-      if (value < 1.0 && *std::max_element(around, around + 4) < 1.0) {  // clipped: no noise
-        residuals.push_back(value - 0.25 * (around[0] + around[1] + around[2] + around[3]));
+  auto measure = [&](double radius) {
+    for (auto& level : levels) level.clear();
+    residuals.clear();
+    saturated = in_window = 0;
+    for (int v = int(std::ceil(fit->c.y() - radius)); v <= int(std::floor(fit->c.y() + radius));
+         ++v) {
+      for (int u = int(std::ceil(fit->c.x() - radius)); u <= int(std::floor(fit->c.x() + radius));
+           ++u) {
+        const Eigen::Vector2d p(u, v);
+        if ((p - fit->c).squaredNorm() > radius * radius) continue;
+        ++in_window;
+        const double value = region.Raw(u, v);
+        if (value >= 1.0) ++saturated;
+        const double s0 = l[0].n.dot(p) - l[0].rho, s1 = l[1].n.dot(p) - l[1].rho;
+        if (std::abs(s0) < clear || std::abs(s1) < clear) continue;
+        levels[(s0 > 0 ? 0 : 2) + ((s0 > 0) == (s1 > 0) ? 0 : 1)].push_back(value);
+        const double around[4] = {region.Raw(u - 1, v), region.Raw(u + 1, v), region.Raw(u, v - 1),
+                                  region.Raw(u, v + 1)};
+        if (value < 1.0 && *std::max_element(around, around + 4) < 1.0) {  // clipped: no noise
+          residuals.push_back(value - 0.25 * (around[0] + around[1] + around[2] + around[3]));
+        }
       }
     }
-  }
+  };
+  measure(w);
+  // A small plate's window leaves few pixels clear of both lines: the quadrants are measured out
+  // to the plate's border instead (parallel to each line at the other's extent, `inside`, less
+  // a blurred edge's width and the Laplacian's reach).
+  const bool too_few = residuals.size() < 10 ||
+                       std::any_of(levels, levels + 4, [](const auto& v) { return v.size() < 3; });
+  if (too_few && inside - 3 > w) measure(inside - 3);
   if (double(saturated) > kMaxSaturated * in_window) {
     *why = "saturated: " + FormatDouble(std::round(100.0 * saturated / in_window)) +
            " % of the pixels around the centre are at full scale";
