@@ -52,6 +52,13 @@ std::vector<Eigen::VectorXd> Poses(const v1::PlanBody& body) {
 
 bool Captures(const v1::PlanBody& body) { return body.has_sweep() || body.move().capture(); }
 
+// The way a joint moves from `from` to `to`: +1 up, -1 down, 0 when its target in whole
+// microradians, the units the controller is commanded in (the Modbus map), is its start.
+double SideOfMove(double from, double to) {
+  const double delta_urad = std::round(1e6 * to) - std::round(1e6 * from);
+  return delta_urad > 0 ? 1.0 : delta_urad < 0 ? -1.0 : 0.0;
+}
+
 // The side each joint is to end the move from (empty: none asked for).
 Eigen::VectorXd RequestedApproach(const v1::PlanBody& body) {
   Eigen::VectorXd side(body.has_move() ? body.move().approach_size() : 0);
@@ -77,7 +84,7 @@ Status CheckRequestedApproach(const Eigen::VectorXd& side, const Eigen::VectorXd
 // The poses a move goes through to end at `target` with each joint driven from the side asked
 // for: first past the target by `overshoot` on every joint that would arrive from the other side
 // (or that stays still, last driven from the other side or from an unknown one), then the
-// target. Sides compare whole microradians, the units the controller is commanded in.
+// target.
 std::vector<Eigen::VectorXd> ApproachLegs(const Eigen::VectorXd& q_from,
                                           const Eigen::VectorXd& target,
                                           const Eigen::VectorXd& side,
@@ -87,11 +94,8 @@ std::vector<Eigen::VectorXd> ApproachLegs(const Eigen::VectorXd& q_from,
   bool needed = false;
   for (int j = 0; j < target.size(); ++j) {
     if (side[j] == 0) continue;
-    const double delta_urad = std::round(1e6 * target[j]) - std::round(1e6 * q_from[j]);
-    const double natural = delta_urad > 0                           ? 1.0
-                           : delta_urad < 0                         ? -1.0
-                           : known_approach.size() == target.size() ? known_approach[j]
-                                                                    : 0.0;
+    double natural = SideOfMove(q_from[j], target[j]);
+    if (natural == 0 && known_approach.size() == target.size()) natural = known_approach[j];
     if (natural == side[j]) continue;
     past[j] = target[j] - side[j] * overshoot;
     needed = true;
@@ -579,10 +583,8 @@ void Rover::NoteApproach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q
   if (approach_.size() != q_target.size()) approach_ = Eigen::VectorXd::Zero(q_target.size());
   if (q_from.size() != q_target.size()) return;  // a reading of another arm: no side known
   for (int j = 0; j < q_target.size(); ++j) {
-    // Targets and readings cross the link in whole microradians (the Modbus map): a joint whose
-    // target is its reading did not move, and keeps its side.
-    const double delta_urad = std::round(1e6 * q_target[j]) - std::round(1e6 * q_from[j]);
-    if (delta_urad != 0) approach_[j] = delta_urad > 0 ? 1.0 : -1.0;
+    // A joint whose target is its reading did not move, and keeps its side.
+    if (const double side = SideOfMove(q_from[j], q_target[j]); side != 0) approach_[j] = side;
   }
 }
 

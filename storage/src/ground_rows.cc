@@ -199,6 +199,20 @@ StatusOr<Eigen::VectorXd> ParseVector(const std::string& text, const std::string
       Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size())));
 }
 
+// A column of joint sides (approach): -1, 0 or 1 each, as the rover reports and is asked for.
+StatusOr<Eigen::VectorXd> ParseSides(const std::string& text, const std::string& table,
+                                     const std::string& row) {
+  VGM_ASSIGN_OR_RETURN(Eigen::VectorXd sides, ParseVector(text, table, row, "approach"));
+  for (Eigen::Index j = 0; j < sides.size(); ++j) {
+    if (sides[j] != -1 && sides[j] != 0 && sides[j] != 1) {
+      return Damaged(
+          table, row, "approach",
+          "side " + std::to_string(j + 1) + " is " + FormatDouble(sides[j]) + ", not -1, 0 or 1");
+    }
+  }
+  return sides;
+}
+
 bool IsUniqueViolation(const Status& status) {
   return status.message().find("UNIQUE constraint failed") != std::string::npos;
 }
@@ -265,7 +279,7 @@ StatusOr<GroundReading> ReadReading(sqlite::Statement& s, int c) {
   VGM_ASSIGN_OR_RETURN(r.q_commanded, ParseVector(s.Text(c + 2), "readings", row, "q_commanded"));
   VGM_ASSIGN_OR_RETURN(r.q_measured, ParseVector(s.Text(c + 3), "readings", row, "q_measured"));
   r.unix_ms = s.Int(c + 4);
-  VGM_ASSIGN_OR_RETURN(r.approach, ParseVector(s.Text(c + 5), "readings", row, "approach"));
+  VGM_ASSIGN_OR_RETURN(r.approach, ParseSides(s.Text(c + 5), "readings", row));
   return r;
 }
 
@@ -306,8 +320,7 @@ StatusOr<StoredProposal> ReadProposal(sqlite::Statement& s) {
   p.note = s.Text(8);
   p.created_unix_ms = s.Int(9);
   VGM_ASSIGN_OR_RETURN(p.predicted, ParsePredicted(s.Text(10), std::to_string(p.id)));
-  VGM_ASSIGN_OR_RETURN(p.approach,
-                       ParseVector(s.Text(11), "proposals", std::to_string(p.id), "approach"));
+  VGM_ASSIGN_OR_RETURN(p.approach, ParseSides(s.Text(11), "proposals", std::to_string(p.id)));
   return p;
 }
 
@@ -362,7 +375,7 @@ StatusOr<StoredSample> ReadSample(sqlite::Statement& s) {
   out.sample.uv_left = {s.Double(5), s.Double(6)};
   out.sample.uv_right = {s.Double(7), s.Double(8)};
   VGM_ASSIGN_OR_RETURN(out.sample.approach,
-                       ParseVector(s.Text(9), "samples", std::to_string(out.id), "approach"));
+                       ParseSides(s.Text(9), "samples", std::to_string(out.id)));
   return out;
 }
 

@@ -299,6 +299,15 @@ TEST_F(GroundStoreTest, AProposalKeepsTheSidesItsCommandIsAimedFor) {
   ASSERT_TRUE(ids.ok()) << ids.status().message();
   EXPECT_EQ((*store_->targets().FindProposal(ids->front()))->approach, p.approach);
   EXPECT_EQ((*store_->targets().FindProposal(ids->back()))->approach.size(), 0);
+  // A damaged side is refused by name, not sent to the rover.
+  ASSERT_EQ(
+      Sql("UPDATE proposals SET approach = '1,2,0,1,-1' WHERE id = " + std::to_string(ids->back())),
+      SQLITE_OK);
+  const auto damaged = store_->targets().FindProposal(ids->back());
+  ASSERT_FALSE(damaged.ok());
+  EXPECT_NE(damaged.status().message().find("column 'approach': side 2 is 2, not -1, 0 or 1"),
+            std::string::npos)
+      << damaged.status().message();
   // A version 4 file: its proposals gain an empty approach.
   store_.reset();
   ASSERT_EQ(Sql("ALTER TABLE proposals DROP COLUMN approach; PRAGMA user_version = 4"), SQLITE_OK);
