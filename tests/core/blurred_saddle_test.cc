@@ -207,6 +207,101 @@ TEST(ShadedSaddleBlur, DerivativesMatchFiniteDifferences) {
   }
 }
 
+// Where all three edges are near: lines crossing at 75 and 30 degrees, the shade's edge across
+// them, 5 degrees off one and at a slant, the blur's centre inside the lit square and outside.
+TEST(ExactShadedSaddleBlur, MatchesADirectIntegrationWhereAllThreeEdgesAreNear) {
+  int checked = 0;
+  for (auto [phi1, phi2] : {std::pair{0.3, 1.6}, std::pair{-0.2, 0.32}}) {
+    for (double phi_s : {phi1 + 0.09, 1.0, 2.6, -2.0}) {
+      const ExactShadedSaddleBlur exact(phi1, phi2, phi_s);
+      for (double a1 : {-2.4, -0.3, 0.0, 1.7}) {
+        for (double a2 : {-1.1, 0.2, 2.9}) {
+          for (double as : {-2.2, -0.1, 0.6, 2.5}) {
+            EXPECT_NEAR(exact(a1, a2, as).value, ReferenceShaded(a1, a2, as, phi1, phi2, phi_s),
+                        1e-7)
+                << a1 << " " << a2 << " " << as << " " << phi1 << " " << phi2 << " " << phi_s;
+            ++checked;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(checked, 384);
+}
+
+// Where an edge is far the closed forms hold to their documented bound, and in full light and
+// full shade the exact form is the print and nothing.
+TEST(ExactShadedSaddleBlur, AgreesWithTheClosedFormsWhereAnEdgeIsFar) {
+  const double phi1 = 0.3, phi2 = 1.6;
+  double worst = 0;
+  // Not within 20 degrees of a line: there the closed forms' own quadrature (Drezner and
+  // Wesolowsky's at |rho| > 0.99) is off by 1e-7, while the exact form still matches the direct
+  // integration (the test above, 5 degrees off).
+  for (double phi_s : {0.8, 1.0, 2.6}) {
+    const ExactShadedSaddleBlur exact(phi1, phi2, phi_s);
+    for (double far : {-4.5, 4.0, 6.0}) {
+      for (double b : {-1.3, 0.4}) {
+        for (double c : {-0.8, 1.9}) {
+          for (auto [a1, a2, as] :
+               {std::tuple{far, b, c}, std::tuple{b, far, c}, std::tuple{b, c, far}}) {
+            const double got = exact(a1, a2, as).value;
+            const double want = Shaded(a1, a2, as, phi1, phi2, phi_s).value;
+            EXPECT_NEAR(got, want, 2 * Phi(-std::abs(far))) << a1 << " " << a2 << " " << as;
+            worst = std::max(worst, std::abs(got - want));
+          }
+        }
+      }
+    }
+    for (double a1 : {-0.5, 0.8}) {
+      EXPECT_NEAR(exact(a1, 0.2, 12.0).value, BlurSaddle(a1, 0.2, std::cos(phi1 - phi2)).value,
+                  1e-12);
+      EXPECT_NEAR(exact(a1, 0.2, -12.0).value, 0.0, 1e-12);
+    }
+  }
+  EXPECT_GT(worst, 1e-12);  // the closed forms are an approximation there, and it shows
+}
+
+TEST(ExactShadedSaddleBlur, DerivativesMatchFiniteDifferences) {
+  const double h = 1e-6, v = 1 / (2 * h);
+  for (auto [phi1, phi2, phi_s] :
+       {std::tuple{0.3, 1.6, 1.0}, std::tuple{-0.2, 0.32, 0.41}, std::tuple{0.3, 1.6, -2.0}}) {
+    for (auto [a1, a2, as] : {std::tuple{0.4, -0.7, 0.3}, std::tuple{-1.1, 0.9, -0.6},
+                              std::tuple{2.2, 1.4, -1.9}, std::tuple{-0.2, -2.5, 1.2}}) {
+      auto value = [&](double b1, double b2, double bs, double p1, double p2, double ps) {
+        return ExactShadedSaddleBlur(p1, p2, ps)(b1, b2, bs).value;
+      };
+      const ExactShadedSaddle t = ExactShadedSaddleBlur(phi1, phi2, phi_s)(a1, a2, as);
+      EXPECT_NE(t.d_a1, 0.0);
+      EXPECT_NEAR(
+          t.d_a1,
+          (value(a1 + h, a2, as, phi1, phi2, phi_s) - value(a1 - h, a2, as, phi1, phi2, phi_s)) * v,
+          1e-7);
+      EXPECT_NEAR(
+          t.d_a2,
+          (value(a1, a2 + h, as, phi1, phi2, phi_s) - value(a1, a2 - h, as, phi1, phi2, phi_s)) * v,
+          1e-7);
+      EXPECT_NEAR(
+          t.d_as,
+          (value(a1, a2, as + h, phi1, phi2, phi_s) - value(a1, a2, as - h, phi1, phi2, phi_s)) * v,
+          1e-7);
+      EXPECT_NEAR(
+          t.d_phi1,
+          (value(a1, a2, as, phi1 + h, phi2, phi_s) - value(a1, a2, as, phi1 - h, phi2, phi_s)) * v,
+          1e-7);
+      EXPECT_NEAR(
+          t.d_phi2,
+          (value(a1, a2, as, phi1, phi2 + h, phi_s) - value(a1, a2, as, phi1, phi2 - h, phi_s)) * v,
+          1e-7);
+      EXPECT_NEAR(
+          t.d_phi_s,
+          (value(a1, a2, as, phi1, phi2, phi_s + h) - value(a1, a2, as, phi1, phi2, phi_s - h)) * v,
+          1e-7);
+      // Turning every normal together at fixed distances changes nothing: the blur is isotropic.
+      EXPECT_NEAR(t.d_phi1 + t.d_phi2 + t.d_phi_s, 0.0, 1e-12);
+    }
+  }
+}
+
 // A shade whose edge runs parallel to a line, at any offset from it and on either side, against
 // the same independent integration (its edge the line's own direction, or the opposite one).
 TEST(AlongLineShade, MatchesADirectIntegrationAtEveryOffset) {

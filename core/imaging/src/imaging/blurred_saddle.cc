@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <initializer_list>
 #include <utility>
 
 #include "vgm/common/status.h"
@@ -11,8 +12,8 @@ namespace vgm {
 namespace {
 
 // Gauss-Legendre nodes and weights on [-1, 1], by Newton's method on P_n.
-std::array<std::pair<double, double>, SaddleBlur::kNodes> GaussLegendre() {
-  constexpr int n = SaddleBlur::kNodes;
+template <int n>
+std::array<std::pair<double, double>, n> GaussLegendre() {
   std::array<std::pair<double, double>, n> out{};
   for (int i = 0; i < n; ++i) {
     double x = std::cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 0;
@@ -33,11 +34,125 @@ std::array<std::pair<double, double>, SaddleBlur::kNodes> GaussLegendre() {
   return out;
 }
 
+double Pdf(double x) { return std::exp(-0.5 * x * x) / std::sqrt(2 * M_PI); }
+double Cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+
+// Owen's T(h, a) = (1 / 2 pi) int_0^a exp(-h^2 (1 + x^2) / 2) / (1 + x^2) dx for 0 <= a <= 1,
+// by 16-point Gauss-Legendre: the integrand is analytic with its nearest poles at +-i, so the
+// rule's error is below 1e-13 (tests/core/blurred_saddle_test.cc).
+double OwenTUpToOne(double h, double a) {
+  static const auto kGauss = GaussLegendre<16>();
+  double sum = 0;
+  for (const auto& [x, w] : kGauss) {
+    const double t = 0.5 * a * (1 + x), q = 1 + t * t;
+    sum += w * std::exp(-0.5 * h * h * q) / q;
+  }
+  return 0.5 * a * sum / (2 * M_PI);
+}
+
+// T(h, a) for h, a >= 0; above a = 1 by T(h, a) + T(a h, 1 / a) = (Phi(h) + Phi(a h)) / 2 -
+// Phi(h) Phi(a h).
+double OwenT(double h, double a) {
+  if (a <= 1) return OwenTUpToOne(h, a);
+  const double ph = Cdf(h), pah = Cdf(a * h);
+  return 0.5 * (ph + pah) - ph * pah - OwenTUpToOne(a * h, 1 / a);
+}
+
+// The blur's measure of the triangle between its centre, the foot of the perpendicular on a line
+// h > 0 away, and the point t along that line: P(0 < X < h, 0 < Y < X t / h), odd in t.
+double FootTriangle(double h, double t) {
+  const double a = std::abs(t) / h;
+  // Beyond 9 sigmas the Gaussian's tail (T(9, a) < 1e-19) is nothing: the sector's share.
+  const double v = std::atan(a) / (2 * M_PI) - (h > 9 ? 0.0 : OwenT(h, a));
+  return t < 0 ? -v : v;
+}
+
+using Vec2 = std::array<double, 2>;
+
+// The standard bivariate normal's measure of {u : n_k . u + a_k >= 0 for each k in `planes`}
+// (indices into n and a), with its derivatives by each a_k and by each n_k's angle, a_k held.
+struct PlanesMeasure {
+  double value = 0;
+  std::array<double, 3> d_a{}, d_phi{};
+};
+
+PlanesMeasure MeasureOfHalfPlanes(const std::array<Vec2, 3>& n, const std::array<double, 3>& a,
+                                  std::initializer_list<int> planes) {
+  // The polygon: a square of 10 sigmas' half-width, counter-clockwise, clipped by each plane.
+  constexpr double kReach = 10;
+  constexpr int kMaxVertices = 8;
+  std::array<Vec2, kMaxVertices> vertex{
+      {{-kReach, -kReach}, {kReach, -kReach}, {kReach, kReach}, {-kReach, kReach}}};
+  int count = 4;
+  for (const int k : planes) {
+    std::array<Vec2, kMaxVertices> kept{};
+    int kept_count = 0;
+    auto g = [&](const Vec2& p) {
+      return n[size_t(k)][0] * p[0] + n[size_t(k)][1] * p[1] + a[size_t(k)];
+    };
+    for (int i = 0; i < count; ++i) {
+      const Vec2& p = vertex[size_t(i)];
+      const Vec2& q = vertex[size_t((i + 1) % count)];
+      const double gp = g(p), gq = g(q);
+      if (gp >= 0) kept[size_t(kept_count++)] = p;
+      if ((gp >= 0) != (gq >= 0)) {
+        const double s = gp / (gp - gq);
+        kept[size_t(kept_count++)] = {p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])};
+      }
+    }
+    vertex = kept;
+    count = kept_count;
+    if (count < 3) break;
+  }
+  PlanesMeasure out;
+  if (count >= 3) {
+    // Each edge AB and the centre O make a triangle, signed by its orientation; each triangle is
+    // the difference of two right triangles on the foot of the perpendicular from O.
+    for (int i = 0; i < count; ++i) {
+      const Vec2& p = vertex[size_t(i)];
+      const Vec2& q = vertex[size_t((i + 1) % count)];
+      const double dx = q[0] - p[0], dy = q[1] - p[1], length = std::hypot(dx, dy);
+      if (length < 1e-15) continue;
+      const double ex = dx / length, ey = dy / length;
+      const double h = p[0] * ey - p[1] * ex;  // > 0 where O is on the inner side
+      if (std::abs(h) < 1e-300) continue;      // a line through O: no area
+      const double tp = p[0] * ex + p[1] * ey, tq = q[0] * ex + q[1] * ey;
+      const double v = FootTriangle(std::abs(h), tq) - FootTriangle(std::abs(h), tp);
+      out.value += h > 0 ? v : -v;
+    }
+  }
+  // Moving line k out by da_k adds the density along its edge; turning n_k by dphi moves the
+  // point t along the line by t dphi. On line k, u = -a_k n_k + t e_k, e_k = (-n_k.y, n_k.x),
+  // and each other plane j bounds t by a_j - a_k n_j . n_k + t n_j . e_k >= 0.
+  for (const int k : planes) {
+    const Vec2& nk = n[size_t(k)];
+    double lo = -1e300, hi = 1e300;
+    for (const int j : planes) {
+      if (j == k) continue;
+      const Vec2& nj = n[size_t(j)];
+      const double c = -nj[0] * nk[1] + nj[1] * nk[0];
+      const double b = a[size_t(j)] - a[size_t(k)] * (nj[0] * nk[0] + nj[1] * nk[1]);
+      if (std::abs(c) < 1e-12) {
+        if (b < 0) hi = lo;  // parallel and beyond: no edge
+      } else if (c > 0) {
+        lo = std::max(lo, -b / c);
+      } else {
+        hi = std::min(hi, -b / c);
+      }
+    }
+    if (lo >= hi) continue;
+    const double density = Pdf(a[size_t(k)]);
+    out.d_a[size_t(k)] = density * (Cdf(hi) - Cdf(lo));
+    out.d_phi[size_t(k)] = density * (Pdf(lo) - Pdf(hi));
+  }
+  return out;
+}
+
 }  // namespace
 
 SaddleBlur::SaddleBlur(double rho) : rho_(rho) {
   VGM_CHECK(std::abs(rho) < 1);
-  static const auto kGauss = GaussLegendre();
+  static const auto kGauss = GaussLegendre<kNodes>();
   const double top = std::asin(rho);
   for (int j = 0; j < kNodes; ++j) {
     const auto& [x, w] = kGauss[size_t(j)];
@@ -106,6 +221,31 @@ BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as
   } else {
     one_line_far(a2, a1, s1_, &out.d_a1, &out.d_rho_s1);
   }
+  return out;
+}
+
+ExactShadedSaddleBlur::ExactShadedSaddleBlur(double phi1, double phi2, double phi_s)
+    : n_{{{std::cos(phi1), std::sin(phi1)},
+          {std::cos(phi2), std::sin(phi2)},
+          {std::cos(phi_s), std::sin(phi_s)}}} {}
+
+ExactShadedSaddle ExactShadedSaddleBlur::operator()(double a1, double a2, double as) const {
+  const std::array<double, 3> a{a1, a2, as};
+  const PlanesMeasure all = MeasureOfHalfPlanes(n_, a, {0, 1, 2});
+  const PlanesMeasure with1 = MeasureOfHalfPlanes(n_, a, {0, 2});
+  const PlanesMeasure with2 = MeasureOfHalfPlanes(n_, a, {1, 2});
+  // 4 P(s, 1, 2) - 2 P(s, 1) - 2 P(s, 2) + Phi(a_s).
+  auto combine = [&](const std::array<double, 3>& d_all, const std::array<double, 3>& d1,
+                     const std::array<double, 3>& d2,
+                     size_t k) { return 4 * d_all[k] - 2 * d1[k] - 2 * d2[k]; };
+  ExactShadedSaddle out;
+  out.value = 4 * all.value - 2 * with1.value - 2 * with2.value + Cdf(as);
+  out.d_a1 = combine(all.d_a, with1.d_a, with2.d_a, 0);
+  out.d_a2 = combine(all.d_a, with1.d_a, with2.d_a, 1);
+  out.d_as = combine(all.d_a, with1.d_a, with2.d_a, 2) + Pdf(as);
+  out.d_phi1 = combine(all.d_phi, with1.d_phi, with2.d_phi, 0);
+  out.d_phi2 = combine(all.d_phi, with1.d_phi, with2.d_phi, 1);
+  out.d_phi_s = combine(all.d_phi, with1.d_phi, with2.d_phi, 2);
   return out;
 }
 

@@ -48,6 +48,9 @@ constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
 // Each boundary line keeps this length clear of a shade's blurred edge: what measures its place.
 constexpr double kMinClearLinePx = 3.0;
+// Beyond this many blur sigmas from one of the three edges of a shaded print its closed forms
+// hold to 2 Phi(-4) = 6e-5 of the print's range; nearer all three the exact form is used.
+constexpr double kExactReach = 4.0;
 // The pixels must fix the centre to this standard error (px): a small or foreshortened window,
 // or an edge that can take up a line's place, leaves a centre the fit cannot vouch for.
 constexpr double kMaxCentreSigmaPx = 0.05;
@@ -362,14 +365,6 @@ bool InWindow(const Fit& fit, const double half_width[2], const Eigen::Vector2d&
          std::abs(fit.lines[1].n.dot(d)) <= half_width[1];
 }
 
-// Whether p lies within `band` of both boundary lines and the shade's edge: where the model's
-// blur of the shaded print is not exact.
-bool NearAllThree(const Fit& fit, const Eigen::Vector2d& p, double band) {
-  const Eigen::Vector2d d = p - fit.c;
-  return std::abs(fit.lines[0].n.dot(d)) < band && std::abs(fit.lines[1].n.dot(d)) < band &&
-         std::abs(fit.shadow->n.dot(p) - fit.shadow->rho) < band;
-}
-
 // The strongest straight edge in the model fit's window that the boundary lines do not explain,
 // if it holds a share of the gradient energy there: a shadow across the plate (or the edge of
 // something else). The whole window, since a shade over its corners alone misleads the fit too.
@@ -476,18 +471,19 @@ Extents MeasureExtents(const Region& region, const Fit& fit, double limit) {
 // blurred by a Gaussian of sigma s: S(d1 / s, d2 / s) (BlurSaddle) without a shade, and with one
 // the shaded pattern blurred exactly (ShadedSaddleBlur), not the product of the blurred shade
 // and the blurred print, which fails wherever the shade's edge comes near a boundary line. Only
-// the few pixels near all three edges, where no closed form holds, are left out. The six light
+// within 4 blur sigmas of all three edges, where no closed form holds, the exact one
+// (ExactShadedSaddleBlur): no pixel near the centre is left out. The six light
 // terms are solved linearly inside each Gauss-Newton step on (c, phi_1, phi_2, log s [, phi_s,
 // rho_s, f]) (variable projection, Kaufman's Jacobian); pixels the model still cannot explain
 // are down-weighted (Huber at 2.5 robust sigmas). Pixels at full scale are left out (clipped,
 // they bound the light from below but do not measure it). A first fit places the shade's edge;
-// the final one chooses the left-out pixels again where it ended and holds it there.
+// the final one holds it there (or where the search for one put it).
 class SaddleModelFit {
  public:
   enum class Shade {
     kNone,       // no shadow edge
     kProduct,    // the shade's edge free (locates it)
-    kMasked,     // the edge held where the pixels left out near its crossing were chosen
+    kHeld,       // the edge held where the free fit or the search put it
     kAlongLine,  // the edge parallel to one boundary line, at a free offset from it
   };
   // Which line a kAlongLine shade runs along (0, 1) and on which side of it (+1: where
@@ -508,17 +504,12 @@ class SaddleModelFit {
     const Eigen::Vector2d& c = fit.c;
     const double sin_angle = std::max(std::sin(fit.angle), 0.2);
     const double reach = std::hypot(half_width[0], half_width[1]) / sin_angle;
-    const double band = BandHalfWidth(sigma);
     for (int v = int(std::ceil(c.y() - reach)); v <= int(std::floor(c.y() + reach)); ++v) {
       for (int u = int(std::ceil(c.x() - reach)); u <= int(std::floor(c.x() + reach)); ++u) {
         if (!InWindow(fit, half_width, Eigen::Vector2d(u, v)) || !region.Inside(u, v, 0)) continue;
         // A pixel at full scale says only that the light was at least that: it is left out
         // rather than fitted as if it had been measured.
         if (region.Raw(u, v) >= 1.0) continue;
-        if ((shade_ == Shade::kProduct || shade_ == Shade::kMasked) &&
-            NearAllThree(fit, Eigen::Vector2d(u, v), band)) {
-          continue;
-        }
         x_.push_back(u - c.x());
         y_.push_back(v - c.y());
         value_.push_back(region.Raw(u, v));
@@ -559,6 +550,7 @@ class SaddleModelFit {
     const auto [rho_s1, drho_s1] = correlation(phi_s, theta[2]);  // d / d phi_s
     const auto [rho_s2, drho_s2] = correlation(phi_s, theta[3]);
     const ShadedSaddleBlur shaded_blur(rho_s1, rho_s2);
+    const ExactShadedSaddleBlur exact_blur(theta[2], theta[3], phi_s);
     const double cs = std::cos(phi_s), ss = std::sin(phi_s);
     const double f = shade_ == Shade::kNone ? 1.0 : theta[m - 1];
     // Per pixel: the light's mean and saddle columns before their linear terms, L and (L S)
@@ -584,11 +576,18 @@ class SaddleModelFit {
       }
       if (shaded) {
         // The shade: L = 1 - (1 - f) H_s blurred, H_s the half-plane beyond its edge, and the
-        // shaded print blurred exactly (pixels near all three edges are left out of the window),
-        // so that a shade's edge may run along or across a boundary line.
+        // shaded print blurred exactly, so that a shade's edge may run along or across a boundary
+        // line.
         const double as = (cs * x_[i] + ss * y_[i] - theta[6]) * inv_s;
         const double cdf = 0.5 * std::erfc(-as / std::sqrt(2.0));
-        const BlurredShadedSaddle t = shaded_blur(a1, a2, as, s12);
+        // Within kExactReach blur sigmas of all three edges no closed form holds: the exact one.
+        const bool near_all = std::max({std::abs(a1), std::abs(a2), std::abs(as)}) < kExactReach;
+        const ExactShadedSaddle e = near_all ? exact_blur(a1, a2, as) : ExactShadedSaddle{};
+        const BlurredShadedSaddle t = near_all ? BlurredShadedSaddle{.value = e.value,
+                                                                     .d_a1 = e.d_a1,
+                                                                     .d_a2 = e.d_a2,
+                                                                     .d_as = e.d_as}
+                                               : shaded_blur(a1, a2, as, s12);
         light = 1 - (1 - f) * cdf;
         saddle = s12.value - (1 - f) * t.value;
         if (jacobian) {
@@ -603,6 +602,11 @@ class SaddleModelFit {
               -(1 - f) * (t.d_as * das[1] + t.d_rho_s1 * drho_s1 + t.d_rho_s2 * drho_s2);
           d_saddle(i, 6) = -(1 - f) * t.d_as * das[2];
           d_saddle(i, 7) = t.value;
+          if (near_all) {  // its angles' derivatives directly, the correlations' being zero
+            d_saddle(i, 2) -= (1 - f) * e.d_phi1;
+            d_saddle(i, 3) -= (1 - f) * e.d_phi2;
+            d_saddle(i, 5) -= (1 - f) * e.d_phi_s;
+          }
           const double dl_das = -(1 - f) * std::exp(-0.5 * as * as) / std::sqrt(2 * M_PI);
           d_light(i, 4) = dl_das * das[0];
           d_light(i, 5) = dl_das * das[1];
@@ -722,7 +726,7 @@ class SaddleModelFit {
   bool shadow() const { return shade_ != Shade::kNone && ShadeFactor() <= kMaxShadowFactor; }
   // The product fit's shadow edge in image coordinates, normal into the shade.
   Line ShadowEdge() const {
-    VGM_CHECK(shade_ == Shade::kProduct || shade_ == Shade::kMasked);
+    VGM_CHECK(shade_ == Shade::kProduct || shade_ == Shade::kHeld);
     Line edge;
     edge.n = Eigen::Vector2d(std::cos(theta_[5]), std::sin(theta_[5]));
     edge.d = Eigen::Vector2d(-edge.n.y(), edge.n.x());
@@ -851,10 +855,10 @@ class SaddleModelFit {
   }
 
  private:
-  // The masked fit holds its edge where the mask was drawn: the edge's two parameters leave a
+  // The held fit keeps its edge where it was placed: the edge's two parameters leave a
   // normal matrix (their rows and columns become the identity's) and the gradient.
   void HoldEdge(Eigen::MatrixXd* normal, Eigen::VectorXd* gradient) const {
-    if (shade_ != Shade::kMasked) return;
+    if (shade_ != Shade::kHeld) return;
     for (int j : {5, 6}) {
       normal->row(j).setZero();
       normal->col(j).setZero();
@@ -1108,7 +1112,7 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   // the print's step and the shade's merge into one, and their places trade off against each
   // other by more than the fit's standard error (measured: centres 0.2-0.5 px off where none of
   // a line was clear).
-  std::optional<SaddleModelFit> masked;
+  std::optional<SaddleModelFit> held;
   if (fit->shadow && (!first_solved || first.shadow())) {
     if (first_solved) {
       fit->shadow = first.ShadowEdge();
@@ -1150,17 +1154,17 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
         return std::nullopt;
       }
     } else {
-      masked.emplace(region, *fit, half_width, sigma, SaddleModelFit::Shade::kMasked,
-                     first_solved ? first.ShadeFactor() : 0.5);
-      if (!masked->Solve()) {
+      held.emplace(region, *fit, half_width, sigma, SaddleModelFit::Shade::kHeld,
+                   first_solved ? first.ShadeFactor() : 0.5);
+      if (!held->Solve()) {
         *why = "the checker model does not fit the pixels around the centre and its shadow";
         return std::nullopt;
       }
       // The shade measured with its edge's surroundings chosen again may prove not real.
-      if (!masked->shadow()) {
-        const double masked_sigma = masked->Sigma();
-        masked.reset();
-        if (!drop_shade(masked_sigma)) {
+      if (!held->shadow()) {
+        const double held_sigma = held->Sigma();
+        held.reset();
+        if (!drop_shade(held_sigma)) {
           *why = "the checker model does not fit the pixels around the centre";
           return std::nullopt;
         }
@@ -1177,7 +1181,7 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   // the fit without a usable shade leaves the window unexplained, an edge parallel to each line,
   // on either side and at a free offset, is tried, and the best that explains the window kept.
   std::optional<SaddleModelFit> along;
-  if (!masked && product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
+  if (!held && product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
     std::vector<SaddleModelFit> solved;
     for (int line = 0; line < 2; ++line) {
       for (int side : {1, -1}) {
@@ -1207,12 +1211,12 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
         });
     if (best != nullptr && !ambiguous) along.emplace(*best);
   }
-  const SaddleModelFit& model = along ? *along : masked ? *masked : *product;
+  const SaddleModelFit& model = along ? *along : held ? *held : *product;
   out.uv = model.Centre();
   // With a shade, the fit that placed its edge also says how well the edge and the lines are
   // told apart (the final fit holds the edge).
-  out.uv_sigma_px = std::max(model.CentreSigma(), masked ? product->CentreSigma() : 0.0);
-  out.shadow_edge = masked.has_value() || along.has_value();
+  out.uv_sigma_px = std::max(model.CentreSigma(), held ? product->CentreSigma() : 0.0);
+  out.shadow_edge = held.has_value() || along.has_value();
   out.edge_sigma_px = model.Sigma();
   out.print_contrast = model.PrintContrast();
   if (out.edge_sigma_px > kMaxEdgeSigmaPx) {

@@ -39,8 +39,8 @@ BlurredSaddle BlurSaddle(double a, double b, double rho);
 // shade's edge comes near a line. Where one of the three edges is far (> 3 sigmas, the error
 // below 2 Phi(-3) of the pattern's range) it is exact in closed form from the two near edges'
 // joint blur: sgn(a_k) E[H(a_s + u_s) sgn(a_j + u_j)] when line k is the far one, Phi(a_s) times
-// the print when the shade's edge is. Where all three are near, no closed form holds: callers
-// leave such points out.
+// the print when the shade's edge is. Where all three are near, no closed form holds:
+// ExactShadedSaddleBlur below.
 struct BlurredShadedSaddle {
   double value = 0;
   double d_a1 = 0, d_a2 = 0, d_as = 0;             // partial derivatives by the distances
@@ -55,6 +55,30 @@ class ShadedSaddleBlur {
 
  private:
   SaddleBlur s1_, s2_;
+};
+
+// The same shaded pattern where all three edges are near, where the form above does not hold:
+// exact at any distances and angles. With u_k = n_k . u and P(K) the blur's measure of
+// {u_k > -a_k for k in K}, H sgn sgn = H (4 H1 H2 - 2 H1 - 2 H2 + 1) gives
+// 4 P(s, 1, 2) - 2 P(s, 1) - 2 P(s, 2) + Phi(a_s). Each P is the Gaussian measure of a convex
+// polygon (the half-planes clipped to 10 sigmas), summed over the triangles its edges make with
+// the blur's centre, each a difference of Owen's T functions; its derivative by a_k is the
+// density along edge k, and by n_k's angle (a_k held) that density's first moment along it,
+// both in closed form from the edge's ends. Its angles are the normals' directions,
+// n_k = (cos phi_k, sin phi_k), so that no sign of orientation is lost in a correlation.
+struct ExactShadedSaddle {
+  double value = 0;
+  double d_a1 = 0, d_a2 = 0, d_as = 0;         // partial derivatives by the distances
+  double d_phi1 = 0, d_phi2 = 0, d_phi_s = 0;  // and by the normals' angles, distances held
+};
+
+class ExactShadedSaddleBlur {
+ public:
+  ExactShadedSaddleBlur(double phi1, double phi2, double phi_s);
+  ExactShadedSaddle operator()(double a1, double a2, double as) const;
+
+ private:
+  std::array<std::array<double, 2>, 3> n_;  // lines 1, 2, the shade's edge
 };
 
 // The same pattern shaded beyond an edge parallel to boundary line k, at delta (in blur sigmas)
