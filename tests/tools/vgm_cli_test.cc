@@ -455,6 +455,40 @@ TEST_F(VgmCli, DetectSweepReportsTheErrorDistributionAndFalseDetections) {
   EXPECT_EQ(Vgm("detect-sweep " + Data("data/testbed") + " --bit-depth 10").exit_code, 2);
 }
 
+TEST_F(VgmCli, DetectSweepKeepsTheViewOfEachPlateItRefusesOrMisreads) {
+  const fs::path views = dir_ / "views";
+  const CliRun run =
+      Vgm("detect-sweep " + Data("data/testbed") +
+          " --poses 16 --blank 0 --seed 1 --shadow 1 --occlusion 0 --refused " + views.string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const size_t at = run.out.find("refused: ");
+  ASSERT_NE(at, std::string::npos) << run.out;
+  const int refused = std::stoi(run.out.substr(at + 9));
+  // One row per refused plate (and per plate found more than 0.1 px off), each with its image,
+  // and the sheet of them all.
+  std::istringstream csv(Slurp(views / "refused.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "pose,camera,u,v,reason");
+  int refusals = 0, misreadings = 0;
+  while (std::getline(csv, line)) {
+    const std::string pose = line.substr(0, line.find(','));
+    EXPECT_TRUE(fs::exists(views / ("pose_" + pose + ".png"))) << line;
+    refusals += line.find(",\"fiducial not found: ") != std::string::npos;
+    misreadings += line.find(" px off (standard error ") != std::string::npos;
+  }
+  EXPECT_EQ(refusals, refused);
+  const int rows = refusals + misreadings;
+  EXPECT_GT(rows, 0);  // every plate shadowed: today's detector refuses some (docs/results.md)
+  EXPECT_TRUE(fs::exists(views / "sheet.png"));
+  // A folder that cannot be made is named.
+  const CliRun bad =
+      Vgm("detect-sweep " + Data("data/testbed") + " --poses 1 --blank 0 --refused " +
+          (views / "refused.csv" / "below").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--refused"), std::string::npos) << bad.err;
+}
+
 TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   const std::string dataset = (dir_ / "imaged").string();
   const CliRun run =

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -22,6 +24,54 @@ namespace {
 
 Eigen::Vector3d CamerasMidpoint(const NominalSystem& system) {
   return 0.5 * (system.left.c + system.right.c);
+}
+
+// A found plate's error above this is counted, and kept by --refused, as off.
+constexpr double kOffPx = 0.1;
+
+// A 64 x 64 crop of `image` around `centre` (zero outside it), each pixel drawn 4 x 4: the view
+// of a refused plate as a person can judge it.
+GrayImage EnlargedCrop(const GrayImage& image, const Eigen::Vector2d& centre) {
+  constexpr int kSide = 64, kScale = 4;
+  GrayImage crop(kSide * kScale, kSide * kScale, image.bit_depth);
+  crop.significant_bits = image.significant_bits;
+  const int u0 = int(std::lround(centre.x())) - kSide / 2;
+  const int v0 = int(std::lround(centre.y())) - kSide / 2;
+  for (int v = 0; v < crop.height; ++v) {
+    for (int u = 0; u < crop.width; ++u) {
+      const int su = u0 + u / kScale, sv = v0 + v / kScale;
+      if (su >= 0 && sv >= 0 && su < image.width && sv < image.height) {
+        crop.at(u, v) = image.at(su, sv);
+      }
+    }
+  }
+  return crop;
+}
+
+// The crops side by side, `columns` to a row, half size and 8-bit, a gap of 4 px between them,
+// in the order of refused.csv.
+GrayImage ContactSheet(const std::vector<GrayImage>& crops, int columns) {
+  const int side = crops.front().width / 2, gap = 4;
+  const int rows = (int(crops.size()) + columns - 1) / columns;
+  GrayImage sheet(columns * (side + gap), rows * (side + gap), 8);
+  for (size_t k = 0; k < crops.size(); ++k) {
+    const GrayImage& crop = crops[k];
+    const int u0 = int(k % size_t(columns)) * (side + gap),
+              v0 = int(k / size_t(columns)) * (side + gap);
+    for (int v = 0; v < side; ++v) {
+      for (int u = 0; u < side; ++u) {
+        sheet.at(u0 + u, v0 + v) =
+            uint16_t(std::lround(255.0 * crop.at(2 * u, 2 * v) / crop.FullScale()));
+      }
+    }
+  }
+  return sheet;
+}
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
 }
 
 // The reason in a "fiducial not found: REASON (strongest candidate near u,v)" message.
@@ -164,6 +214,29 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
 
+  std::ofstream refused_csv;
+  if (!options.refused_dir.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(options.refused_dir, error);
+    refused_csv.open(options.refused_dir + "/refused.csv");
+    if (error || !refused_csv) {
+      return InvalidInput("--refused " + options.refused_dir + ": cannot write refused.csv there");
+    }
+    refused_csv << "pose,camera,u,v,reason\n";
+  }
+  std::vector<GrayImage> refused_crops;
+  // A refused plate's (or one found more than kOffPx off) image, its crop and its row.
+  auto keep_view = [&](int i, const Rendering& rendering, const std::string& reason) {
+    if (options.refused_dir.empty()) return Status::Ok();
+    const std::string name = "pose_" + std::to_string(i + 1) + ".png";
+    VGM_RETURN_IF_ERROR(WritePng(options.refused_dir + "/" + name, rendering.image));
+    refused_crops.push_back(EnlargedCrop(rendering.image, *rendering.uv_centre));
+    refused_csv << i + 1 << "," << (i % 2 == 0 ? "left" : "right") << ","
+                << FormatDouble(rendering.uv_centre->x()) << ","
+                << FormatDouble(rendering.uv_centre->y()) << ",\"" << Replace(reason, "\"", "\"\"")
+                << "\"\n";
+    return Status::Ok();
+  };
   std::vector<double> errors, errors_clear, errors_shadow, errors_occluded, near_ms, full_ms;
   std::map<std::string, int> refusals;
   int refused = 0, shadowed = 0, occluded = 0;
@@ -213,11 +286,22 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     if (!found.ok()) {
       ++refused;
       ++refusals[RefusalReason(found.status().message())];
+      VGM_RETURN_IF_ERROR(keep_view(i, rendering, found.status().message()));
       continue;
     }
     const double e = (found.value().uv - *rendering.uv_centre).norm();
+    if (e > kOffPx) {
+      VGM_RETURN_IF_ERROR(keep_view(i, rendering,
+                                    "found " + FormatDouble(e) + " px off (standard error " +
+                                        FormatDouble(found.value().uv_sigma_px) + " px)"));
+    }
     errors.push_back(e);
     (is_occluded ? errors_occluded : is_shadowed ? errors_shadow : errors_clear).push_back(e);
+  }
+
+  if (!options.refused_dir.empty() && !refused_crops.empty()) {
+    VGM_RETURN_IF_ERROR(
+        WritePng(options.refused_dir + "/sheet.png", ContactSheet(refused_crops, 8)));
   }
 
   int false_detections = 0;
@@ -282,7 +366,7 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
                                   {"shadow", errors_shadow},
                                   {"occluded", errors_occluded}}) {
       j["error_px"][name]["within_0.1"] =
-          std::count_if(e.begin(), e.end(), [](double x) { return x <= 0.1; });
+          std::count_if(e.begin(), e.end(), [](double x) { return x <= kOffPx; });
     }
     j["images"] = {{"clear", clear_images}, {"shadow", shadowed}, {"occluded", occluded}};
     j["refused"] = refused;

@@ -42,6 +42,11 @@ struct DetectSweepOptions {
   double saturation_probability = 0.0;  // of an over-exposure that clips the white squares
   int bit_depth = 0;                    // 8, 12 or 16; 0 alternates 8 and 16
   std::string json_path;
+  // If set, each refused plate's image (and each found more than 0.1 px off) is written there
+  // (pose_N.png, which `vgm detect --near` reproduces) with refused.csv naming the pose, camera,
+  // true centre and reason (or error), and sheet.png
+  // shows them side by side (64 x 64 px around each centre, enlarged), in that order.
+  std::string refused_dir;
 };
 // The detector's accuracy across the testbed's workspace under varied light, noise, shadows and
 // occlusion, and its false detections on images without the fiducial.

@@ -178,6 +178,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({0, 8, 12, 16}))
       ->capture_default_str();
   sweep_cmd->add_option("--json", sweep.json_path, "also write the results as JSON");
+  sweep_cmd->add_option(
+      "--refused", sweep.refused_dir,
+      "write each refused plate's view (4x crops) and refused.csv to this folder");
   sweep_cmd->callback(run([&] { return vgm::cli::DetectSweep(sweep, std::cout); }));
 
   vgm::cli::FitVerbOptions fit;

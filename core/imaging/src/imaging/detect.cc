@@ -898,10 +898,16 @@ class SaddleModelFit {
   mutable Eigen::Matrix<double, 6, 1> light_ = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
-// Verifies a candidate saddle and measures it; the reason in *why when it is not the fiducial.
-std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vector2d& start,
-                                        double quantum, std::string* why) {
-  std::optional<Fit> fit = Refine(region, start, 6.0, why);
+// The boundary lines through a candidate: fitted around it in a window of w0 px, then in one
+// sized to the plate, and tested for a saddle's shape; the reason in *why when they fail.
+struct LineStage {
+  Fit fit;
+  Extents extents;
+  double w = 0, inside = 0;
+};
+std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vector2d& start,
+                                          double w0, std::string* why) {
+  std::optional<Fit> fit = Refine(region, start, w0, why);
   if (!fit) return std::nullopt;
   if (std::min(fit->lines[0].flip, fit->lines[1].flip) < kMinFlip) {
     *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
@@ -922,12 +928,6 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   fit = Refine(region, fit->c, w, why);
   if (!fit) return std::nullopt;
   extents = MeasureExtents(region, *fit, limit);
-
-  FiducialDetection out;
-  out.uv = fit->c;
-  out.window_px = w;
-  out.line_angle = fit->angle;
-  out.explained = fit->explained;
   const Line* l = fit->lines;
   const double flip = std::min(l[0].flip, l[1].flip);
   if (flip < kMinFlip) {
@@ -950,6 +950,35 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
            FormatDouble(kMinExplained) + ")";
     return std::nullopt;
   }
+  return LineStage{*fit, extents, w, inside};
+}
+
+// Verifies a candidate saddle and measures it; the reason in *why when it is not the fiducial.
+std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vector2d& start,
+                                        double quantum, std::string* why) {
+  // The lines are looked for in a window of 6 px first, then of 10 and 14: near the centre a
+  // blurred corner of a lit bright square, whose opposite square is in shade, bends the
+  // gradients toward its diagonal, and only a wider look sees both lines straight.
+  std::optional<LineStage> stage;
+  for (const double w0 : {6.0, 10.0, 14.0}) {
+    std::string reason;
+    stage = FitBoundaryLines(region, start, w0, &reason);
+    if (stage) break;
+    if (why->empty()) *why = reason;
+  }
+  if (!stage) return std::nullopt;
+  why->clear();
+  std::optional<Fit> fit = stage->fit;
+  Extents& extents = stage->extents;
+  const double w = stage->w, inside = stage->inside;
+  const Line* l = fit->lines;
+  const double flip = std::min(l[0].flip, l[1].flip);
+
+  FiducialDetection out;
+  out.uv = fit->c;
+  out.window_px = w;
+  out.line_angle = fit->angle;
+  out.explained = fit->explained;
 
   // Quadrant levels and the noise, from the raw pixels away from both lines.
   const double clear = std::max(2.0, 2 * std::max(l[0].rms, l[1].rms));
