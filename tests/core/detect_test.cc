@@ -261,6 +261,28 @@ TEST(DetectFiducial, AShadeThatIsNotRealDoesNotMoveTheCentre) {
   }
 }
 
+// A rendered view (vgm simulate data/testbed --images --seed 5, grid pose 94, left hazcam, the
+// take that was detected) where the plate's top border meets the boundary line between a dark
+// and a lit square (at 411.9, 169.4) above a plate whose own centre (near 411.6, 185.9) the
+// pixels fix too loosely. The 6 px look refuses that junction as a T; a wider look, once taken
+// there too, found two lines and the shaded checker explained them: the detection was 16.6 px
+// off. A wider look is taken only where no lines were found.
+TEST(DetectFiducial, RefusesAPlateBorderMeetingABoundaryLineHoweverWideItLooks) {
+  const auto image =
+      ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/plate_border_junction.png");
+  ASSERT_TRUE(image.ok()) << image.status().message();
+  const Eigen::Vector2d junction(411.9, 169.4), centre(411.6, 185.9);
+  const auto found = DetectFiducial(image.value(), {Eigen::Vector2d(406, 178), 40.0});
+  if (found.ok()) {
+    EXPECT_LT((found->uv - centre).norm(), 1.0) << found->uv.transpose();
+  } else {
+    EXPECT_EQ(found.status().code(), StatusCode::kNoSolution);
+  }
+  // Around the junction alone there is nothing to find.
+  const auto at_junction = DetectFiducial(image.value(), {junction, 6.0});
+  EXPECT_FALSE(at_junction.ok()) << at_junction->uv.transpose();
+}
+
 TEST(DetectFiducial, FindsNothingInImagesWithoutTheFiducial) {
   const CameraModel camera = testing::Pinhole();
   std::mt19937_64 rng(17);

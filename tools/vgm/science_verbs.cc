@@ -70,6 +70,15 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
       << ", seed " << options.seed << " -> " << dir << "\n";
   if (options.images) {
     std::vector<double> e = c.detection_error_px;
+    // The worst detection's image, for whoever looks at it: left then right per grid target.
+    std::string worst_image;
+    if (!e.empty()) {
+      const size_t at = size_t(std::max_element(e.begin(), e.end()) - e.begin());
+      char name[48];
+      std::snprintf(name, sizeof(name), "grid_%03zu_%s.png", at / 2 + 1,
+                    at % 2 == 0 ? "left" : "right");
+      worst_image = name;
+    }
     std::sort(e.begin(), e.end());
     double mean = 0;
     for (double x : e) mean += x;
@@ -77,7 +86,8 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
     nlohmann::json imaged;
     imaged["images"] = e.size();
     imaged["retakes"] = c.retakes;
-    imaged["detection_error_px"] = {{"mean", mean}, {"max", e.empty() ? 0.0 : e.back()}};
+    imaged["detection_error_px"] = {
+        {"mean", mean}, {"max", e.empty() ? 0.0 : e.back()}, {"max_image", worst_image}};
     VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/imaging.json", imaged.dump(2) + "\n"));
     out << "vgm simulate: " << e.size() << " images rendered and detected -> " << dir << "/images, "
         << c.retakes << " retaken, detection error mean " << Fmt("%.4f", mean) << " px, max "

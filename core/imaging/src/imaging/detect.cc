@@ -336,8 +336,10 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
   return chosen;
 }
 
-// Iterates the line fit to a fixed point.
-std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std::string* why) {
+// Iterates the line fit to a fixed point. *not_a_saddle (if given) tells a refusal of the
+// shape (an edge that does not reverse) from lines not found.
+std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std::string* why,
+                          bool* not_a_saddle = nullptr) {
   std::optional<Fit> fit;
   // The model fit gives the final centre: the lines need only converge to 1e-3 px.
   for (int iteration = 0; iteration < 15; ++iteration) {
@@ -345,6 +347,7 @@ std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std
     if (!fit) return std::nullopt;
     if (iteration == 0 && std::min(fit->lines[0].flip, fit->lines[1].flip) < 0.6) {
       *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
+      if (not_a_saddle != nullptr) *not_a_saddle = true;
       return std::nullopt;  // an early look saves the iterations on texture
     }
     const double step = (fit->c - c).norm();
@@ -899,16 +902,19 @@ class SaddleModelFit {
 };
 
 // The boundary lines through a candidate: fitted around it in a window of w0 px, then in one
-// sized to the plate, and tested for a saddle's shape; the reason in *why when they fail.
+// sized to the plate, and tested for a saddle's shape; the reason in *why when they fail, and
+// *not_a_saddle set when the lines were found but their shape is not a saddle's (an edge that
+// does not reverse, ends at the centre or on one side only), which no wider look changes.
 struct LineStage {
   Fit fit;
   Extents extents;
   double w = 0, inside = 0;
 };
 std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vector2d& start,
-                                          double w0, std::string* why) {
-  std::optional<Fit> fit = Refine(region, start, w0, why);
+                                          double w0, std::string* why, bool* not_a_saddle) {
+  std::optional<Fit> fit = Refine(region, start, w0, why, not_a_saddle);
   if (!fit) return std::nullopt;
+  *not_a_saddle = true;  // until the shape's tests pass
   if (std::min(fit->lines[0].flip, fit->lines[1].flip) < kMinFlip) {
     *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
     return std::nullopt;
@@ -925,8 +931,10 @@ std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vec
   // from the centre: the windows stay inside that.
   const double inside = min_extent * std::sin(fit->angle);
   const double w = std::clamp(0.6 * inside, 3.5, 40.0);
-  fit = Refine(region, fit->c, w, why);
+  *not_a_saddle = false;
+  fit = Refine(region, fit->c, w, why, not_a_saddle);
   if (!fit) return std::nullopt;
+  *not_a_saddle = true;
   extents = MeasureExtents(region, *fit, limit);
   const Line* l = fit->lines;
   const double flip = std::min(l[0].flip, l[1].flip);
@@ -945,6 +953,7 @@ std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vec
       return std::nullopt;
     }
   }
+  *not_a_saddle = false;
   if (fit->explained < kMinExplained) {
     *why = "the two edges explain " + FormatDouble(fit->explained) + " of the gradient energy (< " +
            FormatDouble(kMinExplained) + ")";
@@ -958,13 +967,25 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
                                         double quantum, std::string* why) {
   // The lines are looked for in a window of 6 px first, then of 10 and 14: near the centre a
   // blurred corner of a lit bright square, whose opposite square is in shade, bends the
-  // gradients toward its diagonal, and only a wider look sees both lines straight.
+  // gradients toward its diagonal, and only a wider look sees both lines straight. A wider look
+  // is taken only where the lines were not found; lines found in a shape that is not a
+  // saddle's (a plate's border meeting a boundary line: a T junction) are refused as they are.
+  // It reads the saddle the candidate marks, not another junction within its reach: its centre
+  // must settle within the first look's 6 px.
+  constexpr double kFirstLookPx = 6.0;
   std::optional<LineStage> stage;
-  for (const double w0 : {6.0, 10.0, 14.0}) {
+  for (const double w0 : {kFirstLookPx, 10.0, 14.0}) {
     std::string reason;
-    stage = FitBoundaryLines(region, start, w0, &reason);
+    bool not_a_saddle = false;
+    stage = FitBoundaryLines(region, start, w0, &reason, &not_a_saddle);
+    if (stage && (stage->fit.c - start).norm() > kFirstLookPx) {
+      reason = "the edges cross " + FormatDouble((stage->fit.c - start).norm()) +
+               " px from the candidate";
+      stage.reset();
+    }
     if (stage) break;
     if (why->empty()) *why = reason;
+    if (not_a_saddle) break;
   }
   if (!stage) return std::nullopt;
   why->clear();
