@@ -245,6 +245,36 @@ TEST(DetectFiducial, FindsAPlateWithAShadowEdgeAlongABoundaryLine) {
   }
 }
 
+// A bright square wholly in deep shade (f 0.2, its edge over the dark squares) under a dim
+// exposure: the shaded pair's contrast is a few noise sigmas, the lit pair's far more. The
+// strength asked of the saddle is the lit pair's, so the plate is found, and accurately.
+TEST(DetectFiducial, FindsAPlateWhoseBrightSquareIsWhollyInDeepShade) {
+  const CameraModel camera = testing::Pinhole();
+  int found = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    RenderOptions o;
+    o.seed = uint64_t(40 + trial);
+    o.exposure = 0.35;
+    o.read_noise = 0.01;
+    o.shadow = true;
+    o.shadow_normal = Eigen::Vector2d(-1, 1).normalized();  // the square at x < 0 < y
+    o.shadow_offset = 0.002;
+    o.shadow_factor = 0.2;
+    const Trial t = RenderAndDetect(
+        camera, testing::PlateFacing({0.6, 0.003, -0.002}, -Eigen::Vector3d::UnitX(), 0.2 * trial),
+        o);
+    if (!t.detection.ok()) {
+      EXPECT_EQ(t.detection.status().code(), StatusCode::kNoSolution);
+      EXPECT_EQ(t.detection.status().message().find("times the noise"), std::string::npos)
+          << t.detection.status().message();
+      continue;
+    }
+    ++found;
+    EXPECT_LT(t.error(), 0.1) << "trial " << trial;
+  }
+  EXPECT_GE(found, 4);
+}
+
 // A rendered view (vgm simulate data/testbed --images --seed 1, grid pose 64, right hazcam)
 // where a faint edge nearly along a boundary line fitted as a shade (f 0.89) and, once the
 // crossings were left out, pulled the centre 0.64 px along that line. The plate centre's exact

@@ -1067,9 +1067,15 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   // quantisation noise.
   out.noise = std::max(1.4826 * Median(abs_residuals) / std::sqrt(1.25), quantum / std::sqrt(12.0));
   out.contrast = contrast;
-  const double snr = contrast / out.noise;
+  // The strength asked of the saddle is the lit pair's: a bright square wholly in shade (f down
+  // to 0.2) takes the weaker pair's contrast below 10 noise sigmas while the lit square's steps
+  // stand far above them. The alternation above still holds the weaker pair to its order.
+  const bool bright_02 = std::min(m[0], m[2]) > std::max(m[1], m[3]);
+  const double strong = bright_02 ? std::max(m[0], m[2]) - std::max(m[1], m[3])
+                                  : std::max(m[1], m[3]) - std::max(m[0], m[2]);
+  const double snr = strong / out.noise;
   if (snr < kMinSnr) {
-    *why = "contrast " + FormatDouble(contrast) + " is only " + FormatDouble(snr) +
+    *why = "contrast " + FormatDouble(strong) + " is only " + FormatDouble(snr) +
            " times the noise (< " + FormatDouble(kMinSnr) + ")";
     return std::nullopt;
   }
