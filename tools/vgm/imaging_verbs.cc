@@ -29,29 +29,28 @@ Eigen::Vector3d CamerasMidpoint(const NominalSystem& system) {
 // A found plate's error above this is counted, and kept by --refused, as off.
 constexpr double kOffPx = 0.1;
 
-// A 64 x 64 crop of `image` around `centre` (zero outside it), each pixel drawn 4 x 4: the view
-// of a refused plate as a person can judge it.
+// A 64 x 64 crop of `image` around `centre` (zero outside it), 8-bit, each pixel drawn 2 x 2:
+// the view of a refused plate as a person can judge it.
 GrayImage EnlargedCrop(const GrayImage& image, const Eigen::Vector2d& centre) {
-  constexpr int kSide = 64, kScale = 4;
-  GrayImage crop(kSide * kScale, kSide * kScale, image.bit_depth);
-  crop.significant_bits = image.significant_bits;
+  constexpr int kSide = 64, kScale = 2;
+  GrayImage crop(kSide * kScale, kSide * kScale, 8);
   const int u0 = int(std::lround(centre.x())) - kSide / 2;
   const int v0 = int(std::lround(centre.y())) - kSide / 2;
   for (int v = 0; v < crop.height; ++v) {
     for (int u = 0; u < crop.width; ++u) {
       const int su = u0 + u / kScale, sv = v0 + v / kScale;
       if (su >= 0 && sv >= 0 && su < image.width && sv < image.height) {
-        crop.at(u, v) = image.at(su, sv);
+        crop.at(u, v) = uint16_t(std::lround(255.0 * image.at(su, sv) / image.FullScale()));
       }
     }
   }
   return crop;
 }
 
-// The crops side by side, `columns` to a row, half size and 8-bit, a gap of 4 px between them,
-// in the order of refused.csv.
+// The crops side by side, `columns` to a row, a gap of 4 px between them, in the order of
+// refused.csv.
 GrayImage ContactSheet(const std::vector<GrayImage>& crops, int columns) {
-  const int side = crops.front().width / 2, gap = 4;
+  const int side = crops.front().width, gap = 4;
   const int rows = (int(crops.size()) + columns - 1) / columns;
   GrayImage sheet(columns * (side + gap), rows * (side + gap), 8);
   for (size_t k = 0; k < crops.size(); ++k) {
@@ -60,8 +59,7 @@ GrayImage ContactSheet(const std::vector<GrayImage>& crops, int columns) {
               v0 = int(k / size_t(columns)) * (side + gap);
     for (int v = 0; v < side; ++v) {
       for (int u = 0; u < side; ++u) {
-        sheet.at(u0 + u, v0 + v) =
-            uint16_t(std::lround(255.0 * crop.at(2 * u, 2 * v) / crop.FullScale()));
+        sheet.at(u0 + u, v0 + v) = crop.at(u, v);
       }
     }
   }

@@ -336,10 +336,10 @@ std::optional<Fit> FitLines(const Region& region, const Eigen::Vector2d& c, doub
   return chosen;
 }
 
-// Iterates the line fit to a fixed point. *not_a_saddle (if given) tells a refusal of the
-// shape (an edge that does not reverse) from lines not found.
+// Iterates the line fit to a fixed point. *not_a_saddle tells a refusal of the shape (an edge
+// that does not reverse) from lines not found.
 std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std::string* why,
-                          bool* not_a_saddle = nullptr) {
+                          bool* not_a_saddle) {
   std::optional<Fit> fit;
   // The model fit gives the final centre: the lines need only converge to 1e-3 px.
   for (int iteration = 0; iteration < 15; ++iteration) {
@@ -347,7 +347,7 @@ std::optional<Fit> Refine(const Region& region, Eigen::Vector2d c, double w, std
     if (!fit) return std::nullopt;
     if (iteration == 0 && std::min(fit->lines[0].flip, fit->lines[1].flip) < 0.6) {
       *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
-      if (not_a_saddle != nullptr) *not_a_saddle = true;
+      *not_a_saddle = true;
       return std::nullopt;  // an early look saves the iterations on texture
     }
     const double step = (fit->c - c).norm();
@@ -914,9 +914,9 @@ std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vec
                                           double w0, std::string* why, bool* not_a_saddle) {
   std::optional<Fit> fit = Refine(region, start, w0, why, not_a_saddle);
   if (!fit) return std::nullopt;
-  *not_a_saddle = true;  // until the shape's tests pass
   if (std::min(fit->lines[0].flip, fit->lines[1].flip) < kMinFlip) {
     *why = "an edge does not reverse at the centre: a corner or an edge, not a saddle";
+    *not_a_saddle = true;
     return std::nullopt;
   }
   const double limit = 90;
@@ -925,22 +925,22 @@ std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vec
   for (auto& line : extents.e) min_extent = std::min({min_extent, line[0], line[1]});
   if (min_extent < kMinExtentPx) {
     *why = "a boundary line ends within " + FormatDouble(kMinExtentPx) + " px of the centre";
+    *not_a_saddle = true;
     return std::nullopt;
   }
   // The plate's border runs parallel to each line at (extent) x sin(angle between the lines)
   // from the centre: the windows stay inside that.
   const double inside = min_extent * std::sin(fit->angle);
   const double w = std::clamp(0.6 * inside, 3.5, 40.0);
-  *not_a_saddle = false;
   fit = Refine(region, fit->c, w, why, not_a_saddle);
   if (!fit) return std::nullopt;
-  *not_a_saddle = true;
   extents = MeasureExtents(region, *fit, limit);
   const Line* l = fit->lines;
   const double flip = std::min(l[0].flip, l[1].flip);
   if (flip < kMinFlip) {
     *why = "an edge does not reverse at the centre (" + FormatDouble(flip) + " < " +
            FormatDouble(kMinFlip) + "): a corner or an edge, not a saddle";
+    *not_a_saddle = true;
     return std::nullopt;
   }
   // Each boundary line continues through the centre (a shadow may weaken one side): a T or L
@@ -950,10 +950,10 @@ std::optional<LineStage> FitBoundaryLines(const Region& region, const Eigen::Vec
     const double strong = std::max(extents.peak[k][0], extents.peak[k][1]);
     if (!(weak >= kMinSideRatio * strong)) {
       *why = "an edge stops at the centre: a T or L junction, not a saddle";
+      *not_a_saddle = true;
       return std::nullopt;
     }
   }
-  *not_a_saddle = false;
   if (fit->explained < kMinExplained) {
     *why = "the two edges explain " + FormatDouble(fit->explained) + " of the gradient energy (< " +
            FormatDouble(kMinExplained) + ")";
@@ -970,8 +970,8 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   // gradients toward its diagonal, and only a wider look sees both lines straight. A wider look
   // is taken only where the lines were not found; lines found in a shape that is not a
   // saddle's (a plate's border meeting a boundary line: a T junction) are refused as they are.
-  // It reads the saddle the candidate marks, not another junction within its reach: its centre
-  // must settle within the first look's 6 px.
+  // Each look reads the saddle the candidate marks, not another junction within its reach: its
+  // centre must settle within 6 px of the candidate.
   constexpr double kFirstLookPx = 6.0;
   std::optional<LineStage> stage;
   for (const double w0 : {kFirstLookPx, 10.0, 14.0}) {
