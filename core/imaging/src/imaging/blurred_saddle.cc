@@ -38,8 +38,9 @@ double Pdf(double x) { return std::exp(-0.5 * x * x) / std::sqrt(2 * M_PI); }
 double Cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
 // Owen's T(h, a) = (1 / 2 pi) int_0^a exp(-h^2 (1 + x^2) / 2) / (1 + x^2) dx for 0 <= a <= 1,
-// by 16-point Gauss-Legendre: the integrand is analytic with its nearest poles at +-i, so the
-// rule's error is below 1e-13 (tests/core/blurred_saddle_test.cc).
+// by 16-point Gauss-Legendre: the integrand is analytic with its nearest poles at +-i, where
+// the rule converges fast (the exact form it serves matches a direct integration to 1e-7 in
+// tests/core/blurred_saddle_test.cc, the bound of that integration).
 double OwenTUpToOne(double h, double a) {
   static const auto kGauss = GaussLegendre<16>();
   double sum = 0;
@@ -179,10 +180,8 @@ BlurredSaddle SaddleBlur::operator()(double a, double b) const {
     }
     out.value += integral;
   }
-  const double pdf_a = std::exp(-0.5 * a * a) / std::sqrt(2 * M_PI);
-  const double pdf_b = std::exp(-0.5 * b * b) / std::sqrt(2 * M_PI);
-  out.d_a = 2 * pdf_a * std::erf((b - rho_ * a) / root_ * inv_sqrt2);
-  out.d_b = 2 * pdf_b * std::erf((a - rho_ * b) / root_ * inv_sqrt2);
+  out.d_a = 2 * Pdf(a) * std::erf((b - rho_ * a) / root_ * inv_sqrt2);
+  out.d_b = 2 * Pdf(b) * std::erf((a - rho_ * b) / root_ * inv_sqrt2);
   out.d_rho =
       4 * std::exp(-(a * a - 2 * rho_ * a * b + b * b) / (2 * root_ * root_)) / (2 * M_PI * root_);
   return out;
@@ -195,7 +194,6 @@ ShadedSaddleBlur::ShadedSaddleBlur(double rho_s1, double rho_s2) : s1_(rho_s1), 
 BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as,
                                                  const BlurredSaddle& print) const {
   const double inv_sqrt2 = 1 / std::sqrt(2.0);
-  auto pdf = [](double a) { return std::exp(-0.5 * a * a) / std::sqrt(2 * M_PI); };
   BlurredShadedSaddle out;
   // One line's edge far: sgn(a_far + u) = sgn(a_far), so E[H sgn_near] is
   // (E[sgn_near] + E[sgn_s sgn_near]) / 2, the bivariate normal of the shade and the near line.
@@ -204,7 +202,7 @@ BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as
     const double sign = a_far > 0 ? 0.5 : -0.5;
     const BlurredSaddle b = shade_and_near(as, a_near);
     out.value = sign * (std::erf(a_near * inv_sqrt2) + b.value);
-    *d_near = sign * (2 * pdf(a_near) + b.d_b);
+    *d_near = sign * (2 * Pdf(a_near) + b.d_b);
     out.d_as = sign * b.d_a;
     *d_rho = sign * b.d_rho;
   };
@@ -214,7 +212,7 @@ BlurredShadedSaddle ShadedSaddleBlur::operator()(double a1, double a2, double as
     out.value = cdf * print.value;
     out.d_a1 = cdf * print.d_a;
     out.d_a2 = cdf * print.d_b;
-    out.d_as = pdf(as) * print.value;
+    out.d_as = Pdf(as) * print.value;
     out.d_rho12 = cdf * print.d_rho;
   } else if (std::abs(a1) == far) {
     one_line_far(a1, a2, s2_, &out.d_a2, &out.d_rho_s2);
@@ -251,7 +249,7 @@ ExactShadedSaddle ExactShadedSaddleBlur::operator()(double a1, double a2, double
 
 AlongLineShade AlongLineShade::Of(const SaddleBlur& blur, const BlurredSaddle& print, double ak,
                                   double ao, double delta, int side) {
-  const double pdf_o = std::exp(-0.5 * ao * ao) / std::sqrt(2 * M_PI);
+  const double pdf_o = Pdf(ao);
   const BlurredSaddle shifted = blur(ak + delta, ao);
   AlongLineShade t;
   // Side +1: H(a_k + delta + u) sgn(a_k + u) is 2 [u > -a_k] - [u > -a_k - delta] for delta >= 0
