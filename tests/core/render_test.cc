@@ -103,6 +103,91 @@ TEST(RenderFiducial, WritesATwelveBitSensorAsSixteenBitWithItsPrecision) {
   EXPECT_GT(levels.size(), 256u);  // finer than 8 bits
 }
 
+// The share of a disc of unit radius on the side x < u of a line.
+double DiscShareBelow(double u) {
+  if (u <= -1) return 0;
+  if (u >= 1) return 1;
+  return 1 - (std::acos(u) - u * std::sqrt(1 - u * u)) / M_PI;
+}
+
+// A box whose face, seen from `p` toward the sun, lies `depth` away along the sun and `offset`
+// away across it along `across`: points p + x across with x > offset are in its shadow.
+ShadowBox EdgeCaster(const Eigen::Vector3d& p, const Eigen::Vector3d& to_sun,
+                     const Eigen::Vector3d& across, double depth, double offset) {
+  ShadowBox box;
+  box.X_RoverBox.linear() << across, to_sun, to_sun.cross(across);
+  box.half_extent = {0.5, 0.0005, 0.5};
+  box.X_RoverBox.translation() = p + depth * to_sun + (offset + 0.5) * across;
+  return box;
+}
+
+// The sun is a disc: a point near a caster's edge sees the share of it the edge leaves, which
+// grows from 0 to 1 across a penumbra as wide as the disc seen at the caster's distance.
+TEST(SunShare, FollowsTheShareOfTheDiscAnEdgeLeaves) {
+  Sun sun;
+  sun.to_sun_Rover = Eigen::Vector3d(0.3, -0.2, -1).normalized();
+  const Eigen::Vector3d across = sun.to_sun_Rover.unitOrthogonal();
+  const double depth = 0.4, half_width = depth * std::tan(sun.angular_radius);
+  sun.casters_Rover = {EdgeCaster(Eigen::Vector3d::Zero(), sun.to_sun_Rover, across, depth, 0)};
+  double previous = 1, error = 0;
+  for (int i = -30; i <= 30; ++i) {
+    const double x = 1.5 * half_width * i / 20.0;
+    const double share = SunShare(sun, x * across);
+    const double exact = DiscShareBelow(-x / half_width);
+    EXPECT_NEAR(share, exact, 1.5 / kSunRays) << x;
+    EXPECT_LE(share, previous) << x;  // darker the deeper into the shadow
+    error += std::abs(share - exact) / 61;
+    previous = share;
+  }
+  EXPECT_LT(error, 0.5 / kSunRays);
+  EXPECT_EQ(SunShare(sun, -2 * half_width * across), 1);
+  EXPECT_EQ(SunShare(sun, 2 * half_width * across), 0);
+  // A point sun casts a hard shadow; a caster behind the point casts none.
+  sun.angular_radius = 0;
+  EXPECT_EQ(SunShare(sun, -1e-6 * across), 1);
+  EXPECT_EQ(SunShare(sun, 1e-6 * across), 0);
+  sun.casters_Rover = {EdgeCaster(Eigen::Vector3d::Zero(), sun.to_sun_Rover, across, -depth, -1)};
+  EXPECT_EQ(SunShare(sun, Eigen::Vector3d::Zero()), 1);
+}
+
+// An arm link's shadow on the plate: the shaded white square is lit by the sky alone, the lit one
+// by the sky and the sun at its incidence, and the pixels across the edge are the sun's penumbra
+// at the link's distance integrated over each pixel.
+TEST(RenderFiducial, CastsALinksShadowWithTheSunsPenumbra) {
+  const Eigen::Vector3d p0(0.8, 0, 0);
+  const auto X = testing::PlateFacing(p0, -Eigen::Vector3d::UnitX());
+  const Eigen::Vector3d across = X.linear().col(0);  // the plate's x: the image's u
+  const double edge_x = 0.01;                        // m, across the white square at x > 0, y < 0
+  for (double depth : {0.02, 0.5}) {
+    RenderOptions o = Ideal();
+    o.sun.emplace();
+    o.sun->to_sun_Rover = Eigen::Vector3d(-1, 0, -1).normalized();  // toward the camera, up
+    o.sun->ambient = 0.3;
+    o.sun->casters_Rover = {EdgeCaster(p0, o.sun->to_sun_Rover, across, depth, edge_x)};
+    const Rendering r = RenderFacingPlate(o);
+    const double cos_i = std::sqrt(0.5), lit = 0.3 + 0.7 * cos_i;
+    const double px_per_m = 600 / 0.8;
+    const double half_width_px = depth * std::tan(o.sun->angular_radius) * px_per_m;
+    const int v = int(std::lround(r.uv_centre->y())) + 8;  // through the white square, y < 0
+    for (int u = int(r.uv_centre->x()) + 2; u <= int(r.uv_centre->x()) + 13; ++u) {
+      // The pixel's mean light: the penumbra's profile averaged over its width.
+      double mean = 0;
+      constexpr int kSteps = 400;
+      for (int k = 0; k < kSteps; ++k) {
+        const double x_px = u - 0.5 + (k + 0.5) / kSteps - r.uv_centre->x();
+        const double share = DiscShareBelow((edge_x * px_per_m - x_px) / half_width_px);
+        mean += (0.3 + 0.7 * cos_i * share) / kSteps;
+      }
+      const double value = r.image.at(u, v) / 65535.0;
+      EXPECT_NEAR(value, mean, 0.02 * lit) << "depth " << depth << " u " << u;
+    }
+    // Well inside each white square: the sky alone, and the sky and the sun.
+    const int u_shaded = int(r.uv_centre->x()) + 13, u_lit = int(r.uv_centre->x()) - 8;
+    EXPECT_NEAR(r.image.at(u_shaded, v) / 65535.0, 0.3, 1e-3);
+    EXPECT_NEAR(r.image.at(u_lit, int(std::lround(r.uv_centre->y())) - 8) / 65535.0, lit, 1e-3);
+  }
+}
+
 TEST(RenderFiducial, RefusesOptionsOutOfRangeNamingTheField) {
   const CameraModel camera = testing::Pinhole();
   const auto X = testing::PlateFacing({0.8, 0, 0}, -Eigen::Vector3d::UnitX());
@@ -119,6 +204,18 @@ TEST(RenderFiducial, RefusesOptionsOutOfRangeNamingTheField) {
   o = RenderOptions{};
   o.occlusion_fraction = 1;
   EXPECT_EQ(RenderFiducial(camera, X, o).status().code(), StatusCode::kInvalidInput);
+  o = RenderOptions{};
+  o.sun.emplace();
+  o.sun->to_sun_Rover.setZero();
+  r = RenderFiducial(camera, X, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("sun.to_sun_Rover"), std::string::npos);
+  o.sun->to_sun_Rover = -Eigen::Vector3d::UnitZ();
+  o.sun->casters_Rover.resize(2);
+  o.sun->casters_Rover[1].half_extent.x() = -0.1;
+  r = RenderFiducial(camera, X, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("sun.casters_Rover[1]"), std::string::npos);
 }
 
 }  // namespace

@@ -455,6 +455,28 @@ TEST_F(VgmCli, DetectSweepReportsTheErrorDistributionAndFalseDetections) {
   EXPECT_EQ(Vgm("detect-sweep " + Data("data/testbed") + " --bit-depth 10").exit_code, 2);
 }
 
+TEST_F(VgmCli, DetectSweepCastsTheArmsLinksShadowsOnThePlateUnderALowSun) {
+  const std::string json = (dir_ / "arm.json").string();
+  const CliRun run = Vgm("detect-sweep " + Data("data/testbed") +
+                         " --poses 6 --blank 0 --seed 4 --shadow 0 --occlusion 0 --arm-shadow 1 "
+                         "--sun-elevation 5,20 --json " +
+                         json);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("sun elevation 5-20 deg"), std::string::npos) << run.out;
+  const std::string text = Slurp(json);
+  auto count = [&](const std::string& key) {  // in "images"
+    const size_t at = text.find("\"" + key + "\": ", text.find("\"images\": {"));
+    return at == std::string::npos ? -1 : std::stoi(text.substr(at + key.size() + 4));
+  };
+  const int arm = count("arm_shadow"), missed = count("arm_shadow_missed");
+  EXPECT_EQ(arm + missed, 6) << text;
+  EXPECT_GE(arm, 4);  // a low sun finds a link to put across most plates
+  EXPECT_EQ(count("shadow"), arm);
+  const CliRun bad = Vgm("detect-sweep " + Data("data/testbed") + " --sun-elevation 50,10");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--sun-elevation 50,10"), std::string::npos) << bad.err;
+}
+
 TEST_F(VgmCli, DetectSweepKeepsTheViewOfEachPlateItRefusesOrMisreads) {
   const fs::path views = dir_ / "views";
   const CliRun run =

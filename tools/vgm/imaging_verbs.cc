@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 #include <random>
 
@@ -28,6 +29,62 @@ Eigen::Vector3d CamerasMidpoint(const NominalSystem& system) {
 
 // A found plate's error above this is counted, and kept by --refused, as off.
 constexpr double kOffPx = 0.1;
+
+// The sun placed so that one of the arm's links shadows between 5 % and 95 % of the plate, its
+// elevation in [min, max] (rad) and the plate's seen side lit at an incidence under 84 deg; none
+// when 200 tries find no such place. The links are boxes 4-9 cm across along the skeleton's
+// segments, the one ending at the plate (its mount, behind it) left out.
+std::optional<Sun> AimSunAtPlate(const DhChain& chain, const Eigen::VectorXd& q,
+                                 const Eigen::Isometry3d& X_RoverPlate, double elevation_min,
+                                 double elevation_max, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const std::vector<Eigen::Vector3d> skeleton = chain.SkeletonPoints(q);
+  Sun sun;
+  sun.ambient = 0.2 + 0.25 * unit(rng);
+  for (size_t i = 0; i + 2 < skeleton.size(); ++i) {
+    const Eigen::Vector3d along = skeleton[i + 1] - skeleton[i];
+    if (along.norm() < 0.01) continue;
+    ShadowBox box;
+    const Eigen::Vector3d x = along.normalized();
+    const Eigen::Vector3d y = Eigen::AngleAxisd(2 * M_PI * unit(rng), x) * x.unitOrthogonal();
+    box.X_RoverBox.linear() << x, y, x.cross(y);
+    box.X_RoverBox.translation() = 0.5 * (skeleton[i] + skeleton[i + 1]);
+    const double width = 0.04 + 0.05 * unit(rng);
+    box.half_extent = 0.5 * Eigen::Vector3d(along.norm(), width, width * (0.6 + 0.4 * unit(rng)));
+    sun.casters_Rover.push_back(box);
+  }
+  if (sun.casters_Rover.empty()) return std::nullopt;
+  const Eigen::Vector3d n = X_RoverPlate.linear().col(2);
+  const double side = kFiducialSide;
+  for (int attempt = 0; attempt < 200; ++attempt) {
+    const ShadowBox& box = sun.casters_Rover[size_t(unit(rng) * double(sun.casters_Rover.size())) %
+                                             sun.casters_Rover.size()];
+    const Eigen::Vector3d on_link =
+        box.X_RoverBox * Eigen::Vector3d(box.half_extent.cwiseProduct(Eigen::Vector3d(
+                             2 * unit(rng) - 1, 2 * unit(rng) - 1, 2 * unit(rng) - 1)));
+    const Eigen::Vector3d on_plate =
+        X_RoverPlate *
+        Eigen::Vector3d(0.6 * side * (unit(rng) - 0.5), 0.6 * side * (unit(rng) - 0.5), 0);
+    sun.to_sun_Rover = (on_link - on_plate).normalized();
+    const double elevation = std::asin(-sun.to_sun_Rover.z());  // the rover's z is down
+    if (elevation < elevation_min || elevation > elevation_max || n.dot(sun.to_sun_Rover) < 0.1) {
+      continue;
+    }
+    int shaded = 0;
+    constexpr int kGrid = 12;
+    for (int a = 0; a < kGrid; ++a) {
+      for (int b = 0; b < kGrid; ++b) {
+        const Eigen::Vector3d p =
+            X_RoverPlate *
+            Eigen::Vector3d(side * ((a + 0.5) / kGrid - 0.5), side * ((b + 0.5) / kGrid - 0.5), 0);
+        shaded += SunShare(sun, p) < 0.5;
+      }
+    }
+    const double fraction = double(shaded) / (kGrid * kGrid);
+    if (fraction >= 0.05 && fraction <= 0.95) return sun;
+  }
+  return std::nullopt;
+}
 
 // A 64 x 64 crop of `image` around `centre` (zero outside it), 8-bit, each pixel drawn 2 x 2:
 // the view of a refused plate as a person can judge it.
@@ -184,6 +241,7 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     return InvalidInput("--poses must be at least 1 and --blank at least 0");
   }
   for (auto [flag, p] : {std::pair{"--shadow", options.shadow_probability},
+                         {"--arm-shadow", options.arm_shadow_probability},
                          {"--occlusion", options.occlusion_probability},
                          {"--saturation", options.saturation_probability}}) {
     if (!(p >= 0 && p <= 1)) {
@@ -195,6 +253,14 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
       options.bit_depth != 16) {
     return InvalidInput("--bit-depth " + std::to_string(options.bit_depth) +
                         " is not 0, 8, 12 or 16");
+  }
+  const std::vector<double>& elevation = options.sun_elevation_deg;
+  if (elevation.size() != 2 ||
+      !(elevation[0] >= 0 && elevation[0] <= elevation[1] && elevation[1] <= 90)) {
+    std::string given;
+    for (double e : elevation) given += (given.empty() ? "" : ",") + FormatDouble(e);
+    return InvalidInput("--sun-elevation " + given +
+                        " is not MIN,MAX with 0 <= MIN <= MAX <= 90 deg");
   }
   VGM_ASSIGN_OR_RETURN(const NominalSystem system, ReadNominalSystem(options.testbed_dir));
   VGM_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3d> grid,
@@ -237,7 +303,7 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
   };
   std::vector<double> errors, errors_clear, errors_shadow, errors_occluded, near_ms, full_ms;
   std::map<std::string, int> refusals;
-  int refused = 0, shadowed = 0, occluded = 0;
+  int refused = 0, shadowed = 0, occluded = 0, arm_shadowed = 0, arm_shadow_missed = 0;
   for (int i = 0; i < options.poses; ++i) {
     const Eigen::Vector3d target =
         lo + (hi - lo).cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
@@ -264,6 +330,12 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
       conditions.exposure = 1.2 + 0.8 * unit(rng);
     }
     conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};
+    if (options.arm_shadow_probability > 0 && unit(rng) < options.arm_shadow_probability) {
+      conditions.sun = AimSunAtPlate(chain, q.value(), X_RoverPlate, elevation[0] * M_PI / 180,
+                                     elevation[1] * M_PI / 180, rng);
+      arm_shadowed += conditions.sun.has_value();
+      arm_shadow_missed += !conditions.sun.has_value();
+    }
     VGM_ASSIGN_OR_RETURN(const Rendering rendering,
                          RenderFiducial(camera, X_RoverPlate, conditions));
     if (!rendering.uv_centre || !rendering.facing) {
@@ -278,7 +350,8 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     auto found = DetectFiducial(rendering.image, {near, 40.0});
     near_ms.push_back(ms_since(t0));
     const bool is_occluded = conditions.occlusion_fraction > 0;
-    const bool is_shadowed = !is_occluded && conditions.shadow;  // each image in one class
+    // Each image in one class.
+    const bool is_shadowed = !is_occluded && (conditions.shadow || conditions.sun.has_value());
     shadowed += is_shadowed;
     occluded += is_occluded;
     if (!found.ok()) {
@@ -341,6 +414,11 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
   row("clear", clear, clear_images);
   row("shadow", shadow, shadowed);
   row("occluded", occlusion, occluded);
+  if (options.arm_shadow_probability > 0) {
+    out << "arm link shadows: " << arm_shadowed << " plates (sun elevation "
+        << FormatDouble(elevation[0]) << "-" << FormatDouble(elevation[1]) << " deg); "
+        << arm_shadow_missed << " poses where no sun put one across the plate, rendered without\n";
+  }
   out << "refused: " << refused << "\n";
   for (const auto& [reason, count] : refusals) out << "  " << count << " x " << reason << "\n";
   out << "images without the fiducial: " << options.blank
@@ -366,7 +444,11 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
       j["error_px"][name]["within_0.1"] =
           std::count_if(e.begin(), e.end(), [](double x) { return x <= kOffPx; });
     }
-    j["images"] = {{"clear", clear_images}, {"shadow", shadowed}, {"occluded", occluded}};
+    j["images"] = {{"clear", clear_images},
+                   {"shadow", shadowed},
+                   {"occluded", occluded},
+                   {"arm_shadow", arm_shadowed},
+                   {"arm_shadow_missed", arm_shadow_missed}};
     j["refused"] = refused;
     j["refusals"] = refusals;
     j["blank"] = {{"images", options.blank}, {"false_detections", false_detections}};

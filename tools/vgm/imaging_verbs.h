@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include "vgm/common/status.h"
 
@@ -40,7 +41,11 @@ struct DetectSweepOptions {
   double shadow_probability = 0.3;      // of a shadow edge across the plate
   double occlusion_probability = 0.2;   // of a foreground occluder
   double saturation_probability = 0.0;  // of an over-exposure that clips the white squares
-  int bit_depth = 0;                    // 8, 12 or 16; 0 alternates 8 and 16
+  // Of the sun placed so that one of the arm's links (boxes along its skeleton) shadows part of
+  // the plate, the sun between these elevations (deg).
+  double arm_shadow_probability = 0.0;
+  std::vector<double> sun_elevation_deg = {5, 85};  // min, max
+  int bit_depth = 0;                                // 8, 12 or 16; 0 alternates 8 and 16
   std::string json_path;
   // If set, each refused plate's image (and each found more than 0.1 px off) is written there
   // (pose_N.png, which `vgm detect --near` reproduces) with refused.csv naming the pose, camera,

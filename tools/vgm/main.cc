@@ -165,6 +165,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   for (auto [flag, field, what] :
        {std::tuple{"--shadow", &sweep.shadow_probability, "a shadow edge across the plate"},
+        {"--arm-shadow", &sweep.arm_shadow_probability,
+         "the sun placed so that an arm link's shadow (with the sun's penumbra) crosses the plate"},
         {"--occlusion", &sweep.occlusion_probability, "a foreground occluder"},
         {"--saturation", &sweep.saturation_probability,
          "an over-exposure (1.2-2x) that clips the white squares"}}) {
@@ -172,6 +174,12 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
   }
+  sweep_cmd
+      ->add_option("--sun-elevation", sweep.sun_elevation_deg,
+                   "MIN,MAX: the sun's elevation for --arm-shadow (deg)")
+      ->delimiter(',')
+      ->expected(2)
+      ->capture_default_str();
   sweep_cmd
       ->add_option("--bit-depth", sweep.bit_depth,
                    "8, 12 (16-bit PNG, sBIT 12) or 16; 0 alternates 8 and 16")

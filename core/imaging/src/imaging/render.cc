@@ -1,7 +1,9 @@
 #include "vgm/imaging/render.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -50,6 +52,25 @@ Status CheckOptions(const RenderOptions& o) {
     return InvalidInput("render option gradient_per_m is not finite");
   if (o.shadow && !(o.shadow_normal.norm() > 0)) {
     return InvalidInput("render option shadow_normal is zero");
+  }
+  if (o.sun) {
+    if (!(o.sun->to_sun_Rover.allFinite() && o.sun->to_sun_Rover.norm() > 0)) {
+      return InvalidInput("render option sun.to_sun_Rover is zero or not finite");
+    }
+    if (!(o.sun->angular_radius >= 0 && o.sun->angular_radius < 0.1)) {
+      return out_of("sun.angular_radius", o.sun->angular_radius, "[0, 0.1) rad");
+    }
+    if (!(o.sun->ambient >= 0 && o.sun->ambient <= 1)) {
+      return out_of("sun.ambient", o.sun->ambient, "[0, 1]");
+    }
+    for (size_t i = 0; i < o.sun->casters_Rover.size(); ++i) {
+      const ShadowBox& box = o.sun->casters_Rover[i];
+      if (!(box.half_extent.minCoeff() >= 0 && box.half_extent.allFinite() &&
+            box.X_RoverBox.matrix().allFinite())) {
+        return InvalidInput("render option sun.casters_Rover[" + std::to_string(i) +
+                            "] has a negative, infinite or undefined size or pose");
+      }
+    }
   }
   return Status::Ok();
 }
@@ -163,25 +184,128 @@ struct Corner {
   double x = 0, y = 0;
 };
 
-// The part of the plate at (x, y), with the shadow as a second bit so that a pixel whose four
-// corners share a label lies wholly inside one convex piece.
-int Label(const RenderOptions& o, bool facing, double x, double y) {
-  const PlateRegion region = PlateRegionAt(x, y, o.plate_side);
-  if (region == PlateRegion::kOff) return 0;
-  int label = !facing ? 3 : region == PlateRegion::kBlack ? 1 : 2;
-  if (o.shadow && o.shadow_normal.x() * x + o.shadow_normal.y() * y > o.shadow_offset) label += 4;
-  return label;
-}
+// The sun's rays and its casters, each ray turned into each caster's frame once, so that a point's
+// share of the sun costs one slab test per ray and caster.
+class SunShadows {
+ public:
+  explicit SunShadows(const Sun& sun) {
+    const Eigen::Vector3d s = sun.to_sun_Rover.normalized();
+    const Eigen::Vector3d e1 = s.unitOrthogonal(), e2 = s.cross(e1);
+    std::array<Eigen::Vector3d, kSunRays> rays_Rover;
+    for (int k = 0; k < kSunRays; ++k) {
+      const double r = sun.angular_radius * std::sqrt((k + 0.5) / kSunRays);
+      const double phi = 2.399963229728653 * k;  // the golden angle
+      rays_Rover[size_t(k)] =
+          (s + std::tan(r) * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
+    }
+    for (const ShadowBox& caster : sun.casters_Rover) {
+      Box box{caster.X_RoverBox.inverse(), caster.half_extent, {}};
+      for (int k = 0; k < kSunRays; ++k) {
+        box.rays_Box[size_t(k)] = box.X_BoxRover.linear() * rays_Rover[size_t(k)];
+      }
+      boxes_.push_back(box);
+    }
+  }
 
-double PlateRadiance(const RenderOptions& o, int label, double x, double y) {
-  const int part = label & 3;
-  const double albedo = part == 1 ? o.black_albedo : part == 2 ? o.white_albedo : o.back_albedo;
-  double light = std::max(0.0, 1 + o.gradient_per_m.x() * x + o.gradient_per_m.y() * y);
-  if (label & 4) light *= o.shadow_factor;
-  return albedo * light;
-}
+  double Share(const Eigen::Vector3d& p_Rover) const {
+    std::array<bool, kSunRays> blocked{};
+    for (const Box& box : boxes_) {
+      const Eigen::Vector3d o = box.X_BoxRover * p_Rover;
+      for (int k = 0; k < kSunRays; ++k) {
+        if (!blocked[size_t(k)]) blocked[size_t(k)] = Hits(o, box.rays_Box[size_t(k)], box.half);
+      }
+    }
+    return double(std::count(blocked.begin(), blocked.end(), false)) / kSunRays;
+  }
+
+ private:
+  struct Box {
+    Eigen::Isometry3d X_BoxRover;
+    Eigen::Vector3d half;
+    std::array<Eigen::Vector3d, kSunRays> rays_Box;
+  };
+
+  // Whether the ray o + t d, t > 0, meets the box |x_i| <= half_i (slab test).
+  static bool Hits(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                   const Eigen::Vector3d& half) {
+    double t_in = 0, t_out = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 3; ++i) {
+      if (std::abs(d[i]) < 1e-15) {
+        if (std::abs(o[i]) > half[i]) return false;
+        continue;
+      }
+      double t1 = (-half[i] - o[i]) / d[i], t2 = (half[i] - o[i]) / d[i];
+      if (t1 > t2) std::swap(t1, t2);
+      t_in = std::max(t_in, t1);
+      t_out = std::min(t_out, t2);
+      if (t_in > t_out) return false;
+    }
+    return true;
+  }
+
+  std::vector<Box> boxes_;
+};
+
+// The light at a plate point: the part of the plate there (0 off it, 1 black, 2 white, 3 the back)
+// and the light's state above it (4: behind the shadow edge; 8: in the sun's umbra; 16: in its
+// penumbra), so that a pixel whose four corners share a label without 16 lies wholly inside one
+// piece of one light; and the factor of that light, but for the smooth gradient.
+struct Spot {
+  int label = 0;
+  double light = 1;
+};
+
+class PlateLight {
+ public:
+  PlateLight(const RenderOptions& o, const Eigen::Isometry3d& X_RoverPlate, bool facing)
+      : o_(o), X_RoverPlate_(X_RoverPlate), facing_(facing) {
+    if (o.sun) {
+      shadows_.emplace(*o.sun);
+      const Eigen::Vector3d n_seen = (facing ? 1.0 : -1.0) * X_RoverPlate.linear().col(2);
+      cos_incidence_ = std::max(0.0, n_seen.dot(o.sun->to_sun_Rover.normalized()));
+    }
+  }
+
+  Spot At(double x, double y) const {
+    const PlateRegion region = PlateRegionAt(x, y, o_.plate_side);
+    if (region == PlateRegion::kOff) return {0, 1};
+    Spot spot{!facing_ ? 3 : region == PlateRegion::kBlack ? 1 : 2, 1};
+    if (o_.shadow && o_.shadow_normal.x() * x + o_.shadow_normal.y() * y > o_.shadow_offset) {
+      spot.label += 4;
+      spot.light = o_.shadow_factor;
+    }
+    if (shadows_) {
+      // Without direct sun (the seen side faces away) the plate is evenly in the sky's light.
+      const double share =
+          cos_incidence_ > 0 ? shadows_->Share(X_RoverPlate_ * Eigen::Vector3d(x, y, 0)) : 0.0;
+      spot.label += share == 0 ? 8 : share < 1 ? 16 : 0;
+      spot.light *= o_.sun->ambient + (1 - o_.sun->ambient) * cos_incidence_ * share;
+    }
+    return spot;
+  }
+
+  double Radiance(const Spot& spot, double x, double y) const {
+    const int part = spot.label & 3;
+    const double albedo = part == 1   ? o_.black_albedo
+                          : part == 2 ? o_.white_albedo
+                                      : o_.back_albedo;
+    const double light = std::max(0.0, 1 + o_.gradient_per_m.x() * x + o_.gradient_per_m.y() * y);
+    return albedo * (light * spot.light);
+  }
+
+ private:
+  const RenderOptions& o_;
+  Eigen::Isometry3d X_RoverPlate_;
+  bool facing_;
+  std::optional<SunShadows> shadows_;
+  double cos_incidence_ = 0;
+};
 
 }  // namespace
+
+double SunShare(const Sun& sun, const Eigen::Vector3d& p_Rover) {
+  return SunShadows(sun).Share(p_Rover);
+}
 
 StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isometry3d& X_RoverPlate,
                                    const RenderOptions& o) {
@@ -200,6 +324,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
   const Eigen::Vector3d n = R.col(2);
   if (auto uv = ProjectToPixel(camera, p0); uv.ok()) out.uv_centre = uv.value();
   out.facing = n.dot(camera.c - p0) > 0;
+  const PlateLight plate_light(o, X_RoverPlate, out.facing);
 
   // The plate's footprint: its outline, densely sampled because distortion bends it.
   double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
@@ -254,14 +379,15 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
         const Corner& c01 = corners[k + cw];
         const Corner& c11 = corners[k + cw + 1];
         if (!(c00.valid && c10.valid && c01.valid && c11.valid)) continue;  // plate edge-on
-        const int l = Label(o, out.facing, c00.x, c00.y);
-        const bool uniform = l == Label(o, out.facing, c10.x, c10.y) &&
-                             l == Label(o, out.facing, c01.x, c01.y) &&
-                             l == Label(o, out.facing, c11.x, c11.y);
+        const Spot s00 = plate_light.At(c00.x, c00.y);
+        const int l = s00.label;
+        const bool uniform = (l & 16) == 0 && l == plate_light.At(c10.x, c10.y).label &&
+                             l == plate_light.At(c01.x, c01.y).label &&
+                             l == plate_light.At(c11.x, c11.y).label;
         const double cx = 0.25 * (c00.x + c10.x + c01.x + c11.x);
         const double cy = 0.25 * (c00.y + c10.y + c01.y + c11.y);
         if (uniform && l != 0) {
-          row[u] = static_cast<float>(PlateRadiance(o, l, cx, cy));
+          row[u] = static_cast<float>(plate_light.Radiance(s00, cx, cy));
           cover_row[u] = 1;
           continue;
         }
@@ -282,9 +408,9 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
               (1 - a) * (1 - b) * c00.x + a * (1 - b) * c10.x + (1 - a) * b * c01.x + a * b * c11.x;
           const double y =
               (1 - a) * (1 - b) * c00.y + a * (1 - b) * c10.y + (1 - a) * b * c01.y + a * b * c11.y;
-          const int label = Label(o, out.facing, x, y);
-          if (label == 0) continue;
-          sum += PlateRadiance(o, label, cx, cy);
+          const Spot spot = plate_light.At(x, y);
+          if (spot.label == 0) continue;
+          sum += plate_light.Radiance(spot, cx, cy);
           ++on_plate;
         }
         const double f = double(on_plate) / kSamples;

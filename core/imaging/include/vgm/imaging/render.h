@@ -22,6 +22,30 @@
 
 namespace vgm {
 
+// A box that casts shadows, such as an arm link: X_RoverBox places its centre and axes,
+// half_extent is its half-size along each axis (m).
+struct ShadowBox {
+  Eigen::Isometry3d X_RoverBox = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d half_extent = Eigen::Vector3d::Zero();
+};
+
+// The sun: a disc of angular_radius toward to_sun_Rover. A plate point receives the share of the
+// disc that its rays toward the sun reach past every caster, so a link's shadow has the penumbra
+// the sun's size gives at the link's distance (wider the lower the sun, the rays being longer and
+// more oblique). The light is ambient + (1 - ambient) cos(i) share, i the sun's incidence on the
+// plate, so a low sun both dims the plate and softens its shadows' contrast.
+struct Sun {
+  Eigen::Vector3d to_sun_Rover = -Eigen::Vector3d::UnitZ();  // unit; the rover's z is down
+  double angular_radius = 0.00306;  // rad: the sun's disc seen from Mars, at 1.52 AU
+  double ambient = 0.3;             // the sky's share of the light on a plate facing the sun
+  std::vector<ShadowBox> casters_Rover;
+};
+
+// The share of the sun's disc seen from p_Rover past the casters: 1 lit, 0 in the umbra. The disc
+// is sampled at kSunRays directions (a Fibonacci disc), so the share is a multiple of 1/kSunRays.
+inline constexpr int kSunRays = 16;
+double SunShare(const Sun& sun, const Eigen::Vector3d& p_Rover);
+
 struct RenderOptions {
   int bit_depth = 8;  // 8, 12 (in a 16-bit image with sBIT 12) or 16
   uint64_t seed = 1;
@@ -41,6 +65,9 @@ struct RenderOptions {
   Eigen::Vector2d shadow_normal = Eigen::Vector2d::UnitX();
   double shadow_offset = 0;  // m
   double shadow_factor = 0.3;
+  // The sun and the boxes (the arm's links) that cast shadows on the plate; without it the
+  // plate is lit evenly (apart from the gradient and the edge above).
+  std::optional<Sun> sun;
 
   // Partial occlusion: a foreground object with a straight edge whose normal points at
   // occlusion_angle in the image hides this fraction of the plate's image area.
