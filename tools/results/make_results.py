@@ -6,6 +6,7 @@ from the `vgm` runs this script makes.
 usage: make_results.py VGM_BINARY TESTBED_DIR WORK_DIR OUT_MD [--seeds 1,2,3,4,5]
 """
 import argparse
+import concurrent.futures
 import json
 import os
 import statistics
@@ -262,32 +263,52 @@ def main():
 
     # ---- the detector by condition ---------------------------------------------------------
     root = os.path.dirname(os.path.abspath(a.testbed))
+    # (label, testbed, options, tag, the class of plates counted, images without the fiducial)
+    arm = ["--shadow", "0", "--occlusion", "0", "--arm-shadow", "1"]
     conditions = [
-        ("testbed, every plate shadowed", a.testbed, ["--shadow", "1", "--occlusion", "0"], "_shadow"),
+        ("testbed, every plate shadowed", a.testbed, ["--shadow", "1", "--occlusion", "0"],
+         "_shadow", "all", sweep_blank),
+        ("testbed, an arm link's shadow across the plate, sun 5-85 deg", a.testbed, arm,
+         "_arm_shadow", "shadow", 0),
+        ("testbed, an arm link's shadow across the plate, low sun 5-20 deg", a.testbed,
+         arm + ["--sun-elevation", "5,20"], "_low_sun", "shadow", 0),
         ("testbed, white squares clipped (exposure 1.2-2)", a.testbed,
-         ["--shadow", "0", "--occlusion", "0", "--saturation", "1"], "_saturated"),
+         ["--shadow", "0", "--occlusion", "0", "--saturation", "1"], "_saturated", "all",
+         sweep_blank),
         ("long5, 12-bit 1024 x 1024, the default mix", os.path.join(root, "long5"),
-         ["--bit-depth", "12"], "_long5_12bit"),
-        ("wide (CAHVORE fisheye), the default mix", os.path.join(root, "wide"), [], "_wide"),
+         ["--bit-depth", "12"], "_long5_12bit", "all", sweep_blank),
+        ("wide (CAHVORE fisheye), the default mix", os.path.join(root, "wide"), [], "_wide", "all",
+         sweep_blank),
     ]
     w("### The detector by condition\n")
     w("`vgm detect-sweep TESTBED --poses 200 --blank 100 --seed S` with the options named, S = "
       f"{', '.join(str(s) for s in seeds[:3])}: found share, error (px) over the found plates, "
-      "false detections in the images without the fiducial.\n")
+      "false detections in the images without the fiducial. The arm-shadow rows count the "
+      "plates a link's shadow crosses (a pose where no sun within the elevations puts one across "
+      "the plate is rendered without and left out) and search no plate-free images (`--blank 0`): "
+      "those are the other rows'.\n")
     w("| condition | options | found | mean px | p95 px | max px | within 0.1 px | false |")
     w("|---|---|---|---|---|---|---|---|")
-    for label, testbed, extra, tag in conditions:
-        rs = [detect_sweep(a.vgm, testbed, a.work, s, sweep_poses, sweep_blank, extra, tag)
-              for s in seeds[:3]]
-        found = sum(r["error_px"]["all"]["count"] for r in rs)
-        within = sum(r["error_px"]["all"].get("within_0.1", 0) for r in rs)
+    # Two sweeps at a time, one per core.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        runs = [[pool.submit(detect_sweep, a.vgm, testbed, a.work, s, sweep_poses, blank, extra,
+                             tag) for s in seeds[:3]]
+                for _, testbed, extra, tag, _, blank in conditions]
+        runs = [[r.result() for r in rs] for rs in runs]
+    for (label, _, extra, _, klass, _), rs in zip(conditions, runs):
+        found = sum(r["error_px"][klass]["count"] for r in rs)
+        within = sum(r["error_px"][klass].get("within_0.1", 0) for r in rs)
+        plates = sum(r["images"]["shadow"] for r in rs) if klass == "shadow" else \
+            len(rs) * sweep_poses
+        blank_images = sum(r["blank"]["images"] for r in rs)
         w(f"| {label} | `{' '.join(extra) or '(defaults)'}` | "
-          f"{found}/{len(rs) * sweep_poses} ({100 * found / (len(rs) * sweep_poses):.0f} %) | "
-          f"{mean([r['error_px']['all']['mean'] for r in rs]):.4f} | "
-          f"{max(r['error_px']['all']['p95'] for r in rs):.4f} | "
-          f"{max(r['error_px']['all']['max'] for r in rs):.4f} | "
-          f"{100 * within / (len(rs) * sweep_poses):.0f} % | "
-          f"{sum(r['blank']['false_detections'] for r in rs)}/{sum(r['blank']['images'] for r in rs)} |")
+          f"{found}/{plates} ({100 * found / plates:.0f} %) | "
+          f"{mean([r['error_px'][klass]['mean'] for r in rs]):.4f} | "
+          f"{max(r['error_px'][klass]['p95'] for r in rs):.4f} | "
+          f"{max(r['error_px'][klass]['max'] for r in rs):.4f} | "
+          f"{100 * within / plates:.0f} % | " +
+          (f"{sum(r['blank']['false_detections'] for r in rs)}/{blank_images} |" if blank_images
+           else "- |"))
     w("\n'within 0.1 px' counts found plates with an error of at most 0.1 px over all plates "
       "(the issue's measure for shadows: at least 95 %).\n")
 
