@@ -6,6 +6,7 @@
 #include <set>
 
 #include "imaging_fixtures.h"
+#include "science_fixtures.h"
 
 namespace vgm {
 namespace {
@@ -186,6 +187,42 @@ TEST(RenderFiducial, CastsALinksShadowWithTheSunsPenumbra) {
     EXPECT_NEAR(r.image.at(u_shaded, v) / 65535.0, 0.3, 1e-3);
     EXPECT_NEAR(r.image.at(u_lit, int(std::lround(r.uv_centre->y())) - 8) / 65535.0, lit, 1e-3);
   }
+}
+
+// The links as casters: one box along each skeleton segment but the plate's mount, centred on
+// it, as long as it, and a link's shadow falls on a plate point only when the link lies between
+// the point and the sun.
+TEST(ArmLinkBoxes, LieAlongTheSkeletonButThePlatesMount) {
+  const DhChain chain(testing::TestbedSystem().arm);
+  const Eigen::VectorXd q = chain.MidRange();
+  const std::vector<Eigen::Vector3d> skeleton = chain.SkeletonPoints(q);
+  const std::vector<ShadowBox> boxes = ArmLinkBoxes(chain, q, 0.06, 0.04);
+  size_t segments = 0;
+  for (size_t i = 0; i + 2 < skeleton.size(); ++i) {
+    if ((skeleton[i + 1] - skeleton[i]).norm() < 0.01) continue;
+    ASSERT_LT(segments, boxes.size());
+    const ShadowBox& box = boxes[segments++];
+    EXPECT_LT((box.X_RoverBox.translation() - 0.5 * (skeleton[i] + skeleton[i + 1])).norm(), 1e-12);
+    EXPECT_NEAR(2 * box.half_extent.x(), (skeleton[i + 1] - skeleton[i]).norm(), 1e-12);
+    EXPECT_NEAR((box.X_RoverBox.linear().transpose() * box.X_RoverBox.linear() -
+                 Eigen::Matrix3d::Identity())
+                    .norm(),
+                0, 1e-12);
+    EXPECT_EQ(box.half_extent.tail<2>(), Eigen::Vector2d(0.03, 0.02));
+  }
+  EXPECT_EQ(boxes.size(), segments);
+  ASSERT_FALSE(boxes.empty());
+  // Seen from just past a link's middle, the sun behind the link is hidden and the one opposite
+  // is not.
+  Sun sun;
+  sun.casters_Rover = boxes;
+  const ShadowBox& link = boxes.back();
+  const Eigen::Vector3d across = link.X_RoverBox.linear().col(1);
+  const Eigen::Vector3d p = link.X_RoverBox.translation() + 0.3 * across;
+  sun.to_sun_Rover = -across;
+  EXPECT_EQ(SunShare(sun, p), 0);
+  sun.to_sun_Rover = across;
+  EXPECT_EQ(SunShare(sun, p), 1);
 }
 
 TEST(RenderFiducial, RefusesOptionsOutOfRangeNamingTheField) {

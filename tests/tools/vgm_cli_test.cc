@@ -511,6 +511,32 @@ TEST_F(VgmCli, DetectSweepKeepsTheViewOfEachPlateItRefusesOrMisreads) {
   EXPECT_NE(bad.err.find("--refused"), std::string::npos) << bad.err;
 }
 
+// A fixed sun for the data set: the arm's links cast their shadows on the plate where they
+// happen to fall, and the detector sees them.
+TEST_F(VgmCli, SimulateWithImagesUnderASunCastsTheArmsShadowsOnThePlate) {
+  const std::string dataset = (dir_ / "sunlit").string();
+  const CliRun run = Vgm("simulate " + Data("data/testbed") + " --out " + dataset +
+                         " --seed 3 --images --sun 180,25");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("with a link's shadow across the plate"), std::string::npos) << run.out;
+  // A target the shadow keeps the detector from is left out and named, not dropped silently.
+  EXPECT_NE(run.out.find("targets left out, every take refused"), std::string::npos) << run.out;
+  EXPECT_NE(Slurp(fs::path(dataset) / "truth/split.json").find("\"grid_index_refused\""),
+            std::string::npos);
+  const std::string imaging = Slurp(fs::path(dataset) / "truth/imaging.json");
+  const size_t at = imaging.find("\"link_shadowed\": ");
+  ASSERT_NE(at, std::string::npos) << imaging;
+  EXPECT_GT(std::stoi(imaging.substr(at + 17)), 0) << imaging;
+  EXPECT_NE(imaging.find("\"sun_deg\""), std::string::npos) << imaging;
+  // A sun below the horizon, or one without images, is refused, naming the option.
+  for (const char* bad : {" --images --sun 0,-5", " --sun 0,45"}) {
+    const CliRun refused =
+        Vgm("simulate " + Data("data/testbed") + " --out " + (dir_ / "refused").string() + bad);
+    EXPECT_EQ(refused.exit_code, 2) << bad;
+    EXPECT_NE(refused.err.find("--sun"), std::string::npos) << refused.err;
+  }
+}
+
 TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   const std::string dataset = (dir_ / "imaged").string();
   const CliRun run =

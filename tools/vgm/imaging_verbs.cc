@@ -38,20 +38,14 @@ std::optional<Sun> AimSunAtPlate(const DhChain& chain, const Eigen::VectorXd& q,
                                  const Eigen::Isometry3d& X_RoverPlate, double elevation_min,
                                  double elevation_max, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const std::vector<Eigen::Vector3d> skeleton = chain.SkeletonPoints(q);
   Sun sun;
   sun.ambient = 0.2 + 0.25 * unit(rng);
-  for (size_t i = 0; i + 2 < skeleton.size(); ++i) {
-    const Eigen::Vector3d along = skeleton[i + 1] - skeleton[i];
-    if (along.norm() < 0.01) continue;
-    ShadowBox box;
-    const Eigen::Vector3d x = along.normalized();
-    const Eigen::Vector3d y = Eigen::AngleAxisd(2 * M_PI * unit(rng), x) * x.unitOrthogonal();
-    box.X_RoverBox.linear() << x, y, x.cross(y);
-    box.X_RoverBox.translation() = 0.5 * (skeleton[i] + skeleton[i + 1]);
+  sun.casters_Rover = ArmLinkBoxes(chain, q, 0, 0);
+  for (ShadowBox& box : sun.casters_Rover) {  // each turned about its segment, 4-9 cm across
+    box.X_RoverBox.linear() =
+        box.X_RoverBox.linear() * Eigen::AngleAxisd(2 * M_PI * unit(rng), Eigen::Vector3d::UnitX());
     const double width = 0.04 + 0.05 * unit(rng);
-    box.half_extent = 0.5 * Eigen::Vector3d(along.norm(), width, width * (0.6 + 0.4 * unit(rng)));
-    sun.casters_Rover.push_back(box);
+    box.half_extent.tail<2>() = 0.5 * Eigen::Vector2d(width, width * (0.6 + 0.4 * unit(rng)));
   }
   if (sun.casters_Rover.empty()) return std::nullopt;
   const Eigen::Vector3d n = X_RoverPlate.linear().col(2);
@@ -70,17 +64,7 @@ std::optional<Sun> AimSunAtPlate(const DhChain& chain, const Eigen::VectorXd& q,
     if (elevation < elevation_min || elevation > elevation_max || n.dot(sun.to_sun_Rover) < 0.1) {
       continue;
     }
-    int shaded = 0;
-    constexpr int kGrid = 12;
-    for (int a = 0; a < kGrid; ++a) {
-      for (int b = 0; b < kGrid; ++b) {
-        const Eigen::Vector3d p =
-            X_RoverPlate *
-            Eigen::Vector3d(side * ((a + 0.5) / kGrid - 0.5), side * ((b + 0.5) / kGrid - 0.5), 0);
-        shaded += SunShare(sun, p) < 0.5;
-      }
-    }
-    const double fraction = double(shaded) / (kGrid * kGrid);
+    const double fraction = ShadedShare(sun, X_RoverPlate, side);
     if (fraction >= 0.05 && fraction <= 0.95) return sun;
   }
   return std::nullopt;

@@ -115,6 +115,12 @@ int main(int argc, char** argv) {
   simulate_cmd->add_flag("--images", simulate.images,
                          "observe through rendered images (DATASET/images) and the fiducial "
                          "detector instead of noisy projections");
+  simulate_cmd
+      ->add_option("--sun", simulate.sun_deg,
+                   "AZIMUTH,ELEVATION (deg, azimuth from +x toward +y): with --images, the sun "
+                   "for every image, the arm's links casting its shadows on the plate")
+      ->delimiter(',')
+      ->expected(2);
   simulate_cmd->callback(run([&] { return vgm::cli::Simulate(simulate, std::cout); }));
 
   // imaging

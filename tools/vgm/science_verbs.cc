@@ -2,6 +2,7 @@
 #include "science_verbs.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -41,6 +42,21 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed, forms);
   ImagingOptions imaging;
   imaging.image_dir = options.out_dir + "/images";
+  if (!options.sun_deg.empty()) {
+    const std::vector<double>& sun = options.sun_deg;
+    if (!options.images) return InvalidInput("--sun is for --images");
+    if (sun.size() != 2 || !(sun[1] > 0 && sun[1] <= 90) || !std::isfinite(sun[0])) {
+      std::string given;
+      for (double x : sun) given += (given.empty() ? "" : ",") + FormatDouble(x);
+      return InvalidInput("--sun " + given +
+                          " is not AZIMUTH,ELEVATION with 0 < ELEVATION <= 90 deg");
+    }
+    const double az = sun[0] * M_PI / 180, el = sun[1] * M_PI / 180;
+    imaging.sun.emplace();
+    imaging.leave_out_refused = true;
+    imaging.sun->to_sun_Rover =  // the rover's z is down
+        Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), -std::sin(el));
+  }
   auto collected =
       CollectGrid(truth, grid, options.seed, kViewMarginPx, options.images ? &imaging : nullptr);
   if (!collected.ok()) return collected.status().WithContext(options.testbed_dir + "/grid.json");
@@ -63,6 +79,11 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   split["excluded_grid_index"] = c.excluded;
   split["grid_index_train"] = c.train_grid_index;
   split["grid_index_test"] = c.test_grid_index;
+  if (imaging.leave_out_refused) {
+    std::vector<size_t> refused;
+    for (const auto& r : c.refused) refused.push_back(r.first);
+    split["grid_index_refused"] = refused;
+  }
   VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/split.json", split.dump(2) + "\n"));
   out << "vgm simulate: " << c.train.size() << " training and " << c.test.size()
       << " test samples (grid target " << c.excluded + 1
@@ -86,11 +107,27 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
     nlohmann::json imaged;
     imaged["images"] = e.size();
     imaged["retakes"] = c.retakes;
+    if (imaging.sun) {
+      imaged["sun_deg"] = options.sun_deg;
+      imaged["link_shadowed"] = c.link_shadowed;
+      nlohmann::json refused = nlohmann::json::array();
+      for (const auto& [index, reason] : c.refused) {
+        refused.push_back({{"grid_index", index}, {"reason", reason}});
+      }
+      imaged["refused"] = refused;
+    }
     imaged["detection_error_px"] = {
         {"mean", mean}, {"max", e.empty() ? 0.0 : e.back()}, {"max_image", worst_image}};
     VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/imaging.json", imaged.dump(2) + "\n"));
     out << "vgm simulate: " << e.size() << " images rendered and detected -> " << dir << "/images, "
-        << c.retakes << " retaken, detection error mean " << Fmt("%.4f", mean) << " px, max "
+        << c.retakes << " retaken"
+        << (imaging.leave_out_refused
+                ? ", " + std::to_string(c.refused.size()) + " targets left out, every take refused"
+                : std::string())
+        << (imaging.sun
+                ? ", " + std::to_string(c.link_shadowed) + " with a link's shadow across the plate"
+                : std::string())
+        << ", detection error mean " << Fmt("%.4f", mean) << " px, max "
         << Fmt("%.4f", e.empty() ? 0.0 : e.back()) << " px\n";
   }
   return Status::Ok();

@@ -307,6 +307,37 @@ double SunShare(const Sun& sun, const Eigen::Vector3d& p_Rover) {
   return SunShadows(sun).Share(p_Rover);
 }
 
+double ShadedShare(const Sun& sun, const Eigen::Isometry3d& X_RoverPlate, double side) {
+  const SunShadows shadows(sun);
+  constexpr int kGrid = 12;
+  int shaded = 0;
+  for (int a = 0; a < kGrid; ++a) {
+    for (int b = 0; b < kGrid; ++b) {
+      const Eigen::Vector3d p_Plate(side * ((a + 0.5) / kGrid - 0.5),
+                                    side * ((b + 0.5) / kGrid - 0.5), 0);
+      shaded += shadows.Share(X_RoverPlate * p_Plate) < 0.5;
+    }
+  }
+  return double(shaded) / (kGrid * kGrid);
+}
+
+std::vector<ShadowBox> ArmLinkBoxes(const DhChain& chain, const Eigen::VectorXd& q, double width,
+                                    double depth) {
+  const std::vector<Eigen::Vector3d> skeleton = chain.SkeletonPoints(q);
+  std::vector<ShadowBox> boxes;
+  for (size_t i = 0; i + 2 < skeleton.size(); ++i) {
+    const Eigen::Vector3d along = skeleton[i + 1] - skeleton[i];
+    if (along.norm() < 0.01) continue;
+    ShadowBox box;
+    const Eigen::Vector3d x = along.normalized(), y = x.unitOrthogonal();
+    box.X_RoverBox.linear() << x, y, x.cross(y);
+    box.X_RoverBox.translation() = 0.5 * (skeleton[i] + skeleton[i + 1]);
+    box.half_extent = 0.5 * Eigen::Vector3d(along.norm(), width, depth);
+    boxes.push_back(box);
+  }
+  return boxes;
+}
+
 StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isometry3d& X_RoverPlate,
                                    const RenderOptions& o) {
   VGM_RETURN_IF_ERROR(CheckOptions(o));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <random>
 
 #include "vgm/imaging/fiducial.h"
@@ -17,7 +18,7 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
   const Eigen::Vector3d p_cameras_Rover = 0.5 * (nominal.left.c + nominal.right.c);
   Collection out;
   std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
-  std::vector<Sample> samples;
+  std::vector<std::optional<Sample>> samples;  // by grid index; none if left out
   std::vector<Eigen::Vector3d> p_true;
   for (size_t i = 0; i < grid.size(); ++i) {
     const std::string where = "grid target " + std::to_string(i + 1);
@@ -30,8 +31,15 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
       std::snprintf(stem, sizeof(stem), "grid_%03zu", i + 1);
       auto imaged = ObserveByImaging(truth, execution, rng, margin_px, *imaging, stem);
       if (!imaged.ok()) return imaged.status().WithContext(where);
+      if (!imaged->refused.empty()) {
+        out.refused.emplace_back(i, imaged->refused);
+        samples.emplace_back();
+        p_true.push_back(execution.p_Rover);
+        continue;
+      }
       sample = imaged->sample;
       out.retakes += imaged->retakes;
+      out.link_shadowed += imaged->link_shadowed;
       for (const auto& e : imaged->error_px) out.detection_error_px.push_back(e.norm());
     } else {
       sample = truth.Observe(execution, rng, margin_px);
@@ -51,13 +59,16 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
   }
   std::vector<size_t> order;
   for (size_t i = 0; i < grid.size(); ++i) {
-    if (i != out.excluded) order.push_back(i);
+    const bool refused = std::any_of(out.refused.begin(), out.refused.end(),
+                                     [&](const auto& r) { return r.first == i; });
+    if (i != out.excluded && !refused) order.push_back(i);
   }
+  if (order.size() < 2) return NoSolution("fewer than 2 targets observed");
   std::shuffle(order.begin(), order.end(), rng);
   const size_t train_count = (order.size() + 1) / 2;
   for (size_t k = 0; k < order.size(); ++k) {
     const bool is_train = k < train_count;
-    (is_train ? out.train : out.test).push_back(samples[order[k]]);
+    (is_train ? out.train : out.test).push_back(*samples[order[k]]);
     (is_train ? out.train_p_true_Rover : out.test_p_true_Rover).push_back(p_true[order[k]]);
     (is_train ? out.train_grid_index : out.test_grid_index).push_back(order[k]);
   }

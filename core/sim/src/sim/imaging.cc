@@ -19,6 +19,16 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
   const char* names[2] = {"left", "right"};
   if (!options.image_dir.empty()) VGM_RETURN_IF_ERROR(MakeDirectories(options.image_dir));
 
+  // The sun's casters: the true arm's links where they are.
+  std::optional<Sun> sun = options.sun;
+  bool link_shadow_crosses = false;
+  if (sun) {
+    sun->casters_Rover =
+        ArmLinkBoxes(true_chain, execution.q_link, options.link_width, options.link_width);
+    const double shaded = ShadedShare(*sun, X_RoverPlate, kFiducialSide);
+    link_shadow_crosses = shaded > 0 && shaded < 1;
+  }
+
   ImagedSample out;
   out.sample.q = execution.q_reported;
   out.sample.approach = execution.approach;
@@ -29,8 +39,13 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
     if (!predicted.ok()) return predicted.status().WithContext("predicting " + where);
     std::string reason;
     bool found = false;
+    out.link_shadowed += link_shadow_crosses;
     for (int take = 0; take < options.max_takes && !found; ++take) {
       RenderOptions conditions = RandomConditions(rng, options.conditions);
+      if (sun) {
+        conditions.shadow = false;
+        conditions.sun = sun;
+      }
       VGM_ASSIGN_OR_RETURN(Rendering rendering,
                            RenderFiducial(*true_cameras[k], X_RoverPlate, conditions));
       const CameraModel& camera = *true_cameras[k];
@@ -57,7 +72,11 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
       found = true;
     }
     if (!found) {
-      return NoSolution(where + ", " + std::to_string(options.max_takes) + " takes: " + reason);
+      const std::string refused =
+          where + ", " + std::to_string(options.max_takes) + " takes: " + reason;
+      if (!options.leave_out_refused) return NoSolution(refused);
+      out.refused = refused;
+      return out;
     }
   }
   return out;

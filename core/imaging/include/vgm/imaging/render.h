@@ -45,6 +45,16 @@ struct Sun {
 // is sampled at kSunRays directions (a Fibonacci disc), so the share is a multiple of 1/kSunRays.
 inline constexpr int kSunRays = 16;
 double SunShare(const Sun& sun, const Eigen::Vector3d& p_Rover);
+// The share of the plate (a side x side square in the plate frame's xy plane, sampled on a 12 x 12
+// grid) that sees less than half the sun.
+double ShadedShare(const Sun& sun, const Eigen::Isometry3d& X_RoverPlate, double side);
+
+// The arm's links at q as shadow casters: a box along each segment of the arm's skeleton
+// (DhChain::SkeletonPoints) at least 1 cm long, `width` along the segment's unitOrthogonal() and
+// `depth` along the third axis (m). The segment ending at the tool point is left out: it is the
+// plate's mount, behind the plate.
+std::vector<ShadowBox> ArmLinkBoxes(const DhChain& chain, const Eigen::VectorXd& q, double width,
+                                    double depth);
 
 struct RenderOptions {
   int bit_depth = 8;  // 8, 12 (in a 16-bit image with sBIT 12) or 16

@@ -21,7 +21,11 @@ struct Collection {
   // Through images only: retaken images, and each detection's error (left then right, px,
   // in grid order).
   int retakes = 0;
+  int link_shadowed = 0;  // imaged views a link's shadow crosses (with ImagingOptions::sun)
   std::vector<double> detection_error_px;
+  // With ImagingOptions::leave_out_refused: the targets every take of which was refused (grid
+  // index and why), in neither half.
+  std::vector<std::pair<size_t, std::string>> refused;
 };
 
 // Fails (naming the grid target) if a target is out of reach or not seen by both cameras with
