@@ -238,12 +238,10 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     return InvalidInput("--bit-depth " + std::to_string(options.bit_depth) +
                         " is not 0, 8, 12 or 16");
   }
-  const std::vector<double>& elevation = options.sun_elevation_deg;
-  if (elevation.size() != 2 ||
-      !(elevation[0] >= 0 && elevation[0] <= elevation[1] && elevation[1] <= 90)) {
-    std::string given;
-    for (double e : elevation) given += (given.empty() ? "" : ",") + FormatDouble(e);
-    return InvalidInput("--sun-elevation " + given +
+  VGM_ASSIGN_OR_RETURN(const std::vector<double> elevation,
+                       ParseNumberList("--sun-elevation", options.sun_elevation_deg, 2));
+  if (!(elevation[0] >= 0 && elevation[0] <= elevation[1] && elevation[1] <= 90)) {
+    return InvalidInput("--sun-elevation " + options.sun_elevation_deg +
                         " is not MIN,MAX with 0 <= MIN <= MAX <= 90 deg");
   }
   VGM_ASSIGN_OR_RETURN(const NominalSystem system, ReadNominalSystem(options.testbed_dir));

@@ -44,8 +44,8 @@ struct DetectSweepOptions {
   // Of the sun placed so that one of the arm's links (boxes along its skeleton) shadows part of
   // the plate, the sun between these elevations (deg).
   double arm_shadow_probability = 0.0;
-  std::vector<double> sun_elevation_deg = {5, 85};  // min, max
-  int bit_depth = 0;                                // 8, 12 or 16; 0 alternates 8 and 16
+  std::string sun_elevation_deg = "5,85";  // MIN,MAX
+  int bit_depth = 0;                       // 8, 12 or 16; 0 alternates 8 and 16
   std::string json_path;
   // If set, each refused plate's image (and each found more than 0.1 px off) is written there
   // (pose_N.png, which `vgm detect --near` reproduces) with refused.csv naming the pose, camera,

@@ -115,12 +115,10 @@ int main(int argc, char** argv) {
   simulate_cmd->add_flag("--images", simulate.images,
                          "observe through rendered images (DATASET/images) and the fiducial "
                          "detector instead of noisy projections");
-  simulate_cmd
-      ->add_option("--sun", simulate.sun_deg,
-                   "AZIMUTH,ELEVATION (deg, azimuth from +x toward +y): with --images, the sun "
-                   "for every image, the arm's links casting its shadows on the plate")
-      ->delimiter(',')
-      ->expected(2);
+  simulate_cmd->add_option(
+      "--sun", simulate.sun_deg,
+      "AZIMUTH,ELEVATION (deg, azimuth from +x toward +y): with --images, the sun "
+      "for every image, the arm's links casting its shadows on the plate");
   simulate_cmd->callback(run([&] { return vgm::cli::Simulate(simulate, std::cout); }));
 
   // imaging
@@ -183,8 +181,6 @@ int main(int argc, char** argv) {
   sweep_cmd
       ->add_option("--sun-elevation", sweep.sun_elevation_deg,
                    "MIN,MAX: the sun's elevation for --arm-shadow (deg)")
-      ->delimiter(',')
-      ->expected(2)
       ->capture_default_str();
   sweep_cmd
       ->add_option("--bit-depth", sweep.bit_depth,

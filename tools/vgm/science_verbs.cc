@@ -42,15 +42,16 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   const SimulatedTruth truth = SimulatedTruth::Draw(nominal, sources, options.seed, forms);
   ImagingOptions imaging;
   imaging.image_dir = options.out_dir + "/images";
+  std::vector<double> sun_deg;  // azimuth, elevation
   if (!options.sun_deg.empty()) {
-    const std::vector<double>& sun = options.sun_deg;
     if (!options.images) return InvalidInput("--sun is for --images");
-    if (sun.size() != 2 || !(sun[1] > 0 && sun[1] <= 90) || !std::isfinite(sun[0])) {
-      std::string given;
-      for (double x : sun) given += (given.empty() ? "" : ",") + FormatDouble(x);
-      return InvalidInput("--sun " + given +
+    VGM_ASSIGN_OR_RETURN(const std::vector<double> sun,
+                         ParseNumberList("--sun", options.sun_deg, 2));
+    if (!(sun[1] > 0 && sun[1] <= 90)) {
+      return InvalidInput("--sun " + options.sun_deg +
                           " is not AZIMUTH,ELEVATION with 0 < ELEVATION <= 90 deg");
     }
+    sun_deg = sun;
     const double az = sun[0] * M_PI / 180, el = sun[1] * M_PI / 180;
     imaging.sun.emplace();
     imaging.leave_out_refused = true;
@@ -108,7 +109,7 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
     imaged["images"] = e.size();
     imaged["retakes"] = c.retakes;
     if (imaging.sun) {
-      imaged["sun_deg"] = options.sun_deg;
+      imaged["sun_deg"] = sun_deg;
       imaged["link_shadowed"] = c.link_shadowed;
       nlohmann::json refused = nlohmann::json::array();
       for (const auto& [index, reason] : c.refused) {

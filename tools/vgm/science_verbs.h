@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <iosfwd>
 #include <string>
-#include <vector>
 
 #include "vgm/common/status.h"
 
@@ -19,7 +18,7 @@ struct SimulateOptions {
   bool images = false;  // pixels from rendered images through the detector (DATASET/images)
   // With --images: the sun's azimuth (from +x toward +y) and elevation (deg), fixed for the data
   // set, the arm's links casting its shadows; empty: a drawn shadow edge on 30 % of images.
-  std::vector<double> sun_deg;
+  std::string sun_deg;
 };
 Status Simulate(const SimulateOptions& options, std::ostream& out);
 

@@ -178,12 +178,6 @@ void PaintArm(const CameraModel& camera, const RenderOptions& o, cv::Mat* radian
   }
 }
 
-// Where a pixel corner's ray meets the plate plane, in plate coordinates.
-struct Corner {
-  bool valid = false;
-  double x = 0, y = 0;
-};
-
 // The sun's rays and its casters, each ray turned into each caster's frame once, so that a point's
 // share of the sun costs one slab test per ray and caster.
 class SunShadows {
@@ -253,6 +247,14 @@ class SunShadows {
 struct Spot {
   int label = 0;
   double light = 1;
+};
+
+// Where a pixel corner's ray meets the plate plane, in plate coordinates, and the light there:
+// each corner is shared by four pixels, and with the sun its light costs a ray per caster.
+struct Corner {
+  bool valid = false;
+  double x = 0, y = 0;
+  Spot spot;
 };
 
 class PlateLight {
@@ -397,7 +399,8 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
         if (t <= 0) continue;
         const Eigen::Vector3d p_Plate =
             R.transpose() * (ray.value().origin_Rover + t * ray.value().direction_Rover - p0);
-        corners[size_t(j) * cw + i] = {true, p_Plate.x(), p_Plate.y()};
+        corners[size_t(j) * cw + i] = {true, p_Plate.x(), p_Plate.y(),
+                                       plate_light.At(p_Plate.x(), p_Plate.y())};
       }
     }
     for (int v = v0; v <= v1; ++v) {
@@ -410,15 +413,13 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
         const Corner& c01 = corners[k + cw];
         const Corner& c11 = corners[k + cw + 1];
         if (!(c00.valid && c10.valid && c01.valid && c11.valid)) continue;  // plate edge-on
-        const Spot s00 = plate_light.At(c00.x, c00.y);
-        const int l = s00.label;
-        const bool uniform = (l & 16) == 0 && l == plate_light.At(c10.x, c10.y).label &&
-                             l == plate_light.At(c01.x, c01.y).label &&
-                             l == plate_light.At(c11.x, c11.y).label;
+        const int l = c00.spot.label;
+        const bool uniform =
+            (l & 16) == 0 && l == c10.spot.label && l == c01.spot.label && l == c11.spot.label;
         const double cx = 0.25 * (c00.x + c10.x + c01.x + c11.x);
         const double cy = 0.25 * (c00.y + c10.y + c01.y + c11.y);
         if (uniform && l != 0) {
-          row[u] = static_cast<float>(plate_light.Radiance(s00, cx, cy));
+          row[u] = static_cast<float>(plate_light.Radiance(c00.spot, cx, cy));
           cover_row[u] = 1;
           continue;
         }

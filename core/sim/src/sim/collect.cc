@@ -59,9 +59,7 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
   }
   std::vector<size_t> order;
   for (size_t i = 0; i < grid.size(); ++i) {
-    const bool refused = std::any_of(out.refused.begin(), out.refused.end(),
-                                     [&](const auto& r) { return r.first == i; });
-    if (i != out.excluded && !refused) order.push_back(i);
+    if (i != out.excluded && samples[i]) order.push_back(i);  // none: every take refused
   }
   if (order.size() < 2) return NoSolution("fewer than 2 targets observed");
   std::shuffle(order.begin(), order.end(), rng);
