@@ -271,6 +271,8 @@ TEST(ArmModelRead, NamesTheFileItCannotRead) {
 }  // namespace
 }  // namespace vgm
 
+#include <ceres/jet.h>
+
 #include "vgm/arm/dh_template.h"
 
 namespace vgm {
@@ -323,6 +325,55 @@ TEST(DhTemplate, ForwardMatchesDhChainWithAxes) {
     Eigen::Vector3d rigid;
     DhToolPositionCompliant(n, params.data(), none.data(), q.data(), g, rigid.data());
     EXPECT_LE((rigid - p).norm(), 1e-15);
+  }
+}
+
+}  // namespace
+}  // namespace vgm
+
+namespace vgm {
+namespace {
+
+// The analytic derivatives against Jets through the templated arithmetic, which they must equal
+// to rounding: a compliance far above any arm's (so its terms show) and a gravity off every axis.
+TEST(DhTemplate, CompliantJacobianMatchesJetsForFourToSevenJoints) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> compliance_rad_per_m(-0.3, 0.3);
+  const double g[3] = {0.3, -0.2, 0.93};
+  for (int n = kMinJoints; n <= kMaxJoints; ++n) {
+    const ArmModel arm = RandomArm(n, 700 + n);
+    const std::vector<double> params = ArmToParams(arm);
+    const int num_params = NumArmParams(n);
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::VectorXd q = RandomPose(arm, rng);
+      std::vector<double> compliance(static_cast<size_t>(n));
+      for (double& c : compliance) c = compliance_rad_per_m(rng);
+      constexpr int kMaxDerivatives = NumArmParams(kMaxJoints) + 2 * kMaxJoints;
+      using Jet = ceres::Jet<double, kMaxDerivatives>;
+      Jet params_jet[NumArmParams(kMaxJoints)], compliance_jet[kMaxJoints], q_jet[kMaxJoints];
+      for (int j = 0; j < num_params; ++j) params_jet[j] = Jet(params[j], j);
+      for (int i = 0; i < n; ++i) {
+        compliance_jet[i] = Jet(compliance[i], num_params + i);
+        q_jet[i] = Jet(q[i], num_params + n + i);
+      }
+      Jet p_jet[3];
+      DhToolPositionCompliant(n, params_jet, compliance_jet, q_jet, g, p_jet);
+
+      Eigen::Vector3d p;
+      Eigen::Matrix3Xd dp_dparams(3, num_params), dp_dcompliance(3, n), dp_dq(3, n);
+      DhToolPositionCompliantJacobian(n, params.data(), compliance.data(), q.data(), g, p.data(),
+                                      dp_dparams.data(), dp_dcompliance.data(), dp_dq.data());
+      Eigen::Matrix3Xd expected(3, num_params + 2 * n), got(3, num_params + 2 * n);
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_NEAR(p[r], p_jet[r].a, 1e-15);
+        expected.row(r) = p_jet[r].v.head(num_params + 2 * n).transpose();
+      }
+      got << dp_dparams, dp_dcompliance, dp_dq;
+      EXPECT_LE((got - expected).cwiseAbs().maxCoeff(), 1e-13 * (1.0 + expected.norm()))
+          << n << " joints, trial " << trial << "\nanalytic\n"
+          << got << "\nJets\n"
+          << expected;
+    }
   }
 }
 

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <type_traits>
 
 #include "algorithms/ceres_fit.h"
 #include "algorithms/joint_reprojection.h"
@@ -30,67 +29,74 @@ constexpr double kCompliancePriorSigma = 0.01;     // rad/m: ~7 mrad at full rea
 constexpr double kBacklashPriorSigma = 0.5 * M_PI / 180;
 
 // One training row's four pixel residuals. Its Jacobian is formed by the chain rule: the tool
-// point and its derivatives with respect to the arm's blocks come from one forward pass, and each
-// camera's projection with its derivatives with respect to the camera and the point from another.
-// Differentiating the whole residual at once (DynamicAutoDiffCostFunction's strides of 10)
-// repeated the forward kinematics for every stride, camera parameters included, on which it does
-// not depend: that was half of the fit's time. The arm's derivatives are as many as its joints
-// need (a template per joint count), as a Jet's size is fixed.
-template <int kJoints>
+// point and its derivatives with respect to the arm's blocks come from the chain's geometry
+// (DhToolPositionCompliantJacobian), and each camera's projection with its derivatives with
+// respect to the camera and the point from a Jet. Jets through the forward kinematics (one
+// derivative per arm parameter, compliance and backlash: 51 for 7 joints) were most of the fit's
+// time; before them, DynamicAutoDiffCostFunction differentiated the whole residual in strides of
+// 10 and repeated the forward kinematics for every stride.
 class JointReprojection final : public ceres::CostFunction {
-  static_assert(kJoints >= kMinJoints && kJoints <= kMaxJoints);
-
  public:
   JointReprojection(const NominalSystem& nominal, const Sample& sample, double sigma_px)
-      : q_(sample.q.data(), sample.q.data() + sample.q.size()),
+      : num_joints_(nominal.arm.NumJoints()),
+        q_(sample.q.data(), sample.q.data() + sample.q.size()),
         approach_(sample.q.size(), 0.0),
         kinds_{nominal.left.kind, nominal.right.kind},
         linearity_{nominal.left.linearity, nominal.right.linearity},
         uv_{sample.uv_left, sample.uv_right},
         sigma_px_(sigma_px) {
+    VGM_CHECK(num_joints_ >= kMinJoints && num_joints_ <= kMaxJoints);
+    VGM_CHECK(static_cast<int>(q_.size()) == num_joints_);
     if (sample.approach.size() == sample.q.size()) {
       approach_.assign(sample.approach.data(), sample.approach.data() + sample.approach.size());
     }
     set_num_residuals(4);
-    for (int size : {kCameraBlock, kCameraBlock, kArmSize, kJoints, kJoints}) {
+    for (int size :
+         {kCameraBlock, kCameraBlock, NumArmParams(num_joints_), num_joints_, num_joints_}) {
       mutable_parameter_block_sizes()->push_back(size);
     }
   }
 
   // Blocks: left camera, right camera, arm, compliance, backlash.
-  bool Residuals(const double* const* params, double* residual) const {
-    double p[3];
-    ToolPoint(params, p);
-    for (int k = 0; k < 2; ++k) {
-      double m[kMaxCameraParams];
-      std::copy(params[k], params[k] + kCameraBlock, m);
-      m[kParamLinearity] = linearity_[k];
-      double uv[2];
-      if (ProjectToPixel(kinds_[k], m, p, uv) != CameraResult::kOk) return false;
-      for (int r = 0; r < 2; ++r) residual[2 * k + r] = (uv[r] - uv_[k][r]) / sigma_px_;
-    }
-    return true;
-  }
-
   bool Evaluate(const double* const* params, double* residual, double** jacobians) const override {
-    if (jacobians == nullptr) return Residuals(params, residual);
-    // The tool point, differentiated with respect to the arm, compliance and backlash blocks.
-    ArmJet p[3];
-    ToolPoint(params, p);
+    const int n = num_joints_;
+    const int arm_size = NumArmParams(n);
+    // The links lag the servos by the backlash on the side the joint was driven toward.
+    double q[kMaxJoints] = {};
+    for (int i = 0; i < n; ++i) q[i] = q_[static_cast<size_t>(i)] - params[4][i] * approach_[i];
+    double p[3];
+    if (jacobians == nullptr) {
+      DhToolPositionCompliant(n, params[2], params[3], q, kGravity_Rover, p);
+      for (int k = 0; k < 2; ++k) {
+        double m[kMaxCameraParams];
+        std::copy(params[k], params[k] + kCameraBlock, m);
+        m[kParamLinearity] = linearity_[k];
+        double uv[2];
+        if (ProjectToPixel(kinds_[k], m, p, uv) != CameraResult::kOk) return false;
+        for (int r = 0; r < 2; ++r) residual[2 * k + r] = (uv[r] - uv_[k][r]) / sigma_px_;
+      }
+      return true;
+    }
+    // The tool point's derivatives, column by column: arm, compliance, backlash (through q).
+    double dp_darm[3 * (NumArmParams(kMaxJoints) + 2 * kMaxJoints)];
+    double* dp_dcompliance = dp_darm + 3 * arm_size;
+    double* dp_dbacklash = dp_dcompliance + 3 * n;
+    DhToolPositionCompliantJacobian(n, params[2], params[3], q, kGravity_Rover, p, dp_darm,
+                                    dp_dcompliance, dp_dbacklash);
+    for (int i = 0; i < n; ++i) {
+      for (int r = 0; r < 3; ++r) dp_dbacklash[3 * i + r] *= -approach_[i];
+    }
     for (int k = 0; k < 2; ++k) {
       // The projection, differentiated with respect to the point (0..2) and the camera (3..).
       CameraJet m[kMaxCameraParams];
       for (int i = 0; i < kCameraBlock; ++i) m[i] = CameraJet(params[k][i], 3 + i);
       m[kParamLinearity] = CameraJet(linearity_[k]);
-      const CameraJet p_jet[3] = {CameraJet(p[0].a, 0), CameraJet(p[1].a, 1), CameraJet(p[2].a, 2)};
+      const CameraJet p_jet[3] = {CameraJet(p[0], 0), CameraJet(p[1], 1), CameraJet(p[2], 2)};
       CameraJet uv[2];
       if (ProjectToPixel(kinds_[k], m, p_jet, uv) != CameraResult::kOk) return false;
       for (int r = 0; r < 2; ++r) {
         const int row = 2 * k + r;
         residual[row] = (uv[r].a - uv_[k][r]) / sigma_px_;
-        const Eigen::Matrix<double, 1, kArmDerivatives> dr_darm =
-            (uv[r].v[0] * p[0].v + uv[r].v[1] * p[1].v + uv[r].v[2] * p[2].v).transpose() /
-            sigma_px_;
         for (int c = 0; c < 2; ++c) {
           if (jacobians[c] == nullptr) continue;
           double* dr_dcamera = jacobians[c] + row * kCameraBlock;
@@ -99,11 +105,13 @@ class JointReprojection final : public ceres::CostFunction {
           }
         }
         // The arm's blocks are laid out one after another in the point's derivatives.
-        const int sizes[3] = {kArmSize, kJoints, kJoints};
+        const int sizes[3] = {arm_size, n, n};
         for (int b = 0, offset = 0; b < 3; offset += sizes[b], ++b) {
           if (jacobians[2 + b] == nullptr) continue;
           for (int i = 0; i < sizes[b]; ++i) {
-            jacobians[2 + b][row * sizes[b] + i] = dr_darm[offset + i];
+            const double* dp = dp_darm + 3 * (offset + i);
+            jacobians[2 + b][row * sizes[b] + i] =
+                (uv[r].v[0] * dp[0] + uv[r].v[1] * dp[1] + uv[r].v[2] * dp[2]) / sigma_px_;
           }
         }
       }
@@ -112,32 +120,9 @@ class JointReprojection final : public ceres::CostFunction {
   }
 
  private:
-  static constexpr int kArmSize = kArmBaseParams + kArmParamsPerJoint * kJoints + 3;
-  // The arm's parameters, then compliance and backlash per joint.
-  static constexpr int kArmDerivatives = kArmSize + 2 * kJoints;
-  using ArmJet = ceres::Jet<double, kArmDerivatives>;
   using CameraJet = ceres::Jet<double, 3 + kCameraBlock>;
 
-  // The links lag the servos by the backlash on the side the joint was driven toward.
-  template <typename T>
-  void ToolPoint(const double* const* params, T* p) const {
-    T arm[kArmSize], compliance[kJoints], q[kJoints];
-    for (int i = 0; i < kArmSize; ++i) arm[i] = Variable<T>(params[2][i], i);
-    for (int i = 0; i < kJoints; ++i) {
-      compliance[i] = Variable<T>(params[3][i], kArmSize + i);
-      q[i] = T(q_[i]) - Variable<T>(params[4][i], kArmSize + kJoints + i) * approach_[i];
-    }
-    DhToolPositionCompliant(kJoints, arm, compliance, q, kGravity_Rover, p);
-  }
-  template <typename T>
-  static T Variable(double value, int index) {
-    if constexpr (std::is_same_v<T, double>) {
-      return value;
-    } else {
-      return T(value, index);
-    }
-  }
-
+  int num_joints_;
   std::vector<double> q_;
   std::vector<double> approach_;  // zero where the sample does not record its approach
   CameraModelKind kinds_[2];
@@ -183,17 +168,7 @@ namespace internal {
 
 ceres::CostFunction* CreateJointReprojection(const NominalSystem& nominal, const Sample& sample,
                                              double sigma_px) {
-  switch (nominal.arm.NumJoints()) {
-    case 4:
-      return new JointReprojection<4>(nominal, sample, sigma_px);
-    case 5:
-      return new JointReprojection<5>(nominal, sample, sigma_px);
-    case 6:
-      return new JointReprojection<6>(nominal, sample, sigma_px);
-    case 7:
-      return new JointReprojection<7>(nominal, sample, sigma_px);
-  }
-  CheckFailed(__FILE__, __LINE__, "an arm model has kMinJoints to kMaxJoints joints");
+  return new JointReprojection(nominal, sample, sigma_px);
 }
 
 }  // namespace internal
@@ -334,23 +309,20 @@ Eigen::Matrix3d JointAlgorithm::ModelCovariance(const Proposal& proposal) const 
                                                   proposal.uv_left, proposal.uv_right);
   const auto jr = internal::TriangulationJacobian(models_.left, models_.right, false, kCameraBlock,
                                                   proposal.uv_left, proposal.uv_right);
-  std::vector<double> all = arm;
-  all.insert(all.end(), compliance_.begin(), compliance_.end());
-  all.insert(all.end(), backlash_.data(), backlash_.data() + lag);
+  if (!jl || !jr) return Eigen::Matrix3d::Zero();
   const Eigen::VectorXd approach =
       proposal.approach.size() == n ? proposal.approach : Eigen::VectorXd::Zero(n);
-  const auto ja = internal::CentralDifferences(all, [&](const std::vector<double>& x) {
-    Eigen::VectorXd q = proposal.q;
-    if (lag == n) {
-      q -= Eigen::Map<const Eigen::VectorXd>(x.data() + arm.size() + n, n).cwiseProduct(approach);
-    }
-    Eigen::Vector3d p;
-    DhToolPositionCompliant(n, x.data(), x.data() + arm.size(), q.data(), kGravity_Rover, p.data());
-    return std::optional<Eigen::Vector3d>(p);
-  });
-  if (!jl || !jr || !ja) return Eigen::Matrix3d::Zero();
+  const Eigen::VectorXd q =
+      lag == n ? Eigen::VectorXd(proposal.q - backlash_.cwiseProduct(approach)) : proposal.q;
+  Eigen::Vector3d p;
+  Eigen::Matrix3Xd ja(3, static_cast<int>(arm.size()) + 2 * n);
+  DhToolPositionCompliantJacobian(n, arm.data(), compliance_.data(), q.data(), kGravity_Rover,
+                                  p.data(), ja.data(), ja.col(static_cast<int>(arm.size())).data(),
+                                  ja.col(static_cast<int>(arm.size()) + n).data());
+  // The backlash moves the links by -approach.
+  for (int i = 0; i < n; ++i) ja.col(static_cast<int>(arm.size()) + n + i) *= -approach[i];
   Eigen::MatrixXd jacobian(3, total);
-  jacobian << -*jl, -*jr, *ja;
+  jacobian << -*jl, -*jr, ja.leftCols(total - 2 * kCameraBlock);
   return jacobian * covariance_ * jacobian.transpose();
 }
 

@@ -16,7 +16,7 @@ namespace vgm {
 
 inline constexpr int kArmBaseParams = 6;
 inline constexpr int kArmParamsPerJoint = 4;
-inline int NumArmParams(int num_joints) {
+constexpr int NumArmParams(int num_joints) {
   return kArmBaseParams + kArmParamsPerJoint * num_joints + 3;
 }
 
@@ -146,5 +146,15 @@ void DhToolPositionCompliant(int num_joints, const T* params, const T* complianc
   }
   DhForward(num_joints, params, q_t, axes, origins, p_Rover);
 }
+
+// DhToolPositionCompliant in doubles with its derivatives, from the chain's geometry rather than
+// by differentiating the arithmetic: each parameter turns or shifts the links after it (a joint's
+// angle turns them about its axis, d shifts them along it, and so on), which moves the tool point
+// and, for a compliant arm, every later joint's gravity torque and so its yield. Column j of each
+// output (3 rows, column-major) is the derivative of p_Rover with respect to params[j],
+// compliance[j] or q[j]. Any derivative output may be null.
+void DhToolPositionCompliantJacobian(int num_joints, const double* params, const double* compliance,
+                                     const double* q, const double* gravity_Rover, double* p_Rover,
+                                     double* dp_dparams, double* dp_dcompliance, double* dp_dq);
 
 }  // namespace vgm
