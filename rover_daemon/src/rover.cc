@@ -498,11 +498,12 @@ uint16_t ControllerSequence(int64_t counter) { return static_cast<uint16_t>(coun
 
 }  // namespace
 
-StatusOr<uint16_t> Rover::NextCommandSequence() {
-  VGM_ASSIGN_OR_RETURN(std::optional<int64_t> counter, store_->GetValue("command_counter"));
-  const int64_t next = counter.value_or(0) + 1;
+StatusOr<uint16_t> Rover::NextCommandSequence(int64_t* counter) {
+  VGM_ASSIGN_OR_RETURN(std::optional<int64_t> last, store_->GetValue("command_counter"));
+  const int64_t next = last.value_or(0) + 1;
   // Stored before it is used: a restarted daemon never reuses a sequence the controller saw.
   VGM_RETURN_IF_ERROR(store_->SetValue("command_counter", next));
+  if (counter != nullptr) *counter = next;
   return ControllerSequence(next);
 }
 
@@ -548,17 +549,27 @@ std::string Rover::HaltAndDescribeLastCommand(const StoredPlan& plan) {
     return "the arm is at pose " + std::to_string(plan.poses_done) + ", its last command: " + pose +
            " was not commanded";
   }
+  // A move asked to end from given sides may go past its pose first: the last command may have
+  // been to that point.
+  StatusOr<std::optional<int64_t>> past = store_->GetValue("past_the_pose_counter");
+  const bool to_past_point =
+      past.ok() && past->has_value() && counter.ok() && counter->has_value() && **past == **counter;
+  const std::string target =
+      to_past_point ? "the point past " + pose + " that its approach goes through first" : pose;
+  const std::string then = to_past_point ? "; " + pose + " was not commanded" : "";
   switch (status->state) {
     case ControllerState::kArrived:
-      return "the controller had reached " + pose + "; no reading or images of it were recorded";
+      return "the controller had reached " + target +
+             (to_past_point ? then : "; no reading or images of it were recorded");
     case ControllerState::kMoving:
-      return "the arm was still moving to " + pose + " and was halted short of it";
+      return "the arm was still moving to " + target + " and was halted short of it" + then;
     case ControllerState::kFault:
-      return "the controller is in fault (" + ToString(status->fault) + ") on the way to " + pose;
+      return "the controller is in fault (" + ToString(status->fault) + ") on the way to " +
+             target + then;
     case ControllerState::kIdle:
       break;
   }
-  return "the arm is idle, its last command accepted: " + pose + " was not reached";
+  return "the arm is idle, its last command accepted: " + target + " was not reached" + then;
 }
 
 void Rover::StopArm() {
@@ -588,8 +599,11 @@ void Rover::NoteApproach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q
   }
 }
 
-StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q) {
-  VGM_ASSIGN_OR_RETURN(const uint16_t sequence, NextCommandSequence());
+StatusOr<ControllerStatus> Rover::MoveTo(const Eigen::VectorXd& q, bool past_the_pose) {
+  int64_t counter = 0;
+  VGM_ASSIGN_OR_RETURN(const uint16_t sequence, NextCommandSequence(&counter));
+  // Keyed by the command's counter, so that it speaks only of that command.
+  if (past_the_pose) VGM_RETURN_IF_ERROR(store_->SetValue("past_the_pose_counter", counter));
   if (controller_ == nullptr) VGM_RETURN_IF_ERROR(ReadController().status());
   VGM_RETURN_IF_ERROR(controller_->Move(q, sequence));
   const auto deadline =
@@ -764,11 +778,11 @@ void Rover::Execute(StoredPlan plan) {
       return;
     }
     const std::vector<Eigen::VectorXd> way = legs.empty() ? std::vector{poses[i]} : legs;
-    StatusOr<ControllerStatus> reached = MoveTo(way.front());
+    StatusOr<ControllerStatus> reached = MoveTo(way.front(), way.size() > 1);
     for (size_t leg = 1; leg < way.size() && reached.ok(); ++leg) {
       NoteApproach(q_from, way[leg - 1]);
       q_from = reached->q_measured;
-      reached = MoveTo(way[leg]);
+      reached = MoveTo(way[leg], leg + 1 < way.size());
     }
     if (!reached.ok()) {
       StopArm();

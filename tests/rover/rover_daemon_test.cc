@@ -653,6 +653,37 @@ TEST_F(RoverDaemonTest, KillDuringSweepThenRestartIsExactlyOnce) {
   EXPECT_EQ(down.readings.size(), 2u);
 }
 
+// A move asked to end from given sides goes past its pose first: killed on that first leg, the
+// restarted daemon says the arm was on its way to the point past the pose, not to the pose.
+TEST_F(RoverDaemonTest, KilledOnTheWayPastAMovesPoseTheOutcomeSaysSo) {
+  ASSERT_NO_FATAL_FAILURE(StartAll({.joint_speed = 0.2, .watchdog_ms = 0}));
+  const Eigen::VectorXd first = Presenting({0.87, -0.10, 0.04});
+  ASSERT_EQ(Uplink(WithMove(Body(1, 1), first, false)).state(), v1::PLAN_STATE_PENDING);
+  ASSERT_EQ(WaitFinal(1, 60000).state(), v1::PLAN_STATE_EXECUTED);
+  ASSERT_NO_FATAL_FAILURE(AdvanceSol());
+  const uint64_t moves_before = Truth().moves_started();
+  // Every joint asked to end from the side opposite to the way the move runs: two legs.
+  const Eigen::VectorXd second = Presenting({0.88, -0.12, 0.05});
+  v1::PlanBody body = WithMove(Body(2, 2), second, false);
+  for (int j = 0; j < 5; ++j) body.mutable_move()->add_approach(second[j] > first[j] ? -1 : 1);
+  ASSERT_EQ(Uplink(body).state(), v1::PLAN_STATE_PENDING);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (Truth().moves_started() == moves_before && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(Truth().moves_started(), moves_before + 1);
+  harness_->roverd().Kill(SIGKILL);
+  ASSERT_NO_FATAL_FAILURE(StartRoverd(Config()));
+  const v1::PlanRecord interrupted = WaitFinal(2, 10000);
+  EXPECT_EQ(interrupted.state(), v1::PLAN_STATE_ABORTED);
+  const std::string& why = interrupted.reason();
+  EXPECT_NE(why.find("still moving to the point past pose 1 of 1 that its approach goes through "
+                     "first and was halted short of it; pose 1 of 1 was not commanded"),
+            std::string::npos)
+      << why;
+  EXPECT_EQ(Truth().moves_started(), moves_before + 1) << "the move was resumed";
+}
+
 // Fault injection: vgm-roverd killed (-9) at a random moment of a three-pose plan, VGM_FAULT_KILLS
 // times (20 here; deploy/fault_injection.sh runs hundreds), each time in a new sol. After each
 // restart, against the testbed's own count of motions started: no motion started twice (an

@@ -77,8 +77,10 @@ class Rover {
   void ExecutorLoop();
   void Step();
   void Execute(StoredPlan plan);
-  // Moves to q and waits for arrival; the reading afterwards.
-  StatusOr<ControllerStatus> MoveTo(const Eigen::VectorXd& q);
+  // Moves to q and waits for arrival; the reading afterwards. `past_the_pose`: q is the point
+  // past a pose that its approach goes through first, which the store keeps with the command
+  // for a restart's diagnosis.
+  StatusOr<ControllerStatus> MoveTo(const Eigen::VectorXd& q, bool past_the_pose = false);
   // Records the side a move from q_from (measured) to q_target (commanded) drove each joint.
   void NoteApproach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_target);
   // Records the plan's outcome with its products. When the database refuses, the outcome is not
@@ -93,7 +95,9 @@ class Rover {
   std::string StorageFault();  // the latched fault, empty if none
   // Reads the controller for the status snapshot; a failure is what the snapshot then says.
   void PollController();
-  StatusOr<uint16_t> NextCommandSequence();
+  // The next command's sequence, its counter stored before it is used (and returned in
+  // `counter`, if given).
+  StatusOr<uint16_t> NextCommandSequence(int64_t* counter = nullptr);
   // After a restart: what became of the last command sent before it (the controller's word),
   // for the outcome of the plan it interrupted; halts a move still under way.
   std::string HaltAndDescribeLastCommand(const StoredPlan& plan);
