@@ -245,6 +245,35 @@ TEST(DetectFiducial, FindsAPlateWithAShadowEdgeAlongABoundaryLine) {
   }
 }
 
+// Two rendered views (vgm detect-sweep data/testbed --poses 200 --blank 0 --seed 1 --shadow 1
+// --occlusion 0, the right hazcam of poses 86 and 154) where the shade's edge crosses near the
+// centre within its blur of a boundary line, where the line's step and the shade's can trade
+// places. Until 2026-12-18 every such shade was dropped: pose 86 was then refused ("40 % of the
+// pixels ... do not fit"). Its free fit's edge is now kept, as no shade along a line explains
+// the window nearly as well with the centre elsewhere. In pose 154 one does (the free fit, kept,
+// was 0.21 px off): it is refused, or found within 0.1 px. Centres: the plate's exact image.
+TEST(DetectFiducial, KeepsAShadeAlongABoundaryLineUnlessAnotherExplainsTheCentreElsewhere) {
+  const auto kept =
+      ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/shade_along_line_kept.png");
+  ASSERT_TRUE(kept.ok()) << kept.status().message();
+  const Eigen::Vector2d kept_truth(274.45475, 405.64251);
+  const auto found = DetectFiducial(kept.value(), {kept_truth, 40.0});
+  ASSERT_TRUE(found.ok()) << found.status().message();
+  EXPECT_TRUE(found->shadow_edge);
+  EXPECT_LT((found->uv - kept_truth).norm(), 0.05) << found->uv.transpose();
+
+  const auto ambiguous =
+      ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/shade_along_line_ambiguous.png");
+  ASSERT_TRUE(ambiguous.ok()) << ambiguous.status().message();
+  const Eigen::Vector2d ambiguous_truth(232.46703, 317.78934);
+  const auto other = DetectFiducial(ambiguous.value(), {ambiguous_truth, 40.0});
+  if (other.ok()) {
+    EXPECT_LT((other->uv - ambiguous_truth).norm(), 0.1) << other->uv.transpose();
+  } else {
+    EXPECT_EQ(other.status().code(), StatusCode::kNoSolution);
+  }
+}
+
 // A bright square wholly in deep shade (f 0.2, its edge over the dark squares) under a dim
 // exposure: the shaded pair's contrast is a few noise sigmas, the lit pair's far more. The
 // strength asked of the saddle is the lit pair's, so the plate is found, and accurately.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -48,6 +49,11 @@ constexpr double kMinShadowEnergy = 0.03;
 constexpr double kMaxShadowFactor = 0.9;  // a fitted shade dimmer than this is a shadow
 // Each boundary line keeps this length clear of a shade's blurred edge: what measures its place.
 constexpr double kMinClearLinePx = 3.0;
+// A fit explains a window nearly as well as another when its robust rms is at most this many
+// times the other's (with at most twice the share of pixels unexplained). At 1.0 (as well or
+// better) a bright square wholly in shade, its edge over the dark squares, came back 0.09 px
+// off (DetectFiducial.FindsAPlateWithADarkSquareWhollyInShade); docs/imaging.md, step 7.
+constexpr double kNearlyAsWellRms = 1.1;
 // Beyond this many blur sigmas from one of the three edges of a shaded print its closed forms
 // hold to 2 Phi(-4) = 6e-5 of the print's range; nearer all three the exact form is used.
 constexpr double kExactReach = 4.0;
@@ -1168,6 +1174,31 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   // the print's step and the shade's merge into one, and their places trade off against each
   // other by more than the fit's standard error (measured: centres 0.2-0.5 px off where none of
   // a line was clear).
+  // The checker fitted with a shade whose edge runs parallel to each line, on either side, at a
+  // free offset: the forms a shade along a line can take.
+  auto along_line_fits = [&](double sigma) {
+    std::vector<SaddleModelFit> solved;
+    for (int line = 0; line < 2; ++line) {
+      for (int side : {1, -1}) {
+        SaddleModelFit candidate(region, *fit, half_width, sigma, SaddleModelFit::Shade::kAlongLine,
+                                 0.5, {line, side});
+        if (candidate.Solve() && candidate.shadow()) solved.push_back(std::move(candidate));
+      }
+    }
+    return solved;
+  };
+  // Another fit that explains the window nearly as well (within twice the share of pixels
+  // allowed unexplained, and with a robust rms at most `rms_ratio` times this one's) yet puts
+  // the centre elsewhere (more than two standard errors of either away).
+  auto explained_elsewhere = [&](const SaddleModelFit& best,
+                                 const std::vector<SaddleModelFit>& others, double rms_ratio) {
+    return std::any_of(others.begin(), others.end(), [&](const SaddleModelFit& other) {
+      return other.OutlierFraction(outlier_threshold) <= 2 * kMaxOutliers &&
+             other.RobustRms() <= rms_ratio * best.RobustRms() &&
+             (other.Centre() - best.Centre()).norm() >
+                 2 * std::max(other.CentreSigma(), best.CentreSigma());
+    });
+  };
   std::optional<SaddleModelFit> held;
   if (fit->shadow && (!first_solved || first.shadow())) {
     if (first_solved) {
@@ -1201,10 +1232,19 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       min_clear_px = clear_px(*searched_edge);
     }
     if (min_clear_px < kMinClearLinePx) {
-      // A shade that cannot be measured around is not used: the checker is fitted without it
-      // and the tests below decide. A real one leaves its mark there; a false one (a faint edge,
+      // The edge runs along a line within its blur, where the print's step and the shade's
+      // merge and their places can trade off. The shade is held where the free fit put it when
+      // that fit explains the window and no shade along a line explains it nearly as well with
+      // the centre elsewhere. Otherwise it is not used: the checker is fitted without
+      // it and the tests below decide. A real one leaves its mark there; a false one (a faint edge,
       // a lens's curvature of a line, which an edge along the line can mimic) does not.
-      if (!drop_shade(sigma)) {
+      SaddleModelFit trial(region, *fit, half_width, sigma, SaddleModelFit::Shade::kHeld,
+                           first_solved ? first.ShadeFactor() : 0.5);
+      if (trial.Solve() && trial.shadow() &&
+          trial.OutlierFraction(outlier_threshold) <= kMaxOutliers &&
+          !explained_elsewhere(trial, along_line_fits(trial.Sigma()), kNearlyAsWellRms)) {
+        held.emplace(std::move(trial));
+      } else if (!drop_shade(sigma)) {
         *why = "a shadow edge covers a boundary line: " + FormatDouble(std::round(min_clear_px)) +
                " px of it clear of the shade's blur (< " + FormatDouble(kMinClearLinePx) + " px)";
         return std::nullopt;
@@ -1238,14 +1278,7 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
   // on either side and at a free offset, is tried, and the best that explains the window kept.
   std::optional<SaddleModelFit> along;
   if (!held && product->OutlierFraction(outlier_threshold) > kMaxOutliers) {
-    std::vector<SaddleModelFit> solved;
-    for (int line = 0; line < 2; ++line) {
-      for (int side : {1, -1}) {
-        SaddleModelFit candidate(region, *fit, half_width, product->Sigma(),
-                                 SaddleModelFit::Shade::kAlongLine, 0.5, {line, side});
-        if (candidate.Solve() && candidate.shadow()) solved.push_back(std::move(candidate));
-      }
-    }
+    const std::vector<SaddleModelFit> solved = along_line_fits(product->Sigma());
     const SaddleModelFit* best = nullptr;
     for (const SaddleModelFit& candidate : solved) {
       if (candidate.OutlierFraction(outlier_threshold) <= kMaxOutliers &&
@@ -1253,18 +1286,13 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
         best = &candidate;
       }
     }
-    // Another edge that explains the window nearly as well (within twice the share of pixels
-    // allowed unexplained) yet puts the centre elsewhere is the ambiguity of a bright square
-    // wholly in shade whose edge runs over the dark squares, where it can be taken along either
-    // line: neither is used.
-    const double near_limit = 2 * kMaxOutliers;
+    // Another edge that explains the window nearly as well yet puts the centre elsewhere is the
+    // ambiguity of a bright square wholly in shade whose edge runs over the dark squares, where
+    // it can be taken along either line: neither is used. (The best explains the window best,
+    // so no rms bound is asked of the others.)
     const bool ambiguous =
         best != nullptr &&
-        std::any_of(solved.begin(), solved.end(), [&](const SaddleModelFit& other) {
-          return other.OutlierFraction(outlier_threshold) <= near_limit &&
-                 (other.Centre() - best->Centre()).norm() >
-                     2 * std::max(other.CentreSigma(), best->CentreSigma());
-        });
+        explained_elsewhere(*best, solved, std::numeric_limits<double>::infinity());
     if (best != nullptr && !ambiguous) along.emplace(*best);
   }
   const SaddleModelFit& model = along ? *along : held ? *held : *product;
