@@ -1167,13 +1167,6 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "the checker model does not fit the pixels around the centre";
     return std::nullopt;
   }
-  const SaddleModelFit& first = *product;
-  // A real shade (or one whose first fit failed): the final fit, with the edge where the first
-  // fit put it (else where the gradients did), measures the centre. Each boundary line must keep
-  // some length clear of the shade edge's blur: where the edge runs along a line within its blur,
-  // the print's step and the shade's merge into one, and their places trade off against each
-  // other by more than the fit's standard error (measured: centres 0.2-0.5 px off where none of
-  // a line was clear).
   // The checker fitted with a shade whose edge runs parallel to each line, on either side, at a
   // free offset: the forms a shade along a line can take.
   auto along_line_fits = [&](double sigma) {
@@ -1199,6 +1192,13 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
                  2 * std::max(other.CentreSigma(), best.CentreSigma());
     });
   };
+  const SaddleModelFit& first = *product;
+  // A real shade (or one whose first fit failed): the final fit, with the edge where the first
+  // fit put it (else where the gradients did), measures the centre. Each boundary line must keep
+  // some length clear of the shade edge's blur: where the edge runs along a line within its blur,
+  // the print's step and the shade's merge into one, and their places trade off against each
+  // other by more than the fit's standard error (measured: centres 0.2-0.5 px off where none of
+  // a line was clear).
   std::optional<SaddleModelFit> held;
   if (fit->shadow && (!first_solved || first.shadow())) {
     if (first_solved) {
@@ -1235,9 +1235,9 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
       // The edge runs along a line within its blur, where the print's step and the shade's
       // merge and their places can trade off. The shade is held where the free fit put it when
       // that fit explains the window and no shade along a line explains it nearly as well with
-      // the centre elsewhere. Otherwise it is not used: the checker is fitted without
-      // it and the tests below decide. A real one leaves its mark there; a false one (a faint edge,
-      // a lens's curvature of a line, which an edge along the line can mimic) does not.
+      // the centre elsewhere. Otherwise it is not used: the checker is fitted without it and
+      // the tests below decide. A real one leaves its mark there; a false one (a faint edge, a
+      // lens's curvature of a line, which an edge along the line can mimic) does not.
       SaddleModelFit trial(region, *fit, half_width, sigma, SaddleModelFit::Shade::kHeld,
                            first_solved ? first.ShadeFactor() : 0.5);
       if (trial.Solve() && trial.shadow() &&
@@ -1288,8 +1288,8 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     }
     // Another edge that explains the window nearly as well yet puts the centre elsewhere is the
     // ambiguity of a bright square wholly in shade whose edge runs over the dark squares, where
-    // it can be taken along either line: neither is used. (The best explains the window best,
-    // so no rms bound is asked of the others.)
+    // it can be taken along either line: neither is used. (Whatever the others' rms: the best
+    // has the least among those that explain the window.)
     const bool ambiguous =
         best != nullptr &&
         explained_elsewhere(*best, solved, std::numeric_limits<double>::infinity());
