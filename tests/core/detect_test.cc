@@ -30,6 +30,15 @@ Trial RenderAndDetect(const CameraModel& camera, const Eigen::Isometry3d& X_Rove
   return t;
 }
 
+// The detector on a rendered view kept in tests/core/data, started at `near`; a file that cannot
+// be read is its status (not the detector's refusal).
+StatusOr<FiducialDetection> DetectInTestImage(const std::string& name,
+                                              const Eigen::Vector2d& near) {
+  const auto image = ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/" + name);
+  if (!image.ok()) return image.status();
+  return DetectFiducial(image.value(), {near, 40.0});
+}
+
 TEST(DetectFiducial, FindsTheCentreToAHundredthOfAPixelOnAnIdealImage) {
   const CameraModel camera = testing::Pinhole();
   std::mt19937_64 rng(3);
@@ -253,20 +262,14 @@ TEST(DetectFiducial, FindsAPlateWithAShadowEdgeAlongABoundaryLine) {
 // the window nearly as well with the centre elsewhere. In pose 154 one does (the free fit, kept,
 // was 0.21 px off): it is refused, or found within 0.1 px. Centres: the plate's exact image.
 TEST(DetectFiducial, KeepsAShadeAlongABoundaryLineUnlessAnotherExplainsTheCentreElsewhere) {
-  const auto kept =
-      ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/shade_along_line_kept.png");
-  ASSERT_TRUE(kept.ok()) << kept.status().message();
   const Eigen::Vector2d kept_truth(274.45475, 405.64251);
-  const auto found = DetectFiducial(kept.value(), {kept_truth, 40.0});
+  const auto found = DetectInTestImage("shade_along_line_kept.png", kept_truth);
   ASSERT_TRUE(found.ok()) << found.status().message();
   EXPECT_TRUE(found->shadow_edge);
   EXPECT_LT((found->uv - kept_truth).norm(), 0.05) << found->uv.transpose();
 
-  const auto ambiguous =
-      ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/shade_along_line_ambiguous.png");
-  ASSERT_TRUE(ambiguous.ok()) << ambiguous.status().message();
   const Eigen::Vector2d ambiguous_truth(232.46703, 317.78934);
-  const auto other = DetectFiducial(ambiguous.value(), {ambiguous_truth, 40.0});
+  const auto other = DetectInTestImage("shade_along_line_ambiguous.png", ambiguous_truth);
   if (other.ok()) {
     EXPECT_LT((other->uv - ambiguous_truth).norm(), 0.1) << other->uv.transpose();
   } else {
@@ -309,10 +312,8 @@ TEST(DetectFiducial, FindsAPlateWhoseBrightSquareIsWhollyInDeepShade) {
 // crossings were left out, pulled the centre 0.64 px along that line. The plate centre's exact
 // image through the true camera is (181.882, 289.143).
 TEST(DetectFiducial, AShadeThatIsNotRealDoesNotMoveTheCentre) {
-  const auto image = ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/weak_false_shade.png");
-  ASSERT_TRUE(image.ok()) << image.status().message();
   const Eigen::Vector2d truth(181.882, 289.143);
-  const auto found = DetectFiducial(image.value(), {truth, 40.0});
+  const auto found = DetectInTestImage("weak_false_shade.png", truth);
   if (found.ok()) {
     EXPECT_LT((found->uv - truth).norm(), 0.1) << found->uv.transpose();
   } else {

@@ -45,14 +45,12 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   std::vector<double> sun_deg;  // azimuth, elevation
   if (!options.sun_deg.empty()) {
     if (!options.images) return InvalidInput("--sun is for --images");
-    VGM_ASSIGN_OR_RETURN(const std::vector<double> sun,
-                         ParseNumberList("--sun", options.sun_deg, 2));
-    if (!(sun[1] > 0 && sun[1] <= 90)) {
+    VGM_ASSIGN_OR_RETURN(sun_deg, ParseNumberList("--sun", options.sun_deg, 2));
+    if (!(sun_deg[1] > 0 && sun_deg[1] <= 90)) {
       return InvalidInput("--sun " + options.sun_deg +
                           " is not AZIMUTH,ELEVATION with 0 < ELEVATION <= 90 deg");
     }
-    sun_deg = sun;
-    const double az = sun[0] * M_PI / 180, el = sun[1] * M_PI / 180;
+    const double az = sun_deg[0] * M_PI / 180, el = sun_deg[1] * M_PI / 180;
     imaging.sun.emplace();
     imaging.leave_out_refused = true;
     imaging.sun->to_sun_Rover =  // the rover's z is down

@@ -31,14 +31,10 @@ void ForwardFrames(int n, const double* params, const double* q, ChainFrames* f)
   for (int i = 0; i < n; ++i) {
     f->z[i] = r.col(2);
     f->o[i] = t;
-    const double* link = params + kArmBaseParams + kArmParamsPerJoint * i;
-    const double theta = link[3] + q[i];
-    const double ct = std::cos(theta), st = std::sin(theta), ca = std::cos(link[1]),
-                 sa = std::sin(link[1]);
-    Eigen::Matrix3d rl;
-    rl << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca;
-    t += r * Vec3(link[0] * ct, link[0] * st, link[2]);
-    r = r * rl;
+    double rl[9], tl[3];
+    internal::LinkTransform(params + kArmBaseParams + kArmParamsPerJoint * i, q[i], rl, tl);
+    t += r * Eigen::Map<const Vec3>(tl);
+    r = r * Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rl);
     f->x[i] = r.col(0);
     f->e[i] = t;
   }

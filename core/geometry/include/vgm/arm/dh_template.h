@@ -52,6 +52,21 @@ void BaseRotation(const T* params, T* r) {
   for (int k = 0; k < 9; ++k) r[k] = values[k];
 }
 
+// Link i's transform Rz(theta) Tz(d) Tx(a) Rx(alpha) (theta = offset + q) from frame i to frame
+// i-1: its rotation (row-major) and translation.
+template <typename T, typename Q>
+void LinkTransform(const T* link, const Q& q, T* rotation, T* translation) {
+  using std::cos;
+  using std::sin;
+  const T theta = link[3] + q;
+  const T ct = cos(theta), st = sin(theta), ca = cos(link[1]), sa = sin(link[1]);
+  const T values[9] = {ct, -st * ca, st * sa, st, ct * ca, -ct * sa, T(0.0), sa, ca};
+  for (int k = 0; k < 9; ++k) rotation[k] = values[k];
+  translation[0] = link[0] * ct;
+  translation[1] = link[0] * st;
+  translation[2] = link[2];
+}
+
 }  // namespace internal
 
 // The tool point in the rover frame for joint angles q (double: they are measurements).
@@ -92,8 +107,6 @@ void DhToolPosition(int num_joints, const T* params, const double* q, T* p_Rover
 template <typename T>
 void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* origins_Rover,
                T* p_Rover) {
-  using std::cos;
-  using std::sin;
   T r[9];
   internal::BaseRotation(params, r);
   T t[3] = {params[0], params[1], params[2]};
@@ -102,12 +115,8 @@ void DhForward(int num_joints, const T* params, const T* q, T* axes_Rover, T* or
       axes_Rover[3 * i + k] = r[3 * k + 2];
       origins_Rover[3 * i + k] = t[k];
     }
-    const T* link = params + kArmBaseParams + kArmParamsPerJoint * i;
-    const T theta = link[3] + q[i];
-    const T ct = cos(theta), st = sin(theta), ca = cos(link[1]), sa = sin(link[1]);
-    // Link transform Rz(theta) Tz(d) Tx(a) Rx(alpha): rotation and translation.
-    const T rl[9] = {ct, -st * ca, st * sa, st, ct * ca, -ct * sa, T(0.0), sa, ca};
-    const T tl[3] = {link[0] * ct, link[0] * st, link[2]};
+    T rl[9], tl[3];
+    internal::LinkTransform(params + kArmBaseParams + kArmParamsPerJoint * i, q[i], rl, tl);
     T moved[3];
     internal::Rotate(r, tl, moved);
     for (int k = 0; k < 3; ++k) t[k] += moved[k];
