@@ -36,12 +36,15 @@ class TestbedServiceImpl final : public vgm::v1::TestbedService::Service {
     const vgm::Execution now = sim_->Truth();
     const Eigen::Isometry3d X_RoverPlate = vgm::PlatePose(chain_, now.q_link);
     const uint64_t take = captures_++;
+    // The true arm's links, 6 cm across, drawn where the cameras see them.
+    const std::vector<vgm::SolidBox> links = vgm::ArmLinkBoxes(chain_, now.q_link, 0.06, 0.06);
     const vgm::CameraModel* cameras[2] = {&sim_->truth().truth().left,
                                           &sim_->truth().truth().right};
     std::string* out[2] = {reply->mutable_left_png(), reply->mutable_right_png()};
     for (int k = 0; k < 2; ++k) {
       vgm::RenderOptions options;
       options.seed = seed_ * 1000003u + take * 2u + static_cast<uint64_t>(k);
+      options.links_Rover = links;
       auto rendering = vgm::RenderFiducial(*cameras[k], X_RoverPlate, options);
       if (!rendering.ok()) {
         return grpc::Status(grpc::StatusCode::INTERNAL, rendering.status().message());

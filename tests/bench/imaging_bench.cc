@@ -5,7 +5,9 @@
 #include "imaging_fixtures.h"
 #include "test_models.h"
 #include "vgm/imaging/detect.h"
+#include "vgm/imaging/fiducial.h"
 #include "vgm/imaging/render.h"
+#include "vgm/io/dataset.h"
 
 namespace vgm {
 namespace {
@@ -29,7 +31,6 @@ Scene SceneFor(int index) {
 RenderOptions Conditions() {
   RenderOptions o;
   o.gradient_per_m = {5, -3};
-  o.arm_path_Rover = {};
   return o;
 }
 
@@ -60,6 +61,49 @@ void BM_Detect(benchmark::State& state) {
 }
 BENCHMARK(BM_Detect)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Unit(
     benchmark::kMillisecond);
+
+// The testbed's left hazcam looking at the arm presenting the plate at a grid target: the links
+// drawn (boxes 6 x 5 cm), the plate's near side in front of the wrist.
+struct ArmScene {
+  CameraModel camera;
+  Eigen::Isometry3d X_RoverPlate;
+  RenderOptions options;
+};
+
+ArmScene TestbedArmScene() {
+  const NominalSystem system = ReadNominalSystem(testing::SourcePath("data/testbed")).value();
+  const DhChain chain(system.arm);
+  const Eigen::VectorXd q =
+      SolvePresenting(chain, Eigen::Vector3d(0.87, -0.10, 0.07),
+                      0.5 * (system.left.c + system.right.c), chain.MidRange())
+          .value();
+  ArmScene scene{system.left, PlatePose(chain, q), Conditions()};
+  scene.options.links_Rover = ArmLinkBoxes(chain, q, 0.06, 0.05);
+  return scene;
+}
+
+void BM_RenderWithTheArm(benchmark::State& state) {
+  ArmScene scene = TestbedArmScene();
+  for (auto _ : state) {
+    ++scene.options.seed;
+    benchmark::DoNotOptimize(RenderFiducial(scene.camera, scene.X_RoverPlate, scene.options));
+  }
+}
+BENCHMARK(BM_RenderWithTheArm)->Unit(benchmark::kMillisecond);
+
+void BM_DetectWithTheArm(benchmark::State& state) {
+  const ArmScene scene = TestbedArmScene();
+  const Rendering r = RenderFiducial(scene.camera, scene.X_RoverPlate, scene.options).value();
+  DetectOptions options;
+  if (state.range(0)) options.near = *r.uv_centre + Eigen::Vector2d(12, -9);
+  for (auto _ : state) {
+    auto found = DetectFiducial(r.image, options);
+    if (!found.ok()) state.SkipWithError(found.status().message().c_str());
+    benchmark::DoNotOptimize(found);
+  }
+  state.SetLabel(state.range(0) ? "near" : "whole image");
+}
+BENCHMARK(BM_DetectWithTheArm)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace vgm

@@ -352,7 +352,7 @@ TEST(DetectFiducial, FindsNothingInImagesWithoutTheFiducial) {
     RenderOptions o = RandomConditions(rng, {0.0, 0.0, 0.0});
     o.rocks = 30;
     o.terrain_contrast = 0.2;
-    o.arm_path_Rover = {{0.5, -0.2, -0.2}, {0.8, 0.05, 0.05}};
+    o.links_Rover = {BoxAlong({0.5, -0.2, -0.2}, {0.8, 0.05, 0.05}, 0.06, 0.05)};
     const auto image = RenderFiducial(camera, behind, o).value().image;
     const auto found = DetectFiducial(image, {});
     ASSERT_FALSE(found.ok()) << "image " << i << ": found at " << found->uv.transpose();

@@ -113,9 +113,9 @@ double DiscShareBelow(double u) {
 
 // A box whose face, seen from `p` toward the sun, lies `depth` away along the sun and `offset`
 // away across it along `across`: points p + x across with x > offset are in its shadow.
-ShadowBox EdgeCaster(const Eigen::Vector3d& p, const Eigen::Vector3d& to_sun,
-                     const Eigen::Vector3d& across, double depth, double offset) {
-  ShadowBox box;
+SolidBox EdgeCaster(const Eigen::Vector3d& p, const Eigen::Vector3d& to_sun,
+                    const Eigen::Vector3d& across, double depth, double offset) {
+  SolidBox box;
   box.X_RoverBox.linear() << across, to_sun, to_sun.cross(across);
   box.half_extent = {0.5, 0.0005, 0.5};
   box.X_RoverBox.translation() = p + depth * to_sun + (offset + 0.5) * across;
@@ -196,12 +196,12 @@ TEST(ArmLinkBoxes, LieAlongTheSkeletonButThePlatesMount) {
   const DhChain chain(testing::TestbedSystem().arm);
   const Eigen::VectorXd q = chain.MidRange();
   const std::vector<Eigen::Vector3d> skeleton = chain.SkeletonPoints(q);
-  const std::vector<ShadowBox> boxes = ArmLinkBoxes(chain, q, 0.06, 0.04);
+  const std::vector<SolidBox> boxes = ArmLinkBoxes(chain, q, 0.06, 0.04);
   size_t segments = 0;
   for (size_t i = 0; i + 2 < skeleton.size(); ++i) {
     if ((skeleton[i + 1] - skeleton[i]).norm() < 0.01) continue;
     ASSERT_LT(segments, boxes.size());
-    const ShadowBox& box = boxes[segments++];
+    const SolidBox& box = boxes[segments++];
     EXPECT_LT((box.X_RoverBox.translation() - 0.5 * (skeleton[i] + skeleton[i + 1])).norm(), 1e-12);
     EXPECT_NEAR(2 * box.half_extent.x(), (skeleton[i + 1] - skeleton[i]).norm(), 1e-12);
     EXPECT_NEAR((box.X_RoverBox.linear().transpose() * box.X_RoverBox.linear() -
@@ -216,13 +216,94 @@ TEST(ArmLinkBoxes, LieAlongTheSkeletonButThePlatesMount) {
   // is not.
   Sun sun;
   sun.casters_Rover = boxes;
-  const ShadowBox& link = boxes.back();
+  const SolidBox& link = boxes.back();
   const Eigen::Vector3d across = link.X_RoverBox.linear().col(1);
   const Eigen::Vector3d p = link.X_RoverBox.translation() + 0.3 * across;
   sun.to_sun_Rover = -across;
   EXPECT_EQ(SunShare(sun, p), 0);
   sun.to_sun_Rover = across;
   EXPECT_EQ(SunShare(sun, p), 1);
+}
+
+// A box spanning x0..x1 (in front of the test pinhole, along its axis), y0..y1 and z0..z1.
+SolidBox BoxBetween(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  SolidBox box;
+  box.X_RoverBox.translation() = 0.5 * (lo + hi);
+  box.half_extent = 0.5 * (hi - lo);
+  return box;
+}
+
+double Value(const Rendering& r, int u, int v) { return r.image.at(u, v) / 65535.0; }
+
+// Without a sun a face is lit by the fixed light from above, ahead and to the right; the face
+// toward the test pinhole (normal -x) faces away from it and gets the ambient share alone.
+constexpr double kFacingPinholeRadiance = 0.45 * 0.35;
+
+// A link between the camera and the plate hides the plate where it covers it, and nothing else
+// changes: the half of the plate it leaves is as it was without the link.
+TEST(RenderFiducial, DrawsALinkInFrontOfThePlateAndHidesWhatItCovers) {
+  const RenderOptions plain = Ideal();
+  RenderOptions o = plain;
+  // Its near face 0.5 m away, its edge on the ray through the plate's centre.
+  o.links_Rover = {BoxBetween({0.5, 0, -0.2}, {0.52, 0.3, 0.2})};
+  const Rendering with = RenderFacingPlate(o), without = RenderFacingPlate(plain);
+  ASSERT_TRUE(with.uv_centre);
+  EXPECT_NEAR(with.links_hidden_fraction, 0.5, 0.01);
+  EXPECT_EQ(with.occluded_fraction, 0);
+  EXPECT_NEAR(with.plate_area_px, without.plate_area_px, 1e-9);
+  const int cu = int(std::lround(with.uv_centre->x())), cv = int(std::lround(with.uv_centre->y()));
+  for (int v = cv - 30; v <= cv + 30; v += 3) {
+    for (int u = cu - 40; u <= cu - 2; ++u) {
+      ASSERT_EQ(with.image.at(u, v), without.image.at(u, v)) << u << "," << v;
+    }
+    for (int u = cu + 1; u <= cu + 40; ++u) {
+      ASSERT_NEAR(Value(with, u, v), kFacingPinholeRadiance, 1e-4) << u << "," << v;
+    }
+  }
+}
+
+// Behind the plate a link shows around it, and the plate is drawn over it unchanged.
+TEST(RenderFiducial, DrawsALinkBehindThePlateOnlyAroundIt) {
+  const RenderOptions plain = Ideal();
+  RenderOptions o = plain;
+  o.links_Rover = {BoxBetween({0.9, -0.2, -0.2}, {1.0, 0.2, 0.2})};
+  const Rendering with = RenderFacingPlate(o), without = RenderFacingPlate(plain);
+  ASSERT_TRUE(with.uv_centre);
+  EXPECT_EQ(with.links_hidden_fraction, 0);
+  const int cu = int(std::lround(with.uv_centre->x())), cv = int(std::lround(with.uv_centre->y()));
+  // The plate is 40 mm at 0.8 m: 30 px across.
+  for (int v = cv - 13; v <= cv + 13; ++v) {
+    for (int u = cu - 13; u <= cu + 13; ++u) {
+      ASSERT_EQ(with.image.at(u, v), without.image.at(u, v)) << u << "," << v;
+    }
+  }
+  EXPECT_NEAR(Value(with, cu + 40, cv), kFacingPinholeRadiance, 1e-4);
+  EXPECT_NEAR(Value(with, cu, cv - 40), kFacingPinholeRadiance, 1e-4);
+}
+
+// A link's edge is anti-aliased where the camera model puts it: the pixel it crosses mixes the
+// ground and the link by the share it covers, to the lattice's 1/21 px.
+TEST(RenderFiducial, PutsALinksEdgeWhereTheCameraModelDoes) {
+  const CameraModel camera = testing::Pinhole();
+  Eigen::Isometry3d behind = Eigen::Isometry3d::Identity();
+  behind.translation() = Eigen::Vector3d(-5, 0, 0);
+  for (double u_edge : {300.3, 300.5, 300.77}) {
+    const double y_edge = (u_edge - 319.5) * 0.5 / 600;  // the near face is 0.5 m away
+    RenderOptions o = Ideal();
+    const Rendering ground = RenderFiducial(camera, behind, o).value();
+    o.links_Rover = {BoxBetween({0.5, y_edge, -0.2}, {0.52, 0.3, 0.2})};
+    const Rendering with = RenderFiducial(camera, behind, o).value();
+    for (int v = 200; v < 280; v += 7) {
+      const int u = int(std::lround(u_edge));
+      const double share = u + 0.5 - u_edge;  // of pixel u covered by the link
+      const double expected = (1 - share) * Value(ground, u, v) + share * kFacingPinholeRadiance;
+      EXPECT_NEAR(Value(with, u, v), expected,
+                  std::abs(Value(ground, u, v) - kFacingPinholeRadiance) / 21 + 1e-4)
+          << "edge at " << u_edge << ", row " << v;
+      EXPECT_EQ(with.image.at(u - 1, v), ground.image.at(u - 1, v));
+      EXPECT_NEAR(Value(with, u + 1, v), kFacingPinholeRadiance, 1e-4);
+    }
+  }
 }
 
 TEST(RenderFiducial, RefusesOptionsOutOfRangeNamingTheField) {
@@ -253,6 +334,12 @@ TEST(RenderFiducial, RefusesOptionsOutOfRangeNamingTheField) {
   r = RenderFiducial(camera, X, o);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("sun.casters_Rover[1]"), std::string::npos);
+  o = RenderOptions{};
+  o.links_Rover.resize(1);
+  o.links_Rover[0].X_RoverBox.translation().x() = NAN;
+  r = RenderFiducial(camera, X, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("links_Rover[0]"), std::string::npos);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -537,6 +538,9 @@ TEST_F(VgmCli, SimulateWithImagesUnderASunCastsTheArmsShadowsOnThePlate) {
   }
 }
 
+// Every grid target is imaged and detected, or left out because the arm's own links hide its
+// plate from a camera (the testbed's shoulder does, for the lowest, nearest targets): then
+// imaging.json and split.json name it, with the detector's reason and the share hidden.
 TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   const std::string dataset = (dir_ / "imaged").string();
   const CliRun run =
@@ -544,14 +548,25 @@ TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(fs::exists(fs::path(dataset) / "images/grid_001_left.png"));
   EXPECT_TRUE(fs::exists(fs::path(dataset) / "images/grid_100_right.png"));
-  const std::string imaging = Slurp(fs::path(dataset) / "truth/imaging.json");
-  EXPECT_NE(imaging.find("\"images\": 200"), std::string::npos) << imaging;
+  const nlohmann::json imaging =
+      nlohmann::json::parse(Slurp(fs::path(dataset) / "truth/imaging.json"));
+  const nlohmann::json split = nlohmann::json::parse(Slurp(fs::path(dataset) / "truth/split.json"));
+  const size_t left_out = imaging.at("refused").size();
+  EXPECT_LT(left_out, 20u) << imaging.dump(2);
+  EXPECT_EQ(split.at("grid_index_refused").size(), left_out);
+  for (const auto& refused : imaging.at("refused")) {
+    EXPECT_NE(refused.at("reason").get<std::string>().find("the arm's links hide "),
+              std::string::npos)
+        << refused.dump();
+  }
+  // Two detected images for every target kept (the one excluded from both halves included).
+  EXPECT_EQ(imaging.at("images").get<size_t>(), 2 * (100 - left_out)) << imaging.dump(2);
   // The detected pixels differ from the noisy projections of the plain simulation...
   const std::string plain = (dir_ / "plain").string();
   ASSERT_EQ(Vgm("simulate " + Data("data/testbed") + " --out " + plain + " --seed 3").exit_code, 0);
   EXPECT_NE(Slurp(fs::path(dataset) / "test.csv"), Slurp(fs::path(plain) / "test.csv"));
   // ...and the whole pipeline runs on them.
-  const CliRun evaluate = Vgm("evaluate " + dataset + " --sizes 50");
+  const CliRun evaluate = Vgm("evaluate " + dataset + " --sizes 40");
   ASSERT_EQ(evaluate.exit_code, 0) << evaluate.err;
   EXPECT_NE(evaluate.out.find("hips"), std::string::npos);
 }

@@ -313,14 +313,17 @@ def main():
       "(the issue's measure for shadows: at least 95 %).\n")
 
     # ---- the detector in the loop --------------------------------------------------------------
-    imaged = [evaluate(a.vgm, imaged_dataset(a.vgm, a.testbed, a.work, s), ALGORITHMS, [50])
-              for s in seeds]
-    plain = [evaluate(a.vgm, dataset(a.vgm, a.testbed, a.work, "all", s), ALGORITHMS, [50])
+    # Targets the arm's own links hide from a camera are left out of an imaged data set, so it
+    # may keep fewer than 50 training samples: both columns use the size every seed has.
+    imaged_sets = [imaged_dataset(a.vgm, a.testbed, a.work, s) for s in seeds]
+    loop_size = min([50] + [sum(1 for _ in open(os.path.join(d, "train.csv"))) - 1
+                            for d in imaged_sets])
+    imaged = [evaluate(a.vgm, d, ALGORITHMS, [loop_size]) for d in imaged_sets]
+    plain = [evaluate(a.vgm, dataset(a.vgm, a.testbed, a.work, "all", s), ALGORITHMS, [loop_size])
              for s in seeds]
     stats = []
-    for s in seeds:
-        with open(os.path.join(imaged_dataset(a.vgm, a.testbed, a.work, s), "truth",
-                               "imaging.json")) as f:
+    for d in imaged_sets:
+        with open(os.path.join(d, "truth", "imaging.json")) as f:
             stats.append(json.load(f))
     w("## The paper's comparison with the detector in the loop\n")
     w("`vgm simulate data/testbed --images --seed S` renders both hazcams' views of every grid "
@@ -331,13 +334,16 @@ def main():
       f"Detection error over the {sum(x['images'] for x in stats)} images: mean "
       f"{mean([x['detection_error_px']['mean'] for x in stats]):.4f} px, worst "
       f"{max(x['detection_error_px']['max'] for x in stats):.4f} px, "
-      f"{sum(x['retakes'] for x in stats)} retakes. 50 training points, mean over seeds "
+      f"{sum(x['retakes'] for x in stats)} retakes; "
+      f"{sum(len(x.get('refused', [])) for x in stats)} targets left out because the arm's own "
+      "links hide the plate from a camera in every take (`imaging.json` `refused` names each). "
+      f"{loop_size} training points (what every seed's data set keeps), mean over seeds "
       f"{', '.join(map(str, seeds))}:\n")
     w("| algorithm | projected + noise: paper mm | true mm | rendered + detected: paper mm | true mm |")
     w("|---|---|---|---|---|")
     for alg in ALGORITHMS:
         def m(rs, key):
-            return mean([r["algorithms"][alg]["50"][key] for r in rs])
+            return mean([r["algorithms"][alg][str(loop_size)][key] for r in rs])
         w(f"| {alg} | {m(plain, 'mean_mm'):.3f} | {m(plain, 'true_mean_mm'):.3f} | "
           f"{m(imaged, 'mean_mm'):.3f} | {m(imaged, 'true_mean_mm'):.3f} |")
     w(f"| floor (oracle) | {mean([r['oracle']['mean_mm'] for r in plain]):.3f} | "
@@ -346,7 +352,8 @@ def main():
       f"{mean([r['oracle']['true_mean_mm'] for r in imaged]):.3f} |\n")
     def order(rs):
         return sorted(["flight", "hips", "epec", "dhtune"],
-                      key=lambda alg: mean([r["algorithms"][alg]["50"]["true_mean_mm"] for r in rs]))
+                      key=lambda alg: mean([r["algorithms"][alg][str(loop_size)]["true_mean_mm"]
+                                            for r in rs]))
     same = order(plain) == order(imaged)
     w(f"The paper's four {'keep' if same else 'change'} their order on the true metric "
       f"({' < '.join(order(imaged))} with images; {' < '.join(order(plain))} without). The floor "

@@ -29,6 +29,8 @@ Eigen::Vector3d CamerasMidpoint(const NominalSystem& system) {
 
 // A found plate's error above this is counted, and kept by --refused, as off.
 constexpr double kOffPx = 0.1;
+// The arm's links as drawn (m), unless a sweep's sun turns and sizes them.
+constexpr double kLinkWidth = 0.06, kLinkDepth = 0.05;
 
 // The sun placed so that one of the arm's links shadows between 5 % and 95 % of the plate, its
 // elevation in [min, max] (rad) and the plate's seen side lit at an incidence under 84 deg; none
@@ -41,7 +43,7 @@ std::optional<Sun> AimSunAtPlate(const DhChain& chain, const Eigen::VectorXd& q,
   Sun sun;
   sun.ambient = 0.2 + 0.25 * unit(rng);
   sun.casters_Rover = ArmLinkBoxes(chain, q, 0, 0);
-  for (ShadowBox& box : sun.casters_Rover) {  // each turned about its segment, 4-9 cm across
+  for (SolidBox& box : sun.casters_Rover) {  // each turned about its segment, 4-9 cm across
     box.X_RoverBox.linear() =
         box.X_RoverBox.linear() * Eigen::AngleAxisd(2 * M_PI * unit(rng), Eigen::Vector3d::UnitX());
     const double width = 0.04 + 0.05 * unit(rng);
@@ -51,8 +53,8 @@ std::optional<Sun> AimSunAtPlate(const DhChain& chain, const Eigen::VectorXd& q,
   const Eigen::Vector3d n = X_RoverPlate.linear().col(2);
   const double side = kFiducialSide;
   for (int attempt = 0; attempt < 200; ++attempt) {
-    const ShadowBox& box = sun.casters_Rover[size_t(unit(rng) * double(sun.casters_Rover.size())) %
-                                             sun.casters_Rover.size()];
+    const SolidBox& box = sun.casters_Rover[size_t(unit(rng) * double(sun.casters_Rover.size())) %
+                                            sun.casters_Rover.size()];
     const Eigen::Vector3d on_link =
         box.X_RoverBox * Eigen::Vector3d(box.half_extent.cwiseProduct(Eigen::Vector3d(
                              2 * unit(rng) - 1, 2 * unit(rng) - 1, 2 * unit(rng) - 1)));
@@ -211,7 +213,7 @@ Status Render(const RenderVerbOptions& options, std::ostream& out) {
   render.bit_depth = options.bit_depth;
   render.shadow = options.shadow;
   render.occlusion_fraction = options.occlusion;
-  render.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q).translation()};
+  render.links_Rover = ArmLinkBoxes(chain, q, kLinkWidth, kLinkDepth);
   VGM_ASSIGN_OR_RETURN(const Rendering rendering,
                        RenderFiducial(camera, PlatePose(chain, q), render));
   if (!rendering.uv_centre) return NoSolution("the plate centre does not project into the camera");
@@ -311,12 +313,13 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     if (options.saturation_probability > 0 && unit(rng) < options.saturation_probability) {
       conditions.exposure = 1.2 + 0.8 * unit(rng);
     }
-    conditions.arm_path_Rover = {system.arm.base_xyz, chain.X_RoverLast(q.value()).translation()};
+    conditions.links_Rover = ArmLinkBoxes(chain, q.value(), kLinkWidth, kLinkDepth);
     if (options.arm_shadow_probability > 0 && unit(rng) < options.arm_shadow_probability) {
       conditions.sun = AimSunAtPlate(chain, q.value(), X_RoverPlate, elevation[0] * M_PI / 180,
                                      elevation[1] * M_PI / 180, rng);
       arm_shadowed += conditions.sun.has_value();
       arm_shadow_missed += !conditions.sun.has_value();
+      if (conditions.sun) conditions.links_Rover = conditions.sun->casters_Rover;
     }
     VGM_ASSIGN_OR_RETURN(const Rendering rendering,
                          RenderFiducial(camera, X_RoverPlate, conditions));
@@ -365,7 +368,7 @@ Status DetectSweep(const DetectSweepOptions& options, std::ostream& out) {
     conditions.bit_depth = options.bit_depth > 0 ? options.bit_depth : i % 2 == 0 ? 8 : 16;
     const Eigen::Vector3d reach =
         lo + (hi - lo).cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
-    conditions.arm_path_Rover = {system.arm.base_xyz, reach};
+    conditions.links_Rover = {BoxAlong(system.arm.base_xyz, reach, kLinkWidth, kLinkDepth)};
     Eigen::Isometry3d X_RoverPlate = Eigen::Isometry3d::Identity();
     X_RoverPlate.translation() = system.left.c - 10.0 * system.left.a;  // behind the cameras
     VGM_ASSIGN_OR_RETURN(

@@ -78,7 +78,8 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
   split["excluded_grid_index"] = c.excluded;
   split["grid_index_train"] = c.train_grid_index;
   split["grid_index_test"] = c.test_grid_index;
-  if (imaging.leave_out_refused) {
+  const bool left_out = imaging.leave_out_refused || !c.refused.empty();
+  if (left_out) {
     std::vector<size_t> refused;
     for (const auto& r : c.refused) refused.push_back(r.first);
     split["grid_index_refused"] = refused;
@@ -109,6 +110,8 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
     if (imaging.sun) {
       imaged["sun_deg"] = sun_deg;
       imaged["link_shadowed"] = c.link_shadowed;
+    }
+    if (left_out) {
       nlohmann::json refused = nlohmann::json::array();
       for (const auto& [index, reason] : c.refused) {
         refused.push_back({{"grid_index", index}, {"reason", reason}});
@@ -120,7 +123,7 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
     VGM_RETURN_IF_ERROR(WriteTextFile(dir + "/truth/imaging.json", imaged.dump(2) + "\n"));
     out << "vgm simulate: " << e.size() << " images rendered and detected -> " << dir << "/images, "
         << c.retakes << " retaken"
-        << (imaging.leave_out_refused
+        << (left_out
                 ? ", " + std::to_string(c.refused.size()) + " targets left out, every take refused"
                 : std::string())
         << (imaging.sun

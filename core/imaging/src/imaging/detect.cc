@@ -35,6 +35,12 @@ constexpr double kMinVisible = 0.5;
 constexpr double kMinExtentPx = 3.0;
 constexpr double kSmoothSigmaPx = 1.0;  // pre-smoothing for the response and the gradients
 constexpr int kMaxCandidates = 25;
+// A fit has converged when its centre moves less than 1e-7 px in a step or its cost falls by less
+// than this share: on a texture that only resembles a saddle the centre may creep for every
+// iteration allowed, each paying for the exact blur near all three edges. (Measured in
+// docs/imaging.md: the sweeps find the same plates as accurately, one of 2,400 less, and the
+// detector takes 30 % less time.)
+constexpr double kFunctionTolerance = 1e-7;
 constexpr double kMaxModelRadiusPx = 15.0;
 // The fit must leave only noise: residuals within 1.5 times the noise plus 2 % of the contrast for
 // what the model simplifies (the exact blur of non-orthogonal lines, lens curvature).
@@ -705,7 +711,8 @@ class SaddleModelFit {
           if (m > 5) trial[m - 1] = std::clamp(trial[m - 1], 0.0, 1.0);  // a shade only dims
           const double trial_cost = Evaluate(trial, &r_trial, nullptr);
           if (trial_cost <= cost) {
-            converged = delta.head<2>().norm() < 1e-7;
+            converged =
+                delta.head<2>().norm() < 1e-7 || cost - trial_cost <= kFunctionTolerance * cost;
             theta_ = trial;
             cost = Evaluate(theta_, &r, &jacobian);
             lambda = std::max(lambda * 0.1, 1e-9);

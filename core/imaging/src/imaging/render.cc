@@ -18,6 +18,18 @@ namespace {
 constexpr int kSamples = 233;
 constexpr int kGenerator = 144;
 
+Status CheckBoxes(const std::string& field, const std::vector<SolidBox>& boxes) {
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const SolidBox& box = boxes[i];
+    if (!(box.half_extent.minCoeff() >= 0 && box.half_extent.allFinite() &&
+          box.X_RoverBox.matrix().allFinite())) {
+      return InvalidInput("render option " + field + "[" + std::to_string(i) +
+                          "] has a negative, infinite or undefined size or pose");
+    }
+  }
+  return Status::Ok();
+}
+
 Status CheckOptions(const RenderOptions& o) {
   auto out_of = [](const char* field, double value, const std::string& range) {
     return InvalidInput(std::string("render option ") + field + " = " + FormatDouble(value) +
@@ -32,7 +44,7 @@ Status CheckOptions(const RenderOptions& o) {
                              {"back_albedo", o.back_albedo},
                              {"occlusion_albedo", o.occlusion_albedo},
                              {"terrain_albedo", o.terrain_albedo},
-                             {"arm_albedo", o.arm_albedo},
+                             {"link_albedo", o.link_albedo},
                              {"shadow_factor", o.shadow_factor}}) {
     if (!(value >= 0 && value <= 1)) return out_of(name, value, "[0, 1]");
   }
@@ -47,7 +59,6 @@ Status CheckOptions(const RenderOptions& o) {
   }
   if (!(o.read_noise >= 0)) return out_of("read_noise", o.read_noise, "[0, inf)");
   if (!(o.shot_noise >= 0)) return out_of("shot_noise", o.shot_noise, "[0, inf)");
-  if (!(o.arm_radius >= 0)) return out_of("arm_radius", o.arm_radius, "[0, inf) m");
   if (!o.gradient_per_m.allFinite())
     return InvalidInput("render option gradient_per_m is not finite");
   if (o.shadow && !(o.shadow_normal.norm() > 0)) {
@@ -63,16 +74,9 @@ Status CheckOptions(const RenderOptions& o) {
     if (!(o.sun->ambient >= 0 && o.sun->ambient <= 1)) {
       return out_of("sun.ambient", o.sun->ambient, "[0, 1]");
     }
-    for (size_t i = 0; i < o.sun->casters_Rover.size(); ++i) {
-      const ShadowBox& box = o.sun->casters_Rover[i];
-      if (!(box.half_extent.minCoeff() >= 0 && box.half_extent.allFinite() &&
-            box.X_RoverBox.matrix().allFinite())) {
-        return InvalidInput("render option sun.casters_Rover[" + std::to_string(i) +
-                            "] has a negative, infinite or undefined size or pose");
-      }
-    }
+    VGM_RETURN_IF_ERROR(CheckBoxes("sun.casters_Rover", o.sun->casters_Rover));
   }
-  return Status::Ok();
+  return CheckBoxes("links_Rover", o.links_Rover);
 }
 
 // Fractal (1/f-like) terrain albedo: white noise on ever finer lattices, each upsampled onto the
@@ -140,42 +144,29 @@ void PaintRocks(const RenderOptions& o, cv::RNG& rng, cv::Mat* radiance) {
   }
 }
 
-// The arm behind the plate: a shaded tube through the projected path.
-void PaintArm(const CameraModel& camera, const RenderOptions& o, cv::Mat* radiance) {
-  const int w = radiance->cols, h = radiance->rows;
-  const double focal_px = camera.Hs();
-  for (size_t i = 0; i + 1 < o.arm_path_Rover.size(); ++i) {
-    const auto a = ProjectToPixel(camera, o.arm_path_Rover[i]);
-    const auto b = ProjectToPixel(camera, o.arm_path_Rover[i + 1]);
-    if (!a.ok() || !b.ok()) continue;
-    const double depth_a = (o.arm_path_Rover[i] - camera.c).dot(camera.a);
-    const double depth_b = (o.arm_path_Rover[i + 1] - camera.c).dot(camera.a);
-    if (depth_a <= 0 || depth_b <= 0) continue;
-    const double r_a = o.arm_radius * focal_px / depth_a, r_b = o.arm_radius * focal_px / depth_b;
-    const Eigen::Vector2d pa = a.value(), pb = b.value(), ab = pb - pa;
-    const double far = 4.0 * std::max(w, h);  // beyond this a segment is not drawn (nor an int)
-    if (pa.cwiseAbs().maxCoeff() > far || pb.cwiseAbs().maxCoeff() > far) continue;
-    const double len2 = std::max(ab.squaredNorm(), 1e-12);
-    const double reach = std::max(r_a, r_b) + 1;
-    const int u0 = std::max(0, int(std::min(pa.x(), pb.x()) - reach));
-    const int u1 = std::min(w - 1, int(std::max(pa.x(), pb.x()) + reach));
-    const int v0 = std::max(0, int(std::min(pa.y(), pb.y()) - reach));
-    const int v1 = std::min(h - 1, int(std::max(pa.y(), pb.y()) + reach));
-    for (int v = v0; v <= v1; ++v) {
-      float* row = radiance->ptr<float>(v);
-      for (int u = u0; u <= u1; ++u) {
-        const Eigen::Vector2d p(u, v);
-        const double t = std::clamp((p - pa).dot(ab) / len2, 0.0, 1.0);
-        const double r = r_a + t * (r_b - r_a);
-        const double dist = (p - (pa + t * ab)).norm();
-        const double cover = std::clamp(r - dist + 0.5, 0.0, 1.0);
-        if (cover <= 0) continue;
-        const double across = std::min(dist / std::max(r, 1e-9), 1.0);
-        const double tube = o.arm_albedo * (0.45 + 0.55 * std::sqrt(1 - across * across));
-        row[u] = static_cast<float>((1 - cover) * row[u] + cover * tube);
-      }
+// Whether the ray o + t d, t > 0, meets the box |x_i| <= half_i (slab test); if so *t_in is where
+// it enters (0 when o is inside) and *axis the axis of the face it enters by (-1 inside).
+bool EntersBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& half,
+               double* t_in = nullptr, int* axis = nullptr) {
+  double t_enter = 0, t_out = std::numeric_limits<double>::infinity();
+  int enter_axis = -1;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-15) {
+      if (std::abs(o[i]) > half[i]) return false;
+      continue;
     }
+    double t1 = (-half[i] - o[i]) / d[i], t2 = (half[i] - o[i]) / d[i];
+    if (t1 > t2) std::swap(t1, t2);
+    if (t1 > t_enter) {
+      t_enter = t1;
+      enter_axis = i;
+    }
+    t_out = std::min(t_out, t2);
+    if (t_enter > t_out) return false;
   }
+  if (t_in) *t_in = t_enter;
+  if (axis) *axis = enter_axis;
+  return true;
 }
 
 // The sun's rays and its casters, each ray turned into each caster's frame once, so that a point's
@@ -192,7 +183,7 @@ class SunShadows {
       rays_Rover[size_t(k)] =
           (s + std::tan(r) * (std::cos(phi) * e1 + std::sin(phi) * e2)).normalized();
     }
-    for (const ShadowBox& caster : sun.casters_Rover) {
+    for (const SolidBox& caster : sun.casters_Rover) {
       Box box{caster.X_RoverBox.inverse(), caster.half_extent, {}};
       for (int k = 0; k < kSunRays; ++k) {
         box.rays_Box[size_t(k)] = box.X_BoxRover.linear() * rays_Rover[size_t(k)];
@@ -206,7 +197,8 @@ class SunShadows {
     for (const Box& box : boxes_) {
       const Eigen::Vector3d o = box.X_BoxRover * p_Rover;
       for (int k = 0; k < kSunRays; ++k) {
-        if (!blocked[size_t(k)]) blocked[size_t(k)] = Hits(o, box.rays_Box[size_t(k)], box.half);
+        if (!blocked[size_t(k)])
+          blocked[size_t(k)] = EntersBox(o, box.rays_Box[size_t(k)], box.half);
       }
     }
     return double(std::count(blocked.begin(), blocked.end(), false)) / kSunRays;
@@ -218,24 +210,6 @@ class SunShadows {
     Eigen::Vector3d half;
     std::array<Eigen::Vector3d, kSunRays> rays_Box;
   };
-
-  // Whether the ray o + t d, t > 0, meets the box |x_i| <= half_i (slab test).
-  static bool Hits(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                   const Eigen::Vector3d& half) {
-    double t_in = 0, t_out = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 3; ++i) {
-      if (std::abs(d[i]) < 1e-15) {
-        if (std::abs(o[i]) > half[i]) return false;
-        continue;
-      }
-      double t1 = (-half[i] - o[i]) / d[i], t2 = (half[i] - o[i]) / d[i];
-      if (t1 > t2) std::swap(t1, t2);
-      t_in = std::max(t_in, t1);
-      t_out = std::min(t_out, t2);
-      if (t_in > t_out) return false;
-    }
-    return true;
-  }
 
   std::vector<Box> boxes_;
 };
@@ -303,6 +277,253 @@ class PlateLight {
   double cos_incidence_ = 0;
 };
 
+// Rays through pixel positions every kStep px over a rectangle, interpolated bilinearly in
+// between, so that a pixel's ray costs a few multiplications instead of an unprojection.
+class RayGrid {
+ public:
+  static constexpr int kStep = 4;
+
+  RayGrid(const CameraModel& camera, double u_min, double v_min, double u_max, double v_max)
+      : u_min_(u_min),
+        v_min_(v_min),
+        nu_(std::max(2, int(std::ceil((u_max - u_min) / kStep)) + 1)),
+        nv_(std::max(2, int(std::ceil((v_max - v_min) / kStep)) + 1)),
+        nodes_(size_t(nu_) * size_t(nv_)) {
+    for (int j = 0; j < nv_; ++j) {
+      for (int i = 0; i < nu_; ++i) {
+        const auto ray = PixelToRay(camera, Eigen::Vector2d(u_min + i * kStep, v_min + j * kStep));
+        if (ray.ok()) nodes_[size_t(j) * size_t(nu_) + size_t(i)] = {true, ray.value()};
+      }
+    }
+  }
+
+  // The ray through (u, v) in the rectangle; false where a neighbouring node has none.
+  bool At(double u, double v, Ray* ray) const {
+    const double x = (u - u_min_) / kStep, y = (v - v_min_) / kStep;
+    const int i = std::clamp(int(std::floor(x)), 0, nu_ - 2);
+    const int j = std::clamp(int(std::floor(y)), 0, nv_ - 2);
+    const double a = x - i, b = y - j;
+    const size_t k = size_t(j) * size_t(nu_) + size_t(i);
+    const Node* corner[4] = {&nodes_[k], &nodes_[k + 1], &nodes_[k + size_t(nu_)],
+                             &nodes_[k + size_t(nu_) + 1]};
+    const double weight[4] = {(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b};
+    ray->origin_Rover.setZero();
+    ray->direction_Rover.setZero();
+    for (int c = 0; c < 4; ++c) {
+      if (!corner[c]->valid) return false;
+      ray->origin_Rover += weight[c] * corner[c]->ray.origin_Rover;
+      ray->direction_Rover += weight[c] * corner[c]->ray.direction_Rover;
+    }
+    ray->direction_Rover.normalize();
+    return true;
+  }
+
+ private:
+  struct Node {
+    bool valid = false;
+    Ray ray;
+  };
+  double u_min_, v_min_;
+  int nu_, nv_;
+  std::vector<Node> nodes_;
+};
+
+// The pixels [u0, u1] x [v0, v1] of a w x h image.
+struct PixelRect {
+  int u0 = 0, v0 = 0, u1 = -1, v1 = -1;
+  bool Contains(int u, int v) const { return u >= u0 && u <= u1 && v >= v0 && v <= v1; }
+  bool Empty() const { return u0 > u1 || v0 > v1; }
+};
+
+// The pixels a box may cover: its twelve edges' images, 9 points each, with 2 px to spare
+// (distortion bends an edge between the points); the whole image if only some points project
+// (the box reaches behind the camera or out of the lens's field), none if none do.
+PixelRect BoxFootprint(const CameraModel& camera, const SolidBox& box, int w, int h) {
+  double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+  int projected = 0, points = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int edge = 0; edge < 4; ++edge) {
+      Eigen::Vector3d p_Box = box.half_extent;
+      p_Box[(axis + 1) % 3] *= edge & 1 ? 1 : -1;
+      p_Box[(axis + 2) % 3] *= edge & 2 ? 1 : -1;
+      for (int k = 0; k <= 8; ++k) {
+        p_Box[axis] = box.half_extent[axis] * (k / 4.0 - 1);
+        ++points;
+        const Eigen::Vector3d p_Rover = box.X_RoverBox * p_Box;
+        if ((p_Rover - camera.c).dot(camera.a) <= 0) continue;
+        const auto uv = ProjectToPixel(camera, p_Rover);
+        if (!uv.ok()) continue;
+        ++projected;
+        umin = std::min(umin, uv.value().x());
+        umax = std::max(umax, uv.value().x());
+        vmin = std::min(vmin, uv.value().y());
+        vmax = std::max(vmax, uv.value().y());
+      }
+    }
+  }
+  if (projected == 0) return {};
+  if (projected < points) return {0, 0, w - 1, h - 1};
+  auto pixel = [](double x, double limit) { return int(std::clamp(x, -4.0, limit + 4.0)); };
+  return {std::max(0, pixel(std::floor(umin), w) - 2), std::max(0, pixel(std::floor(vmin), h) - 2),
+          std::min(w - 1, pixel(std::ceil(umax), w) + 2),
+          std::min(h - 1, pixel(std::ceil(vmax), h) + 2)};
+}
+
+// Draws the solid boxes in two passes: over the ground before the plate is drawn over them, and
+// again after it where they are in front of it. In each, one ray through each pixel centre labels
+// it with the face it meets first (or none); a pixel whose label differs from a neighbour's is
+// resolved by kLinkSamples rays on a Fibonacci lattice (an edge at any angle to 1/21 px).
+constexpr int kLinkSamples = 21;
+constexpr int kLinkGenerator = 13;
+
+class LinkPainter {
+ public:
+  LinkPainter(const CameraModel& camera, const RenderOptions& o,
+              const Eigen::Isometry3d& X_RoverPlate)
+      : X_RoverPlate_(X_RoverPlate), half_(0.5 * o.plate_side) {
+    // Each face's radiance: flat faces, lit by the sun at their incidence (the links do not
+    // shadow each other) or by a fixed light from above, ahead and to the right.
+    const Eigen::Vector3d light =
+        o.sun ? o.sun->to_sun_Rover.normalized() : Eigen::Vector3d(0.5, 0.3, -1).normalized();
+    const double ambient = o.sun ? o.sun->ambient : 0.35;
+    for (const SolidBox& box : o.links_Rover) {
+      Link link{box.X_RoverBox.inverse(),
+                box.half_extent,
+                BoxFootprint(camera, box, camera.width, camera.height),
+                {}};
+      for (int face = 0; face < 6; ++face) {
+        const Eigen::Vector3d n = (face & 1 ? 1.0 : -1.0) * box.X_RoverBox.linear().col(face / 2);
+        link.radiance[size_t(face)] =
+            o.link_albedo * (ambient + (1 - ambient) * std::max(0.0, n.dot(light)));
+      }
+      if (link.rect.Empty()) continue;
+      rect_ = rect_.Empty()
+                  ? link.rect
+                  : PixelRect{std::min(rect_.u0, link.rect.u0), std::min(rect_.v0, link.rect.v0),
+                              std::max(rect_.u1, link.rect.u1), std::max(rect_.v1, link.rect.v1)};
+      links_.push_back(link);
+    }
+    if (!rect_.Empty()) {
+      rays_.emplace(camera, rect_.u0 - 0.5, rect_.v0 - 0.5, rect_.u1 + 0.5, rect_.v1 + 0.5);
+    }
+  }
+
+  // Draws the boxes over the ground, the plate ignored (it is drawn over them next).
+  void PaintOverGround(cv::Mat* radiance) const { Paint(rect_, kOverGround, nullptr, radiance); }
+
+  // Then draws them again where they are in front of the plate: plate_rect holds the pixels the
+  // plate may cover and coverage its share of each, which loses the share hidden. Returns the
+  // plate area hidden (px).
+  double PaintOverPlate(const PixelRect& plate_rect, cv::Mat* coverage, cv::Mat* radiance) const {
+    const PixelRect both{std::max(rect_.u0, plate_rect.u0), std::max(rect_.v0, plate_rect.v0),
+                         std::min(rect_.u1, plate_rect.u1), std::min(rect_.v1, plate_rect.v1)};
+    const PlateCover plate{plate_rect, coverage};
+    return Paint(both, kOverPlate, &plate, radiance);
+  }
+
+ private:
+  enum Mode { kOverGround, kOverPlate };
+  struct PlateCover {
+    PixelRect rect;
+    cv::Mat* coverage;
+  };
+  struct Link {
+    Eigen::Isometry3d X_BoxRover;
+    Eigen::Vector3d half;
+    PixelRect rect;
+    std::array<double, 6> radiance;
+  };
+
+  double Paint(const PixelRect& rect, Mode mode, const PlateCover* plate, cv::Mat* radiance) const {
+    if (rect.Empty() || links_.empty()) return 0;
+    const int cw = rect.u1 - rect.u0 + 1, ch = rect.v1 - rect.v0 + 1;
+    std::vector<int> label(size_t(cw) * size_t(ch), -1);
+    for (int v = rect.v0; v <= rect.v1; ++v) {
+      for (int u = rect.u0; u <= rect.u1; ++u) {
+        label[size_t(v - rect.v0) * size_t(cw) + size_t(u - rect.u0)] = Nearest(u, v, u, v, mode);
+      }
+    }
+    auto label_at = [&](int u, int v) {
+      return rect.Contains(u, v) ? label[size_t(v - rect.v0) * size_t(cw) + size_t(u - rect.u0)]
+                                 : -1;
+    };
+    double hidden_area = 0;
+    for (int v = rect.v0; v <= rect.v1; ++v) {
+      float* row = radiance->ptr<float>(v);
+      for (int u = rect.u0; u <= rect.u1; ++u) {
+        const int l = label_at(u, v);
+        const bool edge = l != label_at(u - 1, v) || l != label_at(u + 1, v) ||
+                          l != label_at(u, v - 1) || l != label_at(u, v + 1);
+        if (!edge && l < 0) continue;
+        double share = 1, link_radiance = Radiance(l);
+        if (edge) {
+          int on_link = 0;
+          double sum = 0;
+          for (int k = 0; k < kLinkSamples; ++k) {
+            const double a = (k + 0.5) / kLinkSamples;
+            const double b = std::fmod((k * kLinkGenerator + 0.5) / kLinkSamples, 1.0);
+            const int f = Nearest(u - 0.5 + a, v - 0.5 + b, u, v, mode);
+            if (f < 0) continue;
+            ++on_link;
+            sum += Radiance(f);
+          }
+          if (on_link == 0) continue;
+          share = double(on_link) / kLinkSamples;
+          link_radiance = sum / on_link;
+        }
+        row[u] = static_cast<float>((1 - share) * row[u] + share * link_radiance);
+        if (plate) {
+          float& cover = plate->coverage->at<float>(v - plate->rect.v0, u - plate->rect.u0);
+          const float hidden = std::min(cover, static_cast<float>(share));
+          hidden_area += hidden;
+          cover -= hidden;
+        }
+      }
+    }
+    return hidden_area;
+  }
+
+  double Radiance(int label) const {
+    return label < 0 ? 0.0 : links_[size_t(label / 6)].radiance[size_t(label % 6)];
+  }
+
+  // The face (link * 6 + face) the ray through (x, y), in pixel (u, v), meets first; -1 if none.
+  // kOverPlate: -1 too unless the ray meets the plate behind that face.
+  int Nearest(double x, double y, int u, int v, Mode mode) const {
+    Ray ray;
+    if (!rays_->At(x, y, &ray)) return -1;
+    int nearest = -1;
+    double t_nearest = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < links_.size(); ++k) {
+      const Link& link = links_[k];
+      if (!link.rect.Contains(u, v)) continue;
+      const Eigen::Vector3d o = link.X_BoxRover * ray.origin_Rover;
+      const Eigen::Vector3d d = link.X_BoxRover.linear() * ray.direction_Rover;
+      double t = 0;
+      int axis = -1;
+      if (!EntersBox(o, d, link.half, &t, &axis) || axis < 0 || t >= t_nearest) continue;
+      t_nearest = t;
+      nearest =
+          int(k) * 6 + 2 * axis + (d[axis] < 0 ? 1 : 0);  // entered through the face facing -d
+    }
+    if (nearest < 0 || mode == kOverGround) return nearest;
+    const Eigen::Vector3d n = X_RoverPlate_.linear().col(2);
+    const double denominator = n.dot(ray.direction_Rover);
+    if (std::abs(denominator) < 1e-12) return -1;
+    const double t = n.dot(X_RoverPlate_.translation() - ray.origin_Rover) / denominator;
+    if (t <= t_nearest) return -1;
+    const Eigen::Vector3d p_Plate =
+        X_RoverPlate_.inverse() * (ray.origin_Rover + t * ray.direction_Rover);
+    return std::abs(p_Plate.x()) <= half_ && std::abs(p_Plate.y()) <= half_ ? nearest : -1;
+  }
+
+  Eigen::Isometry3d X_RoverPlate_;
+  double half_;
+  std::vector<Link> links_;
+  PixelRect rect_;
+  std::optional<RayGrid> rays_;
+};
+
 }  // namespace
 
 double SunShare(const Sun& sun, const Eigen::Vector3d& p_Rover) {
@@ -323,19 +544,24 @@ double ShadedShare(const Sun& sun, const Eigen::Isometry3d& X_RoverPlate, double
   return double(shaded) / (kGrid * kGrid);
 }
 
-std::vector<ShadowBox> ArmLinkBoxes(const DhChain& chain, const Eigen::VectorXd& q, double width,
-                                    double depth) {
+SolidBox BoxAlong(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double width,
+                  double depth) {
+  const Eigen::Vector3d along = p1 - p0;
+  const Eigen::Vector3d x = along.normalized(), y = x.unitOrthogonal();
+  SolidBox box;
+  box.X_RoverBox.linear() << x, y, x.cross(y);
+  box.X_RoverBox.translation() = 0.5 * (p0 + p1);
+  box.half_extent = 0.5 * Eigen::Vector3d(along.norm(), width, depth);
+  return box;
+}
+
+std::vector<SolidBox> ArmLinkBoxes(const DhChain& chain, const Eigen::VectorXd& q, double width,
+                                   double depth) {
   const std::vector<Eigen::Vector3d> skeleton = chain.SkeletonPoints(q);
-  std::vector<ShadowBox> boxes;
+  std::vector<SolidBox> boxes;
   for (size_t i = 0; i + 2 < skeleton.size(); ++i) {
-    const Eigen::Vector3d along = skeleton[i + 1] - skeleton[i];
-    if (along.norm() < 0.01) continue;
-    ShadowBox box;
-    const Eigen::Vector3d x = along.normalized(), y = x.unitOrthogonal();
-    box.X_RoverBox.linear() << x, y, x.cross(y);
-    box.X_RoverBox.translation() = 0.5 * (skeleton[i] + skeleton[i + 1]);
-    box.half_extent = 0.5 * Eigen::Vector3d(along.norm(), width, depth);
-    boxes.push_back(box);
+    if ((skeleton[i + 1] - skeleton[i]).norm() < 0.01) continue;
+    boxes.push_back(BoxAlong(skeleton[i], skeleton[i + 1], width, depth));
   }
   return boxes;
 }
@@ -349,7 +575,8 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
   cv::Mat radiance(h, w, CV_32F);
   PaintTerrain(o, rng, &radiance);
   PaintRocks(o, rng, &radiance);
-  PaintArm(camera, o, &radiance);
+  const LinkPainter links(camera, o, X_RoverPlate);
+  links.PaintOverGround(&radiance);
 
   Rendering out;
   const Eigen::Vector3d p0 = X_RoverPlate.translation();
@@ -454,9 +681,12 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
   out.plate_area_px = coverage.empty() ? 0.0 : cv::sum(coverage)[0];
 
   // Occlusion: a half-plane in the image, placed so that it hides the asked fraction of the
-  // plate's area (by the area-weighted quantile of the plate's pixels along its normal).
-  if (o.occlusion_fraction > 0 && out.plate_area_px > 0) {
-    const Eigen::Vector2d m(std::cos(o.occlusion_angle), std::sin(o.occlusion_angle));
+  // plate's area (by the area-weighted quantile of the plate's pixels along its normal), placed
+  // before the links hide any of the plate and drawn over them.
+  const Eigen::Vector2d m(std::cos(o.occlusion_angle), std::sin(o.occlusion_angle));
+  double offset = 0;
+  const bool occluder = o.occlusion_fraction > 0 && out.plate_area_px > 0;
+  if (occluder) {
     std::vector<std::pair<double, double>> along;  // (m . p, coverage)
     for (int v = v0; v <= v1; ++v) {
       for (int u = u0; u <= u1; ++u) {
@@ -465,14 +695,19 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
       }
     }
     std::sort(along.begin(), along.end());
-    double hidden = 0, offset = along.back().first + 1;
+    double hidden = 0;
+    offset = along.back().first + 1;
     for (auto it = along.rbegin(); it != along.rend(); ++it) {
       hidden += it->second;
       offset = it->first;
       if (hidden >= o.occlusion_fraction * out.plate_area_px) break;
     }
     offset -= 0.5;  // the quantile pixel is wholly hidden
-    double hidden_area = 0;
+  }
+
+  const double links_hidden_area = links.PaintOverPlate({u0, v0, u1, v1}, &coverage, &radiance);
+  double hidden_area = 0;
+  if (occluder) {
     for (int v = 0; v < h; ++v) {
       float* row = radiance.ptr<float>(v);
       for (int u = 0; u < w; ++u) {
@@ -484,7 +719,10 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
         }
       }
     }
+  }
+  if (out.plate_area_px > 0) {
     out.occluded_fraction = hidden_area / out.plate_area_px;
+    out.links_hidden_fraction = links_hidden_area / out.plate_area_px;
   }
 
   if (o.blur_sigma_px > 0.05) cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), o.blur_sigma_px);

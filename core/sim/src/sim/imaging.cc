@@ -19,12 +19,13 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
   const char* names[2] = {"left", "right"};
   if (!options.image_dir.empty()) VGM_RETURN_IF_ERROR(MakeDirectories(options.image_dir));
 
-  // The sun's casters: the true arm's links where they are.
+  // The true arm's links where they are: drawn, and the sun's casters.
+  const std::vector<SolidBox> links =
+      ArmLinkBoxes(true_chain, execution.q_link, options.link_width, options.link_width);
   std::optional<Sun> sun = options.sun;
   bool link_shadow_crosses = false;
   if (sun) {
-    sun->casters_Rover =
-        ArmLinkBoxes(true_chain, execution.q_link, options.link_width, options.link_width);
+    sun->casters_Rover = links;
     const double shaded = ShadedShare(*sun, X_RoverPlate, kFiducialSide);
     link_shadow_crosses = shaded > 0 && shaded < 1;
   }
@@ -39,9 +40,11 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
     if (!predicted.ok()) return predicted.status().WithContext("predicting " + where);
     std::string reason;
     bool found = false;
+    double hidden_by_links = 0;  // the plate's share the links hide in this view (every take's)
     out.link_shadowed += link_shadow_crosses;
     for (int take = 0; take < options.max_takes && !found; ++take) {
       RenderOptions conditions = RandomConditions(rng, options.conditions);
+      conditions.links_Rover = links;
       if (sun) {
         conditions.shadow = false;
         conditions.sun = sun;
@@ -49,6 +52,7 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
       VGM_ASSIGN_OR_RETURN(Rendering rendering,
                            RenderFiducial(*true_cameras[k], X_RoverPlate, conditions));
       const CameraModel& camera = *true_cameras[k];
+      hidden_by_links = rendering.links_hidden_fraction;
       if (!rendering.uv_centre || !rendering.facing || rendering.uv_centre->x() < margin_px - 0.5 ||
           rendering.uv_centre->y() < margin_px - 0.5 ||
           rendering.uv_centre->x() > camera.width - 0.5 - margin_px ||
@@ -72,9 +76,13 @@ StatusOr<ImagedSample> ObserveByImaging(const SimulatedTruth& truth, const Execu
       found = true;
     }
     if (!found) {
-      const std::string refused =
-          where + ", " + std::to_string(options.max_takes) + " takes: " + reason;
-      if (!options.leave_out_refused) return NoSolution(refused);
+      std::string refused = where + ", " + std::to_string(options.max_takes) + " takes: " + reason;
+      // The arm's own links in front of the plate hide it however often it is re-imaged.
+      if (hidden_by_links > 0) {
+        refused += "; the arm's links hide " + FormatDouble(std::round(100 * hidden_by_links)) +
+                   " % of the plate";
+      }
+      if (!options.leave_out_refused && hidden_by_links == 0) return NoSolution(refused);
       out.refused = refused;
       return out;
     }

@@ -22,9 +22,10 @@
 
 namespace vgm {
 
-// A box that casts shadows, such as an arm link: X_RoverBox places its centre and axes,
-// half_extent is its half-size along each axis (m).
-struct ShadowBox {
+// A solid box, such as an arm link: X_RoverBox places its centre and axes, half_extent is its
+// half-size along each axis (m). Boxes are drawn (RenderOptions::links_Rover) and cast shadows
+// (Sun::casters_Rover).
+struct SolidBox {
   Eigen::Isometry3d X_RoverBox = Eigen::Isometry3d::Identity();
   Eigen::Vector3d half_extent = Eigen::Vector3d::Zero();
 };
@@ -38,7 +39,7 @@ struct Sun {
   Eigen::Vector3d to_sun_Rover = -Eigen::Vector3d::UnitZ();  // unit; the rover's z is down
   double angular_radius = 0.00306;  // rad: the sun's disc seen from Mars, at 1.52 AU
   double ambient = 0.3;             // the sky's share of the light on a plate facing the sun
-  std::vector<ShadowBox> casters_Rover;
+  std::vector<SolidBox> casters_Rover;
 };
 
 // The share of the sun's disc seen from p_Rover past the casters: 1 lit, 0 in the umbra. The disc
@@ -49,12 +50,16 @@ double SunShare(const Sun& sun, const Eigen::Vector3d& p_Rover);
 // grid) that sees less than half the sun.
 double ShadedShare(const Sun& sun, const Eigen::Isometry3d& X_RoverPlate, double side);
 
-// The arm's links at q as shadow casters: a box along each segment of the arm's skeleton
+// A box from p0 to p1 (m), `width` across along the segment's unitOrthogonal() and `depth`
+// along the third axis.
+SolidBox BoxAlong(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double width, double depth);
+
+// The arm's links at q: a box along each segment of the arm's skeleton
 // (DhChain::SkeletonPoints) at least 1 cm long, `width` along the segment's unitOrthogonal() and
 // `depth` along the third axis (m). The segment ending at the tool point is left out: it is the
 // plate's mount, behind the plate.
-std::vector<ShadowBox> ArmLinkBoxes(const DhChain& chain, const Eigen::VectorXd& q, double width,
-                                    double depth);
+std::vector<SolidBox> ArmLinkBoxes(const DhChain& chain, const Eigen::VectorXd& q, double width,
+                                   double depth);
 
 struct RenderOptions {
   int bit_depth = 8;  // 8, 12 (in a 16-bit image with sBIT 12) or 16
@@ -85,14 +90,17 @@ struct RenderOptions {
   double occlusion_angle = 0;  // rad, from +u toward +v
   double occlusion_albedo = 0.25;
 
-  // Background: fractal terrain texture and rocks; optionally the arm behind the plate, a tube
-  // of arm_radius through arm_path_Rover.
+  // Background: fractal terrain texture and rocks.
   double terrain_albedo = 0.3;
   double terrain_contrast = 0.12;  // standard deviation of the albedo texture
   int rocks = 12;
-  std::vector<Eigen::Vector3d> arm_path_Rover;
-  double arm_radius = 0.03;  // m
-  double arm_albedo = 0.45;
+  // Solid boxes in the scene, such as the arm's links (ArmLinkBoxes): drawn wherever they are
+  // nearer the camera than the plate (hiding it there) or in front of the ground. Each face is
+  // flat, lit by the sun, shadowed by its casters, or without a sun by a fixed light from above.
+  // Their edges are anti-aliased by 21 rays per pixel, the rays interpolated from a grid every
+  // 4 px.
+  std::vector<SolidBox> links_Rover;
+  double link_albedo = 0.45;
 
   // Optics and sensor.
   double blur_sigma_px = 0.7;
@@ -105,7 +113,8 @@ struct Rendering {
   std::optional<Eigen::Vector2d> uv_centre;  // the plate centre's exact image, if it projects
   bool facing = false;                       // the printed side faces the camera
   double plate_area_px = 0;                  // visible and hidden, before occlusion
-  double occluded_fraction = 0;
+  double occluded_fraction = 0;              // of plate_area_px, hidden by the occluder
+  double links_hidden_fraction = 0;          // of plate_area_px, hidden by links_Rover
 };
 
 // Fails (kInvalidInput) on options out of their ranges, naming the field.

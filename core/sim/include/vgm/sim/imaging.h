@@ -18,12 +18,14 @@ struct ImagingOptions {
   int max_takes = 4;
   double search_radius_px = 40;  // around the kinematic prediction
   std::string image_dir;         // where the PNGs go; empty: not written
-  // The sun of the data set's images, if set: the true arm's links (boxes link_width across)
+  // The true arm's links, boxes link_width across, are drawn in every image. With a sun, they
   // cast their shadows on the plate instead of the drawn shadow edge of `conditions`.
   std::optional<Sun> sun;
   double link_width = 0.06;  // m
   // A target whose every take is refused comes back with `refused` set instead of failing:
   // under a fixed sun a link's shadow stays where it is however often the plate is re-imaged.
+  // Without it a refused target fails the data set, unless the links hide part of its plate in
+  // that view: then it is left out all the same.
   bool leave_out_refused = false;
 };
 
@@ -32,7 +34,7 @@ struct ImagedSample {
   int retakes = 0;
   Eigen::Vector2d error_px[2];  // detected minus the plate centre's true image, left and right
   int link_shadowed = 0;        // views (of 2) where a link's shadow crosses the plate
-  std::string refused;          // with leave_out_refused: the camera and reason, else empty
+  std::string refused;  // left out (see leave_out_refused): the camera and reason, else empty
 };
 
 // Renders both true cameras' view of the plate at the executed pose (the true arm's link angles)
