@@ -18,6 +18,7 @@
 #include "vgm/imaging/render.h"
 #include "vgm/io/dataset.h"
 #include "vgm/rpc/tls.h"
+#include "vgm/sim/imaging.h"
 #include "vgm/sim/simulated_truth.h"
 #include "vgm/testbed/joint_simulator.h"
 #include "vgm/testbed/modbus_controller_server.h"
@@ -36,8 +37,10 @@ class TestbedServiceImpl final : public vgm::v1::TestbedService::Service {
     const vgm::Execution now = sim_->Truth();
     const Eigen::Isometry3d X_RoverPlate = vgm::PlatePose(chain_, now.q_link);
     const uint64_t take = captures_++;
-    // The true arm's links, 6 cm across, drawn where the cameras see them.
-    const std::vector<vgm::SolidBox> links = vgm::ArmLinkBoxes(chain_, now.q_link, 0.06, 0.06);
+    // The true arm's links, as wide as the simulated data sets draw them, where the cameras see
+    // them.
+    const double width = vgm::ImagingOptions{}.link_width;
+    const std::vector<vgm::SolidBox> links = vgm::ArmLinkBoxes(chain_, now.q_link, width, width);
     const vgm::CameraModel* cameras[2] = {&sim_->truth().truth().left,
                                           &sim_->truth().truth().right};
     std::string* out[2] = {reply->mutable_left_png(), reply->mutable_right_png()};

@@ -328,17 +328,42 @@ class RayGrid {
   std::vector<Node> nodes_;
 };
 
-// The pixels [u0, u1] x [v0, v1] of a w x h image.
+// The pixels [u0, u1] x [v0, v1] of an image.
 struct PixelRect {
   int u0 = 0, v0 = 0, u1 = -1, v1 = -1;
   bool Contains(int u, int v) const { return u >= u0 && u <= u1 && v >= v0 && v <= v1; }
   bool Empty() const { return u0 > u1 || v0 > v1; }
 };
 
+// The pixels of a w x h image within 2 px of [umin, umax] x [vmin, vmax]. The bounds are clamped
+// to just outside the image before they become integers.
+PixelRect RectAround(double umin, double umax, double vmin, double vmax, int w, int h) {
+  auto pixel = [](double x, double limit) { return int(std::clamp(x, -4.0, limit + 4.0)); };
+  return {std::max(0, pixel(std::floor(umin), w) - 2), std::max(0, pixel(std::floor(vmin), h) - 2),
+          std::min(w - 1, pixel(std::ceil(umax), w) + 2),
+          std::min(h - 1, pixel(std::ceil(vmax), h) + 2)};
+}
+
+// Where a ray meets the plate's plane ahead of its origin: the distance along the ray and the
+// point in plate coordinates; none when the ray runs parallel to the plane or meets it behind.
+struct PlaneHit {
+  double t = 0;
+  Eigen::Vector3d p_Plate;
+};
+std::optional<PlaneHit> MeetPlatePlane(const Eigen::Isometry3d& X_RoverPlate, const Ray& ray) {
+  const Eigen::Matrix3d R = X_RoverPlate.linear();
+  const Eigen::Vector3d p0 = X_RoverPlate.translation();
+  const double denominator = R.col(2).dot(ray.direction_Rover);
+  if (std::abs(denominator) < 1e-12) return std::nullopt;
+  const double t = R.col(2).dot(p0 - ray.origin_Rover) / denominator;
+  if (t <= 0) return std::nullopt;
+  return PlaneHit{t, R.transpose() * (ray.origin_Rover + t * ray.direction_Rover - p0)};
+}
+
 // The pixels a box may cover: its twelve edges' images, 9 points each, with 2 px to spare
 // (distortion bends an edge between the points); the whole image if only some points project
 // (the box reaches behind the camera or out of the lens's field), none if none do.
-PixelRect BoxFootprint(const CameraModel& camera, const SolidBox& box, int w, int h) {
+PixelRect BoxFootprint(const CameraModel& camera, const SolidBox& box) {
   double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
   int projected = 0, points = 0;
   for (int axis = 0; axis < 3; ++axis) {
@@ -362,11 +387,8 @@ PixelRect BoxFootprint(const CameraModel& camera, const SolidBox& box, int w, in
     }
   }
   if (projected == 0) return {};
-  if (projected < points) return {0, 0, w - 1, h - 1};
-  auto pixel = [](double x, double limit) { return int(std::clamp(x, -4.0, limit + 4.0)); };
-  return {std::max(0, pixel(std::floor(umin), w) - 2), std::max(0, pixel(std::floor(vmin), h) - 2),
-          std::min(w - 1, pixel(std::ceil(umax), w) + 2),
-          std::min(h - 1, pixel(std::ceil(vmax), h) + 2)};
+  if (projected < points) return {0, 0, camera.width - 1, camera.height - 1};
+  return RectAround(umin, umax, vmin, vmax, camera.width, camera.height);
 }
 
 // Draws the solid boxes in two passes: over the ground before the plate is drawn over them, and
@@ -387,10 +409,7 @@ class LinkPainter {
         o.sun ? o.sun->to_sun_Rover.normalized() : Eigen::Vector3d(0.5, 0.3, -1).normalized();
     const double ambient = o.sun ? o.sun->ambient : 0.35;
     for (const SolidBox& box : o.links_Rover) {
-      Link link{box.X_RoverBox.inverse(),
-                box.half_extent,
-                BoxFootprint(camera, box, camera.width, camera.height),
-                {}};
+      Link link{box.X_RoverBox.inverse(), box.half_extent, BoxFootprint(camera, box), {}};
       for (int face = 0; face < 6; ++face) {
         const Eigen::Vector3d n = (face & 1 ? 1.0 : -1.0) * box.X_RoverBox.linear().col(face / 2);
         link.radiance[size_t(face)] =
@@ -409,7 +428,7 @@ class LinkPainter {
   }
 
   // Draws the boxes over the ground, the plate ignored (it is drawn over them next).
-  void PaintOverGround(cv::Mat* radiance) const { Paint(rect_, kOverGround, nullptr, radiance); }
+  void PaintOverGround(cv::Mat* radiance) const { Paint(rect_, nullptr, radiance); }
 
   // Then draws them again where they are in front of the plate: plate_rect holds the pixels the
   // plate may cover and coverage its share of each, which loses the share hidden. Returns the
@@ -418,11 +437,10 @@ class LinkPainter {
     const PixelRect both{std::max(rect_.u0, plate_rect.u0), std::max(rect_.v0, plate_rect.v0),
                          std::min(rect_.u1, plate_rect.u1), std::min(rect_.v1, plate_rect.v1)};
     const PlateCover plate{plate_rect, coverage};
-    return Paint(both, kOverPlate, &plate, radiance);
+    return Paint(both, &plate, radiance);
   }
 
  private:
-  enum Mode { kOverGround, kOverPlate };
   struct PlateCover {
     PixelRect rect;
     cv::Mat* coverage;
@@ -434,13 +452,16 @@ class LinkPainter {
     std::array<double, 6> radiance;
   };
 
-  double Paint(const PixelRect& rect, Mode mode, const PlateCover* plate, cv::Mat* radiance) const {
+  // Over the plate when `plate` is given, else over the ground.
+  double Paint(const PixelRect& rect, const PlateCover* plate, cv::Mat* radiance) const {
     if (rect.Empty() || links_.empty()) return 0;
+    const bool over_plate = plate != nullptr;
     const int cw = rect.u1 - rect.u0 + 1, ch = rect.v1 - rect.v0 + 1;
     std::vector<int> label(size_t(cw) * size_t(ch), -1);
     for (int v = rect.v0; v <= rect.v1; ++v) {
       for (int u = rect.u0; u <= rect.u1; ++u) {
-        label[size_t(v - rect.v0) * size_t(cw) + size_t(u - rect.u0)] = Nearest(u, v, u, v, mode);
+        label[size_t(v - rect.v0) * size_t(cw) + size_t(u - rect.u0)] =
+            Nearest(u, v, u, v, over_plate);
       }
     }
     auto label_at = [&](int u, int v) {
@@ -462,7 +483,7 @@ class LinkPainter {
           for (int k = 0; k < kLinkSamples; ++k) {
             const double a = (k + 0.5) / kLinkSamples;
             const double b = std::fmod((k * kLinkGenerator + 0.5) / kLinkSamples, 1.0);
-            const int f = Nearest(u - 0.5 + a, v - 0.5 + b, u, v, mode);
+            const int f = Nearest(u - 0.5 + a, v - 0.5 + b, u, v, over_plate);
             if (f < 0) continue;
             ++on_link;
             sum += Radiance(f);
@@ -488,8 +509,8 @@ class LinkPainter {
   }
 
   // The face (link * 6 + face) the ray through (x, y), in pixel (u, v), meets first; -1 if none.
-  // kOverPlate: -1 too unless the ray meets the plate behind that face.
-  int Nearest(double x, double y, int u, int v, Mode mode) const {
+  // over_plate: -1 too unless the ray meets the plate behind that face.
+  int Nearest(double x, double y, int u, int v, bool over_plate) const {
     Ray ray;
     if (!rays_->At(x, y, &ray)) return -1;
     int nearest = -1;
@@ -506,15 +527,11 @@ class LinkPainter {
       nearest =
           int(k) * 6 + 2 * axis + (d[axis] < 0 ? 1 : 0);  // entered through the face facing -d
     }
-    if (nearest < 0 || mode == kOverGround) return nearest;
-    const Eigen::Vector3d n = X_RoverPlate_.linear().col(2);
-    const double denominator = n.dot(ray.direction_Rover);
-    if (std::abs(denominator) < 1e-12) return -1;
-    const double t = n.dot(X_RoverPlate_.translation() - ray.origin_Rover) / denominator;
-    if (t <= t_nearest) return -1;
-    const Eigen::Vector3d p_Plate =
-        X_RoverPlate_.inverse() * (ray.origin_Rover + t * ray.direction_Rover);
-    return std::abs(p_Plate.x()) <= half_ && std::abs(p_Plate.y()) <= half_ ? nearest : -1;
+    if (nearest < 0 || !over_plate) return nearest;
+    const std::optional<PlaneHit> hit = MeetPlatePlane(X_RoverPlate_, ray);
+    if (!hit || hit->t <= t_nearest) return -1;
+    return std::abs(hit->p_Plate.x()) <= half_ && std::abs(hit->p_Plate.y()) <= half_ ? nearest
+                                                                                      : -1;
   }
 
   Eigen::Isometry3d X_RoverPlate_;
@@ -604,13 +621,9 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     }
   }
   // Pixels [u0, u1] x [v0, v1] may hold part of the plate (none if no outline point projects).
-  // The bounds are clamped to just outside the image before they become integers.
-  auto pixel = [](double x, double limit) { return int(std::clamp(x, -4.0, limit + 4.0)); };
-  const bool seen = umin <= umax;
-  const int u0 = seen ? std::max(0, pixel(std::floor(umin), w) - 2) : 0;
-  const int u1 = seen ? std::min(w - 1, pixel(std::ceil(umax), w) + 2) : -1;
-  const int v0 = seen ? std::max(0, pixel(std::floor(vmin), h) - 2) : 0;
-  const int v1 = seen ? std::min(h - 1, pixel(std::ceil(vmax), h) + 2) : -1;
+  const PixelRect plate_rect =
+      umin <= umax ? RectAround(umin, umax, vmin, vmax, w, h) : PixelRect{};
+  const int u0 = plate_rect.u0, u1 = plate_rect.u1, v0 = plate_rect.v0, v1 = plate_rect.v1;
   // Plate coverage of the pixels [u0, u1] x [v0, v1] (only there can it be non-zero).
   cv::Mat coverage(std::max(0, v1 - v0 + 1), std::max(0, u1 - u0 + 1), CV_32F, cv::Scalar(0));
   if (u0 <= u1 && v0 <= v1) {
@@ -620,12 +633,9 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
       for (int i = 0; i < cw; ++i) {
         const auto ray = PixelToRay(camera, Eigen::Vector2d(u0 - 0.5 + i, v0 - 0.5 + j));
         if (!ray.ok()) continue;
-        const double denominator = n.dot(ray.value().direction_Rover);
-        if (std::abs(denominator) < 1e-12) continue;
-        const double t = n.dot(p0 - ray.value().origin_Rover) / denominator;
-        if (t <= 0) continue;
-        const Eigen::Vector3d p_Plate =
-            R.transpose() * (ray.value().origin_Rover + t * ray.value().direction_Rover - p0);
+        const std::optional<PlaneHit> hit = MeetPlatePlane(X_RoverPlate, ray.value());
+        if (!hit) continue;
+        const Eigen::Vector3d& p_Plate = hit->p_Plate;
         corners[size_t(j) * cw + i] = {true, p_Plate.x(), p_Plate.y(),
                                        plate_light.At(p_Plate.x(), p_Plate.y())};
       }
@@ -705,7 +715,7 @@ StatusOr<Rendering> RenderFiducial(const CameraModel& camera, const Eigen::Isome
     offset -= 0.5;  // the quantile pixel is wholly hidden
   }
 
-  const double links_hidden_area = links.PaintOverPlate({u0, v0, u1, v1}, &coverage, &radiance);
+  const double links_hidden_area = links.PaintOverPlate(plate_rect, &coverage, &radiance);
   double hidden_area = 0;
   if (occluder) {
     for (int v = 0; v < h; ++v) {

@@ -96,9 +96,9 @@ struct RenderOptions {
   int rocks = 12;
   // Solid boxes in the scene, such as the arm's links (ArmLinkBoxes): drawn wherever they are
   // nearer the camera than the plate (hiding it there) or in front of the ground. Each face is
-  // flat, lit by the sun, shadowed by its casters, or without a sun by a fixed light from above.
-  // Their edges are anti-aliased by 21 rays per pixel, the rays interpolated from a grid every
-  // 4 px.
+  // flat, lit by the sun at its incidence (the links do not shadow each other's faces) or without
+  // a sun by a fixed light from above. Their edges are anti-aliased by 21 rays per pixel, the
+  // rays interpolated from a grid every 4 px.
   std::vector<SolidBox> links_Rover;
   double link_albedo = 0.45;
 
