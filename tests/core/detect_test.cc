@@ -343,6 +343,33 @@ TEST(DetectFiducial, RefusesAPlateBorderMeetingABoundaryLineHoweverWideItLooks) 
   EXPECT_FALSE(at_junction.ok()) << at_junction->uv.transpose();
 }
 
+// Where a link's face and the ground behind the plate continue its checker past an edge, the
+// edge's midpoint is a saddle too, half a side from the centre, and its window half the scene's
+// (detect-sweep images: all-shadowed seed 2 pose 89, arm shadow seed 3 pose 177). There the
+// print's contrast falls along a line to the scene's: the midpoint is refused, and the centre
+// found when it can be.
+TEST(DetectFiducial, RefusesAnEdgesMidpointWhereTheSceneContinuesTheChecker) {
+  const Eigen::Vector2d truth(476.01739, 257.14373), midpoint(456.86, 254.60);
+  const auto found = DetectInTestImage("edge_midpoint_refused.png", truth);
+  if (found.ok()) {
+    EXPECT_LT((found->uv - truth).norm(), 0.1) << found->uv.transpose();
+  } else {
+    EXPECT_EQ(found.status().code(), StatusCode::kNoSolution);
+  }
+  const auto image =
+      ReadPng(std::string(VGM_SOURCE_DIR) + "/tests/core/data/edge_midpoint_refused.png");
+  ASSERT_TRUE(image.ok()) << image.status().message();
+  const auto at_midpoint = DetectFiducial(image.value(), {midpoint, 4.0});
+  ASSERT_FALSE(at_midpoint.ok()) << at_midpoint->uv.transpose();
+  EXPECT_NE(at_midpoint.status().message().find("print's contrast falls to"), std::string::npos)
+      << at_midpoint.status().message();
+
+  const Eigen::Vector2d centre(369.67755, 195.17644);
+  const auto other = DetectInTestImage("edge_midpoint_centre_found.png", centre);
+  ASSERT_TRUE(other.ok()) << other.status().message();
+  EXPECT_LT((other->uv - centre).norm(), 0.15) << other->uv.transpose();
+}
+
 TEST(DetectFiducial, FindsNothingInImagesWithoutTheFiducial) {
   const CameraModel camera = testing::Pinhole();
   std::mt19937_64 rng(17);

@@ -28,6 +28,9 @@ constexpr double kMaxEdgeSigmaPx = 4.0;
 // under a fifth of the bright ones, which allows a sensor black offset up to ~14 % of the white
 // level. Terrain and rocks rarely reach 5 : 1 between neighbours in the same light.
 constexpr double kMinPrintContrast = 5.0;
+// How many standard errors below kMinPrintContrast the print's contrast may fall at a boundary
+// line's end in the fit window (the light terms there are extrapolated from fewer pixels).
+constexpr double kPrintSigmas = 3.0;
 // Fraction of full-scale pixels in the fit window: clipped white squares (about half the window)
 // are left out of the fit; with more, the black squares are clipped too.
 constexpr double kMaxSaturated = 0.6;
@@ -671,6 +674,7 @@ class SaddleModelFit {
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(normal);
     const Eigen::Matrix<double, 6, 1> light = solver.solve(wb.transpose() * y);
     light_ = light;
+    light_normal_ = normal;
     const Eigen::VectorXd model = basis * light;
     *r = y - model;
     if (jacobian) {
@@ -751,13 +755,34 @@ class SaddleModelFit {
   }
   double Sigma() const { return std::exp(theta_[4]); }
   double ShadeFactor() const { return theta_.size() > 5 ? theta_[theta_.size() - 1] : 1.0; }
-  // Bright over dark quadrant level at the centre, in the same light (infinite if dark <= 0).
-  double PrintContrast() const {
+  // The print at p in the same light: bright over dark level as the light terms give them there
+  // (infinite where the dark level is not above 0, 0 where the pattern has reversed from the
+  // centre's), and by how many standard errors bright - k dark exceeds 0 (the light terms'
+  // covariance from the residuals' robust spread).
+  struct PrintAt {
+    double contrast;
+    double sigmas_above;
+  };
+  std::vector<PrintAt> PrintAtPoints(const std::vector<Eigen::Vector2d>& points, double k) const {
     Eigen::VectorXd r;
     Evaluate(theta_, &r, nullptr);  // light_ for the final parameters
-    const double mean = light_[0], half = std::abs(light_[3]);
-    return mean - half > 0 ? (mean + half) / (mean - half) : 1e300;
+    const double sign = light_[3] < 0 ? -1.0 : 1.0;
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> normal(light_normal_);
+    std::vector<PrintAt> out;
+    for (const Eigen::Vector2d& p : points) {
+      const Eigen::Vector3d x(1, p.x() - origin_.x(), p.y() - origin_.y());
+      const double mean = x.dot(light_.head<3>()), half = sign * x.dot(light_.tail<3>());
+      Eigen::Matrix<double, 6, 1> w;  // bright - k dark = (1 - k) mean + (1 + k) half
+      w << (1 - k) * x, sign * (1 + k) * x;
+      const double sd = robust_rms_ * std::sqrt(std::max(w.dot(normal.solve(w)), 0.0));
+      out.push_back({half <= 0         ? 0.0
+                     : mean - half > 0 ? (mean + half) / (mean - half)
+                                       : 1e300,
+                     w.dot(light_) / std::max(sd, 1e-300)});
+    }
+    return out;
   }
+  double PrintContrast() const { return PrintAtPoints({origin_}, 1)[0].contrast; }
   double RobustRms() const { return robust_rms_; }
   // The centre's standard error along its worst direction, px.
   double CentreSigma() const { return centre_sigma_; }
@@ -912,6 +937,7 @@ class SaddleModelFit {
   double robust_rms_ = 0;
   double centre_sigma_ = 0;
   mutable Eigen::Matrix<double, 6, 1> light_ = Eigen::Matrix<double, 6, 1>::Zero();
+  mutable Eigen::Matrix<double, 6, 6> light_normal_ = Eigen::Matrix<double, 6, 6>::Identity();
 };
 
 // The boundary lines through a candidate: fitted around it in a window of w0 px, then in one
@@ -1339,6 +1365,30 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
            FormatDouble(out.fit_rms / out.noise) +
            " times the noise: something else is in the window";
     return std::nullopt;
+  }
+  // One print all along both lines, to the window's edge (the contrast is monotonic along a line,
+  // so its ends bound it): not below kMinPrintContrast by more than kPrintSigmas standard errors.
+  // Where a link's face and the ground behind a plate continue its checker past an edge, the
+  // edge's midpoint is a saddle too, half its window the scene's and the contrast there the
+  // scene's (docs/imaging.md: such readings were 14-21 px off).
+  std::vector<Eigen::Vector2d> line_ends;
+  for (int k = 0; k < 2; ++k) {
+    const double t = half_width[1 - k] / std::sin(fit->angle);
+    for (const int side : {1, -1}) line_ends.push_back(out.uv + side * t * fit->lines[k].d);
+  }
+  const std::vector<SaddleModelFit::PrintAt> line_print =
+      model.PrintAtPoints(line_ends, kMinPrintContrast);
+  for (size_t i = 0; i < line_print.size(); ++i) {
+    if (line_print[i].sigmas_above < -kPrintSigmas) {
+      *why = "the print's contrast falls to " +
+             FormatDouble(std::round(10 * line_print[i].contrast) / 10) +
+             " : 1 along a boundary line, " +
+             FormatDouble(std::round((line_ends[i] - out.uv).norm())) +
+             " px from the centre (below " + FormatDouble(kMinPrintContrast) + " : 1 by " +
+             FormatDouble(std::round(-line_print[i].sigmas_above)) +
+             " standard errors): not one black-on-white print across the window";
+      return std::nullopt;
+    }
   }
   out.confidence =
       std::min(1.0, fit->explained / 0.8) * flip * std::min(1.0, snr / 30.0) * out.visible_fraction;
