@@ -28,6 +28,7 @@ add_library(vgm_geometry
   geometry/src/io/text.cc
   geometry/src/stereo/correction_vector.cc
   geometry/src/stereo/predicted_fiducial.cc
+  geometry/src/stereo/stereo_outliers.cc
   geometry/src/stereo/triangulate.cc
 )
 add_library(vgm::geometry ALIAS vgm_geometry)

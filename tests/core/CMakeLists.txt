@@ -11,6 +11,7 @@ add_executable(core_tests
   dh_chain_test.cc
   linearize_test.cc
   simulated_truth_test.cc
+  stereo_outliers_test.cc
   algorithms_test.cc
   baseline_test.cc
   fiducial_test.cc

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -554,13 +555,54 @@ TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   const size_t left_out = imaging.at("refused").size();
   EXPECT_LT(left_out, 20u) << imaging.dump(2);
   EXPECT_EQ(split.at("grid_index_refused").size(), left_out);
+  size_t hidden = 0;  // left out with no detection: the links hide the plate
   for (const auto& refused : imaging.at("refused")) {
-    EXPECT_NE(refused.at("reason").get<std::string>().find("the arm's links hide "),
-              std::string::npos)
+    const std::string reason = refused.at("reason").get<std::string>();
+    hidden += reason.find("the arm's links hide ") != std::string::npos;
+    EXPECT_TRUE(reason.find("the arm's links hide ") != std::string::npos ||
+                reason.find("the two views disagree") != std::string::npos)
         << refused.dump();
   }
-  // Two detected images for every target kept (the one excluded from both halves included).
-  EXPECT_EQ(imaging.at("images").get<size_t>(), 2 * (100 - left_out)) << imaging.dump(2);
+  // Two detected images for every target imaged (the one excluded from both halves included).
+  EXPECT_EQ(imaging.at("images").get<size_t>(), 2 * (100 - hidden)) << imaging.dump(2);
+  // The worst detection's image is named by its own grid target: that target's detected pixel
+  // lies the worst error from the true plate centre's image.
+  const std::string worst = imaging.at("detection_error_px").at("max_image").get<std::string>();
+  const size_t grid_index = std::stoul(worst.substr(5, 3)) - 1;
+  const bool right = worst.find("_right") != std::string::npos;
+  auto row_of = [](const std::string& csv, long k) {  // data row k (0-based) as numbers
+    std::istringstream rows(csv);
+    std::string row;
+    for (long i = 0; i <= k + 1; ++i) std::getline(rows, row);
+    std::vector<double> values;
+    std::istringstream fields(row);
+    for (std::string field; std::getline(fields, field, ',');) values.push_back(std::stod(field));
+    return values;
+  };
+  bool checked = false;
+  for (const std::string half : {"train", "test"}) {
+    const auto& indexes = split.at("grid_index_" + half);
+    const auto at = std::find(indexes.begin(), indexes.end(), grid_index);
+    if (at == indexes.end()) continue;
+    const long k = at - indexes.begin();
+    const std::vector<double> detected = row_of(Slurp(fs::path(dataset) / (half + ".csv")), k);
+    const std::vector<double> p =
+        row_of(Slurp(fs::path(dataset) / "truth" / (half + "_truth.csv")), k);
+    char point[96];
+    std::snprintf(point, sizeof(point), "x,y,z\n%.17g,%.17g,%.17g\n", p[0], p[1], p[2]);
+    const CliRun projected =
+        Vgm("camera project " +
+                (fs::path(dataset) / "truth" / (right ? "right.cahvore" : "left.cahvore")).string(),
+            point);
+    ASSERT_EQ(projected.exit_code, 0) << projected.err;
+    const std::vector<double> truth_uv = row_of(projected.out, 0);
+    const size_t u = detected.size() - (right ? 2 : 4);
+    EXPECT_NEAR(std::hypot(detected[u] - truth_uv[0], detected[u + 1] - truth_uv[1]),
+                imaging.at("detection_error_px").at("max").get<double>(), 1e-6)
+        << worst;
+    checked = true;
+  }
+  EXPECT_TRUE(checked) << worst << " is in neither half";
   // The detected pixels differ from the noisy projections of the plain simulation...
   const std::string plain = (dir_ / "plain").string();
   ASSERT_EQ(Vgm("simulate " + Data("data/testbed") + " --out " + plain + " --seed 3").exit_code, 0);

@@ -91,12 +91,12 @@ Status Simulate(const SimulateOptions& options, std::ostream& out) {
       << ", seed " << options.seed << " -> " << dir << "\n";
   if (options.images) {
     std::vector<double> e = c.detection_error_px;
-    // The worst detection's image, for whoever looks at it: left then right per grid target.
+    // The worst detection's image, for whoever looks at it: left then right per imaged target.
     std::string worst_image;
     if (!e.empty()) {
       const size_t at = size_t(std::max_element(e.begin(), e.end()) - e.begin());
       char name[48];
-      std::snprintf(name, sizeof(name), "grid_%03zu_%s.png", at / 2 + 1,
+      std::snprintf(name, sizeof(name), "grid_%03zu_%s.png", c.detection_grid_index[at / 2] + 1,
                     at % 2 == 0 ? "left" : "right");
       worst_image = name;
     }

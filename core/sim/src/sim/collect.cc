@@ -6,6 +6,7 @@
 #include <random>
 
 #include "vgm/imaging/fiducial.h"
+#include "vgm/stereo/stereo_outliers.h"
 
 namespace vgm {
 
@@ -41,6 +42,7 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
       out.retakes += imaged->retakes;
       out.link_shadowed += imaged->link_shadowed;
       for (const auto& e : imaged->error_px) out.detection_error_px.push_back(e.norm());
+      out.detection_grid_index.push_back(i);
     } else {
       sample = truth.Observe(execution, rng, margin_px);
     }
@@ -50,6 +52,22 @@ StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
     }
     samples.push_back(*sample);
     p_true.push_back(execution.p_Rover);
+  }
+  if (imaging) {
+    std::vector<size_t> seen;
+    std::vector<Sample> imaged;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if (!samples[i]) continue;
+      seen.push_back(i);
+      imaged.push_back(*samples[i]);
+    }
+    auto disagree = StereoOutliers(nominal, imaged);
+    if (!disagree.ok()) return disagree.status();
+    for (auto& [k, reason] : *disagree) {
+      out.refused.emplace_back(seen[k], std::move(reason));
+      samples[seen[k]].reset();
+    }
+    std::sort(out.refused.begin(), out.refused.end());
   }
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const auto& p : grid) centre += p;

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "vgm/sim/imaging.h"
@@ -23,14 +25,17 @@ struct Collection {
   int retakes = 0;
   int link_shadowed = 0;  // imaged views a link's shadow crosses (with ImagingOptions::sun)
   std::vector<double> detection_error_px;
-  // With ImagingOptions::leave_out_refused: the targets every take of which was refused (grid
-  // index and why), in neither half.
+  std::vector<size_t> detection_grid_index;  // the grid index of each detection_error_px pair
+  // The targets left out of both halves (grid index and why): with
+  // ImagingOptions::leave_out_refused, those every take of which was refused; through images,
+  // those whose two views disagree (StereoOutliers).
   std::vector<std::pair<size_t, std::string>> refused;
 };
 
 // Fails (naming the grid target) if a target is out of reach or not seen by both cameras with
 // `margin_px` to spare: nothing is silently dropped. With `imaging`, the pixels come from
-// rendered images through the detector (ObserveByImaging; images named grid_NNN_left.png).
+// rendered images through the detector (ObserveByImaging; images named grid_NNN_left.png), and
+// the pairs whose views disagree are left out (StereoOutliers).
 StatusOr<Collection> CollectGrid(const SimulatedTruth& truth,
                                  const std::vector<Eigen::Vector3d>& grid, uint64_t seed,
                                  double margin_px = 20.0, const ImagingOptions* imaging = nullptr);
