@@ -375,13 +375,13 @@ TEST_F(VgmScienceCli, RejectsABadDataSetNamingFileAndLine) {
 
 namespace {
 
-// "u,v[,confidence]\n<row>\n" -> the numbers of the row.
-std::vector<double> Row(const std::string& csv) {
+// "u,v[,confidence]\n<row>\n..." -> the numbers of data row k (0-based, after the header).
+std::vector<double> Row(const std::string& csv, long k = 0) {
   std::vector<double> values;
   std::stringstream lines(csv);
   std::string header, row, cell;
   std::getline(lines, header);
-  std::getline(lines, row);
+  for (long i = 0; i <= k; ++i) std::getline(lines, row);
   std::stringstream cells(row);
   while (std::getline(cells, cell, ',')) values.push_back(std::stod(cell));
   return values;
@@ -570,24 +570,15 @@ TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
   const std::string worst = imaging.at("detection_error_px").at("max_image").get<std::string>();
   const size_t grid_index = std::stoul(worst.substr(5, 3)) - 1;
   const bool right = worst.find("_right") != std::string::npos;
-  auto row_of = [](const std::string& csv, long k) {  // data row k (0-based) as numbers
-    std::istringstream rows(csv);
-    std::string row;
-    for (long i = 0; i <= k + 1; ++i) std::getline(rows, row);
-    std::vector<double> values;
-    std::istringstream fields(row);
-    for (std::string field; std::getline(fields, field, ',');) values.push_back(std::stod(field));
-    return values;
-  };
   bool checked = false;
   for (const std::string half : {"train", "test"}) {
     const auto& indexes = split.at("grid_index_" + half);
     const auto at = std::find(indexes.begin(), indexes.end(), grid_index);
     if (at == indexes.end()) continue;
     const long k = at - indexes.begin();
-    const std::vector<double> detected = row_of(Slurp(fs::path(dataset) / (half + ".csv")), k);
+    const std::vector<double> detected = Row(Slurp(fs::path(dataset) / (half + ".csv")), k);
     const std::vector<double> p =
-        row_of(Slurp(fs::path(dataset) / "truth" / (half + "_truth.csv")), k);
+        Row(Slurp(fs::path(dataset) / "truth" / (half + "_truth.csv")), k);
     char point[96];
     std::snprintf(point, sizeof(point), "x,y,z\n%.17g,%.17g,%.17g\n", p[0], p[1], p[2]);
     const CliRun projected =
@@ -595,7 +586,7 @@ TEST_F(VgmCli, SimulateWithImagesRendersAndDetectsEverySample) {
                 (fs::path(dataset) / "truth" / (right ? "right.cahvore" : "left.cahvore")).string(),
             point);
     ASSERT_EQ(projected.exit_code, 0) << projected.err;
-    const std::vector<double> truth_uv = row_of(projected.out, 0);
+    const std::vector<double> truth_uv = Row(projected.out);
     const size_t u = detected.size() - (right ? 2 : 4);
     EXPECT_NEAR(std::hypot(detected[u] - truth_uv[0], detected[u + 1] - truth_uv[1]),
                 imaging.at("detection_error_px").at("max").get<double>(), 1e-6)

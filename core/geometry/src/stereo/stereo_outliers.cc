@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "vgm/camera/projection.h"
+#include "vgm/common/statistics.h"
 #include "vgm/io/text.h"
 #include "vgm/stereo/triangulate.h"
 
@@ -26,11 +27,6 @@ StatusOr<double> StereoDisagreementPx(const NominalSystem& nominal, const Sample
   return std::max((*left - sample.uv_left).norm(), (*right - sample.uv_right).norm());
 }
 
-double Median(std::vector<double> values) {
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
 }  // namespace
 
 StatusOr<std::vector<std::pair<size_t, std::string>>> StereoOutliers(
@@ -44,9 +40,7 @@ StatusOr<std::vector<std::pair<size_t, std::string>>> StereoOutliers(
   std::vector<std::pair<size_t, std::string>> out;
   if (disagreement.size() < 3) return out;
   const double median = Median(disagreement);
-  std::vector<double> deviation;
-  for (double d : disagreement) deviation.push_back(std::abs(d - median));
-  const double sigma = std::max(1.4826 * Median(deviation), kStereoSigmaFloorPx);
+  const double sigma = std::max(MadSigma(disagreement), kStereoSigmaFloorPx);
   for (size_t i = 0; i < disagreement.size(); ++i) {
     if (disagreement[i] <= median + kStereoOutlierSigmas * sigma) continue;
     out.emplace_back(i, "the two views disagree: the nominal stereo models reproject their point " +

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "vgm/common/statistics.h"
 #include "vgm/imaging/blurred_saddle.h"
 #include "vgm/io/text.h"
 
@@ -174,13 +175,6 @@ bool OnBoundaryLine(const Fit& fit, const Pixel& pixel) {
     if (sign_ok && std::abs(line.n.dot(pixel.p) - line.rho) <= 3 * line.rms + 0.5) return true;
   }
   return false;
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const auto mid = values.begin() + values.size() / 2;
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
 }
 
 // Robust weighted total least squares for one boundary line through the class's pixels.
@@ -675,6 +669,7 @@ class SaddleModelFit {
     const Eigen::Matrix<double, 6, 1> light = solver.solve(wb.transpose() * y);
     light_ = light;
     light_normal_ = normal;
+    light_theta_ = theta;
     const Eigen::VectorXd model = basis * light;
     *r = y - model;
     if (jacobian) {
@@ -737,6 +732,7 @@ class SaddleModelFit {
       for (Eigen::Index i = 0; i < r.size(); ++i) {
         weight_[size_t(i)] = std::abs(r[i]) <= scale ? 1.0 : scale / std::abs(r[i]);
       }
+      light_theta_.resize(0);
     }
     return true;
   }
@@ -764,8 +760,10 @@ class SaddleModelFit {
     double sigmas_above;
   };
   std::vector<PrintAt> PrintAtPoints(const std::vector<Eigen::Vector2d>& points, double k) const {
-    Eigen::VectorXd r;
-    Evaluate(theta_, &r, nullptr);  // light_ for the final parameters
+    if (light_theta_.size() != theta_.size() || light_theta_ != theta_) {
+      Eigen::VectorXd r;
+      Evaluate(theta_, &r, nullptr);  // light_ for the final parameters and weights
+    }
     const double sign = light_[3] < 0 ? -1.0 : 1.0;
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> normal(light_normal_);
     std::vector<PrintAt> out;
@@ -938,6 +936,9 @@ class SaddleModelFit {
   double centre_sigma_ = 0;
   mutable Eigen::Matrix<double, 6, 1> light_ = Eigen::Matrix<double, 6, 1>::Zero();
   mutable Eigen::Matrix<double, 6, 6> light_normal_ = Eigen::Matrix<double, 6, 6>::Identity();
+  // The parameters light_ and light_normal_ were solved for, with the present weights (emptied
+  // when the weights change).
+  mutable Eigen::VectorXd light_theta_;
 };
 
 // The boundary lines through a candidate: fitted around it in a window of w0 px, then in one
@@ -1098,13 +1099,8 @@ std::optional<FiducialDetection> Verify(const Region& region, const Eigen::Vecto
     *why = "the quadrants do not alternate dark and bright";
     return std::nullopt;
   }
-  std::vector<double> abs_residuals(residuals.size());
-  const double residual_median = Median(residuals);
-  for (size_t i = 0; i < residuals.size(); ++i)
-    abs_residuals[i] = std::abs(residuals[i] - residual_median);
-  // MAD to sigma; x - mean(4 neighbours) has 1.25 times the pixel variance. The floor is the
-  // quantisation noise.
-  out.noise = std::max(1.4826 * Median(abs_residuals) / std::sqrt(1.25), quantum / std::sqrt(12.0));
+  // x - mean(4 neighbours) has 1.25 times the pixel variance. The floor is the quantisation noise.
+  out.noise = std::max(MadSigma(residuals) / std::sqrt(1.25), quantum / std::sqrt(12.0));
   out.contrast = contrast;
   // The strength asked of the saddle is the lit pair's: a bright square wholly in shade (f down
   // to 0.2) takes the weaker pair's contrast below 10 noise sigmas while the lit square's steps
